@@ -1,0 +1,43 @@
+/* bandcode.h - context modelling of one band of quantized coefficients on
+ * top of the binary range coder.  A band is coded in raster order; each
+ * value is a zero flag, a sign, "greater than 1", "greater than 2" and an
+ * adaptive Exp-Golomb remainder, with contexts from the causal neighbours
+ * (W, N, NW, NE, WW, NN) and from a "parent" plane (the same orientation
+ * one level coarser for details; decoded-image activity for residuals). */
+#ifndef SRSW_BANDCODE_H
+#define SRSW_BANDCODE_H
+
+#include "entropy.h"
+
+enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 24 };
+
+/* Context classes: detail orientation 0..2 (+3 for chroma planes), LL of
+ * luma 6 / chroma 7, residual of luma 8 / chroma 9. */
+typedef struct bc_ctx {
+    rc_prob zero[BC_CLASSES][BC_ZCTX];
+    rc_prob gt1[BC_CLASSES][BC_ZCTX];
+    rc_prob gt2[BC_CLASSES][BC_ZCTX];
+    rc_prob sign[BC_CLASSES][9];
+    rc_prob eg[BC_CLASSES][BC_EGCTX][BC_EGLEN];
+    rc_prob mant[BC_CLASSES][BC_MAXK + 1];
+} bc_ctx;
+
+void bc_ctx_init(bc_ctx *c);
+
+/* The plane used for the parent context: value at (y >> shift, x >> shift),
+ * clipped to its size.  NULL data means no parent (all zero). */
+typedef struct bc_parent { const int32_t *data; uint32_t w, h; int shift; } bc_parent;
+
+void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
+                    uint32_t w, uint32_t h, const bc_parent *parent);
+/* Returns 0, or SRSW_ECORRUPT for a value longer than BC_MAXK bits or when
+ * the coded data ran out. */
+int bc_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w,
+                   uint32_t h, const bc_parent *parent);
+
+/* The coarsest band is coded as residuals of the MED predictor. */
+void bc_encode_ll(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w,
+                  uint32_t h, int32_t *scratch /* w*h */);
+int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h);
+
+#endif

@@ -1,0 +1,85 @@
+/* container.h - the .rsw byte layout: signature, chunks with length and
+ * CRC-32, the HEAD chunk, metadata chunks.  No pixels here.
+ *
+ *   file   = signature chunk*
+ *   chunk  = length:u32be type:4 data[length] crc:u32be   (crc over type+data)
+ *   type   : first letter upper case = critical (an unknown one is an
+ *            error), lower case = ancillary (an unknown one is skipped). */
+#ifndef SRSW_CONTAINER_H
+#define SRSW_CONTAINER_H
+
+#include "common.h"
+#include "tile.h"
+
+#define RSW_SIG_LEN 8
+extern const uint8_t rsw_signature[RSW_SIG_LEN];
+#define RSW_MAX_CHUNK 0x7FFFFFFFu
+#define RSW_FILTER_CUBIC_BSPLINE 1
+
+static inline uint32_t rd32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+static inline uint16_t rd16(const uint8_t *p) { return (uint16_t)(p[0] << 8 | p[1]); }
+static inline void wr32(uint8_t *p, uint32_t v) { p[0] = (uint8_t)(v >> 24); p[1] = (uint8_t)(v >> 16); p[2] = (uint8_t)(v >> 8); p[3] = (uint8_t)v; }
+static inline void wr16(uint8_t *p, uint16_t v) { p[0] = (uint8_t)(v >> 8); p[1] = (uint8_t)v; }
+static inline int chunk_is(const uint8_t *type, const char *name) { return memcmp(type, name, 4) == 0; }
+static inline int chunk_critical(const uint8_t *type) { return type[0] >= 'A' && type[0] <= 'Z'; }
+static inline int chunk_type_valid(const uint8_t *t) {
+    for (int i = 0; i < 4; i++) {
+        uint8_t c = t[i];
+        if (!((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || c == ' ')) return 0;
+    }
+    return 1;
+}
+
+/* Growing output buffer; allocated with the caller's hooks directly so the
+ * result can be handed out and freed with srsw_free(). */
+typedef struct obuf {
+    uint8_t *p;
+    size_t len, cap;
+    const srsw_allocator *alloc;
+    int failed;
+} obuf;
+void obuf_init(obuf *b, const srsw_allocator *alloc);
+int obuf_put(obuf *b, const void *data, size_t n);
+int obuf_chunk(obuf *b, const char type[4], const uint8_t *data, size_t n);
+void obuf_release(obuf *b);
+
+/* The HEAD chunk. */
+typedef struct rsw_header {
+    uint32_t version, width, height, channels, bit_depth;
+    uint32_t colour;        /* 0 none, 1 YCoCg-R */
+    uint32_t filter, coords, tile_size, levels, quality;
+    int rho;                /* reconstruction offset, 1/64 of a step */
+    uint32_t flags;         /* bit 0: residual segment present */
+    int32_t max_error;      /* certified bound, -1 none */
+    plane_steps steps[MAX_PLANES];
+    uint32_t nbounds;       /* 0 or levels + 2 */
+    int32_t bounds[MAX_LEVELS + 2];
+    /* derived, not stored */
+    uint32_t nplanes, tiles_x, tiles_y, nsegments;
+} rsw_header;
+
+#define RSW_FLAG_RESIDUAL 1u
+
+#define HEADER_MAX_BYTES 512
+size_t header_size(const rsw_header *h);
+void header_write(const rsw_header *h, uint8_t *out);
+/* Parse and validate a HEAD payload; fills derived fields. */
+int header_parse(rsw_header *h, const uint8_t *p, size_t n);
+/* Derived fields and consistency checks shared by writer and parser. */
+int header_finish(rsw_header *h);
+
+static inline void tile_rect(const rsw_header *h, uint32_t t, uint32_t *x0, uint32_t *y0,
+                             uint32_t *w, uint32_t *ht) {
+    uint32_t tx = t % h->tiles_x, ty = t / h->tiles_x;
+    *x0 = tx * h->tile_size; *y0 = ty * h->tile_size;
+    *w = h->width - *x0 < h->tile_size ? h->width - *x0 : h->tile_size;
+    *ht = h->height - *y0 < h->tile_size ? h->height - *y0 : h->tile_size;
+}
+
+/* Metadata chunk 'meta': kind:u8 namelen:u8 name zlib(payload). */
+int meta_chunk_write(obuf *b, const srsw_metadata *m, srsw_mem *mem);
+/* Parses into *m with data allocated from mem (caller frees m->data). */
+int meta_chunk_parse(const uint8_t *p, size_t n, srsw_metadata *m, srsw_mem *mem,
+                     uint64_t max_size);
+
+#endif

@@ -1,0 +1,356 @@
+/* encode.c - image -> colour planes -> tiles -> segments -> container. */
+#include <math.h>
+#include <stdlib.h>
+#include <time.h>
+#include "segment.h"
+#include "colour.h"
+#include "parallel.h"
+
+#define DEFAULT_TILE 512
+#define DEFAULT_MAX_LEVELS 6
+
+void srsw_encode_options_default(srsw_encode_options *o) {
+    memset(o, 0, sizeof *o);
+    o->quality = 75;
+    o->max_error = -1;
+    o->levels = 0;
+    o->tile_size = 0;
+    o->threads = 0;
+    o->coords = 1;
+}
+
+size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_depth) {
+    if (channels < 1 || channels > 4 || bit_depth < 1 || bit_depth > 16) return 0;
+    size_t r;
+    if (!size_mul(width, (size_t)channels * (bit_depth > 8 ? 2 : 1), &r)) return 0;
+    return r;
+}
+
+static int check_image(const srsw_image *img) {
+    if (!img || !img->pixels) return SRSW_EINVAL;
+    if (img->width < 1 || img->height < 1 || img->width > 65535 || img->height > 65535) return SRSW_EINVAL;
+    size_t rb = srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    if (!rb) return SRSW_EINVAL;
+    if (img->stride != 0 && img->stride < rb) return SRSW_EINVAL;
+    return SRSW_OK;
+}
+
+static int check_options(const srsw_encode_options *o) {
+    if (o->quality < 1 || o->quality > 100) return SRSW_EINVAL;
+    if (o->max_error < -1 || o->max_error > 65535) return SRSW_EINVAL;
+    if (o->levels < 0 || o->levels > MAX_LEVELS) return SRSW_EINVAL;
+    if (o->tile_size != 0 && (o->tile_size < 16 || o->tile_size > 65535)) return SRSW_EINVAL;
+    if (o->coords < 0 || o->coords > 1 || o->threads < 0) return SRSW_EINVAL;
+    return SRSW_OK;
+}
+
+static inline int32_t sample_at(const srsw_image *img, uint32_t x, uint32_t y, uint32_t c) {
+    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
+    size_t i = (size_t)x * img->channels + c;
+    int32_t maxv = (int32_t)((1u << img->bit_depth) - 1);
+    int32_t v = img->bit_depth > 8 ? ((const uint16_t *)(const void *)row)[i] : row[i];
+    return v > maxv ? maxv : v;  /* samples above the declared depth are clipped */
+}
+
+/* Automatic number of levels: split while a direction of the nominal tile
+ * is still long enough, at most DEFAULT_MAX_LEVELS. */
+static uint32_t auto_levels(uint32_t tw, uint32_t th) {
+    uint32_t l = 0;
+    while (l < DEFAULT_MAX_LEVELS && (tf_splits(tile_axis_len(tw, l)) || tf_splits(tile_axis_len(th, l)))) l++;
+    return l;
+}
+
+/* Quality -> pixel-domain step: each 11 quality points double it. */
+static double quality_step(int q) { return 0.4 * pow(2.0, (100 - q) / 11.0); }
+
+#define CHROMA_FACTOR 1.6
+#define THETA64 22
+#define RHO64 2
+static int envi(const char *n, int d) { const char *v = getenv(n); return v ? atoi(v) : d; }
+static double envd(const char *n, double d) { const char *v = getenv(n); return v ? atof(v) : d; }
+
+static void make_steps(rsw_header *h, tf_cache *tc, double delta) {
+    double nc[MAX_LEVELS + 1], no[MAX_LEVELS + 1], nd[MAX_LEVELS + 1];
+    for (uint32_t l = 1; l <= h->levels; l++) {
+        nc[l] = tile_synthesis_norm(tc, l, 0, (int)h->coords);
+        no[l] = tile_synthesis_norm(tc, l, 1, (int)h->coords);
+        nd[l] = tile_synthesis_norm(tc, l, 2, (int)h->coords);
+    }
+    for (uint32_t p = 0; p < h->nplanes; p++) {
+        double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? envd("RSW_CHROMA", CHROMA_FACTOR) : 1.0) * 65536.0;
+        for (uint32_t l = 1; l <= h->levels; l++) {
+            h->steps[p].detail[l][BAND_HL] = q_step_code(dp / (nd[l] * no[l]));
+            h->steps[p].detail[l][BAND_LH] = q_step_code(dp / (no[l] * nd[l]));
+            h->steps[p].detail[l][BAND_HH] = q_step_code(dp / (nd[l] * nd[l]));
+        }
+        double ll = h->levels ? nc[h->levels] * nc[h->levels] : 1.0;
+        /* The coarsest band is cheap and visible: a finer step there. */
+        h->steps[p].ll = q_step_code(dp / ll / envd("RSW_LLF", 2.0));
+    }
+}
+
+typedef struct enc_job {
+    const rsw_header *h;
+    const srsw_image *img;
+    tile_state *tiles;
+    obuf *segs;             /* [s * ntiles + t] */
+    tf_cache *tcs;          /* one per worker */
+    srsw_mem *mems;
+    int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
+    int theta64;
+} enc_job;
+
+/* Planes of one tile from the image: YCoCg-R for colour, alpha as is. */
+static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_state *ts,
+                         int32_t *planes) {
+    size_t area = (size_t)ts->w * ts->h;
+    for (uint32_t y = 0; y < ts->h; y++)
+        for (uint32_t x = 0; x < ts->w; x++) {
+            size_t i = (size_t)y * ts->w + x;
+            uint32_t X = ts->x0 + x, Y = ts->y0 + y;
+            if (h->colour == 1) {
+                ycocg_forward(sample_at(img, X, Y, 0), sample_at(img, X, Y, 1), sample_at(img, X, Y, 2),
+                              &planes[i], &planes[area + i], &planes[2 * area + i]);
+                if (h->channels == 4) planes[3 * area + i] = sample_at(img, X, Y, 3);
+            } else {
+                for (uint32_t c = 0; c < h->channels; c++) planes[c * area + i] = sample_at(img, X, Y, c);
+            }
+        }
+}
+
+static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
+    rc_enc e;
+    rc_enc_init(&e, mem);
+    int rc = seg_encode(j->h, &j->tiles[t], s, &e, mem);
+    rc_enc_finish(&e);
+    if (!rc && e.failed) rc = SRSW_ENOMEM;
+    obuf *o = &j->segs[(size_t)s * j->h->tiles_x * j->h->tiles_y + t];
+    if (!rc) rc = obuf_put(o, e.buf, e.len);
+    rc_enc_free(&e);
+    return rc;
+}
+
+/* Worker: transform, quantize and code segments 0..L of one tile. */
+static int encode_tile(void *arg, uint32_t t, int worker) {
+    enc_job *j = arg;
+    srsw_mem *mem = &j->mems[worker];
+    tile_state *ts = &j->tiles[t];
+    const rsw_header *h = j->h;
+    size_t area = (size_t)ts->w * ts->h;
+    int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
+    if (!planes) return SRSW_ENOMEM;
+    tile_samples(h, j->img, ts, planes);
+    tile_quant tq = {(int)h->coords, h->rho, j->theta64};
+    int rc = SRSW_OK;
+    for (uint32_t p = 0; p < h->nplanes && !rc; p++)
+        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);
+    mem_free(mem, planes);
+    for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, t, s, mem);
+    ts->segs_done = h->levels + 1;
+    return rc;
+}
+
+/* Worker for bounded files: residual against the decoder's own
+ * reconstruction, quantized with step 2D + 1, and the bound after each
+ * segment boundary, measured with the decoder's arithmetic. */
+static int residual_tile(void *arg, uint32_t t, int worker) {
+    enc_job *j = arg;
+    srsw_mem *mem = &j->mems[worker];
+    tile_state *ts = &j->tiles[t];
+    rsw_header *h = (rsw_header *)j->h;
+    size_t area = (size_t)ts->w * ts->h;
+    uint32_t C = h->channels;
+    int32_t *rec = mem_alloc_array(mem, area * C, sizeof *rec);
+    ts->resid = mem_alloc_array(mem, area * C, sizeof(int32_t));
+    if (!rec || !ts->resid) { mem_free(mem, rec); return SRSW_ENOMEM; }
+    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, mem);
+    int64_t step = 2 * (int64_t)h->max_error + 1;
+    for (size_t i = 0; i < area && !rc; i++)
+        for (uint32_t c = 0; c < C; c++) {
+            int64_t r = (int64_t)sample_at(j->img, ts->x0 + (uint32_t)(i % ts->w), ts->y0 + (uint32_t)(i / ts->w), c) - rec[i * C + c];
+            int64_t q = (llabs(r) + h->max_error) / step;
+            ts->resid[c * area + i] = (int32_t)(r < 0 ? -q : q);
+        }
+    mem_free(mem, rec);
+    ts->segs_done = h->levels + 2;
+    if (!rc) rc = code_segment(j, t, h->levels + 1, mem);
+    return rc;
+}
+
+static int bounds_tile(void *arg, uint32_t t, int worker) {
+    enc_job *j = arg;
+    srsw_mem *mem = &j->mems[worker];
+    tile_state *ts = &j->tiles[t];
+    const rsw_header *h = j->h;
+    size_t area = (size_t)ts->w * ts->h;
+    uint32_t C = h->channels;
+    int32_t *rec = mem_alloc_array(mem, area * C, sizeof *rec);
+    if (!rec) return SRSW_ENOMEM;
+    int rc = SRSW_OK;
+    int32_t *out = j->tile_bounds[t];
+    for (uint32_t k = 1; k <= h->nsegments && !rc; k++) {
+        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, mem);
+        int32_t m = 0;
+        for (size_t i = 0; i < area && !rc; i++)
+            for (uint32_t c = 0; c < C; c++) {
+                int32_t d = iabs32(sample_at(j->img, ts->x0 + (uint32_t)(i % ts->w), ts->y0 + (uint32_t)(i / ts->w), c) - rec[i * C + c]);
+                if (d > m) m = d;
+            }
+        out[k - 1] = m;
+    }
+    mem_free(mem, rec);
+    return rc;
+}
+
+static int assemble(const rsw_header *h, const srsw_metadata *meta, size_t nmeta, obuf *segs,
+                    obuf *out, srsw_mem *mem) {
+    uint32_t nt = h->tiles_x * h->tiles_y;
+    obuf_put(out, rsw_signature, RSW_SIG_LEN);
+    uint8_t head[HEADER_MAX_BYTES];
+    header_write(h, head);
+    int rc = obuf_chunk(out, "HEAD", head, header_size(h));
+    for (size_t i = 0; i < nmeta && !rc; i++) rc = meta_chunk_write(out, &meta[i], mem);
+    for (uint32_t s = 0; s < h->nsegments && !rc; s++) {
+        size_t total = 1 + 8 * (size_t)nt;
+        for (uint32_t t = 0; t < nt; t++) total += segs[(size_t)s * nt + t].len;
+        if (total > RSW_MAX_CHUNK) return SRSW_ELIMIT;
+        uint8_t *buf = mem_alloc(mem, total);
+        if (!buf) return SRSW_ENOMEM;
+        buf[0] = (uint8_t)s;
+        size_t pos = 1 + 8 * (size_t)nt;
+        for (uint32_t t = 0; t < nt; t++) {
+            obuf *sg = &segs[(size_t)s * nt + t];
+            wr32(buf + 1 + 8 * (size_t)t, (uint32_t)sg->len);
+            wr32(buf + 5 + 8 * (size_t)t, srsw_crc32(0, sg->p, sg->len));
+            if (sg->len) memcpy(buf + pos, sg->p, sg->len);
+            pos += sg->len;
+        }
+        rc = obuf_chunk(out, "LEVL", buf, total);
+        mem_free(mem, buf);
+    }
+    if (!rc) rc = obuf_chunk(out, "IEND", NULL, 0);
+    return rc ? rc : out->failed ? SRSW_ENOMEM : SRSW_OK;
+}
+
+/* Decode what was written and check the bound on every sample. */
+static int verify_bound(const srsw_image *img, const uint8_t *data, size_t n, int32_t bound,
+                        const srsw_allocator *alloc) {
+    srsw_image dec;
+    srsw_decode_options dopt;
+    srsw_decode_options_default(&dopt);
+    dopt.threads = 1;
+    int rc = srsw_decode(data, n, &dopt, alloc, 0, &dec);
+    if (rc) return rc;
+    if (dec.width != img->width || dec.height != img->height || dec.channels != img->channels) rc = SRSW_EBOUND;
+    for (uint32_t y = 0; y < img->height && !rc; y++)
+        for (uint32_t x = 0; x < img->width && !rc; x++)
+            for (uint32_t c = 0; c < img->channels; c++)
+                if (iabs32(sample_at(img, x, y, c) - sample_at(&dec, x, y, c)) > bound) { rc = SRSW_EBOUND; break; }
+    srsw_free(alloc, dec.pixels);
+    return rc;
+}
+
+static double now_seconds(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Base step for a bound D: coarse enough that the base is cheap, fine
+ * enough that the residual stays small. */
+static double bounded_step(int32_t D, uint32_t bit_depth) {
+    (void)bit_depth;
+    return D == 0 ? 1.5 : 1.2 * (2.0 * D + 1.0);
+}
+
+static int encode_with(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
+                       size_t nmeta, const srsw_allocator *alloc, double delta, obuf *out,
+                       rsw_header *hout) {
+    rsw_header h;
+    memset(&h, 0, sizeof h);
+    h.version = SRSW_FORMAT_VERSION;
+    h.width = img->width; h.height = img->height;
+    h.channels = img->channels; h.bit_depth = img->bit_depth;
+    h.colour = img->channels >= 3 ? 1 : 0;
+    h.filter = RSW_FILTER_CUBIC_BSPLINE;
+    h.coords = (uint32_t)opt->coords;
+    h.tile_size = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
+    uint32_t tw = h.width < h.tile_size ? h.width : h.tile_size;
+    uint32_t th = h.height < h.tile_size ? h.height : h.tile_size;
+    h.levels = opt->levels ? (uint32_t)opt->levels : auto_levels(tw, th);
+    h.quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
+    h.rho = envi("RSW_RHO", RHO64);
+    h.max_error = opt->max_error;
+    h.flags = opt->max_error >= 0 ? RSW_FLAG_RESIDUAL : 0;
+    h.nbounds = opt->max_error >= 0 ? h.levels + 2 : 0;
+    int rc = header_finish(&h);
+    if (rc) return rc == SRSW_ECORRUPT ? SRSW_EINVAL : rc;
+    uint32_t nt = h.tiles_x * h.tiles_y;
+    int nw = srsw_worker_count(opt->threads, nt);
+
+    enc_job j;
+    memset(&j, 0, sizeof j);
+    j.h = &h; j.img = img; j.theta64 = envi("RSW_THETA", THETA64);
+    srsw_mem mems[SRSW_MAX_THREADS];
+    tf_cache tcs[SRSW_MAX_THREADS];
+    for (int i = 0; i < nw; i++) { mem_init(&mems[i], alloc, 0); tf_cache_init(&tcs[i], &mems[i]); }
+    j.mems = mems; j.tcs = tcs;
+    make_steps(&h, &tcs[0], delta * (double)(1u << (h.bit_depth > 8 ? h.bit_depth - 8 : 0)) /
+                                 (h.bit_depth < 8 ? (double)(1u << (8 - h.bit_depth)) : 1.0));
+    srsw_mem *m0 = &mems[0];
+    size_t nslots = (size_t)h.nsegments * nt;
+    j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);
+    j.segs = mem_alloc_array(m0, nslots, sizeof *j.segs);
+    rc = (j.tiles && j.segs) ? SRSW_OK : SRSW_ENOMEM;
+    for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], NULL);
+    for (uint32_t t = 0; t < nt && !rc; t++) rc = tile_state_init(&j.tiles[t], &h, t, m0);
+    if (!rc) rc = srsw_parallel_for(nw, nt, encode_tile, &j);
+    if (!rc && h.flags & RSW_FLAG_RESIDUAL) {
+        rc = srsw_parallel_for(nw, nt, residual_tile, &j);
+        j.tile_bounds = mem_alloc_array(m0, nt, sizeof *j.tile_bounds);
+        if (!rc && !j.tile_bounds) rc = SRSW_ENOMEM;
+        if (!rc) rc = srsw_parallel_for(nw, nt, bounds_tile, &j);
+        for (uint32_t k = 0; k < h.nbounds && !rc; k++) {
+            int32_t m = 0;
+            for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
+            h.bounds[k] = m;
+        }
+        if (!rc && h.bounds[h.nsegments - 1] > h.max_error) rc = SRSW_EBOUND;
+    }
+    if (!rc) rc = assemble(&h, meta, nmeta, j.segs, out, m0);
+    if (j.tiles) for (uint32_t t = 0; t < nt; t++) tile_state_free(&j.tiles[t], m0);
+    if (j.segs) for (size_t i = 0; i < nslots; i++) obuf_release(&j.segs[i]);
+    mem_free(m0, j.tiles); mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
+    for (int i = 0; i < nw; i++) tf_cache_free(&tcs[i]);
+    if (hout) *hout = h;
+    return rc;
+}
+
+int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const srsw_metadata *meta,
+                size_t meta_count, const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
+                srsw_encode_stats *stats) {
+    if (!out || !out_size) return SRSW_EINVAL;
+    *out = NULL; *out_size = 0;
+    srsw_encode_options opt;
+    if (opt_in) opt = *opt_in; else srsw_encode_options_default(&opt);
+    int rc = check_image(img);
+    if (!rc) rc = check_options(&opt);
+    if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
+    if (rc) return rc;
+    double t0 = now_seconds();
+    double delta = opt.max_error >= 0 ? bounded_step(opt.max_error, img->bit_depth) : quality_step(opt.quality);
+    obuf o;
+    obuf_init(&o, alloc);
+    rsw_header h;
+    rc = encode_with(img, &opt, meta, meta_count, alloc, delta, &o, &h);
+    if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, alloc);
+    if (rc) { obuf_release(&o); return rc; }
+    *out = o.p; *out_size = o.len;
+    if (stats) {
+        stats->seconds = now_seconds() - t0;
+        stats->bytes = o.len;
+        stats->certified_bound = opt.max_error >= 0 ? h.bounds[h.nsegments - 1] : -1;
+    }
+    return SRSW_OK;
+}

@@ -1,0 +1,141 @@
+/* segment.c - segment coding and tile reconstruction. */
+#include "segment.h"
+#include "colour.h"
+
+int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem) {
+    memset(ts, 0, sizeof *ts);
+    tile_rect(h, t, &ts->x0, &ts->y0, &ts->w, &ts->h);
+    for (uint32_t p = 0; p < h->nplanes; p++) {
+        int rc = tile_plane_alloc(&ts->plane[p], ts->w, ts->h, h->levels, mem);
+        if (rc) { tile_state_free(ts, mem); return rc; }
+    }
+    return SRSW_OK;
+}
+
+void tile_state_free(tile_state *ts, srsw_mem *mem) {
+    for (int p = 0; p < MAX_PLANES; p++) tile_plane_free(&ts->plane[p], mem);
+    mem_free(mem, ts->resid);
+    ts->resid = NULL;
+}
+
+static int plane_chroma(const rsw_header *h, uint32_t p) { return h->colour == 1 && (p == 1 || p == 2); }
+
+static int seg_level(const rsw_header *h, uint32_t s) { return (int)h->levels + 1 - (int)s; }
+
+static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par) {
+    memset(par, 0, sizeof *par);
+    if (l >= tp->levels) return;
+    uint32_t pw, ph;
+    tile_band_size(tp->w, tp->h, l + 1, o, &pw, &ph);
+    if (!pw) return;
+    par->data = tp->band[l + 1][o]; par->w = pw; par->h = ph; par->shift = 1;
+}
+
+int seg_encode(const rsw_header *h, const tile_state *ts, uint32_t s, rc_enc *e, srsw_mem *mem) {
+    bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
+    if (!ctx) return SRSW_ENOMEM;
+    bc_ctx_init(ctx);
+    int rc = SRSW_OK;
+    if (s == 0) {
+        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
+        int32_t *scr = mem_alloc_array(mem, (size_t)w * ht, sizeof *scr);
+        if (!scr) rc = SRSW_ENOMEM;
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
+            bc_encode_ll(e, ctx, 6 + plane_chroma(h, p), ts->plane[p].ll, w, ht, scr);
+        mem_free(mem, scr);
+    } else if (s <= h->levels) {
+        uint32_t l = (uint32_t)seg_level(h, s);
+        for (uint32_t p = 0; p < h->nplanes; p++)
+            for (int o = 0; o < 3; o++) {
+                uint32_t bw, bh;
+                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
+                if (!bw) continue;
+                bc_parent par;
+                band_parent(&ts->plane[p], l, o, &par);
+                bc_encode_band(e, ctx, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
+            }
+    } else {
+        size_t area = (size_t)ts->w * ts->h;
+        for (uint32_t c = 0; c < h->channels; c++)
+            bc_encode_band(e, ctx, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
+    }
+    mem_free(mem, ctx);
+    return rc;
+}
+
+int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
+               size_t n, srsw_mem *mem) {
+    if (s != ts->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
+    bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
+    if (!ctx) return SRSW_ENOMEM;
+    bc_ctx_init(ctx);
+    rc_dec d;
+    rc_dec_init(&d, data, n);
+    int rc = SRSW_OK;
+    if (s == 0) {
+        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
+            rc = bc_decode_ll(&d, ctx, 6 + plane_chroma(h, p), ts->plane[p].ll, w, ht);
+    } else if (s <= h->levels) {
+        uint32_t l = (uint32_t)seg_level(h, s);
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
+            for (int o = 0; o < 3 && !rc; o++) {
+                uint32_t bw, bh;
+                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
+                if (!bw) continue;
+                bc_parent par;
+                band_parent(&ts->plane[p], l, o, &par);
+                rc = bc_decode_band(&d, ctx, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
+            }
+    } else {
+        size_t area = (size_t)ts->w * ts->h;
+        ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
+        if (!ts->resid) rc = SRSW_ENOMEM;
+        for (uint32_t c = 0; c < h->channels && !rc; c++)
+            rc = bc_decode_band(&d, ctx, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
+        if (rc) { mem_free(mem, ts->resid); ts->resid = NULL; }
+    }
+    mem_free(mem, ctx);
+    if (rc == SRSW_OK) ts->segs_done = s + 1;
+    return rc;
+}
+
+int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level,
+                     uint32_t nsegs, int32_t *out, srsw_mem *mem) {
+    uint32_t ow = tile_axis_len(ts->w, level), oh = tile_axis_len(ts->h, level);
+    size_t area = (size_t)ow * oh;
+    int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
+    if (!planes) return SRSW_ENOMEM;
+    uint8_t have[MAX_LEVELS + 1] = {0};
+    for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
+    tile_quant tq = {(int)h->coords, h->rho, 0};
+    int rc = SRSW_OK;
+    for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
+        if (nsegs == 0) { memset(planes + p * area, 0, area * sizeof *planes); continue; }
+        rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, mem);
+    }
+    if (rc) { mem_free(mem, planes); return rc; }
+    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
+    const int32_t *P0 = planes, *P1 = planes + area, *P2 = planes + 2 * area;
+    uint32_t C = h->channels;
+    /* Before anything has arrived the image is mid-grey, not black. */
+    int32_t mid = nsegs == 0 ? (maxv + 1) / 2 : 0;
+    for (size_t i = 0; i < area; i++) {
+        int32_t v[4];
+        if (h->colour == 1) {
+            ycocg_inverse(P0[i] + mid, P1[i], P2[i], &v[0], &v[1], &v[2]);
+            if (C == 4) v[3] = planes[3 * area + i] + (nsegs == 0 ? maxv : 0);
+        } else {
+            for (uint32_t c = 0; c < C; c++) v[c] = planes[c * area + i] + mid;
+        }
+        for (uint32_t c = 0; c < C; c++) out[i * C + c] = clamp_i32(v[c], 0, maxv);
+    }
+    mem_free(mem, planes);
+    if (level == 0 && ts->resid && nsegs > h->levels + 1) {
+        int64_t step = 2 * (int64_t)h->max_error + 1;
+        for (uint32_t c = 0; c < C; c++)
+            for (size_t i = 0; i < area; i++)
+                out[i * C + c] = clamp_i32(out[i * C + c] + step * ts->resid[c * area + i], 0, maxv);
+    }
+    return SRSW_OK;
+}

@@ -1,0 +1,37 @@
+/* segment.h - what one tile holds, how one segment of it is coded, and how
+ * a tile is reconstructed (normative).
+ *
+ * Segment s of a tile: s = 0 the LL band of every plane; s = 1..L the
+ * detail bands of level L + 1 - s (coarse to fine) of every plane; s = L+1
+ * (error-bounded files) the quantized residual of every channel. */
+#ifndef SRSW_SEGMENT_H
+#define SRSW_SEGMENT_H
+
+#include "container.h"
+#include "bandcode.h"
+
+typedef struct tile_state {
+    uint32_t x0, y0, w, h;
+    tile_plane plane[MAX_PLANES];
+    int32_t *resid;       /* channels x w x h quantized residual, or NULL */
+    uint32_t segs_done;   /* segments 0..segs_done-1 are present */
+} tile_state;
+
+int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem);
+void tile_state_free(tile_state *ts, srsw_mem *mem);
+
+/* Encode segment s of the tile into e (contexts start afresh). */
+int seg_encode(const rsw_header *h, const tile_state *ts, uint32_t s, rc_enc *e, srsw_mem *mem);
+/* Decode segment s from its bytes; on success ts->segs_done = s + 1. */
+int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
+               size_t n, srsw_mem *mem);
+
+/* Reconstruct the tile at pyramid level `level` from its first `nsegs`
+ * segments (nsegs <= ts->segs_done) into out: channels interleaved, final
+ * sample values (clamped to the bit depth), ow x oh samples where
+ * ow = tile_axis_len(w, level), oh = tile_axis_len(h, level).  The residual
+ * applies only at level 0. */
+int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc,
+                     uint32_t level, uint32_t nsegs, int32_t *out, srsw_mem *mem);
+
+#endif

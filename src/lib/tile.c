@@ -1,0 +1,265 @@
+/* tile.c - pyramid of one tile plane: forward (encoder) and inverse
+ * (decoder, normative) transforms with quantization. */
+#include <math.h>
+#include "tile.h"
+
+uint32_t tile_axis_len(uint32_t m, uint32_t l) {
+    while (l-- > 0) m = tf_coarse_len(m);
+    return m;
+}
+
+void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh) {
+    uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
+    *bw = o == BAND_LH ? tf_coarse_len(mw) : tf_detail_len(mw);
+    *bh = o == BAND_HL ? tf_coarse_len(mh) : tf_detail_len(mh);
+    if (*bw == 0 || *bh == 0) *bw = *bh = 0;
+}
+
+uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels) {
+    uint64_t n = (uint64_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
+    for (uint32_t l = 1; l <= levels; l++)
+        for (int o = 0; o < 3; o++) {
+            uint32_t bw, bh;
+            tile_band_size(w, h, l, o, &bw, &bh);
+            n += (uint64_t)bw * bh;
+        }
+    return n;
+}
+
+int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem) {
+    memset(tp, 0, sizeof *tp);
+    if (levels > MAX_LEVELS) return SRSW_EINVAL;
+    uint64_t n = tile_coef_count(w, h, levels);
+    if (n > SIZE_MAX / sizeof(int32_t)) return SRSW_ELIMIT;
+    tp->storage = mem_alloc_array(mem, (size_t)n, sizeof(int32_t));
+    if (!tp->storage) return SRSW_ENOMEM;
+    tp->w = w; tp->h = h; tp->levels = levels;
+    int32_t *p = tp->storage;
+    tp->ll = p;
+    p += (size_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
+    for (uint32_t l = 1; l <= levels; l++)
+        for (int o = 0; o < 3; o++) {
+            uint32_t bw, bh;
+            tile_band_size(w, h, l, o, &bw, &bh);
+            tp->band[l][o] = p;
+            p += (size_t)bw * bh;
+        }
+    return SRSW_OK;
+}
+
+void tile_plane_free(tile_plane *tp, srsw_mem *mem) {
+    mem_free(mem, tp->storage);
+    memset(tp, 0, sizeof *tp);
+}
+
+/* Coordinate change of a band along x (per row) and along y (per column):
+ * to_ortho does x then y; from_ortho undoes y then x. */
+static void band_coords(const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
+                        uint32_t bh, int forward) {
+    if (forward) {
+        if (fx) for (uint32_t y = 0; y < bh; y++) tf_to_ortho(fx, b + (size_t)y * bw, 1, 1);
+        if (fy) tf_to_ortho(fy, b, bw, (ptrdiff_t)bw);
+    } else {
+        if (fy) tf_from_ortho(fy, b, bw, (ptrdiff_t)bw);
+        if (fx) for (uint32_t y = 0; y < bh; y++) tf_from_ortho(fx, b + (size_t)y * bw, 1, 1);
+    }
+}
+
+/* Which factors apply to band o along x and y (NULL: that direction did
+ * not split, or paper coordinates). */
+static void band_factors(const tf_line *lx, const tf_line *ly, int o, int coords,
+                         const tf_ldl **fx, const tf_ldl **fy) {
+    *fx = *fy = NULL;
+    if (!coords) return;
+    if (lx) *fx = o == BAND_LH ? &lx->fp : &lx->fq;
+    if (ly) *fy = o == BAND_HL ? &ly->fp : &ly->fq;
+}
+
+/* ---- encoder ------------------------------------------------------------ */
+
+/* Analysis of every line of a w x h array along x (rows) into c (h x nw)
+ * and e (h x ew). */
+static void analyze_rows(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
+                         int32_t *c, int32_t *e, int32_t *x, int64_t *scr) {
+    for (uint32_t y = 0; y < h; y++) {
+        memcpy(x, a + (size_t)y * w, w * sizeof *x);
+        if (t->m > w) x[w] = x[w - 1];
+        tf_analyze(t, x, c + (size_t)y * t->n, e + (size_t)y * t->e, scr);
+    }
+}
+
+/* Same along y: columns of a (h x w) into c (nh x w) and e (eh x w). */
+static void analyze_cols(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
+                         int32_t *c, int32_t *e, int32_t *x, int32_t *oc, int32_t *oe,
+                         int64_t *scr) {
+    for (uint32_t j = 0; j < w; j++) {
+        for (uint32_t y = 0; y < h; y++) x[y] = a[(size_t)y * w + j];
+        if (t->m > h) x[h] = x[h - 1];
+        tf_analyze(t, x, oc, oe, scr);
+        for (uint32_t i = 0; i < t->n; i++) c[(size_t)i * w + j] = oc[i];
+        for (uint32_t i = 0; i < t->e; i++) e[(size_t)i * w + j] = oe[i];
+    }
+}
+
+int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
+                 const tile_quant *tq, tile_plane *tp, srsw_mem *mem) {
+    uint32_t w = tp->w, h = tp->h, maxlen = (w > h ? w : h) + 2;
+    size_t area = (size_t)w * h;
+    int rc = SRSW_ENOMEM;
+    /* every intermediate array of a level fits in (h + 3) x (w + 3) */
+    size_t room = ((size_t)h + 3) * ((size_t)w + 3);
+    int32_t *a = mem_alloc_array(mem, room, sizeof *a);
+    int32_t *lo = mem_alloc_array(mem, room, sizeof *lo);
+    int32_t *hi = mem_alloc_array(mem, room, sizeof *hi);
+    int32_t *x = mem_alloc_array(mem, 3 * (size_t)maxlen, sizeof *x);
+    int64_t *scr = mem_alloc_array(mem, 2 * (size_t)maxlen, sizeof *scr);
+    if (!a || !lo || !hi || !x || !scr) goto out;
+    for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);
+    uint32_t cw = w, ch = h;
+    for (uint32_t l = 1; l <= tp->levels; l++) {
+        const tf_line *lx = tf_splits(cw) ? tf_cache_get(tc, tf_ext_len(cw)) : NULL;
+        const tf_line *ly = tf_splits(ch) ? tf_cache_get(tc, tf_ext_len(ch)) : NULL;
+        if ((tf_splits(cw) && !lx) || (tf_splits(ch) && !ly)) goto out;
+        uint32_t nw = tf_coarse_len(cw), ew = tf_detail_len(cw);
+        uint32_t nh = tf_coarse_len(ch);
+        if (lx) analyze_rows(lx, a, cw, ch, lo, hi, x, scr);
+        else memcpy(lo, a, (size_t)cw * ch * sizeof *a);
+        int32_t *band[3] = {tp->band[l][BAND_HL], tp->band[l][BAND_LH], tp->band[l][BAND_HH]};
+        if (ly) {
+            analyze_cols(ly, lo, nw, ch, a, band[BAND_LH], x, x + maxlen, x + 2 * maxlen, scr);
+            if (ew) analyze_cols(ly, hi, ew, ch, band[BAND_HL], band[BAND_HH], x, x + maxlen,
+                                 x + 2 * maxlen, scr);
+        } else {
+            memcpy(a, lo, (size_t)nw * ch * sizeof *a);
+            if (ew) memcpy(band[BAND_HL], hi, (size_t)ew * ch * sizeof *a);
+        }
+        for (int o = 0; o < 3; o++) {
+            uint32_t bw, bh;
+            tile_band_size(w, h, l, o, &bw, &bh);
+            if (!bw) continue;
+            const tf_ldl *fx, *fy;
+            band_factors(lx, ly, o, tq->coords, &fx, &fy);
+            band_coords(fx, fy, band[o], bw, bh, 1);
+            uint64_t s = q_code_step(st->detail[l][o]);
+            for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
+        }
+        cw = nw; ch = nh;
+    }
+    uint64_t s = q_code_step(st->ll);
+    for (size_t i = 0; i < (size_t)cw * ch; i++) tp->ll[i] = q_quant(a[i], s, 32);
+    rc = SRSW_OK;
+out:
+    mem_free(mem, a); mem_free(mem, lo); mem_free(mem, hi);
+    mem_free(mem, x); mem_free(mem, scr);
+    return rc;
+}
+
+/* ---- decoder (normative) ------------------------------------------------ */
+
+int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
+                 const tile_quant *tq, uint32_t level, const uint8_t *have_level,
+                 int32_t *out, srsw_mem *mem) {
+    uint32_t w = tp->w, h = tp->h, L = tp->levels;
+    uint32_t maxw = tf_ext_len(w) + 4, maxh = tf_ext_len(h) + 4;
+    size_t big = (size_t)maxw * maxh;
+    int rc = SRSW_ENOMEM;
+    int32_t *a = mem_alloc_array(mem, big, sizeof *a);
+    int32_t *lo = mem_alloc_array(mem, big, sizeof *lo);
+    int32_t *hi = mem_alloc_array(mem, big, sizeof *hi);
+    int32_t *bands = mem_alloc_array(mem, big, sizeof *bands);
+    int32_t *x = mem_alloc_array(mem, maxw, sizeof *x);
+    if (!a || !lo || !hi || !bands || !x) goto out;
+    uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
+    uint64_t s = q_code_step(st->ll);
+    for (size_t i = 0; i < (size_t)cw * ch; i++) a[i] = q_dequant(tp->ll[i], s, 0);
+    for (uint32_t l = L; l > level; l--) {
+        uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
+        const tf_line *lx = tf_splits(mw) ? tf_cache_get(tc, tf_ext_len(mw)) : NULL;
+        const tf_line *ly = tf_splits(mh) ? tf_cache_get(tc, tf_ext_len(mh)) : NULL;
+        if ((tf_splits(mw) && !lx) || (tf_splits(mh) && !ly)) goto out;
+        uint32_t nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
+        /* dequantized detail bands, back in B-spline coordinates */
+        int32_t *band[3];
+        size_t off = 0;
+        for (int o = 0; o < 3; o++) {
+            uint32_t bw, bh;
+            tile_band_size(w, h, l, o, &bw, &bh);
+            band[o] = bands + off;
+            size_t n = (size_t)bw * bh;
+            off += n;
+            if (!n) continue;
+            if (!have_level[l]) { memset(band[o], 0, n * sizeof(int32_t)); continue; }
+            uint64_t bs = q_code_step(st->detail[l][o]);
+            const int32_t *q = tp->band[l][o];
+            for (size_t i = 0; i < n; i++) band[o][i] = q_dequant(q[i], bs, tq->rho);
+            const tf_ldl *fx, *fy;
+            band_factors(lx, ly, o, tq->coords, &fx, &fy);
+            band_coords(fx, fy, band[o], bw, bh, 0);
+        }
+        /* vertical synthesis: [LL; LH] -> lo (mh x nw), [HL; HH] -> hi */
+        if (ly) {
+            tf_synth(ly, a, band[BAND_LH], lo, nw, nw, nw, nw);
+            if (ew) tf_synth(ly, band[BAND_HL], band[BAND_HH], hi, ew, ew, ew, ew);
+        } else {
+            memcpy(lo, a, (size_t)nw * mh * sizeof *a);
+            if (ew) memcpy(hi, band[BAND_HL], (size_t)ew * mh * sizeof *a);
+        }
+        /* horizontal synthesis into a (mh x mw) */
+        if (lx) {
+            for (uint32_t y = 0; y < mh; y++) {
+                tf_synth(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, x, 1, 1, 1, 1);
+                memcpy(a + (size_t)y * mw, x, mw * sizeof *x);
+            }
+        } else {
+            memcpy(a, lo, (size_t)mw * mh * sizeof *a);
+        }
+        cw = mw; ch = mh;
+    }
+    for (size_t i = 0; i < (size_t)cw * ch; i++)
+        out[i] = (int32_t)fx_round_shift(a[i], TF_FRAC);
+    rc = SRSW_OK;
+out:
+    mem_free(mem, a); mem_free(mem, lo); mem_free(mem, hi); mem_free(mem, bands); mem_free(mem, x);
+    return rc;
+}
+
+/* ---- statistics for the encoder's step weights --------------------------- */
+
+double tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords) {
+    /* A line long enough that level l is well inside; the response of an
+     * impulse of amplitude 2^20 through the integer synthesis is linear to
+     * far better than the precision needed here. */
+    uint32_t m0 = (1u << (l + 5)) + 3;  /* stays odd at every level */
+    uint32_t len[MAX_LEVELS + 2];
+    len[0] = m0;
+    for (uint32_t i = 1; i <= l; i++) len[i] = tf_coarse_len(len[i - 1]);
+    srsw_mem *mem = tc->mem;
+    int32_t *c = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *c);
+    int32_t *e = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *e);
+    int32_t *x = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *x);
+    double norm = 1.0;
+    if (!c || !e || !x) goto out;
+    const tf_line *t = tf_cache_get(tc, len[l - 1]);
+    if (!t) goto out;
+    const double amp = 1048576.0;
+    if (kind == 2) {
+        e[t->e / 2] = (int32_t)amp;
+        if (coords) tf_from_ortho(&t->fq, e, 1, 1);
+    } else {
+        c[t->n / 2] = (int32_t)amp;
+        if (kind == 1 && coords) tf_from_ortho(&t->fp, c, 1, 1);
+    }
+    for (uint32_t i = l; i >= 1; i--) {
+        const tf_line *ti = tf_cache_get(tc, len[i - 1]);
+        if (!ti) goto out;
+        tf_synth(ti, c, e, x, 1, 1, 1, 1);
+        memcpy(c, x, ti->m * sizeof *c);
+        memset(e, 0, ((size_t)m0 + 8) * sizeof *e);
+    }
+    double s2 = 0;
+    for (uint32_t i = 0; i < m0; i++) s2 += (double)c[i] * c[i];
+    norm = sqrt(s2) / amp;
+out:
+    mem_free(mem, c); mem_free(mem, e); mem_free(mem, x);
+    return norm;
+}

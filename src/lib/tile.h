@@ -1,0 +1,62 @@
+/* tile.h - one tile of one plane: the pyramid of levels and bands, its
+ * quantization (encoder) and its reconstruction at any level from whatever
+ * segments have arrived (decoder).
+ *
+ * Levels are numbered 1 (finest) .. L (coarsest).  Level l splits the
+ * level-(l-1) coarse signal (level 0 = the tile) into LL and three detail
+ * bands: HL (detail horizontally, coarse vertically), LH (coarse
+ * horizontally, detail vertically) and HH.  A direction shorter than
+ * TF_MIN_LEN does not split, and bands of zero size are empty. */
+#ifndef SRSW_TILE_H
+#define SRSW_TILE_H
+
+#include "transform.h"
+#include "quant.h"
+
+#define MAX_LEVELS 16
+#define MAX_PLANES 4
+
+enum { BAND_HL = 0, BAND_LH = 1, BAND_HH = 2 };
+
+/* Length of the coarse signal after `l` levels of a direction of length m. */
+uint32_t tile_axis_len(uint32_t m, uint32_t l);
+/* Size of band o of level l (1..L) of a w x h tile. */
+void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh);
+/* Number of coefficients of one plane of a w x h tile with L levels. */
+uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels);
+
+/* Quantized coefficients of one tile plane, in one allocation. */
+typedef struct tile_plane {
+    uint32_t w, h, levels;
+    int32_t *ll;                        /* tile_axis_len(w,L) x tile_axis_len(h,L) */
+    int32_t *band[MAX_LEVELS + 1][3];   /* [l][o], l = 1..L */
+    int32_t *storage;
+} tile_plane;
+
+int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem);
+void tile_plane_free(tile_plane *tp, srsw_mem *mem);
+
+/* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
+typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;
+
+typedef struct tile_quant { int coords; int rho; int theta64; } tile_quant;
+
+/* Encoder: forward transform of `samples` (w x h integers) and quantization
+ * into tp.  Returns 0 or SRSW_ENOMEM. */
+int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
+                 const tile_quant *tq, tile_plane *tp, srsw_mem *mem);
+
+/* Decoder (normative): reconstruct the level-`level` signal of the tile
+ * plane using detail levels > `level` for which have_level[l] is set (others
+ * count as zero), rounded to integer samples, into out
+ * (tile_axis_len(w,level) x tile_axis_len(h,level)). */
+int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
+                 const tile_quant *tq, uint32_t level, const uint8_t *have_level,
+                 int32_t *out, srsw_mem *mem);
+
+/* 1-D L2 norm of the pixel-domain synthesis of a unit coefficient of
+ * type (0 coarse in B-spline coordinates, 1 detail) at level l, in the
+ * given coordinates: encoder statistics for the step weights. */
+double tile_synthesis_norm(tf_cache *tc, uint32_t l, int detail, int coords);
+
+#endif

@@ -1,0 +1,231 @@
+/* transform.c - fixed-point reverse cubic B-spline subdivision: matrix
+ * tables, LDL^T factors in integer arithmetic, analysis and synthesis. */
+#include "transform.h"
+
+/* ---- matrix tables ---------------------------------------------------- */
+
+static void row_add(tf_row *r, int32_t col, int32_t w) {
+    if (r->w[0] == 0 && r->w[1] == 0 && r->w[2] == 0) { r->col = col; r->w[0] = w; return; }
+    if (col < r->col) {
+        int32_t sh = r->col - col;
+        for (int k = 2; k >= 0; k--) r->w[k] = k - sh >= 0 ? r->w[k - sh] : 0;
+        r->col = col;
+    }
+    r->w[col - r->col] += w;
+}
+
+/* 48 P for the open cubic B-spline rule (eq. 18), m = 2n - 3 >= 9. */
+static void build_p(tf_row *rows, uint32_t m, uint32_t n) {
+    static const int32_t top[4][4] = { /* col, weights (x48) */
+        {0, 48, 0, 0}, {0, 24, 24, 0}, {1, 36, 12, 0}, {1, 9, 33, 6}};
+    for (uint32_t r = 4; r + 4 < m; r++) {
+        uint32_t j = r / 2;
+        if (r % 2 == 0) { row_add(&rows[r], (int32_t)j, 24); row_add(&rows[r], (int32_t)j + 1, 24); }
+        else { row_add(&rows[r], (int32_t)j, 6); row_add(&rows[r], (int32_t)j + 1, 36); row_add(&rows[r], (int32_t)j + 2, 6); }
+    }
+    for (int t = 0; t < 4; t++)
+        for (int k = 0; k < 3; k++) {
+            int32_t w = top[t][1 + k];
+            if (!w) continue;
+            row_add(&rows[t], top[t][0] + k, w);
+            row_add(&rows[m - 1 - t], (int32_t)n - 1 - (top[t][0] + k), w);
+        }
+}
+
+/* 48 Q of eq. 25: the end columns (-1/2, 1, -3/4, 1/3, -1/12), the
+ * interior ones (1/8, -1/2, 3/4, -1/2, 1/8) shifted by two rows. */
+static void build_q(tf_row *rows, uint32_t m, uint32_t e) {
+    static const int32_t endc[5] = {-24, 48, -36, 16, -4};
+    static const int32_t mid[5] = {6, -24, 36, -24, 6};
+    for (int i = 0; i < 5; i++) row_add(&rows[i], 0, endc[i]);
+    for (uint32_t k = 1; k + 1 < e; k++)
+        for (int i = 0; i < 5; i++) row_add(&rows[2 * k + i], (int32_t)k, mid[i]);
+    for (int i = 0; i < 5; i++) row_add(&rows[m - 1 - i], (int32_t)e - 1, endc[i]);
+}
+
+/* Band Gram matrix G = (48 M)^T (48 M) as three diagonals g0, g1, g2. */
+static void gram(const tf_row *rows, uint32_t m, int64_t *g0, int64_t *g1, int64_t *g2) {
+    for (uint32_t r = 0; r < m; r++)
+        for (int a = 0; a < 3; a++) {
+            if (!rows[r].w[a]) continue;
+            uint32_t ca = (uint32_t)(rows[r].col + a);
+            for (int b = a; b < 3; b++) {
+                int64_t v = (int64_t)rows[r].w[a] * rows[r].w[b];
+                if (b == a) g0[ca] += v; else if (b == a + 1) g1[ca] += v; else g2[ca] += v;
+            }
+        }
+}
+
+static inline int64_t fmul(int64_t a, int64_t b) { return fx_floor_shift(a * b, TF_FB); }
+static inline int64_t fdiv(int64_t a, int64_t b) { return fx_floor_div(a * ((int64_t)1 << TF_FB), b); }
+
+/* LDL^T of the pentadiagonal SPD matrix G / 2304 in TF_FB fixed point.
+ * Normative: the decoder's back-substitution uses exactly these numbers. */
+static void ldl(tf_ldl *f, const int64_t *g0, const int64_t *g1, const int64_t *g2) {
+    uint32_t n = f->n;
+    for (uint32_t i = 0; i < n; i++) {
+        int64_t a0 = fx_floor_div(g0[i] << TF_FB, 2304);
+        int64_t d = a0;
+        if (i >= 1) d -= fmul(fmul(f->l1[i - 1], f->l1[i - 1]), f->d[i - 1]);
+        if (i >= 2) d -= fmul(fmul(f->l2[i - 2], f->l2[i - 2]), f->d[i - 2]);
+        f->d[i] = d;
+        if (i + 1 < n) {
+            int64_t a1 = fx_floor_div(g1[i] << TF_FB, 2304);
+            if (i >= 1) a1 -= fmul(fmul(f->l2[i - 1], f->l1[i - 1]), f->d[i - 1]);
+            f->l1[i] = fdiv(a1, d);
+        }
+        if (i + 2 < n) f->l2[i] = fdiv(fx_floor_div(g2[i] << TF_FB, 2304), d);
+    }
+}
+
+static int ldl_alloc(tf_ldl *f, uint32_t n, srsw_mem *mem) {
+    f->n = n;
+    f->l1 = mem_alloc_array(mem, n, sizeof(int64_t));
+    f->l2 = mem_alloc_array(mem, n, sizeof(int64_t));
+    f->d = mem_alloc_array(mem, n, sizeof(int64_t));
+    return f->l1 && f->l2 && f->d;
+}
+
+static void ldl_free(tf_ldl *f, srsw_mem *mem) {
+    mem_free(mem, f->l1); mem_free(mem, f->l2); mem_free(mem, f->d);
+    f->l1 = f->l2 = f->d = NULL;
+}
+
+int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
+    memset(t, 0, sizeof *t);
+    if (m < TF_MIN_LEN || m % 2 == 0) return SRSW_EINVAL;
+    t->m = m; t->n = (m + 3) / 2; t->e = (m - 3) / 2;
+    t->p48 = mem_alloc_array(mem, m, sizeof(tf_row));
+    t->q48 = mem_alloc_array(mem, m, sizeof(tf_row));
+    int64_t *g = mem_alloc_array(mem, 3 * (size_t)t->n, sizeof(int64_t));
+    int ok = t->p48 && t->q48 && g && ldl_alloc(&t->fp, t->n, mem) && ldl_alloc(&t->fq, t->e, mem);
+    if (ok) {
+        build_p(t->p48, m, t->n);
+        build_q(t->q48, m, t->e);
+        gram(t->p48, m, g, g + t->n, g + 2 * t->n);
+        ldl(&t->fp, g, g + t->n, g + 2 * t->n);
+        memset(g, 0, 3 * (size_t)t->n * sizeof(int64_t));
+        gram(t->q48, m, g, g + t->n, g + 2 * t->n);
+        ldl(&t->fq, g, g + t->n, g + 2 * t->n);
+    }
+    mem_free(mem, g);
+    if (!ok) { tf_line_free(t, mem); return SRSW_ENOMEM; }
+    return SRSW_OK;
+}
+
+void tf_line_free(tf_line *t, srsw_mem *mem) {
+    mem_free(mem, t->p48); mem_free(mem, t->q48);
+    ldl_free(&t->fp, mem); ldl_free(&t->fq, mem);
+    t->p48 = t->q48 = NULL;
+}
+
+void tf_cache_init(tf_cache *c, srsw_mem *mem) { memset(c, 0, sizeof *c); c->mem = mem; }
+
+void tf_cache_free(tf_cache *c) {
+    for (uint32_t i = 0; i < c->count; i++) { tf_line_free(c->lines[i], c->mem); mem_free(c->mem, c->lines[i]); }
+    c->count = 0;
+}
+
+const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {
+    for (uint32_t i = 0; i < c->count; i++) if (c->lines[i]->m == m) return c->lines[i];
+    /* Tiles have at most two distinct sizes per axis and each level halves
+     * them, so 64 entries are never exhausted in practice; evict the oldest
+     * if they are. */
+    if (c->count == 64) {
+        tf_line_free(c->lines[0], c->mem); mem_free(c->mem, c->lines[0]);
+        memmove(c->lines, c->lines + 1, 63 * sizeof c->lines[0]);
+        c->count--;
+    }
+    tf_line *t = mem_alloc(c->mem, sizeof *t);
+    if (!t) return NULL;
+    if (tf_line_build(t, m, c->mem) != SRSW_OK) { mem_free(c->mem, t); return NULL; }
+    c->lines[c->count++] = t;
+    return t;
+}
+
+/* ---- synthesis (normative) ------------------------------------------ */
+
+void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
+              size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep) {
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i], *q = &t->q48[i];
+        const int32_t *c0 = c + p->col * cstep, *e0 = e + q->col * estep;
+        int32_t *xo = x + (ptrdiff_t)i * xstep;
+        /* Rows have at most three nonzeros; columns past the band are
+         * never read because their weights are zero. */
+        int np = p->w[2] ? 3 : p->w[1] ? 2 : 1;
+        int nq = q->w[2] ? 3 : q->w[1] ? 2 : 1;
+        for (size_t j = 0; j < lanes; j++) {
+            int64_t s = 24;
+            for (int k = 0; k < np; k++) s += (int64_t)p->w[k] * c0[k * cstep + (ptrdiff_t)j];
+            for (int k = 0; k < nq; k++) s += (int64_t)q->w[k] * e0[k * estep + (ptrdiff_t)j];
+            xo[j] = (int32_t)fx_floor_div(s, 48);
+        }
+    }
+}
+
+void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
+    uint32_t n = f->n;
+    for (uint32_t jj = n; jj-- > 0;) {
+        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
+        if (!l1 && !l2) continue;
+        int32_t *r = v + (ptrdiff_t)jj * step;
+        const int32_t *r1 = r + step, *r2 = jj + 2 < n ? r + 2 * step : r1;
+        for (size_t k = 0; k < lanes; k++)
+            r[k] -= (int32_t)fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB);
+    }
+}
+
+void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
+    uint32_t n = f->n;
+    for (uint32_t jj = 0; jj < n; jj++) {
+        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
+        if (!l1 && !l2) continue;
+        int32_t *r = v + (ptrdiff_t)jj * step;
+        const int32_t *r1 = r + step, *r2 = jj + 2 < n ? r + 2 * step : r1;
+        for (size_t k = 0; k < lanes; k++)
+            r[k] += (int32_t)fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB);
+    }
+}
+
+/* ---- analysis (encoder only; any close approximation would do) ------- */
+
+/* Solve (L D L^T) z = g in place, values in any common fixed-point scale. */
+static void ldl_solve(const tf_ldl *f, int64_t *g) {
+    uint32_t n = f->n;
+    for (uint32_t j = 1; j < n; j++) {
+        g[j] -= fmul(f->l1[j - 1], g[j - 1]);
+        if (j >= 2) g[j] -= fmul(f->l2[j - 2], g[j - 2]);
+    }
+    for (uint32_t j = 0; j < n; j++) g[j] = fdiv(g[j], f->d[j]);
+    for (uint32_t j = n - 1; j-- > 0;) {
+        g[j] -= fmul(f->l1[j], g[j + 1]);
+        if (j + 2 < n) g[j] -= fmul(f->l2[j], g[j + 2]);
+    }
+}
+
+#define AN_GUARD 4
+
+void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, int64_t *scratch) {
+    int64_t *g = scratch, *h = scratch + t->m;
+    memset(g, 0, t->n * sizeof *g);
+    memset(h, 0, t->e * sizeof *h);
+    /* g = 16 P^T x << guard  (48 P / 3 is 16 P, exact) */
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i];
+        for (int k = 0; k < 3; k++)
+            if (p->w[k]) g[p->col + k] += (int64_t)(p->w[k] / 3) * ((int64_t)x[i] << AN_GUARD);
+    }
+    ldl_solve(&t->fp, g);
+    for (uint32_t j = 0; j < t->n; j++) c[j] = (int32_t)fx_round_shift(g[j], AN_GUARD + 4);
+    /* residual r = x - P C in units of 1/48, then h = Q^T r in the same */
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i], *q = &t->q48[i];
+        int64_t r = 48 * (int64_t)x[i];
+        for (int k = 0; k < 3; k++) if (p->w[k]) r -= (int64_t)p->w[k] * c[p->col + k];
+        for (int k = 0; k < 3; k++) if (q->w[k]) h[q->col + k] += (int64_t)q->w[k] * r;
+    }
+    for (uint32_t k = 0; k < t->e; k++) h[k] = fx_floor_div(h[k] + 24, 48);
+    ldl_solve(&t->fq, h);
+    for (uint32_t k = 0; k < t->e; k++) e[k] = (int32_t)fx_floor_div(h[k] + 24, 48);
+}

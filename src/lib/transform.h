@@ -1,0 +1,75 @@
+/* transform.h - the reverse cubic B-spline subdivision (Samavati & Bartels,
+ * open endpoint-interpolating rule, eq. 18 and 25), in integer arithmetic.
+ *
+ * One 1-D level maps an odd length m >= 9 to n = (m+3)/2 coarse values C
+ * (least-squares solution of P C = x) and e = (m-3)/2 details E (solution
+ * of Q E = x - P C); synthesis is x = P C + Q E.  Samples and coefficients
+ * are int32 with TF_FRAC fractional bits.  Even lengths repeat their last
+ * sample first; lengths below TF_MIN_LEN do not split.
+ *
+ * Coordinates: the "paper" coordinates are C and E themselves (E with
+ * ||Q||_inf = 1).  The "orthonormal" coordinates are c'' = L_P^T C and
+ * e'' = L_Q^T E, with P^T P = L_P D_P L_P^T and Q^T Q = L_Q D_Q L_Q^T; up
+ * to the diagonal D^{1/2} (folded into the step sizes) they make the
+ * synthesis an isometry.  The change is an exact integer lifting: the
+ * decoder's back-substitution undoes the encoder's multiplication bit for
+ * bit. */
+#ifndef SRSW_TRANSFORM_H
+#define SRSW_TRANSFORM_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include "common.h"
+
+#define TF_FRAC 8     /* fractional bits of samples and coefficients */
+#define TF_FB 24      /* fractional bits of the LDL^T factor entries */
+#define TF_MIN_LEN 9  /* shortest length that splits */
+
+static inline int tf_splits(uint32_t m) { return m >= TF_MIN_LEN; }
+static inline uint32_t tf_ext_len(uint32_t m) { return m | 1u; }
+static inline uint32_t tf_coarse_len(uint32_t m) { return tf_splits(m) ? (tf_ext_len(m) + 3) / 2 : m; }
+static inline uint32_t tf_detail_len(uint32_t m) { return tf_splits(m) ? (tf_ext_len(m) - 3) / 2 : 0; }
+
+/* One nonzero run of a matrix row: up to 3 consecutive columns. */
+typedef struct tf_row { int32_t col; int32_t w[3]; } tf_row;
+
+/* Banded unit lower factor L (sub-diagonals l1[j] = L[j+1][j],
+ * l2[j] = L[j+2][j]) and diagonal d, all with TF_FB fractional bits. */
+typedef struct tf_ldl { int64_t *l1, *l2, *d; uint32_t n; } tf_ldl;
+
+/* Everything one odd length needs.  Built once per length and shared. */
+typedef struct tf_line {
+    uint32_t m, n, e;        /* m odd >= 9 */
+    tf_row *p48, *q48;       /* m rows of 48 P and 48 Q */
+    tf_ldl fp, fq;           /* factors of P^T P (n) and Q^T Q (e) */
+} tf_line;
+
+/* Cache of tf_line by length; owned by one encoder or decoder. */
+typedef struct tf_cache {
+    srsw_mem *mem;
+    tf_line *lines[64];
+    uint32_t count;
+} tf_cache;
+
+void tf_cache_init(tf_cache *c, srsw_mem *mem);
+void tf_cache_free(tf_cache *c);
+/* Tables for odd length m >= 9, or NULL when out of memory. */
+const tf_line *tf_cache_get(tf_cache *c, uint32_t m);
+
+int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem);
+void tf_line_free(tf_line *t, srsw_mem *mem);
+
+/* Synthesis of `lanes` parallel lines: element k of lane j is at
+ * base[k*step + j].  x gets t->m values per lane. */
+void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e,
+              int32_t *x, size_t lanes, ptrdiff_t cstep, ptrdiff_t estep,
+              ptrdiff_t xstep);
+/* Analysis of one contiguous line of t->m values (encoder). */
+void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e,
+                int64_t *scratch /* 2*m */);
+/* Coordinate change for lanes: to_ortho multiplies by L^T (encoder),
+ * from_ortho back-substitutes (decoder); exact inverses of each other. */
+void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step);
+void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step);
+
+#endif

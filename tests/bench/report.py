@@ -1,0 +1,518 @@
+#!/usr/bin/env python3
+"""Turns the benchmark's TSV results into tests/bench/RESULTS.md and gnuplot
+scripts for the rate-distortion plots (pure Python, no numpy).
+
+    report.py RESULTS_DIR RESULTS.md PLOT_DIR FAILURES NOTES PLOT_OUT_DIR
+"""
+import math
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bdrate  # noqa: E402
+
+CLASSES = ["photo", "gray", "texture", "text", "depth"]
+CODEC_ORDER = ["rsw", "opj", "ojph", "jpeg", "webp", "jxl", "avif", "jls", "png"]
+NAMES = {
+    "rsw": "rsw", "opj": "OpenJPEG (J2K 9/7)", "ojph": "OpenJPH (HTJ2K)",
+    "jpeg": "libjpeg-turbo", "webp": "WebP", "jxl": "JPEG XL e7",
+    "avif": "AVIF (aom s6)", "jls": "JPEG-LS (CharLS)", "png": "PNG (optipng -o2)",
+}
+RATES = [0.25, 0.5, 1.0, 2.0]
+
+
+def fnum(s):
+    try:
+        v = float(s)
+    except (TypeError, ValueError):
+        return None
+    return v
+
+
+def read_tsv(path):
+    rows = []
+    if not os.path.exists(path):
+        return rows
+    with open(path) as f:
+        for line in f:
+            line = line.rstrip("\n")
+            if line:
+                rows.append(line.split("\t"))
+    return rows
+
+
+def order(codecs):
+    return sorted(codecs, key=lambda c: (CODEC_ORDER.index(c) if c in CODEC_ORDER else 99, c))
+
+
+def fmt(v, spec="%.2f", na="–"):
+    if v is None:
+        return na
+    if isinstance(v, float) and math.isinf(v):
+        return "inf"
+    return spec % v
+
+
+def mean(xs):
+    xs = [x for x in xs if x is not None]
+    return sum(xs) / len(xs) if xs else None
+
+
+# ---------------------------------------------------------------------------
+# rate-distortion
+# ---------------------------------------------------------------------------
+def load_rd(path):
+    """{class: {image: {codec: [(param, bpp, psnr, psnr_y, ssim, maxerr)]}}}"""
+    data = {}
+    bad = 0
+    for r in read_tsv(path):
+        if len(r) < 5 or r[4] != "ok" or len(r) < 11:
+            bad += 1
+            continue
+        cls, img, codec, param = r[0], r[1], r[2], r[3]
+        bpp, psnr, psy, ssim, mx = fnum(r[6]), fnum(r[7]), fnum(r[8]), fnum(r[9]), fnum(r[10])
+        data.setdefault(cls, {}).setdefault(img, {}).setdefault(codec, []).append(
+            (param, bpp, psnr, psy, ssim, mx))
+    return data, bad
+
+
+def pareto(pts):
+    """(rate, q) points -> increasing-rate, strictly increasing-q frontier."""
+    out = []
+    for r, q in sorted(pts):
+        if q is None or not math.isfinite(q):
+            continue
+        if not out or q > out[-1][1]:
+            out.append((r, q))
+    return out
+
+
+def interp(pts, rate):
+    """Linear interpolation of q at rate in log(rate) on the frontier."""
+    f = pareto(pts)
+    if len(f) < 2 or rate < f[0][0] or rate > f[-1][0]:
+        return None
+    for (r0, q0), (r1, q1) in zip(f, f[1:]):
+        if r0 <= rate <= r1:
+            if r1 == r0:
+                return q1
+            t = (math.log(rate) - math.log(r0)) / (math.log(r1) - math.log(r0))
+            return q0 + t * (q1 - q0)
+    return None
+
+
+def rd_section(data, out, plot_dir, plot_out):
+    lines = []
+    classes = [c for c in CLASSES if c in data] + sorted(c for c in data if c not in CLASSES)
+    # --- BD-rate table
+    lines.append("### BD-rate vs OpenJPEG (9/7 irreversible)\n")
+    lines.append("Per image: Bjontegaard delta rate (cubic fit of log-rate vs PSNR, "
+                 "integrated over the overlapping PSNR interval); the table gives the mean "
+                 "over the class's images (n = images with an overlapping interval). "
+                 "Negative = fewer bits than OpenJPEG for the same quality.\n")
+    lines.append("| class | codec | images | BD-rate PSNR | BD-rate PSNR-Y | BD-PSNR-Y (dB) |")
+    lines.append("|---|---|---|---|---|---|")
+    summary = {}
+    for cls in classes:
+        imgs = data[cls]
+        codecs = order({c for im in imgs.values() for c in im})
+        for c in codecs:
+            if c == "opj":
+                continue
+            bds, bdy, bdp = [], [], []
+            for im in imgs.values():
+                if c not in im or "opj" not in im:
+                    continue
+                anc = im["opj"]
+                tst = im[c]
+                a = bdrate.clean_curve([p[1] for p in anc], [p[2] for p in anc])
+                t = bdrate.clean_curve([p[1] for p in tst], [p[2] for p in tst])
+                ay = bdrate.clean_curve([p[1] for p in anc], [p[3] for p in anc])
+                ty = bdrate.clean_curve([p[1] for p in tst], [p[3] for p in tst])
+                v = bdrate.bd_rate(a, t)
+                vy = bdrate.bd_rate(ay, ty)
+                vp = bdrate.bd_psnr(ay, ty)
+                if v is not None:
+                    bds.append(v)
+                if vy is not None:
+                    bdy.append(vy)
+                if vp is not None:
+                    bdp.append(vp)
+            summary[(cls, c)] = (mean(bds), mean(bdy))
+            lines.append("| %s | %s | %d | %s | %s | %s |" % (
+                cls, NAMES.get(c, c), len(imgs),
+                fmt(mean(bds), "%+.1f %%") + (" (n=%d)" % len(bds) if len(bds) != len(imgs) else ""),
+                fmt(mean(bdy), "%+.1f %%") + (" (n=%d)" % len(bdy) if len(bdy) != len(imgs) else ""),
+                fmt(mean(bdp), "%+.2f")))
+    lines.append("")
+
+    # --- PSNR-Y at fixed rates and the JPEG/WebP check
+    lines.append("### PSNR-Y (dB) at fixed rates\n")
+    lines.append("Per image, PSNR-Y interpolated (linear in log bpp on the Pareto frontier of the "
+                 "sweep) at each rate, then the class mean over images that the codec's sweep "
+                 "covers at that rate (– = not covered by every image).\n")
+    lines.append("| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |")
+    lines.append("|---|---|" + "---|" * len(RATES))
+    for cls in classes:
+        imgs = data[cls]
+        codecs = order({c for im in imgs.values() for c in im})
+        for c in codecs:
+            vals = []
+            for r in RATES:
+                vs = [interp([(p[1], p[3]) for p in im[c]], r) for im in imgs.values() if c in im]
+                vals.append(mean(vs) if vs and all(v is not None for v in vs) else None)
+            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(fmt(v) for v in vals)))
+    lines.append("")
+
+    lines.append("### Check: rsw better than libjpeg-turbo and WebP at every rate 0.25..2 bpp\n")
+    lines.append("PSNR-Y margin of rsw over each peer (dB, class mean over the images where all three "
+                 "cover the rate) at 0.25, 0.5, 1, 2 bpp; 'images' counts images where rsw wins at "
+                 "every covered rate against both.\n")
+    lines.append("| class | rsw − JPEG | rsw − WebP | images won | verdict |")
+    lines.append("|---|---|---|---|---|")
+    for cls in classes:
+        imgs = data[cls]
+        if not any("rsw" in im for im in imgs.values()):
+            lines.append("| %s | – | – | – | rsw not measured |" % cls)
+            continue
+        peers = [p for p in ("jpeg", "webp") if any(p in im for im in imgs.values())]
+        if not peers:
+            lines.append("| %s | – | – | – | no JPEG/WebP (not applicable to this class) |" % cls)
+            continue
+        margins = {p: [] for p in peers}
+        won = 0
+        counted = 0
+        ok_all = True
+        for r in RATES:
+            per = {p: [] for p in peers}
+            for im in imgs.values():
+                if "rsw" not in im or any(p not in im for p in peers):
+                    continue
+                q = interp([(x[1], x[3]) for x in im["rsw"]], r)
+                qs = {p: interp([(x[1], x[3]) for x in im[p]], r) for p in peers}
+                if q is None or any(v is None for v in qs.values()):
+                    continue
+                for p in peers:
+                    per[p].append(q - qs[p])
+            for p in peers:
+                m = mean(per[p])
+                margins[p].append(m)
+                if m is None or m <= 0:
+                    ok_all = False
+        for im in imgs.values():
+            if "rsw" not in im or any(p not in im for p in peers):
+                continue
+            counted += 1
+            w = True
+            for r in RATES:
+                q = interp([(x[1], x[3]) for x in im["rsw"]], r)
+                for p in peers:
+                    v = interp([(x[1], x[3]) for x in im[p]], r)
+                    if q is not None and v is not None and q <= v:
+                        w = False
+            won += w
+        cells = []
+        for p in ("jpeg", "webp"):
+            if p in margins:
+                cells.append(" / ".join(fmt(m, "%+.2f") for m in margins[p]))
+            else:
+                cells.append("–")
+        verdict = "PASS" if ok_all and all(m is not None for p in peers for m in margins[p]) else "FAIL"
+        if any(m is None for p in peers for m in margins[p]) and ok_all:
+            verdict = "incomplete (rate not covered)"
+        lines.append("| %s | %s | %s | %d/%d | %s |" % (cls, cells[0], cells[1], won, counted, verdict))
+    lines.append("")
+
+    # --- SSIM at fixed rates
+    lines.append("### SSIM (luma, Gaussian 11x11) at fixed rates\n")
+    lines.append("| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |")
+    lines.append("|---|---|" + "---|" * len(RATES))
+    for cls in classes:
+        imgs = data[cls]
+        for c in order({c for im in imgs.values() for c in im}):
+            vals = []
+            for r in RATES:
+                vs = [interp([(p[1], p[4]) for p in im[c]], r) for im in imgs.values() if c in im]
+                vals.append(mean(vs) if vs and all(v is not None for v in vs) else None)
+            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(fmt(v, "%.4f") for v in vals)))
+    lines.append("")
+
+    # --- per-parameter means (appendix) and plots
+    appendix = ["<details><summary>Sweep points: class means per codec parameter</summary>\n",
+                "| class | codec | param | bpp | PSNR | PSNR-Y | SSIM | images |",
+                "|---|---|---|---|---|---|---|---|"]
+    os.makedirs(plot_dir, exist_ok=True)
+    for cls in classes:
+        imgs = data[cls]
+        curves = {}
+        for c in order({c for im in imgs.values() for c in im}):
+            byp = {}
+            for im in imgs.values():
+                for p in im.get(c, []):
+                    byp.setdefault(p[0], []).append(p)
+            pts = []
+            for param, ps in byp.items():
+                if len(ps) != sum(1 for im in imgs.values() if c in im):
+                    continue  # a failed point: mean would be biased
+                bpp = mean([p[1] for p in ps])
+                fin = [p for p in ps if p[2] is not None and math.isfinite(p[2]) and math.isfinite(p[3])]
+                if len(fin) != len(ps):
+                    psnr = psy = float("inf")
+                else:
+                    psnr = mean([p[2] for p in ps])
+                    psy = mean([p[3] for p in ps])
+                ssim = mean([p[4] for p in ps])
+                pts.append((bpp, psnr, psy, ssim, param, len(ps)))
+            pts.sort()
+            curves[c] = pts
+            for bpp, psnr, psy, ssim, param, n in pts:
+                appendix.append("| %s | %s | %s | %.4f | %s | %s | %.4f | %d |" % (
+                    cls, c, param, bpp, fmt(psnr), fmt(psy), ssim, n))
+        # gnuplot
+        gp = ["set terminal pngcairo size 960,640 enhanced font 'DejaVu Sans,10'",
+              "set output '%s'" % os.path.join(plot_out, "rd_%s.png" % cls),
+              "set title 'rsw benchmark: %s (%d images, class mean per parameter)'" % (cls, len(imgs)),
+              "set xlabel 'bits per pixel'", "set ylabel 'PSNR-Y (dB)'",
+              "set logscale x", "set xrange [0.05:6]", "set grid", "set key bottom right",
+              "set datafile separator whitespace"]
+        plots = []
+        for c, pts in curves.items():
+            fn = os.path.join(plot_dir, "rd_%s_%s.dat" % (cls, c))
+            with open(fn, "w") as f:
+                for bpp, psnr, psy, ssim, param, n in pts:
+                    if math.isfinite(psy) and 0.02 <= bpp <= 8:
+                        f.write("%.5f %.4f\n" % (bpp, psy))
+            lw = 3 if c == "rsw" else 1.5
+            plots.append("'%s' using 1:2 with linespoints lw %s pt 7 ps 0.6 title '%s'" % (fn, lw, NAMES.get(c, c)))
+        if plots:
+            gp.append("plot " + ", \\\n     ".join(plots))
+            with open(os.path.join(plot_dir, "rd_%s.gp" % cls), "w") as f:
+                f.write("\n".join(gp) + "\n")
+    appendix.append("\n</details>\n")
+    return lines, appendix, summary
+
+
+# ---------------------------------------------------------------------------
+# lossless
+# ---------------------------------------------------------------------------
+def ll_section(path):
+    rows = read_tsv(path)
+    agg = {}  # (class, codec, param) -> [bytes, pixels, maxerr, n, failed]
+    nimg = {}
+    for r in rows:
+        if len(r) < 5:
+            continue
+        cls, img, codec, param, st = r[0], r[1], r[2], r[3], r[4]
+        nimg.setdefault(cls, set()).add(img)
+        a = agg.setdefault((cls, codec, param), [0, 0, 0, 0, 0])
+        if st != "ok" or len(r) < 13:
+            a[4] += 1
+            continue
+        a[0] += int(r[5])
+        a[1] += int(r[11]) * int(r[12])
+        me = fnum(r[10])
+        a[2] = max(a[2], int(me) if me is not None else 0)
+        a[3] += 1
+    lines = ["## Lossless and near-lossless (issue 4)\n",
+             "Original images (alpha and 16 bits kept). bpp = 8 x total bytes / total pixels of the "
+             "class; 'max' is the largest absolute sample error measured after decoding. rsw uses "
+             "`--max-error D`, JPEG-LS NEAR=D (CharLS, no colour transform). A cell marked k/N "
+             "covers only k of the N images (the codec cannot code the others, e.g. WebP has no "
+             "16-bit, the OpenJPH tools no alpha).\n"]
+
+    def cell(cls, codec, param):
+        a = agg.get((cls, codec, param))
+        if not a or a[3] == 0:
+            return "–"
+        s = "%.3f (max %d)" % (8.0 * a[0] / a[1], a[2])
+        n = len(nimg.get(cls, ()))
+        if a[3] != n:
+            s += " %d/%d" % (a[3], n)
+        return s
+
+    classes = [c for c in CLASSES if c in nimg]
+    lines.append("| class | D | rsw | JPEG-LS | rsw bound held |")
+    lines.append("|---|---|---|---|---|")
+    for cls in classes:
+        for d in (0, 1, 2, 4, 8):
+            a = agg.get((cls, "rsw", "e%d" % d))
+            held = "–" if not a or a[3] == 0 else ("yes" if a[2] <= d and a[4] == 0 else "NO (max %d)" % a[2])
+            lines.append("| %s | %d | %s | %s | %s |" % (cls, d, cell(cls, "rsw", "e%d" % d),
+                                                         cell(cls, "jls", "n%d" % d), held))
+    lines.append("")
+    lines.append("Lossless (D = 0), bpp:\n")
+    cols = [("rsw", "e0"), ("jls", "n0"), ("png", "o2"), ("opj", "ll"), ("ojph", "ll"), ("jxl", "ll"), ("webp", "ll")]
+    lines.append("| class | " + " | ".join(NAMES[c] for c, _ in cols) + " |")
+    lines.append("|---|" + "---|" * len(cols))
+    for cls in classes:
+        lines.append("| %s | %s |" % (cls, " | ".join(cell(cls, c, p) for c, p in cols)))
+    lines.append("")
+    return lines
+
+
+# ---------------------------------------------------------------------------
+def main():
+    res, md, plot_dir, faillog, notes, plot_out = sys.argv[1:7]
+    meta = {}
+    for r in read_tsv(os.path.join(res, "meta.tsv")):
+        if len(r) >= 2:
+            meta[r[0]] = r[1]
+    out = ["# rsw benchmark results\n",
+           "Generated by `make bench` (tests/bench/run.sh); do not edit by hand.\n",
+           "| | |", "|---|---|",
+           "| date | %s |" % meta.get("date", "?"),
+           "| machine | %s, %s cores (nproc), %s RAM, %s |" % (meta.get("cpu", "?"), meta.get("nproc", "?"),
+                                                             meta.get("mem", "?"), meta.get("os", "?")),
+           "| mode | %s |" % ("QUICK (BENCH_QUICK=1: few images and points)" if meta.get("quick") == "1" else "full"),
+           "| corpus | %s |" % meta.get("corpus", "?"),
+           "| compiler (helpers) | %s |" % meta.get("cc", "?"),
+           "| run time | %s s total (rd sweep %s s, lossless %s s, speed %s s, progressive %s s, seams %s s) |" % (
+               meta.get("time_total", "?"), meta.get("time_rd", "–"), meta.get("time_ll", "–"),
+               meta.get("time_speed", "–"), meta.get("time_prog", "–"), meta.get("time_seam", "–"))]
+    for k in sorted(meta):
+        if k.startswith("ver_"):
+            out.append("| %s | %s |" % (k[4:], meta[k]))
+    out.append("")
+    out.append("Settings: rsw `-q Q` (default options); OpenJPEG `opj_compress -I -r R` (.j2k, 6 "
+               "resolutions, 1 layer; R from the target bpp); OpenJPH `-qstep S`; cjpeg `-quality Q "
+               "-optimize` (4:2:0); cwebp `-q Q -m 6`; cjxl `-d D -e 7`; avifenc `-c aom -s 6 --min Q "
+               "--max Q` (4:4:4, 4:0:0 for gray, 12-bit for 16-bit input). Lossy sweeps use the "
+               "prepared inputs: alpha composited over white, 16-bit reduced to 8-bit except the "
+               "depth class (16-bit gray), where JPEG and WebP (8-bit only) are left out. "
+               "bpp = 8 x file bytes / (width x height). PSNR over all channels with peak "
+               "2^bitdepth-1; PSNR-Y on BT.601 luma; SSIM on luma.\n")
+
+    data, bad = load_rd(os.path.join(res, "rd.tsv"))
+    out.append("## Rate-distortion\n")
+    if not data:
+        out.append("No rate-distortion results.\n")
+        appendix = []
+    else:
+        for cls in [c for c in CLASSES if c in data]:
+            n = len(data[cls])
+            out.append("- %s: %d image%s (%s)%s" % (cls, n, "" if n == 1 else "s", ", ".join(sorted(data[cls])),
+                       "; plot: [rd_%s.png](rd_%s.png)" % (cls, cls)))
+        out.append("")
+        lines, appendix, _ = rd_section(data, out, plot_dir, plot_out)
+        out += lines
+        if bad:
+            out.append("%d sweep points failed (see Failures).\n" % bad)
+
+    out += ll_section(os.path.join(res, "ll.tsv"))
+
+    # speed
+    sp = read_tsv(os.path.join(res, "speed.tsv"))
+    out.append("## Speed and memory\n")
+    if not sp:
+        out.append("Not measured (BENCH_SKIP_SPEED=1, or the large image could not be built).\n")
+    else:
+        size = meta.get("large", "?")
+        try:
+            w, h = (int(x) for x in size.split("x"))
+            mp = w * h / 1e6
+        except ValueError:
+            mp = None
+        out.append("Large image: %s (%.1f MP) mosaic of 512x512 mirror-extended crops of the photos. "
+                   "Lossy rows at about 1 bpp (parameter found by bisection on the top-left quarter). "
+                   "Wall time best of 3 (one run when a run takes over 20 s); threads = 1 runs are "
+                   "pinned to one core with taskset. Peak RSS from /usr/bin/time. Encoders read PNM "
+                   "(avifenc: PNG), decoders write PNM (avifdec: uncompressed PNG); outputs in tmpfs. "
+                   "The libpng-read row is the cost of decoding the input PNG, for reference.\n" % (size, mp or 0))
+        out.append("| codec | mode | param | threads | bpp | PSNR-Y | max err | encode MP/s | encode RSS MiB | decode MP/s | decode RSS MiB |")
+        out.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        for r in sp:
+            if len(r) < 12:
+                continue
+            c, mode, p, thr, by, bpp, psy, mx, te, re_, td, rd_ = r[:12]
+
+            def mps(t):
+                v = fnum(t)
+                return "%.2f" % (mp / v) if v and mp else "–"
+
+            def mib(k):
+                v = fnum(k)
+                return "%.0f" % (v / 1024) if v else "–"
+            out.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                NAMES.get(c, c), mode, p, thr, bpp, psy, mx, mps(te), mib(re_), mps(td), mib(rd_)))
+        out.append("")
+
+    # progressive
+    pr = read_tsv(os.path.join(res, "prog.tsv"))
+    out.append("## Progressive decoding (issue 3)\n")
+    if not pr:
+        out.append("Not measured (needs rsw and BENCH_SKIP_SPEED unset).\n")
+    else:
+        out.append("rsw at the large image's ~1 bpp quality; OpenJPEG with RPCL progression at the same "
+                   "bpp (`opj_decompress -r K`). 'bytes' = smallest prefix whose decode at that "
+                   "level equals the decode of the whole file at that level (binary search, ~0.4 % "
+                   "precision), as a fraction of the file; times are best-of-3 single-thread decodes "
+                   "of the whole file at that level. First image: decode of level 3 from a prefix of "
+                   "that many bytes read through a pipe (rsw) or file (OpenJPEG); '@10 Mbit/s' adds "
+                   "the transfer time of those bytes; 'frames' = time until `rswdec --frames` fed by "
+                   "`cat file |` wrote its first frame.\n")
+        out.append("| image | codec | file bytes | 1/8 bytes | 1/8 time s | 1/2 bytes | 1/2 time s | full time s | first image s | @10 Mbit/s s | frames s |")
+        out.append("|---|---|---|---|---|---|---|---|---|---|---|")
+        for r in pr:
+            if len(r) < 11:
+                continue
+            lab, c, size = r[0], r[1], fnum(r[2])
+
+            def frac(v):
+                x = fnum(v)
+                return "%d (%.1f %%)" % (x, 100 * x / size) if x is not None and size else "–"
+            b3 = fnum(r[3])
+            ttfi = fnum(r[9])
+            sim = "%.3f" % (b3 * 8 / 10e6 + ttfi) if b3 is not None and ttfi is not None else "–"
+            out.append("| %s | %s | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                lab, NAMES.get(c, c), size or 0, frac(r[3]), r[4], frac(r[5]), r[6], r[8], r[9], sim, r[10]))
+        out.append("")
+
+    # seams
+    se = read_tsv(os.path.join(res, "seam.tsv"))
+    out.append("## Tile seams\n")
+    if not se:
+        out.append("Not measured (needs rsw).\n")
+    else:
+        out.append("PSNR (all channels) over the 4-pixel strips along interior tile edges (2 pixels "
+                   "each side) vs the rest of the image, class mean over the photos; rsw `--tile T`, "
+                   "OpenJPEG `-t T,T` at the same bpp as a reference for a tiled wavelet coder. "
+                   "Δ = interior − seam (dB, > 0: edges worse).\n")
+        out.append("| codec | quality | tile | bpp | PSNR | PSNR seam | PSNR interior | Δ dB | max err seam |")
+        out.append("|---|---|---|---|---|---|---|---|---|")
+        groups = {}
+        for r in se:
+            if len(r) < 6:
+                continue
+            kv = dict(x.split("=", 1) for x in r[5].split() if "=" in x)
+            groups.setdefault((r[1], r[2], int(r[3])), []).append(
+                (fnum(r[4]), fnum(kv.get("psnr")), fnum(kv.get("psnr_seam")),
+                 fnum(kv.get("psnr_interior")), fnum(kv.get("maxerr_seam"))))
+        for (c, q, t) in sorted(groups, key=lambda k: (CODEC_ORDER.index(k[0]) if k[0] in CODEC_ORDER else 9,
+                                                        int(k[1][1:]) if k[1][1:].isdigit() else 0, k[2])):
+            g = groups[(c, q, t)]
+            ms = [mean([x[i] for x in g]) for i in range(4)]
+            d = ms[3] - ms[2] if ms[2] is not None and ms[3] is not None else None
+            out.append("| %s | %s | %d | %s | %s | %s | %s | %s | %d |" % (
+                NAMES.get(c, c), q, t, fmt(ms[0], "%.3f"), fmt(ms[1]), fmt(ms[2]), fmt(ms[3]),
+                fmt(d, "%+.2f"), max(int(x[4] or 0) for x in g)))
+        out.append("")
+
+    out += appendix
+    out.append("## Notes and failures\n")
+    for path, title in ((notes, "Notes"), (faillog, "Failures")):
+        items = []
+        if os.path.exists(path):
+            with open(path) as f:
+                items = [x.strip() for x in f if x.strip()]
+        out.append("%s: %s\n" % (title, "none" if not items else ""))
+        for x in items[:200]:
+            out.append("- " + x.replace("|", "\\|"))
+        if len(items) > 200:
+            out.append("- ... %d more" % (len(items) - 200))
+        out.append("")
+    with open(md, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
+if __name__ == "__main__":
+    main()
