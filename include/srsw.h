@@ -151,7 +151,7 @@ typedef struct srsw_info {
     int complete;                /* 1 when the end chunk has been read */
     /* Certified max error of a full-size decode from the first k segments
        (index k = 1..segments), -1 when unknown.  Set for bounded files. */
-    int32_t level_bound[18];
+    int32_t level_bound[19];
 } srsw_info;
 
 typedef struct srsw_decoder srsw_decoder;

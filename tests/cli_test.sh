@@ -274,19 +274,22 @@ if grep -q "^TEXT Title 8 rsw test" "$T/meta.txt" && grep -q "^TEXT Author" "$T/
     grep -q "^XMP - 12 <x:xmpmeta/>" "$T/meta.txt"; then ok; else bad "metadata written back to PNG"; fi
 
 # ---- levels and regions ------------------------------------------------------
-half() { echo $((($1 + 1) / 2)); }
+# Size of pyramid level 1 along one axis of a single tile: the coarse
+# control points of the reverse subdivision, (m|1)+3)/2, for m >= 9.
+half() { if [ "$1" -ge 9 ]; then echo $(((($1 | 1) + 3) / 2)); else echo "$1"; fi; }
 r="$T/l_3_8.rsw"
 expect 0 "--level 1" "$DEC" --level 1 "$r" -o "$T/lv1.png"
 want="$(half $W) $(half $HGT) 3 8"
 got=$(dims "$T/lv1.png")
-if [ "$got" = "$want" ]; then ok; else bad "--level 1 of ${W}x$HGT is '$got', expected ceil half '$want'"; fi
+if [ "$got" = "$want" ]; then ok; else bad "--level 1 of ${W}x$HGT is '$got', expected '$want'"; fi
 expect 0 "--level 2" "$DEC" --level 2 "$r" -o "$T/lv2.png"
 want="$(half "$(half $W)") $(half "$(half $HGT)") 3 8"
 got=$(dims "$T/lv2.png")
 if [ "$got" = "$want" ]; then ok; else bad "--level 2 of ${W}x$HGT is '$got', expected '$want'"; fi
 expect 0 "--level 1 of 160x120" "$DEC" --level 1 "$T/big.rsw" -o "$T/blv1.png"
 got=$(dims "$T/blv1.png")
-if [ "$got" = "80 60 3 8" ]; then ok; else bad "--level 1 of 160x120 is '$got', expected '80 60 3 8'"; fi
+want="$(half 160) $(half 120) 3 8"
+if [ "$got" = "$want" ]; then ok; else bad "--level 1 of 160x120 is '$got', expected '$want'"; fi
 expect 1 "--level beyond the pyramid" "$DEC" --level 40 "$r" -o "$T/lv40.png"
 expect 0 "--region" "$DEC" --region 5,6,20,10 "$r" -o "$T/reg.png"
 if [ "$(dims "$T/reg.png")" = "20 10 3 8" ]; then ok; else bad "--region 5,6,20,10 size is '$(dims "$T/reg.png")'"; fi

@@ -45,7 +45,8 @@ static void usage(FILE *f)
 "      --frames DIR    write DIR/frame_00.png, frame_01.png, ... : the image\n"
 "                      each time one more level boundary of the progressive\n"
 "                      file has arrived (the file is fed in small pieces);\n"
-"                      -o is optional with --frames\n"
+"                      frames are full size unless --level/--region are\n"
+"                      given; -o is optional with --frames\n"
 "      --strict        treat truncated input as an error (exit 2, no output)\n"
 "      --info          print the header, certified bounds, metadata and the\n"
 "                      chunk list to standard output; no -o needed\n"
@@ -378,7 +379,6 @@ int main(int argc, char **argv)
     size_t meta_count = 0;
     double t0, t1;
     const char *in_name;
-    int have_info = 0;
 
     memset(&rq, 0, sizeof rq);
     memset(&img, 0, sizeof img);
@@ -582,7 +582,6 @@ int main(int argc, char **argv)
         status = EXIT_INPUT;
         goto out;
     }
-    have_info = 1;
 
     if (want_info) {
         print_info(in_name, data, size, dec, &info);
@@ -638,7 +637,6 @@ int main(int argc, char **argv)
         status = EXIT_TRUNCATED;
     }
 out:
-    (void)have_info;
     free(meta);
     free(img.pixels);
     srsw_decoder_destroy(dec);

@@ -107,7 +107,7 @@ int main(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL;
     int verbose = 0, want_psnr = 0;
-    int quality = -1, max_error = -1, lossless = 0, levels = -1, tile = -1;
+    int quality = -1, max_error = -1, levels = -1, tile = -1;
     int threads = -1, coords = -1;
     int i, only_positional = 0;
     char err[512];
@@ -175,7 +175,6 @@ int main(int argc, char **argv)
                 return usage_error("option '%s' takes no value", a);
             if (max_error > 0)
                 return usage_error("--lossless conflicts with --max-error%s", "");
-            lossless = 1;
             max_error = 0;
         } else if ((m = match_opt(argc, argv, &i, "levels", 0, 1, &v)) != 0) {
             if (m < 0)
@@ -216,7 +215,6 @@ int main(int argc, char **argv)
             return usage_error("unknown option '%s'", a);
         }
     }
-    (void)lossless;
     if (!input)
         return usage_error("no input file given%s", "");
     if (!output && !want_psnr)

@@ -25,17 +25,24 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
         N = up[x]; NW = x > 0 ? up[x - 1] : 0; NE = x + 1 < w ? up[x + 1] : 0;
         if (y > 1) NN = up[(ptrdiff_t)x - (ptrdiff_t)w];
     }
+    /* Parent: the co-located value and its four neighbours.  The parent
+     * band is complete, so this also sees "future" positions. */
     uint32_t p = 0;
     if (par && par->data) {
         uint32_t py = y >> par->shift, px = x >> par->shift;
         if (py >= par->h) py = par->h - 1;
         if (px >= par->w) px = par->w - 1;
-        p = mag_clip(par->data[(size_t)py * par->w + px]);
+        const int32_t *pr = par->data + (size_t)py * par->w;
+        p = 2 * mag_clip(pr[px]);
+        if (px > 0) p += mag_clip(pr[px - 1]);
+        if (px + 1 < par->w) p += mag_clip(pr[px + 1]);
+        if (py > 0) p += mag_clip(pr[(ptrdiff_t)px - (ptrdiff_t)par->w]);
+        if (py + 1 < par->h) p += mag_clip(pr[px + par->w]);
     }
     uint32_t s = 2 * mag_clip(W) + 2 * mag_clip(N) + mag_clip(NW) + mag_clip(NE) +
                  mag_clip(WW) + mag_clip(NN);
     int zb = zbucket(s);
-    int pb = p == 0 ? 0 : p <= 2 ? 1 : 2;
+    int pb = p == 0 ? 0 : p <= 3 ? 1 : 2;
     nbhd r;
     r.zctx = zb * 3 + pb;
     r.egctx = (zb + (int)pb) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;

@@ -310,8 +310,8 @@ int srsw_decoder_info(const srsw_decoder *d, srsw_info *info) {
     info->levels_complete = done;
     for (uint32_t t = 0; t < d->ntiles; t++) if (d->tiles[t].segs_done > done) info->tiles_complete_next++;
     info->complete = d->complete;
-    for (uint32_t k = 0; k < 18; k++) info->level_bound[k] = -1;
-    for (uint32_t k = 1; k <= h->nbounds && k < 18; k++) info->level_bound[k] = h->bounds[k - 1];
+    for (uint32_t k = 0; k < 19; k++) info->level_bound[k] = -1;
+    for (uint32_t k = 1; k <= h->nbounds && k < 19; k++) info->level_bound[k] = h->bounds[k - 1];
     return SRSW_OK;
 }
 

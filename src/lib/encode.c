@@ -55,9 +55,9 @@ static inline int32_t sample_at(const srsw_image *img, uint32_t x, uint32_t y, u
 
 /* Automatic number of levels: split while a direction of the nominal tile
  * is still long enough, at most DEFAULT_MAX_LEVELS. */
-static uint32_t auto_levels(uint32_t tw, uint32_t th) {
+static uint32_t useful_levels(uint32_t tw, uint32_t th, uint32_t cap) {
     uint32_t l = 0;
-    while (l < DEFAULT_MAX_LEVELS && (tf_splits(tile_axis_len(tw, l)) || tf_splits(tile_axis_len(th, l)))) l++;
+    while (l < cap && (tf_splits(tile_axis_len(tw, l)) || tf_splits(tile_axis_len(th, l)))) l++;
     return l;
 }
 
@@ -80,9 +80,10 @@ static void make_steps(rsw_header *h, tf_cache *tc, double delta) {
     for (uint32_t p = 0; p < h->nplanes; p++) {
         double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? envd("RSW_CHROMA", CHROMA_FACTOR) : 1.0) * 65536.0;
         for (uint32_t l = 1; l <= h->levels; l++) {
-            h->steps[p].detail[l][BAND_HL] = q_step_code(dp / (nd[l] * no[l]));
-            h->steps[p].detail[l][BAND_LH] = q_step_code(dp / (no[l] * nd[l]));
-            h->steps[p].detail[l][BAND_HH] = q_step_code(dp / (nd[l] * nd[l]));
+            double lm = pow(envd("RSW_LVL", 1.0), (double)l - 1.0);
+            h->steps[p].detail[l][BAND_HL] = q_step_code(lm * dp / (nd[l] * no[l]));
+            h->steps[p].detail[l][BAND_LH] = q_step_code(lm * dp / (no[l] * nd[l]));
+            h->steps[p].detail[l][BAND_HH] = q_step_code(lm * envd("RSW_HH", 1.0) * dp / (nd[l] * nd[l]));
         }
         double ll = h->levels ? nc[h->levels] * nc[h->levels] : 1.0;
         /* The coarsest band is cheap and visible: a finer step there. */
@@ -278,7 +279,9 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     h.tile_size = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
     uint32_t tw = h.width < h.tile_size ? h.width : h.tile_size;
     uint32_t th = h.height < h.tile_size ? h.height : h.tile_size;
-    h.levels = opt->levels ? (uint32_t)opt->levels : auto_levels(tw, th);
+    /* Levels where no direction of the nominal tile splits would be empty:
+     * a request for more is clamped to the useful number. */
+    h.levels = useful_levels(tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
     h.quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
     h.rho = envi("RSW_RHO", RHO64);
     h.max_error = opt->max_error;

@@ -114,7 +114,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
     int32_t *x = mem_alloc_array(mem, 3 * (size_t)maxlen, sizeof *x);
     int64_t *scr = mem_alloc_array(mem, 2 * (size_t)maxlen, sizeof *scr);
     if (!a || !lo || !hi || !x || !scr) goto out;
-    for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);
+    for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);  /* multiply: samples may be negative */
     uint32_t cw = w, ch = h;
     for (uint32_t l = 1; l <= tp->levels; l++) {
         const tf_line *lx = tf_splits(cw) ? tf_cache_get(tc, tf_ext_len(cw)) : NULL;

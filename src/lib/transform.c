@@ -64,17 +64,17 @@ static inline int64_t fdiv(int64_t a, int64_t b) { return fx_floor_div(a * ((int
 static void ldl(tf_ldl *f, const int64_t *g0, const int64_t *g1, const int64_t *g2) {
     uint32_t n = f->n;
     for (uint32_t i = 0; i < n; i++) {
-        int64_t a0 = fx_floor_div(g0[i] << TF_FB, 2304);
+        int64_t a0 = fx_floor_div(g0[i] * ((int64_t)1 << TF_FB), 2304);
         int64_t d = a0;
         if (i >= 1) d -= fmul(fmul(f->l1[i - 1], f->l1[i - 1]), f->d[i - 1]);
         if (i >= 2) d -= fmul(fmul(f->l2[i - 2], f->l2[i - 2]), f->d[i - 2]);
         f->d[i] = d;
         if (i + 1 < n) {
-            int64_t a1 = fx_floor_div(g1[i] << TF_FB, 2304);
+            int64_t a1 = fx_floor_div(g1[i] * ((int64_t)1 << TF_FB), 2304);
             if (i >= 1) a1 -= fmul(fmul(f->l2[i - 1], f->l1[i - 1]), f->d[i - 1]);
             f->l1[i] = fdiv(a1, d);
         }
-        if (i + 2 < n) f->l2[i] = fdiv(fx_floor_div(g2[i] << TF_FB, 2304), d);
+        if (i + 2 < n) f->l2[i] = fdiv(fx_floor_div(g2[i] * ((int64_t)1 << TF_FB), 2304), d);
     }
 }
 
@@ -214,7 +214,7 @@ void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, int6
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i];
         for (int k = 0; k < 3; k++)
-            if (p->w[k]) g[p->col + k] += (int64_t)(p->w[k] / 3) * ((int64_t)x[i] << AN_GUARD);
+            if (p->w[k]) g[p->col + k] += (int64_t)(p->w[k] / 3) * ((int64_t)x[i] * (1 << AN_GUARD));
     }
     ldl_solve(&t->fp, g);
     for (uint32_t j = 0; j < t->n; j++) c[j] = (int32_t)fx_round_shift(g[j], AN_GUARD + 4);

@@ -66,9 +66,9 @@ enc)
         args=()
         for t in "${toks[@]}"; do
             case $t in
+                rpcl) args+=(-p RPCL) ;;
                 r*) args+=(-I -r "${t#r}") ;;
                 ll) ;;
-                rpcl) args+=(-p RPCL) ;;
             esac
         done
         exec opj_compress -i "$pnm" -o "$out" "${args[@]}" -threads "$thr" > /dev/null ;;
@@ -119,7 +119,7 @@ dec)
         else exec dwebp -quiet "${mt[@]}" -ppm "$in" -o "$ob.ppm"; fi ;;
     jxl)
         if [ "$pe" = pam ]; then exec djxl "$in" "$ob.png" --num_threads="$thr" --quiet
-        else exec djxl "$in" "$ob.pnm" --num_threads="$thr" --quiet; fi ;;
+        else exec djxl "$in" "$ob.$pe" --num_threads="$thr" --quiet; fi ;;
     avif) exec avifdec -j "$thr" --png-compress 0 "$in" "$ob.png" > /dev/null ;;
     jls) exec "$BIN/jls_driver" dec "$in" "$ob.pnm" ;;
     png) exec "$BIN/imgtool" conv "$in" "$ob.pnm" ;;

@@ -5,8 +5,9 @@
  *   jls_driver enc NEAR IN.png|IN.pnm OUT.jls
  *   jls_driver dec IN.jls OUT.png|OUT.pnm
  *
- * Standard JPEG-LS (no HP colour transform): 1 or 2 components coded
- * planar (interleave none), 3 or 4 components sample-interleaved.
+ * Standard JPEG-LS (no HP colour transform): 3 components sample-
+ * interleaved, 1, 2 or 4 components planar (interleave none; CharLS 2.4.1's
+ * 4-component sample interleave did not round-trip text/horse.png).
  */
 #include <charls/charls.h>
 
@@ -41,7 +42,7 @@ int main(int argc, char **argv) {
         size_t np = (size_t)im.w * im.h, ns = np * im.c;
         size_t bps = im.bd > 8 ? 2 : 1;
         unsigned char *buf = malloc(ns * bps);
-        charls_interleave_mode il = im.c >= 3 ? CHARLS_INTERLEAVE_MODE_SAMPLE : CHARLS_INTERLEAVE_MODE_NONE;
+        charls_interleave_mode il = im.c == 3 ? CHARLS_INTERLEAVE_MODE_SAMPLE : CHARLS_INTERLEAVE_MODE_NONE;
         for (size_t i = 0; i < np; i++)
             for (uint32_t c = 0; c < im.c; c++) {
                 size_t dst = il == CHARLS_INTERLEAVE_MODE_NONE ? c * np + i : i * im.c + c;

@@ -8,6 +8,7 @@ import math
 import os
 import sys
 
+sys.dont_write_bytecode = True  # keep tests/bench free of __pycache__
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bdrate  # noqa: E402
 
@@ -19,6 +20,8 @@ NAMES = {
     "avif": "AVIF (aom s6)", "jls": "JPEG-LS (CharLS)", "png": "PNG (optipng -o2)",
 }
 RATES = [0.25, 0.5, 1.0, 2.0]
+COLOURS = {"rsw": "#000000", "opj": "#009e73", "ojph": "#56b4e9", "jpeg": "#e69f00",
+           "webp": "#d55e00", "jxl": "#8b4513", "avif": "#0072b2"}
 
 
 def fnum(s):
@@ -101,6 +104,17 @@ def interp(pts, rate):
     return None
 
 
+def cover_cell(vs, spec):
+    """Mean of the covered values; '(k/N)' when only k of N images cover."""
+    got = [v for v in vs if v is not None]
+    if not got:
+        return "–"
+    cell = spec % mean(got)
+    if len(got) != len(vs):
+        cell += " (%d/%d)" % (len(got), len(vs))
+    return cell
+
+
 def rd_section(data, out, plot_dir, plot_out):
     lines = []
     classes = [c for c in CLASSES if c in data] + sorted(c for c in data if c not in CLASSES)
@@ -149,8 +163,11 @@ def rd_section(data, out, plot_dir, plot_out):
     # --- PSNR-Y at fixed rates and the JPEG/WebP check
     lines.append("### PSNR-Y (dB) at fixed rates\n")
     lines.append("Per image, PSNR-Y interpolated (linear in log bpp on the Pareto frontier of the "
-                 "sweep) at each rate, then the class mean over images that the codec's sweep "
-                 "covers at that rate (– = not covered by every image).\n")
+                 "sweep) at each rate, then the class mean over the images whose sweep reaches that "
+                 "rate; (k/N): only k of the N images are covered (a very compressible image may "
+                 "not use that many bits even at the codec's highest setting, or a lowest setting "
+                 "may still be above the rate). Codecs are comparable only on cells with the same "
+                 "coverage.\n")
     lines.append("| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |")
     lines.append("|---|---|" + "---|" * len(RATES))
     for cls in classes:
@@ -160,8 +177,8 @@ def rd_section(data, out, plot_dir, plot_out):
             vals = []
             for r in RATES:
                 vs = [interp([(p[1], p[3]) for p in im[c]], r) for im in imgs.values() if c in im]
-                vals.append(mean(vs) if vs and all(v is not None for v in vs) else None)
-            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(fmt(v) for v in vals)))
+                vals.append(cover_cell(vs, "%.2f"))
+            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(vals)))
     lines.append("")
 
     lines.append("### Check: rsw better than libjpeg-turbo and WebP at every rate 0.25..2 bpp\n")
@@ -233,8 +250,8 @@ def rd_section(data, out, plot_dir, plot_out):
             vals = []
             for r in RATES:
                 vs = [interp([(p[1], p[4]) for p in im[c]], r) for im in imgs.values() if c in im]
-                vals.append(mean(vs) if vs and all(v is not None for v in vs) else None)
-            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(fmt(v, "%.4f") for v in vals)))
+                vals.append(cover_cell(vs, "%.4f"))
+            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(vals)))
     lines.append("")
 
     # --- per-parameter means (appendix) and plots
@@ -283,7 +300,9 @@ def rd_section(data, out, plot_dir, plot_out):
                     if math.isfinite(psy) and 0.02 <= bpp <= 8:
                         f.write("%.5f %.4f\n" % (bpp, psy))
             lw = 3 if c == "rsw" else 1.5
-            plots.append("'%s' using 1:2 with linespoints lw %s pt 7 ps 0.6 title '%s'" % (fn, lw, NAMES.get(c, c)))
+            col = COLOURS.get(c, "#777777")
+            plots.append("'%s' using 1:2 with linespoints lw %s lc rgb '%s' pt 7 ps 0.6 title '%s'" % (
+                fn, lw, col, NAMES.get(c, c)))
         if plots:
             gp.append("plot " + ", \\\n     ".join(plots))
             with open(os.path.join(plot_dir, "rd_%s.gp" % cls), "w") as f:

@@ -205,6 +205,9 @@ smoke=$BENCH_OUT/tmp/smoke
 mkdir -p "$smoke"
 first_png=$(ls "$BENCH_DIR"/*/*.png 2>/dev/null | head -1)
 if [ -x "$RSWENC" ] && [ -x "$RSWDEC" ] && [ -n "$first_png" ]; then
+    # freeze the tools under test for this run (the tree may be rebuilt meanwhile)
+    cp "$RSWENC" "$BENCH_BIN/rswenc" && cp "$RSWDEC" "$BENCH_BIN/rswdec" &&
+        export RSWENC=$BENCH_BIN/rswenc RSWDEC=$BENCH_BIN/rswdec
     if "$BENCH_BIN/imgtool" prep "$first_png" "$smoke/s.png" 2> /dev/null &&
         "$RSWENC" "$smoke/s.png" -o "$smoke/s.rsw" -q 75 2> "$smoke/err" &&
         "$RSWDEC" "$smoke/s.rsw" -o "$smoke/d.png" 2>> "$smoke/err" &&
@@ -298,15 +301,14 @@ if [ $QUICK = 1 ]; then
 else
     P_rsw="q5 q10 q15 q20 q30 q40 q50 q60 q70 q80 q90 q95"
     P_opj="b0.1 b0.15 b0.25 b0.35 b0.5 b0.75 b1 b1.5 b2 b3"
-    P_ojph="s0.4 s0.25 s0.16 s0.11 s0.075 s0.05 s0.033 s0.022 s0.015 s0.01 s0.006"
-    P_jpeg="q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95"
-    P_webp="q0 q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95"
-    P_jxl="d15 d10 d7 d5 d3.5 d2.5 d1.8 d1.3 d0.9 d0.6 d0.4"
-    P_avif="q63 q58 q52 q46 q40 q34 q28 q22 q16 q10 q6 q2"
+    P_ojph="s0.4 s0.25 s0.16 s0.11 s0.075 s0.05 s0.033 s0.022 s0.015 s0.01 s0.006 s0.004 s0.0025 s0.0015"
+    P_jpeg="q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95 q98"
+    P_webp="q0 q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95 q98 q100"
+    P_jxl="d15 d10 d7 d5 d3.5 d2.5 d1.8 d1.3 d0.9 d0.6 d0.4 d0.25"
+    P_avif="q63 q58 q52 q46 q40 q34 q28 q22 q16 q10 q6 q2 q0"
 fi
-# 16-bit depth maps: OpenJPH's qstep is relative to the sample range, so the
-# steps are scaled down; JPEG and WebP are 8-bit only; AVIF codes 12 bits.
-P_ojph_depth=$(for s in $P_ojph; do awk -v s="${s#s}" 'BEGIN{printf "s%.5g ", s/40}'; done)
+# 16-bit depth maps: JPEG and WebP are 8-bit only (left out); AVIF codes 12
+# bits.
 LOSSY="rsw opj ojph jpeg webp jxl avif"
 DEPTH_OK="rsw opj ojph jxl avif"
 
@@ -351,7 +353,7 @@ for class in $CLASSES; do
         for c in $LOSSY; do
             is_avail $c || continue
             if [ "$class" = depth ]; then case " $DEPTH_OK " in *" $c "*) ;; *) continue ;; esac; fi
-            pv=P_$c; [ "$class" = depth ] && [ $c = ojph ] && pv=P_ojph_depth
+            pv=P_$c
             for p in ${!pv}; do echo "rd $class $n $c $p" >> "$JF"; done
         done
     done

@@ -1,0 +1,128 @@
+/* fuzz_common.h - helpers shared by the fuzz harnesses (header only, so that
+ * each fuzz/fuzz_*.c still builds alone with the library sources, as the
+ * Makefile's `fuzz` target and tests/fuzz_regressions.sh do).
+ *
+ * FUZZ_CHECK(cond) aborts with a message: the harnesses use it for the
+ * properties they assert, so that libFuzzer (and the regression driver)
+ * report a crash. */
+#ifndef RSW_FUZZ_COMMON_H
+#define RSW_FUZZ_COMMON_H
+
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "srsw.h"
+
+#define FUZZ_CHECK(cond)                                                       \
+    do {                                                                       \
+        if (!(cond)) {                                                         \
+            fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__,   \
+                    #cond);                                                    \
+            abort();                                                           \
+        }                                                                      \
+    } while (0)
+
+/* xorshift32: a tiny deterministic PRNG driven by the input. */
+typedef struct fuzz_rng { uint32_t s; } fuzz_rng;
+static inline void fuzz_rng_seed(fuzz_rng *r, uint32_t seed) { r->s = seed ? seed : 0x9E3779B9u; }
+static inline uint32_t fuzz_rng_next(fuzz_rng *r) {
+    uint32_t x = r->s;
+    x ^= x << 13; x ^= x >> 17; x ^= x << 5;
+    return r->s = x;
+}
+/* 0..n-1 (n >= 1) */
+static inline uint32_t fuzz_rng_below(fuzz_rng *r, uint32_t n) { return n ? fuzz_rng_next(r) % n : 0; }
+
+/* An allocator that caps the bytes live at once and can fail the Nth
+ * allocation: it keeps the fuzzer inside its RSS limit whatever sizes a
+ * header claims, and drives the library's out-of-memory paths.  Each block
+ * carries its size; release checks a canary so that a pointer not from
+ * this allocator (or freed twice with a stale header) is caught. */
+typedef struct fuzz_alloc_state {
+    size_t cap, live, peak;
+    unsigned long count, fail_at;   /* fail_at 0: never */
+    unsigned long failed;
+    size_t blocks;
+} fuzz_alloc_state;
+
+#define FUZZ_ALLOC_HDR 32
+#define FUZZ_ALLOC_MAGIC 0x52535746555A5A31ull
+
+static void *fuzz_alloc_fn(void *opaque, size_t size) {
+    fuzz_alloc_state *st = opaque;
+    st->count++;
+    if (st->fail_at && st->count == st->fail_at) { st->failed++; return NULL; }
+    if (size > st->cap || st->live > st->cap - size) { st->failed++; return NULL; }
+    if (size > SIZE_MAX - FUZZ_ALLOC_HDR) return NULL;
+    unsigned char *p = malloc(size + FUZZ_ALLOC_HDR);
+    if (!p) return NULL;
+    uint64_t magic = FUZZ_ALLOC_MAGIC;
+    memcpy(p, &size, sizeof size);
+    memcpy(p + 8, &magic, sizeof magic);
+    st->live += size;
+    st->blocks++;
+    if (st->live > st->peak) st->peak = st->live;
+    /* not zeroed (the library zeroes what it needs zeroed): a pattern in
+       the first bytes makes reliance on malloc'ed zeroes visible */
+    memset(p + FUZZ_ALLOC_HDR, 0xBE, size < 4096 ? size : 4096);
+    return p + FUZZ_ALLOC_HDR;
+}
+
+static void fuzz_release_fn(void *opaque, void *ptr) {
+    fuzz_alloc_state *st = opaque;
+    if (!ptr) return;
+    unsigned char *p = (unsigned char *)ptr - FUZZ_ALLOC_HDR;
+    size_t size;
+    uint64_t magic;
+    memcpy(&size, p, sizeof size);
+    memcpy(&magic, p + 8, sizeof magic);
+    FUZZ_CHECK(magic == FUZZ_ALLOC_MAGIC);
+    FUZZ_CHECK(size <= st->live && st->blocks > 0);
+    magic = 0;
+    memcpy(p + 8, &magic, sizeof magic);
+    st->live -= size;
+    st->blocks--;
+    free(p);
+}
+
+static inline srsw_allocator fuzz_allocator(fuzz_alloc_state *st, size_t cap, unsigned long fail_at) {
+    memset(st, 0, sizeof *st);
+    st->cap = cap;
+    st->fail_at = fail_at;
+    srsw_allocator a = {fuzz_alloc_fn, fuzz_release_fn, st};
+    return a;
+}
+
+/* Every byte of a rendered image must have been written: fill with a
+ * pattern before, and check the padding after each row was left alone. */
+static inline void fuzz_check_padding(const uint8_t *buf, size_t stride, size_t row_bytes, uint32_t h,
+                                      uint8_t pat) {
+    for (uint32_t y = 0; y < h; y++)
+        for (size_t i = row_bytes; i < stride; i++) FUZZ_CHECK(buf[(size_t)y * stride + i] == pat);
+}
+
+/* Every sample of a rendered image must lie in 0 .. 2^depth - 1. */
+static inline void fuzz_check_range(const srsw_image *img) {
+    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    if (img->bit_depth <= 8) {
+        if (img->bit_depth == 8) return;
+        uint32_t maxv = (1u << img->bit_depth) - 1;
+        for (uint32_t y = 0; y < img->height; y++) {
+            const uint8_t *r = (const uint8_t *)img->pixels + (size_t)y * stride;
+            for (size_t i = 0; i < (size_t)img->width * img->channels; i++) FUZZ_CHECK(r[i] <= maxv);
+        }
+    } else {
+        uint32_t maxv = (1u << img->bit_depth) - 1;
+        for (uint32_t y = 0; y < img->height; y++) {
+            const uint16_t *r = (const uint16_t *)(const void *)((const uint8_t *)img->pixels + (size_t)y * stride);
+            for (size_t i = 0; i < (size_t)img->width * img->channels; i++) FUZZ_CHECK(r[i] <= maxv);
+        }
+    }
+}
+
+/* Error codes the library may return at all. */
+static inline int fuzz_known_error(int rc) { return rc <= 0 && rc >= SRSW_ESTATE; }
+
+#endif

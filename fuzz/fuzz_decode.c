@@ -1,0 +1,60 @@
+/* fuzz_decode.c - one-shot srsw_decode() of a whole buffer.
+ *
+ * Input: one mode byte, then the .rsw bytes.
+ *   mode bit 0    allow_truncated (1) or strict (0)
+ *   mode bit 1    options NULL (library defaults, all cores) or defaults
+ *                 with threads = 1
+ *   mode bits 2-3 == 3: the allocator fails its Nth allocation,
+ *                 N = 1 + (mode >> 4) (out-of-memory paths)
+ * The decode limits are the library's defaults; the allocator given to the
+ * library caps the bytes live at once (FUZZ_DECODE_CAP) so that a header
+ * claiming a huge image fails with SRSW_ENOMEM instead of taking the
+ * fuzzer past its RSS limit.
+ *
+ * Checked: the return code is one of the library's; an image is returned
+ * exactly on success (and on SRSW_ETRUNCATED with allow_truncated), packed,
+ * with a valid shape and every sample within its bit depth; nothing is
+ * left allocated. */
+#include "fuzz_common.h"
+
+#ifndef FUZZ_DECODE_CAP
+#define FUZZ_DECODE_CAP ((size_t)192 << 20)
+#endif
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    if (size < 1) return 0;
+    uint8_t mode = data[0];
+    data++; size--;
+    int allow_truncated = mode & 1;
+    unsigned long fail_at = ((mode >> 2) & 3) == 3 ? 1 + (mode >> 4) : 0;
+
+    fuzz_alloc_state st;
+    srsw_allocator alloc = fuzz_allocator(&st, FUZZ_DECODE_CAP, fail_at);
+    srsw_decode_options opt;
+    srsw_decode_options_default(&opt);
+    opt.threads = 1;
+
+    srsw_image img;
+    memset(&img, 0xA5, sizeof img);
+    int rc = srsw_decode(size ? data : NULL, size, (mode & 2) ? &opt : NULL, &alloc, allow_truncated, &img);
+    FUZZ_CHECK(fuzz_known_error(rc));
+    FUZZ_CHECK(srsw_strerror(rc) != NULL);
+    int have_image = rc == SRSW_OK || (rc == SRSW_ETRUNCATED && allow_truncated);
+    if (have_image && !img.pixels) {
+        /* SRSW_ETRUNCATED also means "no header at all": then no image */
+        FUZZ_CHECK(rc == SRSW_ETRUNCATED);
+        have_image = 0;
+    }
+    if (have_image) {
+        FUZZ_CHECK(img.width >= 1 && img.width <= 65535 && img.height >= 1 && img.height <= 65535);
+        FUZZ_CHECK(img.channels >= 1 && img.channels <= 4);
+        FUZZ_CHECK(img.bit_depth >= 1 && img.bit_depth <= 16);
+        FUZZ_CHECK(img.stride == srsw_image_row_bytes(img.width, img.channels, img.bit_depth));
+        fuzz_check_range(&img);
+        srsw_free(&alloc, img.pixels);
+    } else {
+        FUZZ_CHECK(img.pixels == NULL);
+    }
+    FUZZ_CHECK(st.live == 0 && st.blocks == 0);
+    return 0;
+}
