@@ -41,7 +41,7 @@ static inline uint32_t fuzz_rng_below(fuzz_rng *r, uint32_t n) { return n ? fuzz
  * carries its size; release checks a canary so that a pointer not from
  * this allocator (or freed twice with a stale header) is caught. */
 typedef struct fuzz_alloc_state {
-    size_t cap, live, peak;
+    size_t cap, live;
     unsigned long count, fail_at;   /* fail_at 0: never */
     unsigned long failed;
     size_t blocks;
@@ -50,20 +50,25 @@ typedef struct fuzz_alloc_state {
 #define FUZZ_ALLOC_HDR 32
 #define FUZZ_ALLOC_MAGIC 0x52535746555A5A31ull
 
+/* The library calls the hooks from its worker threads: the counters are
+ * updated atomically. */
 static void *fuzz_alloc_fn(void *opaque, size_t size) {
     fuzz_alloc_state *st = opaque;
-    st->count++;
-    if (st->fail_at && st->count == st->fail_at) { st->failed++; return NULL; }
-    if (size > st->cap || st->live > st->cap - size) { st->failed++; return NULL; }
-    if (size > SIZE_MAX - FUZZ_ALLOC_HDR) return NULL;
+    unsigned long n = __atomic_add_fetch(&st->count, 1, __ATOMIC_SEQ_CST);
+    if (st->fail_at && n == st->fail_at) { __atomic_add_fetch(&st->failed, 1, __ATOMIC_SEQ_CST); return NULL; }
+    if (size > st->cap || size > SIZE_MAX - FUZZ_ALLOC_HDR) { __atomic_add_fetch(&st->failed, 1, __ATOMIC_SEQ_CST); return NULL; }
+    size_t live = __atomic_add_fetch(&st->live, size, __ATOMIC_SEQ_CST);
+    if (live > st->cap) {
+        __atomic_sub_fetch(&st->live, size, __ATOMIC_SEQ_CST);
+        __atomic_add_fetch(&st->failed, 1, __ATOMIC_SEQ_CST);
+        return NULL;
+    }
     unsigned char *p = malloc(size + FUZZ_ALLOC_HDR);
-    if (!p) return NULL;
+    if (!p) { __atomic_sub_fetch(&st->live, size, __ATOMIC_SEQ_CST); return NULL; }
     uint64_t magic = FUZZ_ALLOC_MAGIC;
     memcpy(p, &size, sizeof size);
     memcpy(p + 8, &magic, sizeof magic);
-    st->live += size;
-    st->blocks++;
-    if (st->live > st->peak) st->peak = st->live;
+    __atomic_add_fetch(&st->blocks, 1, __ATOMIC_SEQ_CST);
     /* not zeroed (the library zeroes what it needs zeroed): a pattern in
        the first bytes makes reliance on malloc'ed zeroes visible */
     memset(p + FUZZ_ALLOC_HDR, 0xBE, size < 4096 ? size : 4096);
@@ -79,11 +84,11 @@ static void fuzz_release_fn(void *opaque, void *ptr) {
     memcpy(&size, p, sizeof size);
     memcpy(&magic, p + 8, sizeof magic);
     FUZZ_CHECK(magic == FUZZ_ALLOC_MAGIC);
-    FUZZ_CHECK(size <= st->live && st->blocks > 0);
     magic = 0;
     memcpy(p + 8, &magic, sizeof magic);
-    st->live -= size;
-    st->blocks--;
+    size_t before = __atomic_fetch_sub(&st->live, size, __ATOMIC_SEQ_CST);
+    size_t blocks = __atomic_fetch_sub(&st->blocks, 1, __ATOMIC_SEQ_CST);
+    FUZZ_CHECK(size <= before && blocks > 0);
     free(p);
 }
 

@@ -6,7 +6,8 @@
  *   tu_psnr          PSNR in dB relative to 2^depth - 1 (INFINITY if equal)
  *   tu_corpus_dir    ../shared/corpus (or $RSW_CORPUS) or NULL when absent,
  *                    so that tests can skip() cleanly
- *   tu_find_pngs     recursive, sorted list of the PNGs below a directory
+ *   tu_find_files    recursive, sorted list of the files below a directory
+ *   tu_filter_from_env  RSW_TEST_FILTER=glob runs only matching tests
  *
  * Every function is static inline so that a test that does not use one
  * does not trip -Wunused-function under -Werror. */
@@ -234,7 +235,11 @@ static inline const char *tu_corpus_dir(void) {
 static inline const char *tu_corpus_file(const char *rel, char *buf, size_t n) {
     const char *d = tu_corpus_dir();
     if (!d) return NULL;
-    snprintf(buf, n, "%s/%s", d, rel);
+    size_t dl = strlen(d), rl = strlen(rel);
+    if (dl + rl + 2 > n) return NULL;
+    memcpy(buf, d, dl);
+    buf[dl] = '/';
+    memcpy(buf + dl + 1, rel, rl + 1);
     struct stat st;
     return stat(buf, &st) == 0 && S_ISREG(st.st_mode) ? buf : NULL;
 }
@@ -281,6 +286,14 @@ static inline void tu_paths_free(tu_paths *ps) {
     for (size_t i = 0; i < ps->n; i++) free(ps->p[i]);
     free(ps->p);
     memset(ps, 0, sizeof *ps);
+}
+
+/* ---- running ---------------------------------------------------------------- */
+
+/* RSW_TEST_FILTER=pattern (cmocka wildcards) runs only the matching tests. */
+static inline void tu_filter_from_env(void) {
+    const char *f = getenv("RSW_TEST_FILTER");
+    if (f && *f) cmocka_set_test_filter(f);
 }
 
 /* ---- codec shorthands ------------------------------------------------------ */

@@ -1,5 +1,7 @@
 /* bandcode.c - coefficient context modelling (normative for decoding). */
+#include <math.h>
 #include "bandcode.h"
+#include "quant.h"
 
 void bc_ctx_init(bc_ctx *c) { rc_prob_init((rc_prob *)c, sizeof *c / sizeof(rc_prob)); }
 
@@ -88,6 +90,57 @@ static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
     }
     *out = neg ? -(int32_t)a : (int32_t)a;
     return 0;
+}
+
+/* ---- encoder-side rate estimates ---------------------------------------- */
+
+/* Cost in bits of coding `bit` with probability state p (no update). */
+static inline double bit_cost(const rc_prob *p, int bit) {
+    double p0 = (((uint32_t)p->fast + p->slow) >> 1) / 65536.0;
+    if (p0 < 64 / 65536.0) p0 = 64 / 65536.0;
+    if (p0 > 1 - 64 / 65536.0) p0 = 1 - 64 / 65536.0;
+    return -log2(bit ? 1 - p0 : p0);
+}
+
+static double value_cost(const bc_ctx *c, int cls, nbhd n, int32_t v) {
+    double b = bit_cost(&c->zero[cls][n.zctx], v != 0);
+    if (!v) return b;
+    b += bit_cost(&c->sign[cls][n.sctx], v < 0);
+    uint32_t a = (uint32_t)iabs32(v);
+    b += bit_cost(&c->gt1[cls][n.zctx], a > 1);
+    if (a == 1) return b;
+    b += bit_cost(&c->gt2[cls][n.zctx], a > 2);
+    if (a == 2) return b;
+    uint32_t r = a - 2;
+    int k = 31 - __builtin_clz(r);
+    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
+    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0);
+    return b + (k > 0 ? k : 0);
+}
+
+void bc_encode_band_rdo(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                        const bc_parent *parent, const bc_rdo *rdo) {
+    const double unit = (double)rdo->step / 256.0;   /* step in TF_FRAC units */
+    const double off = rdo->rho / 64.0, theta = rdo->theta64 / 64.0;
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++) {
+            int32_t *v = &q[(size_t)y * w + x];
+            nbhd n = context(q, w, x, y, parent);
+            double a = fabs((double)*v) / unit;
+            int32_t k = (int32_t)(a + theta);
+            if (k > Q_MAX_MAG) k = Q_MAX_MAG;
+            int32_t best = k;
+            if (k > 0) {
+                double best_j = 1e300;
+                for (int32_t cand = k; cand >= k - 1 && cand >= 0; cand--) {
+                    double r = cand ? cand + off : 0.0, d = (a - r) * (a - r);
+                    double j = d + rdo->lambda * value_cost(c, cls, n, cand);
+                    if (j < best_j) { best_j = j; best = cand; }
+                }
+            }
+            *v = *v < 0 ? -best : best;
+            enc_value(e, c, cls, n, *v);
+        }
 }
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w,

@@ -30,6 +30,15 @@ typedef struct bc_parent { const int32_t *data; uint32_t w, h; int shift; } bc_p
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
                     uint32_t w, uint32_t h, const bc_parent *parent);
+/* Encoder: quantize (coefficients with TF_FRAC bits, step s in 1/65536
+ * sample units) and code in one pass.  Each value is the cheaper of the
+ * dead-zone index and the one below it in D + lambda * R, with R from the
+ * coder's current probabilities and D in squared steps.  q is overwritten
+ * with the chosen indices. */
+typedef struct bc_rdo { uint64_t step; int theta64; int rho; double lambda; } bc_rdo;
+void bc_encode_band_rdo(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                        const bc_parent *parent, const bc_rdo *rdo);
+
 /* Returns 0, or SRSW_ECORRUPT for a value longer than BC_MAXK bits or when
  * the coded data ran out. */
 int bc_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w,

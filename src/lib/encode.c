@@ -6,7 +6,7 @@
 #include "colour.h"
 #include "parallel.h"
 
-#define DEFAULT_TILE 512
+#define DEFAULT_TILE 1024
 #define DEFAULT_MAX_LEVELS 6
 
 void srsw_encode_options_default(srsw_encode_options *o) {
@@ -61,16 +61,27 @@ static uint32_t useful_levels(uint32_t tw, uint32_t th, uint32_t cap) {
     return l;
 }
 
-/* Quality -> pixel-domain step: each 11 quality points double it. */
-static double quality_step(int q) { return 0.4 * pow(2.0, (100 - q) / 11.0); }
+/* Quality -> pixel-domain step (8-bit units): 4 at q = 90, doubling every
+ * 15.4 quality points; about 2.5 at q = 100 and 220 at q = 1. */
+static double quality_step(int q) { return 4.0 * pow(2.0, (90 - q) / 15.4); }
 
-#define CHROMA_FACTOR 1.6
-#define THETA64 22
-#define RHO64 2
+#define CHROMA_FACTOR 4.0
+#define THETA64 32
+#define RHO64 4
+#define LAMBDA 0.2
 static int envi(const char *n, int d) { const char *v = getenv(n); return v ? atoi(v) : d; }
 static double envd(const char *n, double d) { const char *v = getenv(n); return v ? atof(v) : d; }
 
-static void make_steps(rsw_header *h, tf_cache *tc, double delta) {
+/* Chroma (Co, Cg) step relative to luma: coarse at low quality where the
+ * eye and PSNR-Y care least, near 1.5 at q = 100; 1 for bounded files,
+ * whose bound is on every channel. */
+static double chroma_factor(int quality, int bounded) {
+    if (bounded) return 1.0;
+    double f = quality / 100.0;
+    return envd("RSW_CHROMA", CHROMA_FACTOR) - (CHROMA_FACTOR - 1.5) * f * f;
+}
+
+static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
     double nc[MAX_LEVELS + 1], no[MAX_LEVELS + 1], nd[MAX_LEVELS + 1];
     for (uint32_t l = 1; l <= h->levels; l++) {
         nc[l] = tile_synthesis_norm(tc, l, 0, (int)h->coords);
@@ -78,7 +89,7 @@ static void make_steps(rsw_header *h, tf_cache *tc, double delta) {
         nd[l] = tile_synthesis_norm(tc, l, 2, (int)h->coords);
     }
     for (uint32_t p = 0; p < h->nplanes; p++) {
-        double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? envd("RSW_CHROMA", CHROMA_FACTOR) : 1.0) * 65536.0;
+        double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? chroma : 1.0) * 65536.0;
         for (uint32_t l = 1; l <= h->levels; l++) {
             double lm = pow(envd("RSW_LVL", 1.0), (double)l - 1.0);
             h->steps[p].detail[l][BAND_HL] = q_step_code(lm * dp / (nd[l] * no[l]));
@@ -100,6 +111,7 @@ typedef struct enc_job {
     srsw_mem *mems;
     int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
     int theta64;
+    double lambda;
 } enc_job;
 
 /* Planes of one tile from the image: YCoCg-R for colour, alpha as is. */
@@ -123,7 +135,8 @@ static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_
 static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
     rc_enc e;
     rc_enc_init(&e, mem);
-    int rc = seg_encode(j->h, &j->tiles[t], s, &e, mem);
+    seg_rdo rdo = {j->theta64, j->lambda};
+    int rc = seg_encode(j->h, &j->tiles[t], s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
     rc_enc_finish(&e);
     if (!rc && e.failed) rc = SRSW_ENOMEM;
     obuf *o = &j->segs[(size_t)s * j->h->tiles_x * j->h->tiles_y + t];
@@ -142,7 +155,7 @@ static int encode_tile(void *arg, uint32_t t, int worker) {
     int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
     if (!planes) return SRSW_ENOMEM;
     tile_samples(h, j->img, ts, planes);
-    tile_quant tq = {(int)h->coords, h->rho, j->theta64};
+    tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
         rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);
@@ -295,12 +308,14 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     enc_job j;
     memset(&j, 0, sizeof j);
     j.h = &h; j.img = img; j.theta64 = envi("RSW_THETA", THETA64);
+    j.lambda = envd("RSW_LAMBDA", LAMBDA);
     srsw_mem mems[SRSW_MAX_THREADS];
     tf_cache tcs[SRSW_MAX_THREADS];
     for (int i = 0; i < nw; i++) { mem_init(&mems[i], alloc, 0); tf_cache_init(&tcs[i], &mems[i]); }
     j.mems = mems; j.tcs = tcs;
     make_steps(&h, &tcs[0], delta * (double)(1u << (h.bit_depth > 8 ? h.bit_depth - 8 : 0)) /
-                                 (h.bit_depth < 8 ? (double)(1u << (8 - h.bit_depth)) : 1.0));
+                                 (h.bit_depth < 8 ? (double)(1u << (8 - h.bit_depth)) : 1.0),
+               chroma_factor(opt->quality, opt->max_error >= 0));
     srsw_mem *m0 = &mems[0];
     size_t nslots = (size_t)h.nsegments * nt;
     j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);

@@ -31,7 +31,8 @@ static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par)
     par->data = tp->band[l + 1][o]; par->w = pw; par->h = ph; par->shift = 1;
 }
 
-int seg_encode(const rsw_header *h, const tile_state *ts, uint32_t s, rc_enc *e, srsw_mem *mem) {
+int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
+               srsw_mem *mem) {
     bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
     if (!ctx) return SRSW_ENOMEM;
     bc_ctx_init(ctx);
@@ -52,7 +53,13 @@ int seg_encode(const rsw_header *h, const tile_state *ts, uint32_t s, rc_enc *e,
                 if (!bw) continue;
                 bc_parent par;
                 band_parent(&ts->plane[p], l, o, &par);
-                bc_encode_band(e, ctx, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
+                int cls = o + 3 * plane_chroma(h, p);
+                if (rdo) {
+                    bc_rdo q = {q_code_step(h->steps[p].detail[l][o]), rdo->theta64, h->rho, rdo->lambda};
+                    bc_encode_band_rdo(e, ctx, cls, ts->plane[p].band[l][o], bw, bh, &par, &q);
+                } else {
+                    bc_encode_band(e, ctx, cls, ts->plane[p].band[l][o], bw, bh, &par);
+                }
             }
     } else {
         size_t area = (size_t)ts->w * ts->h;
@@ -108,7 +115,7 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
     if (!planes) return SRSW_ENOMEM;
     uint8_t have[MAX_LEVELS + 1] = {0};
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
-    tile_quant tq = {(int)h->coords, h->rho, 0};
+    tile_quant tq = {(int)h->coords, h->rho, 0, 0};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
         if (nsegs == 0) { memset(planes + p * area, 0, area * sizeof *planes); continue; }

@@ -20,8 +20,14 @@ typedef struct tile_state {
 int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem);
 void tile_state_free(tile_state *ts, srsw_mem *mem);
 
-/* Encode segment s of the tile into e (contexts start afresh). */
-int seg_encode(const rsw_header *h, const tile_state *ts, uint32_t s, rc_enc *e, srsw_mem *mem);
+/* Encoder's quantization choices for detail segments. */
+typedef struct seg_rdo { int theta64; double lambda; } seg_rdo;
+
+/* Encode segment s of the tile into e (contexts start afresh).  With rdo,
+ * the detail bands hold unquantized coefficients and are quantized here,
+ * rate-distortion optimised; the chosen values replace them in ts. */
+int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
+               srsw_mem *mem);
 /* Decode segment s from its bytes; on success ts->segs_done = s + 1. */
 int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
                size_t n, srsw_mem *mem);

@@ -141,7 +141,8 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_coords(fx, fy, band[o], bw, bh, 1);
             uint64_t s = q_code_step(st->detail[l][o]);
-            for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
+            if (!tq->defer)
+                for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
         }
         cw = nw; ch = nh;
     }

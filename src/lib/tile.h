@@ -39,7 +39,9 @@ void tile_plane_free(tile_plane *tp, srsw_mem *mem);
 /* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
 typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;
 
-typedef struct tile_quant { int coords; int rho; int theta64; } tile_quant;
+/* defer: leave the detail bands unquantized (TF_FRAC coefficients) for a
+ * rate-distortion optimised quantizer in the coding stage. */
+typedef struct tile_quant { int coords; int rho; int theta64; int defer; } tile_quant;
 
 /* Encoder: forward transform of `samples` (w x h integers) and quantization
  * into tp.  Returns 0 or SRSW_ENOMEM. */

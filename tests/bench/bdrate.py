@@ -5,7 +5,8 @@ The classic VCEG-M33 method: for each codec, fit log10(rate) as a cubic
 polynomial of PSNR by least squares, integrate both fits over the PSNR
 interval where the two curves overlap, and turn the mean log-rate difference
 into a percentage: negative = the test codec needs fewer bits than the anchor
-for the same PSNR.
+for the same PSNR.  With long sweeps, each fit uses only the points inside
+the overlap plus the nearest one on each side (trim()).
 
     bdrate.py ANCHOR.txt TEST.txt     files of "rate psnr" lines
     bdrate.py --selftest
@@ -72,10 +73,29 @@ def _fit(pts):
     return polyfit(ts, lr, deg), mu, sd
 
 
-def bd_rate(anchor, test):
+def trim(pts, lo, hi, key):
+    """The points whose key lies in [lo, hi] plus the nearest one on each
+    side (widened to at least 4 points): far-away sweep points (say a
+    near-lossless setting at 9 bpp) would otherwise bend the cubic inside
+    the interval that is integrated."""
+    pts = sorted(pts, key=key)
+    idx = [i for i, q in enumerate(pts) if lo <= key(q) <= hi]
+    if not idx:
+        return pts
+    a, b = max(idx[0] - 1, 0), min(idx[-1] + 1, len(pts) - 1)
+    while b - a + 1 < 4 and (a > 0 or b < len(pts) - 1):
+        if a > 0:
+            a -= 1
+        if b - a + 1 < 4 and b < len(pts) - 1:
+            b += 1
+    return pts[a:b + 1]
+
+
+def bd_rate(anchor, test, trim_fit=True):
     """anchor, test: lists of (rate, psnr).  Returns the BD-rate in percent,
     or None when a curve has fewer than 4 points or the curves do not
-    overlap in PSNR."""
+    overlap in PSNR.  trim_fit: fit each curve only on the points in the
+    overlap plus one neighbour each side (see trim)."""
     if len(anchor) < 4 or len(test) < 4:
         return None
     lo = max(min(p for _, p in anchor), min(p for _, p in test))
@@ -84,6 +104,8 @@ def bd_rate(anchor, test):
         return None
     avg = []
     for pts in (anchor, test):
+        if trim_fit:
+            pts = trim(pts, lo, hi, key=lambda q: q[1])
         c, mu, sd = _fit(pts)
         a, b = (lo - mu) / sd, (hi - mu) / sd
         avg.append(_integral(c, a, b) * sd / (hi - lo))
@@ -102,6 +124,7 @@ def bd_psnr(anchor, test):
         return None
     avg = []
     for pts in (la, lt):
+        pts = trim(pts, lo, hi, key=lambda q: q[0])
         xs = [x for x, _ in pts]
         mu = sum(xs) / len(xs)
         sd = math.sqrt(sum((x - mu) ** 2 for x in xs) / len(xs)) or 1.0

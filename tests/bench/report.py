@@ -15,13 +15,13 @@ import bdrate  # noqa: E402
 CLASSES = ["photo", "gray", "texture", "text", "depth"]
 CODEC_ORDER = ["rsw", "opj", "ojph", "jpeg", "webp", "jxl", "avif", "jls", "png"]
 NAMES = {
-    "rsw": "rsw", "opj": "OpenJPEG (J2K 9/7)", "ojph": "OpenJPH (HTJ2K)",
+    "rsw": "rsw", "opj": "OpenJPEG", "ojph": "OpenJPH (HTJ2K)",
     "jpeg": "libjpeg-turbo", "webp": "WebP", "jxl": "JPEG XL e7",
     "avif": "AVIF (aom s6)", "jls": "JPEG-LS (CharLS)", "png": "PNG (optipng -o2)",
 }
 RATES = [0.25, 0.5, 1.0, 2.0]
 COLOURS = {"rsw": "#000000", "opj": "#009e73", "ojph": "#56b4e9", "jpeg": "#e69f00",
-           "webp": "#d55e00", "jxl": "#8b4513", "avif": "#0072b2"}
+           "webp": "#d55e00", "jxl": "#cc79a7", "avif": "#0072b2"}
 
 
 def fnum(s):
@@ -54,6 +54,14 @@ def fmt(v, spec="%.2f", na="–"):
     if isinstance(v, float) and math.isinf(v):
         return "inf"
     return spec % v
+
+
+def median(xs):
+    xs = sorted(x for x in xs if x is not None)
+    if not xs:
+        return None
+    n = len(xs)
+    return xs[n // 2] if n % 2 else (xs[n // 2 - 1] + xs[n // 2]) / 2
 
 
 def mean(xs):
@@ -104,15 +112,37 @@ def interp(pts, rate):
     return None
 
 
-def cover_cell(vs, spec):
-    """Mean of the covered values; '(k/N)' when only k of N images cover."""
-    got = [v for v in vs if v is not None]
-    if not got:
-        return "–"
-    cell = spec % mean(got)
-    if len(got) != len(vs):
-        cell += " (%d/%d)" % (len(got), len(vs))
-    return cell
+def fixed_rate_table(data, classes, col, spec):
+    """Class means of metric column col (3 PSNR-Y, 4 SSIM) at RATES over
+    the images that every codec of the class covers at that rate."""
+    out = ["| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |",
+           "|---|---|" + "---|" * len(RATES)]
+    for cls in classes:
+        imgs = data[cls]
+        codecs = order({c for im in imgs.values() for c in im})
+        val = {}  # (img, codec, rate) -> value
+        common = []
+        for r in RATES:
+            keep = []
+            for name, im in imgs.items():
+                ok = True
+                for c in codecs:
+                    v = interp([(p[1], p[col]) for p in im[c]], r) if c in im else None
+                    if v is None:
+                        ok = False
+                        break
+                    val[(name, c, r)] = v
+                if ok:
+                    keep.append(name)
+            common.append(keep)
+        out.append("| %s | *images* | %s |" % (cls, " | ".join("%d/%d" % (len(k), len(imgs)) for k in common)))
+        for c in codecs:
+            cells = []
+            for r, keep in zip(RATES, common):
+                cells.append(fmt(mean([val[(n, c, r)] for n in keep]), spec) if keep else "–")
+            out.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(cells)))
+    out.append("")
+    return out
 
 
 def rd_section(data, out, plot_dir, plot_out):
@@ -121,12 +151,19 @@ def rd_section(data, out, plot_dir, plot_out):
     # --- BD-rate table
     lines.append("### BD-rate vs OpenJPEG (9/7 irreversible)\n")
     lines.append("Per image: Bjontegaard delta rate (cubic fit of log-rate vs PSNR, "
-                 "integrated over the overlapping PSNR interval); the table gives the mean "
-                 "over the class's images (n = images with an overlapping interval). "
+                 "integrated over the overlapping PSNR interval, each fit on the points inside "
+                 "that interval plus one on each side); the table gives the mean and the median "
+                 "over the class's images (n = images with an overlapping interval, when not "
+                 "all). A single odd image (photo/color, a synthetic chart) can dominate a mean: "
+                 "see the per-image table. "
                  "Negative = fewer bits than OpenJPEG for the same quality.\n")
-    lines.append("| class | codec | images | BD-rate PSNR | BD-rate PSNR-Y | BD-PSNR-Y (dB) |")
+    lines.append("| class | codec | images | BD-rate PSNR mean (median) | BD-rate PSNR-Y mean (median) | BD-PSNR-Y dB mean |")
     lines.append("|---|---|---|---|---|---|")
     summary = {}
+    per_image = ["<details><summary>BD-rate vs OpenJPEG per image (PSNR-Y)</summary>\n",
+                 "| class | image | " + " | ".join(NAMES.get(c, c) for c in CODEC_ORDER[:7] if c != "opj") + " |",
+                 "|---|---|" + "---|" * 6]
+    pimg = {}
     for cls in classes:
         imgs = data[cls]
         codecs = order({c for im in imgs.values() for c in im})
@@ -134,7 +171,7 @@ def rd_section(data, out, plot_dir, plot_out):
             if c == "opj":
                 continue
             bds, bdy, bdp = [], [], []
-            for im in imgs.values():
+            for iname, im in imgs.items():
                 if c not in im or "opj" not in im:
                     continue
                 anc = im["opj"]
@@ -150,36 +187,33 @@ def rd_section(data, out, plot_dir, plot_out):
                     bds.append(v)
                 if vy is not None:
                     bdy.append(vy)
+                pimg[(cls, iname, c)] = vy
                 if vp is not None:
                     bdp.append(vp)
             summary[(cls, c)] = (mean(bds), mean(bdy))
             lines.append("| %s | %s | %d | %s | %s | %s |" % (
                 cls, NAMES.get(c, c), len(imgs),
-                fmt(mean(bds), "%+.1f %%") + (" (n=%d)" % len(bds) if len(bds) != len(imgs) else ""),
-                fmt(mean(bdy), "%+.1f %%") + (" (n=%d)" % len(bdy) if len(bdy) != len(imgs) else ""),
+                fmt(mean(bds), "%+.1f %%") + " (%s)" % fmt(median(bds), "%+.1f") +
+                (" n=%d" % len(bds) if len(bds) != len(imgs) else ""),
+                fmt(mean(bdy), "%+.1f %%") + " (%s)" % fmt(median(bdy), "%+.1f") +
+                (" n=%d" % len(bdy) if len(bdy) != len(imgs) else ""),
                 fmt(mean(bdp), "%+.2f")))
+        for name in sorted(imgs):
+            per_image.append("| %s | %s | %s |" % (cls, name, " | ".join(
+                fmt(pimg.get((cls, name, c)), "%+.1f %%") for c in CODEC_ORDER[:7] if c != "opj")))
     lines.append("")
+    per_image.append("\n</details>\n")
+    lines += per_image
 
     # --- PSNR-Y at fixed rates and the JPEG/WebP check
     lines.append("### PSNR-Y (dB) at fixed rates\n")
     lines.append("Per image, PSNR-Y interpolated (linear in log bpp on the Pareto frontier of the "
-                 "sweep) at each rate, then the class mean over the images whose sweep reaches that "
-                 "rate; (k/N): only k of the N images are covered (a very compressible image may "
-                 "not use that many bits even at the codec's highest setting, or a lowest setting "
-                 "may still be above the rate). Codecs are comparable only on cells with the same "
-                 "coverage.\n")
-    lines.append("| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |")
-    lines.append("|---|---|" + "---|" * len(RATES))
-    for cls in classes:
-        imgs = data[cls]
-        codecs = order({c for im in imgs.values() for c in im})
-        for c in codecs:
-            vals = []
-            for r in RATES:
-                vs = [interp([(p[1], p[3]) for p in im[c]], r) for im in imgs.values() if c in im]
-                vals.append(cover_cell(vs, "%.2f"))
-            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(vals)))
-    lines.append("")
+                 "sweep) at each rate, then the class mean over the images that every codec's sweep "
+                 "reaches at that rate (row 'images'; a very compressible image may not use that "
+                 "many bits even at a codec's highest setting, and a codec's lowest setting may "
+                 "still be above the rate), so every column compares the codecs on the same "
+                 "images.\n")
+    lines += fixed_rate_table(data, classes, 3, "%.2f")
 
     lines.append("### Check: rsw better than libjpeg-turbo and WebP at every rate 0.25..2 bpp\n")
     lines.append("PSNR-Y margin of rsw over each peer (dB, class mean over the images where all three "
@@ -242,17 +276,8 @@ def rd_section(data, out, plot_dir, plot_out):
 
     # --- SSIM at fixed rates
     lines.append("### SSIM (luma, Gaussian 11x11) at fixed rates\n")
-    lines.append("| class | codec | " + " | ".join("%.2g bpp" % r for r in RATES) + " |")
-    lines.append("|---|---|" + "---|" * len(RATES))
-    for cls in classes:
-        imgs = data[cls]
-        for c in order({c for im in imgs.values() for c in im}):
-            vals = []
-            for r in RATES:
-                vs = [interp([(p[1], p[4]) for p in im[c]], r) for im in imgs.values() if c in im]
-                vals.append(cover_cell(vs, "%.4f"))
-            lines.append("| %s | %s | %s |" % (cls, NAMES.get(c, c), " | ".join(vals)))
-    lines.append("")
+    lines.append("Same interpolation and image sets as the PSNR-Y table.\n")
+    lines += fixed_rate_table(data, classes, 4, "%.4f")
 
     # --- per-parameter means (appendix) and plots
     appendix = ["<details><summary>Sweep points: class means per codec parameter</summary>\n",
@@ -290,14 +315,14 @@ def rd_section(data, out, plot_dir, plot_out):
               "set output '%s'" % os.path.join(plot_out, "rd_%s.png" % cls),
               "set title 'rsw benchmark: %s (%d images, class mean per parameter)'" % (cls, len(imgs)),
               "set xlabel 'bits per pixel'", "set ylabel 'PSNR-Y (dB)'",
-              "set logscale x", "set xrange [0.05:6]", "set grid", "set key bottom right",
+              "set logscale x", "set xrange [0.05:4.5]", "set grid", "set key bottom right",
               "set datafile separator whitespace"]
         plots = []
         for c, pts in curves.items():
             fn = os.path.join(plot_dir, "rd_%s_%s.dat" % (cls, c))
             with open(fn, "w") as f:
                 for bpp, psnr, psy, ssim, param, n in pts:
-                    if math.isfinite(psy) and 0.02 <= bpp <= 8:
+                    if math.isfinite(psy) and 0.02 <= bpp <= 4.5:
                         f.write("%.5f %.4f\n" % (bpp, psy))
             lw = 3 if c == "rsw" else 1.5
             col = COLOURS.get(c, "#777777")

@@ -299,12 +299,12 @@ if [ $QUICK = 1 ]; then
     P_jxl="d12 d6 d3 d1.5 d0.8 d0.4"
     P_avif="q63 q52 q40 q28 q16 q4"
 else
-    P_rsw="q5 q10 q15 q20 q30 q40 q50 q60 q70 q80 q90 q95"
+    P_rsw="q5 q10 q15 q20 q25 q30 q35 q40 q45 q50 q55 q60 q70 q80 q90 q95"
     P_opj="b0.1 b0.15 b0.25 b0.35 b0.5 b0.75 b1 b1.5 b2 b3"
     P_ojph="s0.4 s0.25 s0.16 s0.11 s0.075 s0.05 s0.033 s0.022 s0.015 s0.01 s0.006 s0.004 s0.0025 s0.0015"
-    P_jpeg="q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95 q98"
+    P_jpeg="q1 q3 q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95 q98"
     P_webp="q0 q5 q10 q20 q30 q40 q50 q60 q70 q80 q90 q95 q98 q100"
-    P_jxl="d15 d10 d7 d5 d3.5 d2.5 d1.8 d1.3 d0.9 d0.6 d0.4 d0.25"
+    P_jxl="d25 d15 d10 d7 d5 d3.5 d2.5 d1.8 d1.3 d0.9 d0.6 d0.4 d0.25"
     P_avif="q63 q58 q52 q46 q40 q34 q28 q22 q16 q10 q6 q2 q0"
 fi
 # 16-bit depth maps: JPEG and WebP are 8-bit only (left out); AVIF codes 12
