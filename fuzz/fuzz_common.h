@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 #include "srsw.h"
 
 #define FUZZ_CHECK(cond)                                                       \
@@ -124,6 +125,50 @@ static inline void fuzz_check_range(const srsw_image *img) {
             const uint16_t *r = (const uint16_t *)(const void *)((const uint8_t *)img->pixels + (size_t)y * stride);
             for (size_t i = 0; i < (size_t)img->width * img->channels; i++) FUZZ_CHECK(r[i] <= maxv);
         }
+    }
+}
+
+/* Rewrite, in place, every CRC-32 that a mutation broke: each complete
+ * chunk's CRC and, in LEVL chunks whose tile table fits, each tile
+ * segment's CRC (tile count from the first HEAD chunk).  Lets the fuzzer
+ * reach the segment decoder and the header checks with mutated bytes,
+ * which the CRCs would otherwise stop. */
+static inline uint32_t fuzz_rd32(const uint8_t *p) {
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3];
+}
+static inline void fuzz_wr32(uint8_t *p, uint32_t v) {
+    p[0] = (uint8_t)(v >> 24); p[1] = (uint8_t)(v >> 16); p[2] = (uint8_t)(v >> 8); p[3] = (uint8_t)v;
+}
+static inline uint32_t fuzz_crc32(const uint8_t *p, size_t n) {
+    uLong c = crc32(0L, Z_NULL, 0);
+    while (n > 0) {
+        uInt k = n > 0x40000000u ? 0x40000000u : (uInt)n;
+        c = crc32(c, p, k);
+        p += k; n -= k;
+    }
+    return (uint32_t)c;
+}
+static inline void fuzz_fix_crcs(uint8_t *b, size_t n) {
+    size_t pos = 8;
+    uint64_t ntiles = 0;
+    while (pos + 12 <= n) {
+        uint32_t len = fuzz_rd32(b + pos);
+        if ((uint64_t)len + 12 > n - pos) break;
+        uint8_t *type = b + pos + 4, *d = b + pos + 8;
+        if (memcmp(type, "HEAD", 4) == 0 && ntiles == 0 && len >= 18) {
+            uint32_t w = fuzz_rd32(d + 1), h = fuzz_rd32(d + 5), ts = fuzz_rd32(d + 14);
+            if (ts) ntiles = (uint64_t)((w + (uint64_t)ts - 1) / ts) * ((h + (uint64_t)ts - 1) / ts);
+        } else if (memcmp(type, "LEVL", 4) == 0 && ntiles && 1 + 8 * ntiles <= len) {
+            uint64_t off = 1 + 8 * ntiles;
+            for (uint64_t t = 0; t < ntiles; t++) {
+                uint32_t l = fuzz_rd32(d + 1 + 8 * t);
+                if (off + l > len) break;
+                fuzz_wr32(d + 5 + 8 * t, fuzz_crc32(d + off, l));
+                off += l;
+            }
+        }
+        fuzz_wr32(d + len, fuzz_crc32(type, 4 + (size_t)len));
+        pos += 12 + (size_t)len;
     }
 }
 

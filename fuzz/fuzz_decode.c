@@ -5,7 +5,10 @@
  *   mode bit 1    options NULL (library defaults, all cores) or defaults
  *                 with threads = 1
  *   mode bits 2-3 == 3: the allocator fails its Nth allocation,
- *                 N = 1 + (mode >> 4) (out-of-memory paths)
+ *                 N = 1 + ((mode >> 4) & 3) (out-of-memory paths)
+ *   mode bit 6    first rewrite every chunk and tile CRC-32 to match
+ *                 (fuzz_fix_crcs), so that mutations reach the parsers
+ *                 and the segment decoder behind the CRC checks
  * The decode limits are the library's defaults; the allocator given to the
  * library caps the bytes live at once (FUZZ_DECODE_CAP) so that a header
  * claiming a huge image fails with SRSW_ENOMEM instead of taking the
@@ -26,7 +29,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     uint8_t mode = data[0];
     data++; size--;
     int allow_truncated = mode & 1;
-    unsigned long fail_at = ((mode >> 2) & 3) == 3 ? 1 + (mode >> 4) : 0;
+    unsigned long fail_at = ((mode >> 2) & 3) == 3 ? 1 + ((mode >> 4) & 3) : 0;
+    uint8_t *copy = NULL;
+    if (mode & 0x40) {
+        copy = malloc(size ? size : 1);
+        if (!copy) return 0;
+        memcpy(copy, data, size);
+        fuzz_fix_crcs(copy, size);
+        data = copy;
+    }
 
     fuzz_alloc_state st;
     srsw_allocator alloc = fuzz_allocator(&st, FUZZ_DECODE_CAP, fail_at);
@@ -56,5 +67,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         FUZZ_CHECK(img.pixels == NULL);
     }
     FUZZ_CHECK(st.live == 0 && st.blocks == 0);
+    free(copy);
     return 0;
 }

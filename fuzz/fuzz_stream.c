@@ -5,6 +5,8 @@
  *   byte 0 bit 0   threads 1 (0) or 2 (1)
  *          bit 1   try invalid render calls too (wrong sizes, bad regions)
  *          bit 2   compare the final full render with srsw_decode()
+ *          bit 3   first rewrite every chunk and tile CRC-32 to match
+ *                  (fuzz_fix_crcs)
  *          bits 4-7 how often to probe: after a feed, probe with
  *                  probability 1 / (1 + (byte0 >> 4))
  *   bytes 1-4      PRNG seed (big endian): piece sizes, probe points,
@@ -179,6 +181,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     uint8_t flags = data[0];
     uint32_t seed = (uint32_t)data[1] << 24 | (uint32_t)data[2] << 16 | (uint32_t)data[3] << 8 | data[4];
     data += 5; size -= 5;
+    uint8_t *copy = NULL;
+    if (flags & 8) {
+        copy = malloc(size ? size : 1);
+        if (!copy) return 0;
+        memcpy(copy, data, size);
+        fuzz_fix_crcs(copy, size);
+        data = copy;
+    }
 
     ctx c;
     memset(&c, 0, sizeof c);
@@ -246,5 +256,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
     srsw_decoder_destroy(c.dec);
     FUZZ_CHECK(st.live == 0 && st.blocks == 0);
+    free(copy);
     return 0;
 }

@@ -155,8 +155,10 @@ for i, (n, b) in enumerate(files):
         put('fuzz_decode', n + '_oom', bytes([0x0C | (i % 2) | ((i % 16) << 4)]) + b)
     if i % 3 == 0:
         put('fuzz_decode', n + '_cut', bytes([1]) + b[:len(b) * 2 // 3])
+    if i % 3 == 1:  # CRCs rewritten before decoding
+        put('fuzz_decode', n + '_fixcrc', bytes([0x41 | (i & 2)]) + b)
     # stream: flags byte + 4 seed bytes
-    flags = 0x04 | (i % 4) | ((i % 4) << 4)
+    flags = 0x04 | (i % 4) | ((i % 4) << 4) | (0x08 if i % 2 else 0)
     put('fuzz_stream', n, bytes([flags]) + struct.pack('>I', random.getrandbits(32)) + b)
     if i % 4 == 0:
         put('fuzz_stream', n + '_cut', bytes([0x07]) + struct.pack('>I', random.getrandbits(32)) + b[:len(b) // 2])

@@ -27,8 +27,6 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
         N = up[x]; NW = x > 0 ? up[x - 1] : 0; NE = x + 1 < w ? up[x + 1] : 0;
         if (y > 1) NN = up[(ptrdiff_t)x - (ptrdiff_t)w];
     }
-    /* Parent: the co-located value and its four neighbours.  The parent
-     * band is complete, so this also sees "future" positions. */
     uint32_t p = 0;
     if (par && par->data) {
         uint32_t py = y >> par->shift, px = x >> par->shift;
@@ -47,7 +45,7 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
     int pb = p == 0 ? 0 : p <= 3 ? 1 : 2;
     nbhd r;
     r.zctx = zb * 3 + pb;
-    r.egctx = (zb + (int)pb) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
+    r.egctx = (zb + pb) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
     r.sctx = 3 * ((W > 0) - (W < 0) + 1) + ((N > 0) - (N < 0) + 1);
     return r;
 }

@@ -9,7 +9,7 @@
 
 #include "entropy.h"
 
-enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 24 };
+enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26 };
 
 /* Context classes: detail orientation 0..2 (+3 for chroma planes), LL of
  * luma 6 / chroma 7, residual of luma 8 / chroma 9. */
@@ -24,8 +24,11 @@ typedef struct bc_ctx {
 
 void bc_ctx_init(bc_ctx *c);
 
-/* The plane used for the parent context: value at (y >> shift, x >> shift),
- * clipped to its size.  NULL data means no parent (all zero). */
+/* The plane read by the parent context: the value at (y >> shift,
+ * x >> shift), clipped to its size, and its four neighbours (the parent
+ * band is complete, so this sees "future" positions too).  NULL data means
+ * no parent.  (Co-located luma and sibling-band contexts were tried and
+ * lost 2-5 %: more contexts adapt more slowly.) */
 typedef struct bc_parent { const int32_t *data; uint32_t w, h; int shift; } bc_parent;
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,

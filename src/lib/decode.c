@@ -410,7 +410,10 @@ static int render_tile(void *arg, uint32_t k, int worker) {
             size_t base = (size_t)(j->xoff[tx - j->sx.t0]) * C;
             const int32_t *src = buf + ((size_t)y * tw + x0) * C;
             size_t n = (size_t)(x1 - x0) * C;
-            if (o->bit_depth > 8) { uint16_t *r16 = (uint16_t *)(void *)row + base; for (size_t i = 0; i < n; i++) r16[i] = (uint16_t)src[i]; }
+            if (o->bit_depth > 8) {
+                uint8_t *r16 = row + 2 * base;  /* caller buffers need no alignment */
+                for (size_t i = 0; i < n; i++) { uint16_t u = (uint16_t)src[i]; memcpy(r16 + 2 * i, &u, 2); }
+            }
             else { uint8_t *r8 = row + base; for (size_t i = 0; i < n; i++) r8[i] = (uint8_t)src[i]; }
         }
     }

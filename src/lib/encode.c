@@ -49,7 +49,9 @@ static inline int32_t sample_at(const srsw_image *img, uint32_t x, uint32_t y, u
     const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
     size_t i = (size_t)x * img->channels + c;
     int32_t maxv = (int32_t)((1u << img->bit_depth) - 1);
-    int32_t v = img->bit_depth > 8 ? ((const uint16_t *)(const void *)row)[i] : row[i];
+    int32_t v;
+    if (img->bit_depth > 8) { uint16_t u; memcpy(&u, row + 2 * i, 2); v = u; } /* any alignment */
+    else v = row[i];
     return v > maxv ? maxv : v;  /* samples above the declared depth are clipped */
 }
 
@@ -65,7 +67,7 @@ static uint32_t useful_levels(uint32_t tw, uint32_t th, uint32_t cap) {
  * 15.4 quality points; about 2.5 at q = 100 and 220 at q = 1. */
 static double quality_step(int q) { return 4.0 * pow(2.0, (90 - q) / 15.4); }
 
-#define CHROMA_FACTOR 4.0
+#define CHROMA_FACTOR 5.0
 #define THETA64 32
 #define RHO64 4
 #define LAMBDA 0.2
@@ -78,7 +80,7 @@ static double envd(const char *n, double d) { const char *v = getenv(n); return 
 static double chroma_factor(int quality, int bounded) {
     if (bounded) return 1.0;
     double f = quality / 100.0;
-    return envd("RSW_CHROMA", CHROMA_FACTOR) - (CHROMA_FACTOR - 1.5) * f * f;
+    return envd("RSW_CHROMA", CHROMA_FACTOR) - (CHROMA_FACTOR - 2.0) * f * f;
 }
 
 static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
@@ -321,7 +323,7 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);
     j.segs = mem_alloc_array(m0, nslots, sizeof *j.segs);
     rc = (j.tiles && j.segs) ? SRSW_OK : SRSW_ENOMEM;
-    for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], NULL);
+    for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], alloc);
     for (uint32_t t = 0; t < nt && !rc; t++) rc = tile_state_init(&j.tiles[t], &h, t, m0);
     if (!rc) rc = srsw_parallel_for(nw, nt, encode_tile, &j);
     if (!rc && h.flags & RSW_FLAG_RESIDUAL) {

@@ -2,8 +2,8 @@
 #include "entropy.h"
 
 #define RC_TOP (1u << 24)
-#define RATE_FAST 4
-#define RATE_SLOW 7
+#define RATE_FAST 3
+#define RATE_SLOW 6
 
 static inline uint32_t prob0(const rc_prob *p) {
     uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;

@@ -26,8 +26,12 @@ static inline int32_t q_dequant(int32_t q, uint64_t s, int rho) {
     int64_t a = iabs32(q);
     int64_t m = 64 * a + rho;
     if (m < 0) m = 0;
+    /* saturate instead of overflowing: such values only come from
+     * corrupt data */
+    const int64_t vmax = INT32_MAX / 4;
+    if (s != 0 && (uint64_t)m > ((uint64_t)vmax << 14) / s) return q < 0 ? (int32_t)-vmax : (int32_t)vmax;
     int64_t v = (int64_t)(((uint64_t)m * s + (1u << 13)) >> 14);
-    if (v > INT32_MAX / 4) v = INT32_MAX / 4;
+    if (v > vmax) v = vmax;
     return q < 0 ? (int32_t)-v : (int32_t)v;
 }
 

@@ -203,7 +203,11 @@ probe png optipng && VER[png]="optipng $(pkgver optipng), libpng $(pkgver libpng
 HAVE_RSW=0
 smoke=$BENCH_OUT/tmp/smoke
 mkdir -p "$smoke"
-first_png=$(ls "$BENCH_DIR"/*/*.png 2>/dev/null | head -1)
+: > "$smoke/err"
+first_png=
+for f in "$BENCH_DIR"/*/*.png; do
+    if [ -f "$f" ] && "$BENCH_BIN/imgtool" info "$f" > /dev/null 2>&1; then first_png=$f; break; fi
+done
 if [ -x "$RSWENC" ] && [ -x "$RSWDEC" ] && [ -n "$first_png" ]; then
     # freeze the tools under test for this run (the tree may be rebuilt meanwhile)
     cp "$RSWENC" "$BENCH_BIN/rswenc" && cp "$RSWDEC" "$BENCH_BIN/rswdec" &&
@@ -316,7 +320,7 @@ run_jobs() { # name jobfile: runs 'SET CLASS NAME CODEC PARAM' lines in parallel
     local name=$1 jf=$2 n; n=$(wc -l < "$jf")
     log "$name: $n jobs on $NJOBS workers"
     local t0=$EPOCHREALTIME
-    xargs -P "$NJOBS" -L 1 bash "$HERE/run.sh" __rdjob < "$jf" &
+    xargs -r -P "$NJOBS" -L 1 bash "$HERE/run.sh" __rdjob < "$jf" &
     local xp=$! last=$EPOCHREALTIME
     while kill -0 $xp 2> /dev/null; do
         sleep 2
@@ -714,7 +718,8 @@ fi
 section_time total "$T_START"
 for c in "${AVAIL[@]}"; do meta "param_large_$c" "${LPARAM[$c]:-}"; done
 log "writing $RESULTS_MD"
-if python3 "$HERE/report.py" "$BENCH_OUT/results" "$RESULTS_MD" "$BENCH_OUT/plot" "$FAILLOG" "$NOTES" "$HERE"; then
+rm -f "$BENCH_OUT"/plot/*
+if python3 "$HERE/report.py" "$BENCH_OUT/results" "$RESULTS_MD" "$BENCH_OUT/plot" "$FAILLOG" "$NOTES" "$(dirname "$RESULTS_MD")"; then
     if command -v gnuplot > /dev/null; then
         for gp in "$BENCH_OUT"/plot/rd_*.gp; do
             [ -f "$gp" ] || continue

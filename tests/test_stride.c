@@ -1,4 +1,4 @@
-/* pending_stride_alignment.c - NOT BUILT BY THE MAKEFILE (pending fix).
+/* pending_stride_alignment.c - regression test (was pending; fixed).
  *
  * srsw_image: "stride is in bytes between row starts"; nothing requires it
  * (or pixels) to be 2-byte aligned for 16-bit samples.  With an odd stride

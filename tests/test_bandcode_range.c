@@ -1,4 +1,4 @@
-/* pending_bandcode_ll_range.c - NOT BUILT BY THE MAKEFILE (pending fix).
+/* pending_bandcode_ll_range.c - regression test (was pending; fixed).
  *
  * bc_encode_ll codes MED residuals q - pred with the same value coder as
  * bc_encode_band.  With |q| <= Q_MAX_MAG (what q_quant produces) a residual
