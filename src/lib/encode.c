@@ -71,8 +71,6 @@ static double quality_step(int q) { return 4.0 * pow(2.0, (90 - q) / 15.4); }
 #define THETA64 32
 #define RHO64 4
 #define LAMBDA 0.2
-static int envi(const char *n, int d) { const char *v = getenv(n); return v ? atoi(v) : d; }
-static double envd(const char *n, double d) { const char *v = getenv(n); return v ? atof(v) : d; }
 
 /* Chroma (Co, Cg) step relative to luma: coarse at low quality where the
  * eye and PSNR-Y care least, near 1.5 at q = 100; 1 for bounded files,
@@ -80,7 +78,7 @@ static double envd(const char *n, double d) { const char *v = getenv(n); return 
 static double chroma_factor(int quality, int bounded) {
     if (bounded) return 1.0;
     double f = quality / 100.0;
-    return envd("RSW_CHROMA", CHROMA_FACTOR) - (CHROMA_FACTOR - 2.0) * f * f;
+    return CHROMA_FACTOR - (CHROMA_FACTOR - 2.0) * f * f;
 }
 
 static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
@@ -93,14 +91,13 @@ static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma)
     for (uint32_t p = 0; p < h->nplanes; p++) {
         double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? chroma : 1.0) * 65536.0;
         for (uint32_t l = 1; l <= h->levels; l++) {
-            double lm = pow(envd("RSW_LVL", 1.0), (double)l - 1.0);
-            h->steps[p].detail[l][BAND_HL] = q_step_code(lm * dp / (nd[l] * no[l]));
-            h->steps[p].detail[l][BAND_LH] = q_step_code(lm * dp / (no[l] * nd[l]));
-            h->steps[p].detail[l][BAND_HH] = q_step_code(lm * envd("RSW_HH", 1.0) * dp / (nd[l] * nd[l]));
+            h->steps[p].detail[l][BAND_HL] = q_step_code(dp / (nd[l] * no[l]));
+            h->steps[p].detail[l][BAND_LH] = q_step_code(dp / (no[l] * nd[l]));
+            h->steps[p].detail[l][BAND_HH] = q_step_code(dp / (nd[l] * nd[l]));
         }
         double ll = h->levels ? nc[h->levels] * nc[h->levels] : 1.0;
         /* The coarsest band is cheap and visible: a finer step there. */
-        h->steps[p].ll = q_step_code(dp / ll / envd("RSW_LLF", 2.0));
+        h->steps[p].ll = q_step_code(dp / ll / 2.0);
     }
 }
 
@@ -273,16 +270,21 @@ static double now_seconds(void) {
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-/* Base step for a bound D: coarse enough that the base is cheap, fine
- * enough that the residual stays small. */
-static double bounded_step(int32_t D, uint32_t bit_depth) {
-    (void)bit_depth;
-    return D == 0 ? 1.5 : 1.2 * (2.0 * D + 1.0);
+/* Base step of a bounded file: the residual against the base is coded
+ * with step 2D + 1, so the base only needs to be good enough that the
+ * residual is cheap.  The encoder tries a few and keeps the smallest file
+ * (measured on the corpus: 6 suits D = 0, 1.2 (2D + 1) photos at D >= 1,
+ * up to 4x that for graphics and depth maps). */
+static const double bounded_mul[3] = {1.0, 2.0, 4.0};
+static double bounded_step(int32_t D, int k) {
+    return (D == 0 ? 1.5 * 2.0 : 1.2 * (2.0 * D + 1.0)) * bounded_mul[k];
 }
 
+/* One encode at pixel-domain step delta.  with_bounds: measure the bound
+ * after every segment (bounded files; a trial run can skip it). */
 static int encode_with(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
-                       size_t nmeta, const srsw_allocator *alloc, double delta, obuf *out,
-                       rsw_header *hout) {
+                       size_t nmeta, const srsw_allocator *alloc, double delta, int with_bounds,
+                       obuf *out, rsw_header *hout) {
     rsw_header h;
     memset(&h, 0, sizeof h);
     h.version = SRSW_FORMAT_VERSION;
@@ -298,7 +300,7 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
      * a request for more is clamped to the useful number. */
     h.levels = useful_levels(tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
     h.quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
-    h.rho = envi("RSW_RHO", RHO64);
+    h.rho = RHO64;
     h.max_error = opt->max_error;
     h.flags = opt->max_error >= 0 ? RSW_FLAG_RESIDUAL : 0;
     h.nbounds = opt->max_error >= 0 ? h.levels + 2 : 0;
@@ -309,15 +311,16 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
 
     enc_job j;
     memset(&j, 0, sizeof j);
-    j.h = &h; j.img = img; j.theta64 = envi("RSW_THETA", THETA64);
-    j.lambda = envd("RSW_LAMBDA", LAMBDA);
+    j.h = &h; j.img = img; j.theta64 = THETA64;
+    j.lambda = LAMBDA;
     srsw_mem mems[SRSW_MAX_THREADS];
     tf_cache tcs[SRSW_MAX_THREADS];
     for (int i = 0; i < nw; i++) { mem_init(&mems[i], alloc, 0); tf_cache_init(&tcs[i], &mems[i]); }
     j.mems = mems; j.tcs = tcs;
-    make_steps(&h, &tcs[0], delta * (double)(1u << (h.bit_depth > 8 ? h.bit_depth - 8 : 0)) /
-                                 (h.bit_depth < 8 ? (double)(1u << (8 - h.bit_depth)) : 1.0),
-               chroma_factor(opt->quality, opt->max_error >= 0));
+    /* Quality steps are in 8-bit units and follow the depth; a bound's
+     * base step is in sample units already. */
+    double depth_scale = opt->max_error >= 0 ? 1.0 : ldexp(1.0, (int)h.bit_depth - 8);
+    make_steps(&h, &tcs[0], delta * depth_scale, chroma_factor(opt->quality, opt->max_error >= 0));
     srsw_mem *m0 = &mems[0];
     size_t nslots = (size_t)h.nsegments * nt;
     j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);
@@ -330,7 +333,8 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
         rc = srsw_parallel_for(nw, nt, residual_tile, &j);
         j.tile_bounds = mem_alloc_array(m0, nt, sizeof *j.tile_bounds);
         if (!rc && !j.tile_bounds) rc = SRSW_ENOMEM;
-        if (!rc) rc = srsw_parallel_for(nw, nt, bounds_tile, &j);
+        if (!rc && with_bounds) rc = srsw_parallel_for(nw, nt, bounds_tile, &j);
+        else if (!rc) memset(j.tile_bounds, 0, nt * sizeof *j.tile_bounds);
         for (uint32_t k = 0; k < h.nbounds && !rc; k++) {
             int32_t m = 0;
             for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
@@ -359,11 +363,26 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
     if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
     if (rc) return rc;
     double t0 = now_seconds();
-    double delta = opt.max_error >= 0 ? bounded_step(opt.max_error, img->bit_depth) : quality_step(opt.quality);
     obuf o;
     obuf_init(&o, alloc);
     rsw_header h;
-    rc = encode_with(img, &opt, meta, meta_count, alloc, delta, &o, &h);
+    if (opt.max_error < 0) {
+        rc = encode_with(img, &opt, meta, meta_count, alloc, quality_step(opt.quality), 0, &o, &h);
+    } else {
+        /* trials without the per-segment bounds, then the best one with */
+        size_t best_len = SIZE_MAX;
+        int best = -1;
+        for (int k = 0; k < 3; k++) {
+            obuf trial;
+            obuf_init(&trial, alloc);
+            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, &h);
+            if (rc == SRSW_OK && trial.len < best_len) { best_len = trial.len; best = k; }
+            obuf_release(&trial);
+            if (rc && rc != SRSW_EBOUND) break;
+        }
+        if (best >= 0)
+            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, &o, &h);
+    }
     if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, alloc);
     if (rc) { obuf_release(&o); return rc; }
     *out = o.p; *out_size = o.len;
