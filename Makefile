@@ -23,6 +23,11 @@ build/%.o: %.c $(wildcard include/*.h src/lib/*.h src/cli/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) $(ALL_CFLAGS) -c $< -o $@
 
+# The tools see the public header only.
+build/src/cli/%.o: src/cli/%.c $(wildcard include/*.h src/cli/*.h)
+	@mkdir -p $(dir $@)
+	$(CC) -Iinclude -D_POSIX_C_SOURCE=200809L $(CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
+
 libsrsw.a: $(LIB_OBJ)
 	rm -f $@
 	ar rcs $@ $^

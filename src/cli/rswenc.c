@@ -38,6 +38,7 @@ static void usage(FILE *f)
 "      --coords C      'ortho' (orthonormal, default) or 'paper' coordinates\n"
 "  -v, --verbose       report input size, output bytes, bits per pixel,\n"
 "                      encode time and certified bound on standard error\n"
+"      --strip         do not store the input's metadata\n"
 "      --psnr          decode the result and report the PSNR over all\n"
 "                      channels and the maximum absolute error (stderr)\n"
 "  -h, --help          show this help and exit\n"
@@ -106,7 +107,7 @@ static int match_opt(int argc, char **argv, int *i, const char *lng, char shrt,
 int main(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL;
-    int verbose = 0, want_psnr = 0;
+    int verbose = 0, want_psnr = 0, strip = 0;
     int quality = -1, max_error = -1, levels = -1, tile = -1;
     int threads = -1, coords = -1;
     int i, only_positional = 0;
@@ -211,6 +212,10 @@ int main(int argc, char **argv)
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             want_psnr = 1;
+        } else if ((m = match_opt(argc, argv, &i, "strip", 0, 0, &v)) != 0) {
+            if (m < 0)
+                return usage_error("option '%s' takes no value", a);
+            strip = 1;
         } else {
             return usage_error("unknown option '%s'", a);
         }
@@ -251,7 +256,7 @@ int main(int argc, char **argv)
     memset(&stats, 0, sizeof stats);
     stats.certified_bound = -1;
     t0 = cli_now();
-    r = srsw_encode(&in.img, &opt, in.meta, in.meta_count, NULL, &rsw,
+    r = srsw_encode(&in.img, &opt, strip ? NULL : in.meta, strip ? 0 : in.meta_count, NULL, &rsw,
                     &rsw_size, &stats);
     t1 = cli_now();
     if (r != SRSW_OK) {
