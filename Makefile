@@ -49,7 +49,7 @@ build/tests/%: tests/%.c libsrsw.a $(CLI_COMMON) tests/test_util.h
 check: all $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; ./$$t; done
 	@bash tests/cli_test.sh
-	@bash tests/fuzz_regressions.sh
+	@CC="$(CC)" FUZZ_LDFLAGS="$(LDFLAGS)" bash tests/fuzz_regressions.sh
 
 demo: all
 	./rswenc samples/sample.png -o build/sample.rsw -q 75 -v --psnr

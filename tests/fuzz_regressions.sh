@@ -54,7 +54,7 @@ for src in fuzz/fuzz_*.c; do
     [ -f "$src" ] || continue
     h=$(basename "$src" .c)
     # shellcheck disable=SC2086
-    if ! $HCC $CFL -o "$B/$h" "$src" tests/fuzz_driver.c "${LIBIN[@]}" -lz -lm -pthread \
+    if ! $HCC $CFL ${FUZZ_LDFLAGS:-} -o "$B/$h" "$src" tests/fuzz_driver.c "${LIBIN[@]}" -lz -lm -pthread \
         >"$B/$h.build.log" 2>&1; then
         echo "FAIL: cannot build $h with $HCC ($mode):"
         sed 's/^/    | /' "$B/$h.build.log" | head -n 10

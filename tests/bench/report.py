@@ -518,26 +518,28 @@ def main():
         out.append("Not measured (needs rsw).\n")
     else:
         out.append("PSNR (all channels) over the 4-pixel strips along interior tile edges (2 pixels "
-                   "each side) vs the rest of the image, class mean over the photos; rsw `--tile T`, "
-                   "OpenJPEG `-t T,T` at the same bpp as a reference for a tiled wavelet coder. "
+                   "each side) vs the rest of the image, mean over the photos (single tile by default, so "
+                   "small tiles are forced with `--tile T`) and for the large image with rsw's "
+                   "default tiling and with 256; OpenJPEG `-t T,T` at the same bpp as a reference "
+                   "for a tiled wavelet coder. "
                    "Δ = interior − seam (dB, > 0: edges worse).\n")
-        out.append("| codec | quality | tile | bpp | PSNR | PSNR seam | PSNR interior | Δ dB | max err seam |")
-        out.append("|---|---|---|---|---|---|---|---|---|")
+        out.append("| images | codec | quality | tile | bpp | PSNR | PSNR seam | PSNR interior | Δ dB | max err seam |")
+        out.append("|---|---|---|---|---|---|---|---|---|---|")
         groups = {}
         for r in se:
             if len(r) < 6:
                 continue
             kv = dict(x.split("=", 1) for x in r[5].split() if "=" in x)
-            groups.setdefault((r[1], r[2], int(r[3])), []).append(
+            groups.setdefault((r[0] if r[0] == "large" else "photos", r[1], r[2], int(r[3])), []).append(
                 (fnum(r[4]), fnum(kv.get("psnr")), fnum(kv.get("psnr_seam")),
                  fnum(kv.get("psnr_interior")), fnum(kv.get("maxerr_seam"))))
-        for (c, q, t) in sorted(groups, key=lambda k: (CODEC_ORDER.index(k[0]) if k[0] in CODEC_ORDER else 9,
-                                                        int(k[1][1:]) if k[1][1:].isdigit() else 0, k[2])):
-            g = groups[(c, q, t)]
+        for (st, c, q, t) in sorted(groups, key=lambda k: (k[0] == "large", CODEC_ORDER.index(k[1]) if k[1] in CODEC_ORDER else 9,
+                                                            int(k[2][1:]) if k[2][1:].isdigit() else 0, k[3])):
+            g = groups[(st, c, q, t)]
             ms = [mean([x[i] for x in g]) for i in range(4)]
             d = ms[3] - ms[2] if ms[2] is not None and ms[3] is not None else None
-            out.append("| %s | %s | %d | %s | %s | %s | %s | %s | %d |" % (
-                NAMES.get(c, c), q, t, fmt(ms[0], "%.3f"), fmt(ms[1]), fmt(ms[2]), fmt(ms[3]),
+            out.append("| %s | %s | %s | %d | %s | %s | %s | %s | %s | %d |" % (
+                st if st == "large" else "photos (%d)" % len(g), NAMES.get(c, c), q, t, fmt(ms[0], "%.3f"), fmt(ms[1]), fmt(ms[2]), fmt(ms[3]),
                 fmt(d, "%+.2f"), max(int(x[4] or 0) for x in g)))
         out.append("")
 

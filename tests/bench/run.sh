@@ -677,6 +677,36 @@ fi
 # ======================================================================
 # Tile seams (rsw --tile; OpenJPEG -t as a reference at the same bpp)
 # ======================================================================
+# seam_one LABEL BASE Q TILE: rsw at quality Q with tile TILE ('' = the
+# default, read back from rswdec --info) and OpenJPEG -t at the same bpp
+seam_one() {
+    local label=$1 b=$2 q=$3 t=$4 W H C BD p=$3
+    read -r W H C BD < "$b.info"
+    [ -n "$t" ] && p="$q,t$t"
+    rm -f "$SCRATCH"/sd.*
+    if ! bash "$CODECS_SH" enc rsw "$p" "$b" "$SCRATCH/s.rsw" 0 2> "$SCRATCH/err" ||
+        ! bash "$CODECS_SH" dec rsw "$SCRATCH/s.rsw" "$SCRATCH/sd" 0 "$b" 2>> "$SCRATCH/err"; then
+        fail "seam rsw $p $label: $(head -c 200 "$SCRATCH/err" | tr '\n' ' ')"; return 1
+    fi
+    if [ -z "$t" ]; then
+        t=$("$RSWDEC" --info "$SCRATCH/s.rsw" 2> /dev/null | sed -n 's/^tile size: \([0-9]*\).*/\1/p')
+        [ -n "$t" ] || { fail "seam $label: no tile size in rswdec --info"; return 1; }
+    fi
+    local sz m r
+    sz=$(stat -c %s "$SCRATCH/s.rsw")
+    m=$("$BENCH_BIN/metrics" --seam "$t" "$b.png" "$(ls "$SCRATCH"/sd.* | head -1)") || { fail "seam metrics $label"; return 1; }
+    echo -e "$label\trsw\t$q\t$t\t$(awk -v s=$sz -v w=$W -v h=$H 'BEGIN{printf "%.4f", s*8/(w*h)}')\t$m" >> "$BENCH_OUT/results/seam.tsv"
+    is_avail opj || return 0
+    r=$(awk -v s=$sz -v w=$W -v h=$H -v c=$C -v d=$BD 'BEGIN{printf "%.4f", w*h*c*d/(8*s)}')
+    if opj_compress -i "$b.png" -o "$SCRATCH/s.j2k" -I -r "$r" -t "$t,$t" > /dev/null 2> "$SCRATCH/err" &&
+        opj_decompress -i "$SCRATCH/s.j2k" -o "$SCRATCH/sj.png" > /dev/null 2>> "$SCRATCH/err"; then
+        sz=$(stat -c %s "$SCRATCH/s.j2k")
+        m=$("$BENCH_BIN/metrics" --seam "$t" "$b.png" "$SCRATCH/sj.png") &&
+            echo -e "$label\topj\t$q\t$t\t$(awk -v s=$sz -v w=$W -v h=$H 'BEGIN{printf "%.4f", s*8/(w*h)}')\t$m" >> "$BENCH_OUT/results/seam.tsv"
+    else
+        fail "seam opj -t $t $label: $(head -c 200 "$SCRATCH/err" | tr '\n' ' ')"
+    fi
+}
 if is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
     T_SE=$EPOCHREALTIME
     [ -n "$SCRATCH" ] || mkscratch
@@ -684,31 +714,15 @@ if is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
     tiles="64 128 256"; qs="q30 q60 q85"
     [ $QUICK = 1 ] && tiles="64 128" qs="q50"
     for n in ${IMGS[photo]}; do
-        b=$BENCH_OUT/img/photo/$n
-        read -r W H C BD < "$b.info"
         for q in $qs; do
-            for t in $tiles; do
-                if bash "$CODECS_SH" enc rsw "$q,t$t" "$b" "$SCRATCH/s.rsw" 0 2> "$SCRATCH/err" &&
-                    bash "$CODECS_SH" dec rsw "$SCRATCH/s.rsw" "$SCRATCH/sd" 0 "$b" 2>> "$SCRATCH/err"; then
-                    sz=$(stat -c %s "$SCRATCH/s.rsw")
-                    m=$("$BENCH_BIN/metrics" --seam $t "$b.png" "$(ls "$SCRATCH"/sd.* | head -1)")
-                    echo -e "$n\trsw\t$q\t$t\t$(awk -v s=$sz -v w=$W -v h=$H 'BEGIN{printf "%.4f", s*8/(w*h)}')\t$m" >> "$BENCH_OUT/results/seam.tsv"
-                    if is_avail opj; then
-                        r=$(awk -v s=$sz -v w=$W -v h=$H -v c=$C -v d=$BD 'BEGIN{printf "%.4f", w*h*c*d/(8*s)}')
-                        if opj_compress -i "$b.ppm" -o "$SCRATCH/s.j2k" -I -r "$r" -t "$t,$t" > /dev/null 2>&1 &&
-                            opj_decompress -i "$SCRATCH/s.j2k" -o "$SCRATCH/sj.ppm" > /dev/null 2>&1; then
-                            sz2=$(stat -c %s "$SCRATCH/s.j2k")
-                            m=$("$BENCH_BIN/metrics" --seam $t "$b.png" "$SCRATCH/sj.ppm")
-                            echo -e "$n\topj\t$q\t$t\t$(awk -v s=$sz2 -v w=$W -v h=$H 'BEGIN{printf "%.4f", s*8/(w*h)}')\t$m" >> "$BENCH_OUT/results/seam.tsv"
-                        fi
-                    fi
-                else
-                    fail "seam rsw $q tile $t $n: $(head -c 200 "$SCRATCH/err" | tr '\n' ' ')"
-                fi
-                rm -f "$SCRATCH"/sd.*
-            done
+            for t in $tiles; do seam_one "$n" "$BENCH_OUT/img/photo/$n" "$q" "$t"; done
         done
     done
+    # the large image with the default tiling and with 256, at its ~1 bpp quality
+    if [ -s "${LARGE:-/nonexistent}.png" ] && [ -n "${LPARAM[rsw]:-}" ]; then
+        seam_one large "$LARGE" "${LPARAM[rsw]}" ""
+        seam_one large "$LARGE" "${LPARAM[rsw]}" 256
+    fi
     section_time seam "$T_SE"
 fi
 
