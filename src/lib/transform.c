@@ -145,21 +145,28 @@ const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {
 
 /* ---- synthesis (normative) ------------------------------------------ */
 
+/* floor(s / 48) for |s| < 2^46: shift the numerator positive so that the
+ * division truncates like a floor, then shift back. */
+#define SYN_BIAS ((int64_t)48 << 40)
+static inline int32_t div48_floor(int64_t s) { return (int32_t)((uint64_t)(s + SYN_BIAS) / 48u - ((uint64_t)1 << 40)); }
+
 void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
               size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep) {
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i], *q = &t->q48[i];
-        const int32_t *c0 = c + p->col * cstep, *e0 = e + q->col * estep;
+        /* Rows have at most three nonzeros in consecutive columns; a column
+         * past the band has weight zero and is pointed at column 0 of the
+         * row's run instead, so that it is never read out of bounds. */
+        const int32_t *c0 = c + p->col * cstep;
+        const int32_t *c1 = p->w[1] ? c0 + cstep : c0, *c2 = p->w[2] ? c0 + 2 * cstep : c0;
+        const int32_t *e0 = e + q->col * estep;
+        const int32_t *e1 = q->w[1] ? e0 + estep : e0, *e2 = q->w[2] ? e0 + 2 * estep : e0;
+        const int64_t pw0 = p->w[0], pw1 = p->w[1], pw2 = p->w[2];
+        const int64_t qw0 = q->w[0], qw1 = q->w[1], qw2 = q->w[2];
         int32_t *xo = x + (ptrdiff_t)i * xstep;
-        /* Rows have at most three nonzeros; columns past the band are
-         * never read because their weights are zero. */
-        int np = p->w[2] ? 3 : p->w[1] ? 2 : 1;
-        int nq = q->w[2] ? 3 : q->w[1] ? 2 : 1;
         for (size_t j = 0; j < lanes; j++) {
-            int64_t s = 24;
-            for (int k = 0; k < np; k++) s += (int64_t)p->w[k] * c0[k * cstep + (ptrdiff_t)j];
-            for (int k = 0; k < nq; k++) s += (int64_t)q->w[k] * e0[k * estep + (ptrdiff_t)j];
-            xo[j] = (int32_t)fx_floor_div(s, 48);
+            int64_t s = 24 + pw0 * c0[j] + pw1 * c1[j] + pw2 * c2[j] + qw0 * e0[j] + qw1 * e1[j] + qw2 * e2[j];
+            xo[j] = div48_floor(s);
         }
     }
 }

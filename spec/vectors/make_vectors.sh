@@ -1,0 +1,317 @@
+#!/usr/bin/env bash
+# make_vectors.sh - regenerate the rsw conformance vectors and SHA256SUMS.
+#
+# Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh
+#
+# The source images are synthetic and made here by a small C program (integer
+# arithmetic only, so every platform makes the same bytes); they are encoded
+# with ./rswenc, decoded with ./rswdec (PAM output), and the decoded samples
+# are hashed as defined in README.md:
+#   packed interleaved samples, rows top to bottom, left to right, channels in
+#   file order; 1 byte per sample when the bit depth is <= 8, otherwise
+#   2 bytes little-endian.
+#
+# Regenerating is only needed when the format or the reference encoder
+# changes on purpose; the vectors and SHA256SUMS are committed.
+set -euo pipefail
+
+cd "$(dirname "$0")/../.."
+ROOT=$(pwd)
+OUT="$ROOT/spec/vectors"
+ENC="$ROOT/rswenc"
+DEC="$ROOT/rswdec"
+CC=${CC:-cc}
+[ -x "$ENC" ] && [ -x "$DEC" ] || { echo "make_vectors: build ./rswenc and ./rswdec first (make all)" >&2; exit 2; }
+
+W="$ROOT/build/vectors"
+rm -rf "$W"
+mkdir -p "$W"
+
+cat >"$W/vecgen.c" <<'EOF'
+/* vecgen - helper of make_vectors.sh.
+ *   vecgen pam W H C MAXVAL SEED OUT      synthetic image as PAM
+ *   vecgen pngtext W H SEED KEY TEXT OUT  8-bit gray PNG with one tEXt chunk
+ *                                         (stored deflate, written by hand)
+ *   vecgen addchunk IN OUT AFTER TYPE TEXT  copy an .rsw file, inserting an
+ *                                         ancillary chunk TYPE (data TEXT)
+ *                                         after chunk number AFTER (0 = HEAD)
+ *   vecgen chunks FILE                    print "index type offset length"
+ *   vecgen raw PAM                        samples as hashed (see README.md)
+ */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static uint32_t rng;
+static uint32_t rnd16(void) { rng = rng * 1664525u + 1013904223u; return rng >> 16; }
+
+/* One sample in 0..65535: ramps per channel, a disc with a sharp edge that
+ * inverts the ramp, a checker patch of fine texture, stripes, and +-1/64 of
+ * noise; alpha (channel 3 of RGBA, 1 of gray+alpha) has transparent,
+ * opaque and graded rows. */
+static uint32_t sample(uint32_t x, uint32_t y, uint32_t c, uint32_t w, uint32_t h, uint32_t C) {
+    int64_t gx = w > 1 ? (int64_t)x * 65535 / (w - 1) : 32768;
+    int64_t gy = h > 1 ? (int64_t)y * 65535 / (h - 1) : 32768;
+    int alpha = (C == 2 && c == 1) || (C == 4 && c == 3);
+    int64_t u;
+    if (alpha) {
+        if (y < h / 5) u = 0;
+        else if (y >= h - h / 5) u = 65535;
+        else u = 65535 - gx / 3 - (int64_t)((x * 7 + y * 3) % 16) * 1024;
+    } else {
+        switch (c) {
+        case 0: u = (3 * gx + gy) / 4; break;
+        case 1: u = (3 * gy + 65535 - gx) / 4; break;
+        default: u = (gx + gy) / 2; break;
+        }
+        int64_t dx = 2 * (int64_t)x - w, dy = 2 * (int64_t)y - h;
+        int64_t r = (w < h ? w : h) * 3 / 5 + 1;
+        if (dx * dx + dy * dy < r * r) u = 65535 - u;
+        if (x < w / 3 && y < h / 3 && ((x / 2 + y / 2) & 1)) u = u / 2 + 16384;
+        if (y % 11 == 5 && x > w / 2) u = (c == 1) ? 60000 : 3000;
+    }
+    u += (int64_t)(rnd16() % 2049) - 1024;
+    if (u < 0) u = 0;
+    if (u > 65535) u = 65535;
+    return (uint32_t)u;
+}
+
+static int cmd_pam(char **a) {
+    uint32_t w = (uint32_t)atol(a[0]), h = (uint32_t)atol(a[1]), C = (uint32_t)atol(a[2]);
+    uint32_t maxval = (uint32_t)atol(a[3]);
+    rng = (uint32_t)atol(a[4]) * 2654435761u + 12345u;
+    static const char *tup[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB", "RGB_ALPHA"};
+    FILE *f = fopen(a[5], "wb");
+    if (!f || C < 1 || C > 4) return 1;
+    fprintf(f, "P7\nWIDTH %u\nHEIGHT %u\nDEPTH %u\nMAXVAL %u\nTUPLTYPE %s\nENDHDR\n", w, h, C, maxval, tup[C]);
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++)
+            for (uint32_t c = 0; c < C; c++) {
+                uint32_t v = (uint32_t)(((uint64_t)sample(x, y, c, w, h, C) * maxval + 32767) / 65535);
+                if (maxval > 255) { fputc((int)(v >> 8), f); fputc((int)(v & 255), f); }
+                else fputc((int)v, f);
+            }
+    return fclose(f) != 0;
+}
+
+static uint32_t crc_tab[256];
+static void crc_init(void) {
+    for (uint32_t n = 0; n < 256; n++) {
+        uint32_t c = n;
+        for (int k = 0; k < 8; k++) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        crc_tab[n] = c;
+    }
+}
+static uint32_t crc32_upd(uint32_t crc, const uint8_t *p, size_t n) {
+    crc = ~crc;
+    while (n--) crc = crc_tab[(crc ^ *p++) & 255] ^ (crc >> 8);
+    return ~crc;
+}
+static void put32(uint8_t *p, uint32_t v) { p[0] = (uint8_t)(v >> 24); p[1] = (uint8_t)(v >> 16); p[2] = (uint8_t)(v >> 8); p[3] = (uint8_t)v; }
+static uint32_t get32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+
+static void chunk(FILE *f, const char *type, const uint8_t *d, uint32_t n) {
+    uint8_t b[8];
+    put32(b, n);
+    memcpy(b + 4, type, 4);
+    fwrite(b, 1, 8, f);
+    if (n) fwrite(d, 1, n, f);
+    uint32_t c = crc32_upd(0, (const uint8_t *)type, 4);
+    c = crc32_upd(c, d, n);
+    put32(b, c);
+    fwrite(b, 1, 4, f);
+}
+
+static int cmd_pngtext(char **a) {
+    uint32_t w = (uint32_t)atol(a[0]), h = (uint32_t)atol(a[1]);
+    rng = (uint32_t)atol(a[2]) * 2654435761u + 12345u;
+    const char *key = a[3], *text = a[4];
+    crc_init();
+    size_t rawn = (size_t)h * (w + 1);
+    uint8_t *raw = malloc(rawn);
+    for (uint32_t y = 0; y < h; y++) {
+        raw[(size_t)y * (w + 1)] = 0; /* filter type None */
+        for (uint32_t x = 0; x < w; x++)
+            raw[(size_t)y * (w + 1) + 1 + x] = (uint8_t)(((uint64_t)sample(x, y, 0, w, h, 1) * 255 + 32767) / 65535);
+    }
+    /* zlib stream of stored deflate blocks */
+    size_t nblk = (rawn + 65534) / 65535, zn = 2 + rawn + 5 * nblk + 4;
+    uint8_t *z = malloc(zn), *p = z;
+    *p++ = 0x78; *p++ = 0x01;
+    for (size_t off = 0; off < rawn; off += 65535) {
+        size_t n = rawn - off < 65535 ? rawn - off : 65535;
+        *p++ = off + n == rawn ? 1 : 0;
+        *p++ = (uint8_t)n; *p++ = (uint8_t)(n >> 8);
+        *p++ = (uint8_t)~n; *p++ = (uint8_t)(~n >> 8);
+        memcpy(p, raw + off, n); p += n;
+    }
+    uint32_t s1 = 1, s2 = 0;
+    for (size_t i = 0; i < rawn; i++) { s1 = (s1 + raw[i]) % 65521; s2 = (s2 + s1) % 65521; }
+    put32(p, s2 << 16 | s1); p += 4;
+    FILE *f = fopen(a[5], "wb");
+    if (!f) return 1;
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', 13, 10, 26, 10};
+    fwrite(sig, 1, 8, f);
+    uint8_t ihdr[13];
+    put32(ihdr, w); put32(ihdr + 4, h);
+    ihdr[8] = 8; ihdr[9] = 0; ihdr[10] = 0; ihdr[11] = 0; ihdr[12] = 0;
+    chunk(f, "IHDR", ihdr, 13);
+    size_t kl = strlen(key), tl = strlen(text);
+    uint8_t *t = malloc(kl + 1 + tl);
+    memcpy(t, key, kl); t[kl] = 0; memcpy(t + kl + 1, text, tl);
+    chunk(f, "tEXt", t, (uint32_t)(kl + 1 + tl));
+    chunk(f, "IDAT", z, (uint32_t)(p - z));
+    chunk(f, "IEND", NULL, 0);
+    free(raw); free(z); free(t);
+    return fclose(f) != 0;
+}
+
+static uint8_t *slurp(const char *path, size_t *n) {
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    size_t cap = 1 << 16, len = 0;
+    uint8_t *b = malloc(cap);
+    size_t k;
+    while ((k = fread(b + len, 1, cap - len, f)) > 0) {
+        len += k;
+        if (len == cap) b = realloc(b, cap *= 2);
+    }
+    fclose(f);
+    *n = len;
+    return b;
+}
+
+static int cmd_chunks(char **a) {
+    size_t n;
+    uint8_t *b = slurp(a[0], &n);
+    if (!b) return 1;
+    size_t pos = 8;
+    for (int i = 0; pos + 12 <= n; i++) {
+        uint32_t len = get32(b + pos);
+        printf("%d %.4s %zu %u\n", i, (const char *)b + pos + 4, pos, len);
+        pos += 12 + (size_t)len;
+    }
+    return 0;
+}
+
+static int cmd_addchunk(char **a) {
+    size_t n;
+    uint8_t *b = slurp(a[0], &n);
+    if (!b) return 1;
+    crc_init();
+    int after = atoi(a[2]);
+    size_t pos = 8;
+    for (int i = 0; i <= after; i++) pos += 12 + (size_t)get32(b + pos);
+    FILE *f = fopen(a[1], "wb");
+    if (!f) return 1;
+    fwrite(b, 1, pos, f);
+    chunk(f, a[3], (const uint8_t *)a[4], (uint32_t)strlen(a[4]));
+    fwrite(b + pos, 1, n - pos, f);
+    free(b);
+    return fclose(f) != 0;
+}
+
+/* Samples of a PAM written by rswdec, packed as hashed. */
+static int cmd_raw(char **a) {
+    size_t n;
+    uint8_t *b = slurp(a[0], &n);
+    if (!b) return 1;
+    const char *e = strstr((const char *)b, "ENDHDR\n");
+    const char *mv = strstr((const char *)b, "MAXVAL ");
+    if (!e || !mv) return 1;
+    long maxval = atol(mv + 7);
+    size_t pos = (size_t)(e - (const char *)b) + 7;
+    if (maxval > 255) {
+        for (size_t i = pos; i + 1 < n; i += 2) { putchar(b[i + 1]); putchar(b[i]); }
+    } else {
+        fwrite(b + pos, 1, n - pos, stdout);
+    }
+    free(b);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc >= 8 && !strcmp(argv[1], "pam")) return cmd_pam(argv + 2);
+    if (argc >= 8 && !strcmp(argv[1], "pngtext")) return cmd_pngtext(argv + 2);
+    if (argc >= 7 && !strcmp(argv[1], "addchunk")) return cmd_addchunk(argv + 2);
+    if (argc >= 3 && !strcmp(argv[1], "chunks")) return cmd_chunks(argv + 2);
+    if (argc >= 3 && !strcmp(argv[1], "raw")) return cmd_raw(argv + 2);
+    fprintf(stderr, "vecgen: bad arguments\n");
+    return 2;
+}
+EOF
+$CC -O1 -std=c11 -Wall -Wextra -o "$W/vecgen" "$W/vecgen.c"
+G="$W/vecgen"
+
+# ---- sources -----------------------------------------------------------------
+$G pngtext 64 48 1 Comment "rsw conformance vector 1" "$W/gray8.png"
+$G pam 80 72 3 255 2 "$W/rgb8.pam"
+$G pam 45 37 4 255 3 "$W/rgba8.pam"
+$G pam 40 36 1 65535 4 "$W/gray16.pam"
+$G pam 37 23 3 255 5 "$W/rgb8_small.pam"
+$G pam 50 41 1 255 6 "$W/gray8_b.pam"
+$G pam 64 64 3 255 7 "$W/rgb8_paper.pam"
+$G pam 1 97 2 4095 8 "$W/ga12.pam"
+
+# ---- vectors -------------------------------------------------------------------
+# name | source | rswenc options
+enc() { "$ENC" --threads 1 "$2" -o "$OUT/$1" "${@:3}"; }
+enc gray8_q75_meta.tmp       "$W/gray8.png"       -q 75
+$G addchunk "$OUT/gray8_q75_meta.tmp" "$OUT/gray8_q75_meta.rsw" 2 xTRa "unknown ancillary chunk: skip me"
+rm -f "$OUT/gray8_q75_meta.tmp"
+enc rgb8_q60_tile32.rsw      "$W/rgb8.pam"        -q 60 --tile 32
+enc rgba8_q85.rsw            "$W/rgba8.pam"       -q 85
+enc gray16_q80.rsw           "$W/gray16.pam"      -q 80
+enc rgb8_lossless_tile16.rsw "$W/rgb8_small.pam"  --lossless --tile 16
+enc gray8_maxerr3.rsw        "$W/gray8_b.pam"     --max-error 3
+enc rgb8_paper_q70.rsw       "$W/rgb8_paper.pam"  -q 70 --coords paper
+enc ga12_1x97_q90.rsw        "$W/ga12.pam"        -q 90
+
+# ---- SHA256SUMS ----------------------------------------------------------------
+# hashline FILE LEVEL REGION BYTES: decode with rswdec and print the line.
+hashline() {
+    local f=$1 level=$2 region=$3 bytes=$4 args=() rc=0
+    [ "$level" != 0 ] && args+=(--level "$level")
+    [ "$region" != - ] && args+=(--region "$region")
+    [ "$bytes" != - ] && args+=(--bytes "$bytes")
+    "$DEC" --threads 1 "${args[@]}" "$OUT/$f" -o "$W/dec.pam" 2>/dev/null || rc=$?
+    if [ "$bytes" = - ] && [ "$rc" -ne 0 ]; then echo "make_vectors: rswdec failed on $f" >&2; exit 1; fi
+    if [ "$bytes" != - ] && [ "$rc" -ne 5 ]; then echo "make_vectors: $f prefix $bytes: rswdec exit $rc, expected 5" >&2; exit 1; fi
+    local wd ht ch mv dp
+    wd=$(sed -n 's/^WIDTH //p' "$W/dec.pam"); ht=$(sed -n 's/^HEIGHT //p' "$W/dec.pam")
+    ch=$(sed -n 's/^DEPTH //p' "$W/dec.pam"); mv=$(sed -n 's/^MAXVAL //p' "$W/dec.pam")
+    dp=1; while [ $(( (1 << dp) - 1 )) -lt "$mv" ]; do dp=$((dp + 1)); done
+    local sum
+    sum=$("$G" raw "$W/dec.pam" | sha256sum | cut -d' ' -f1)
+    printf '%s  %-26s %2s %-12s %6s %5s %5s %2s %2s\n' "$sum" "$f" "$level" "$region" "$bytes" "$wd" "$ht" "$ch" "$dp"
+}
+
+# byte offset halfway through chunk number N of FILE
+mid_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 8 + int($4 / 2) }'; }
+# byte offset of the end of chunk number N (after its CRC)
+end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 + $4 }'; }
+
+{
+    echo "# rsw conformance vectors: SHA-256 of the decoded samples (see README.md)."
+    echo "# sha256  file  level  region(x,y,w,h|-)  bytes(prefix length|-)  width  height  channels  depth"
+    for f in gray8_q75_meta.rsw rgb8_q60_tile32.rsw rgba8_q85.rsw gray16_q80.rsw \
+             rgb8_lossless_tile16.rsw gray8_maxerr3.rsw rgb8_paper_q70.rsw ga12_1x97_q90.rsw; do
+        hashline "$f" 0 - -
+    done
+    # reduced levels, regions and prefixes (chunk 0 is HEAD; then LEVL 0, 1, ...)
+    hashline rgb8_q60_tile32.rsw 1 - -
+    hashline rgb8_q60_tile32.rsw 3 - -
+    hashline rgb8_q60_tile32.rsw 0 20,10,41,30 -
+    hashline rgb8_q60_tile32.rsw 2 33,0,47,72 -
+    hashline rgb8_q60_tile32.rsw 0 - "$(mid_of_chunk rgb8_q60_tile32.rsw 1)"
+    hashline rgb8_q60_tile32.rsw 0 - "$(mid_of_chunk rgb8_q60_tile32.rsw 3)"
+    hashline gray8_maxerr3.rsw 0 - "$(end_of_chunk gray8_maxerr3.rsw 5)"
+    hashline gray8_maxerr3.rsw 2 - -
+    hashline rgba8_q85.rsw 1 10,5,20,20 -
+    hashline ga12_1x97_q90.rsw 4 - -
+    hashline gray16_q80.rsw 0 - "$(end_of_chunk gray16_q80.rsw 2)"
+} >"$OUT/SHA256SUMS"
+
+ls -l "$OUT"/*.rsw
+cat "$OUT/SHA256SUMS"
