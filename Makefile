@@ -41,7 +41,7 @@ rswenc: build/src/cli/rswenc.o $(CLI_COMMON) libsrsw.a
 rswdec: build/src/cli/rswdec.o $(CLI_COMMON) libsrsw.a
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $^ $(LIBS_CLI)
 
-build/tests/%: tests/%.c libsrsw.a $(CLI_COMMON) tests/test_util.h
+build/tests/%: tests/%.c libsrsw.a $(CLI_COMMON) $(wildcard tests/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(CPPFLAGS_ALL) -Isrc/cli $(ALL_CFLAGS) $(LDFLAGS) -o $@ $< $(CLI_COMMON) libsrsw.a $(LIBS_CLI) -lcmocka
 

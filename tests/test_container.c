@@ -203,7 +203,7 @@ static void test_header_errors(void **state) {
     header_write(&h, buf);
     rsw_header p;
     for (size_t n = 0; n < header_size(&h); n++) assert_int_not_equal(header_parse(&p, buf, n), SRSW_OK);
-    /* the bounds count must be 0 or levels + 2 */
+    /* the bounds count must be 0 or the number of segments */
     size_t nb_off = header_size(&h) - 1;
     assert_int_equal(parse_u8(&h, nb_off, 0), SRSW_OK);
     {
@@ -213,8 +213,11 @@ static void test_header_errors(void **state) {
         header_write(&h, b2);
         b2[nb_off] = 1;
         assert_int_equal(header_parse(&p, b2, header_size(&h) + 4), SRSW_ECORRUPT);
-        b2[nb_off] = (uint8_t)(h.levels + 2);
-        assert_int_equal(header_parse(&p, b2, header_size(&h) + 4 * (h.levels + 2)), SRSW_OK);
+        uint32_t nseg = h.levels + 1 + ((h.flags & RSW_FLAG_RESIDUAL) ? 1 : 0);
+        b2[nb_off] = (uint8_t)nseg;
+        assert_int_equal(header_parse(&p, b2, header_size(&h) + 4 * nseg), SRSW_OK);
+        b2[nb_off] = (uint8_t)(nseg + 1);
+        assert_int_equal(header_parse(&p, b2, header_size(&h) + 4 * (nseg + 1)), SRSW_ECORRUPT);
         b2[nb_off] = 200;
         assert_int_equal(header_parse(&p, b2, sizeof b2), SRSW_ECORRUPT);
     }

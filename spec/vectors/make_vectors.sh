@@ -315,3 +315,9 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
 
 ls -l "$OUT"/*.rsw
 cat "$OUT/SHA256SUMS"
+
+# Cross-check with the independent decoder written from the format document
+# (RSW_NO_REFDEC=1 skips it).
+if [ "${RSW_NO_REFDEC:-0}" != 1 ] && command -v python3 >/dev/null 2>&1; then
+    python3 "$OUT/refdec.py"
+fi

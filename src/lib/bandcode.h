@@ -2,8 +2,8 @@
  * top of the binary range coder.  A band is coded in raster order; each
  * value is a zero flag, a sign, "greater than 1", "greater than 2" and an
  * adaptive Exp-Golomb remainder, with contexts from the causal neighbours
- * (W, N, NW, NE, WW, NN) and from a "parent" plane (the same orientation
- * one level coarser for details; decoded-image activity for residuals). */
+ * (W, N, NW, NE, WW, NN) and, for detail bands, from the "parent" band
+ * (the same orientation one level coarser). */
 #ifndef SRSW_BANDCODE_H
 #define SRSW_BANDCODE_H
 
@@ -11,8 +11,9 @@
 
 enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26 };
 
-/* Context classes: detail orientation 0..2 (+3 for chroma planes), LL of
- * luma 6 / chroma 7, residual of luma 8 / chroma 9. */
+/* Context classes: detail orientation 0..2 (+3 for the Co and Cg planes;
+ * alpha shares the classes of Y), LL of Y/alpha 6, of Co/Cg 7, residual of
+ * channel 0 8, of the other channels 9. */
 typedef struct bc_ctx {
     rc_prob zero[BC_CLASSES][BC_ZCTX];
     rc_prob gt1[BC_CLASSES][BC_ZCTX];
@@ -42,8 +43,8 @@ typedef struct bc_rdo { uint64_t step; int theta64; int rho; double lambda; } bc
 void bc_encode_band_rdo(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
                         const bc_parent *parent, const bc_rdo *rdo);
 
-/* Returns 0, or SRSW_ECORRUPT for a value longer than BC_MAXK bits or when
- * the coded data ran out. */
+/* Returns 0, or SRSW_ECORRUPT when the coded data ran out (an Exp-Golomb
+ * prefix longer than BC_MAXK stops at BC_MAXK, so values stay bounded). */
 int bc_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w,
                    uint32_t h, const bc_parent *parent);
 

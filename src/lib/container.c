@@ -87,7 +87,10 @@ int header_finish(rsw_header *h) {
     if (h->flags & ~RSW_FLAG_RESIDUAL) return SRSW_ECORRUPT;
     if ((h->flags & RSW_FLAG_RESIDUAL) ? h->max_error < 0 : h->max_error != -1) return SRSW_ECORRUPT;
     if (h->max_error > 65535) return SRSW_ECORRUPT;
-    if (h->nbounds != 0 && h->nbounds != h->levels + 2) return SRSW_ECORRUPT;
+    h->nsegments = h->levels + 1 + ((h->flags & RSW_FLAG_RESIDUAL) ? 1 : 0);
+    if (h->nbounds != 0 && h->nbounds != h->nsegments) return SRSW_ECORRUPT;
+    for (uint32_t i = 0; i < h->nbounds; i++)
+        if (h->bounds[i] < 0 || h->bounds[i] > 65535) return SRSW_ECORRUPT;
     for (uint32_t c = 0; c < h->channels; c++) {
         for (uint32_t l = 1; l <= h->levels; l++)
             for (int b = 0; b < 3; b++) if (!q_code_valid(h->steps[c].detail[l][b])) return SRSW_ECORRUPT;

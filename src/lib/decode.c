@@ -123,7 +123,8 @@ static int on_meta(srsw_decoder *d, const uint8_t *p, size_t n) {
     if (d->nmeta >= META_MAX_COUNT) return SRSW_OK; /* ancillary: dropped */
     srsw_metadata m;
     int rc = meta_chunk_parse(p, n, &m, &d->mem, META_MAX_BYTES);
-    if (rc == SRSW_ECORRUPT) return SRSW_OK;     /* a broken ancillary chunk is skipped */
+    /* a broken or oversized ancillary chunk is skipped */
+    if (rc == SRSW_ECORRUPT || rc == SRSW_ELIMIT) return SRSW_OK;
     if (rc) return rc;
     srsw_metadata *nm = mem_alloc_array(&d->mem, d->nmeta + 1, sizeof *nm);
     if (!nm) { mem_free(&d->mem, (void *)(uintptr_t)m.data); return SRSW_ENOMEM; }
@@ -228,7 +229,13 @@ static int levl_finish(srsw_decoder *d) {
 }
 
 static int chunk_end(srsw_decoder *d) {
-    if (d->crc != rd32(d->small)) return SRSW_ECRC;
+    if (d->crc != rd32(d->small)) {
+        /* like PNG: a damaged ancillary chunk is dropped, a critical one fails */
+        if (chunk_critical(d->ctype)) return SRSW_ECRC;
+        mem_free(&d->mem, d->cbuf);
+        d->cbuf = NULL;
+        return SRSW_OK;
+    }
     int rc = SRSW_OK;
     if (chunk_is(d->ctype, "HEAD")) rc = on_head(d, d->cbuf, d->clen);
     else if (chunk_is(d->ctype, "meta") && !d->skip) rc = on_meta(d, d->cbuf, d->clen);

@@ -70,7 +70,7 @@ static double quality_step(int q) { return 4.0 * pow(2.0, (90 - q) / 15.4); }
 #define CHROMA_FACTOR 5.0
 #define THETA64 32
 #define RHO64 4
-#define LAMBDA 0.2
+#define LAMBDA 0.13
 
 /* Chroma (Co, Cg) step relative to luma: coarse at low quality where the
  * eye and PSNR-Y care least, near 1.5 at q = 100; 1 for bounded files,

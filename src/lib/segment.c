@@ -125,16 +125,18 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
     const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
     const int32_t *P0 = planes, *P1 = planes + area, *P2 = planes + 2 * area;
     uint32_t C = h->channels;
-    /* Before anything has arrived the image is mid-grey, not black. */
+    /* Before anything of the tile has arrived it is mid-grey and opaque. */
     int32_t mid = nsegs == 0 ? (maxv + 1) / 2 : 0;
+    uint32_t alpha = (C == 2 || C == 4) ? C - 1 : 4;
     for (size_t i = 0; i < area; i++) {
         int32_t v[4];
         if (h->colour == 1) {
             ycocg_inverse(P0[i] + mid, P1[i], P2[i], &v[0], &v[1], &v[2]);
-            if (C == 4) v[3] = planes[3 * area + i] + (nsegs == 0 ? maxv : 0);
+            if (C == 4) v[3] = planes[3 * area + i];
         } else {
             for (uint32_t c = 0; c < C; c++) v[c] = planes[c * area + i] + mid;
         }
+        if (nsegs == 0 && alpha < 4) v[alpha] = maxv;
         for (uint32_t c = 0; c < C; c++) out[i * C + c] = clamp_i32(v[c], 0, maxv);
     }
     mem_free(mem, planes);

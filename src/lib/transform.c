@@ -148,7 +148,10 @@ const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {
 /* floor(s / 48) for |s| < 2^46: shift the numerator positive so that the
  * division truncates like a floor, then shift back. */
 #define SYN_BIAS ((int64_t)48 << 40)
-static inline int32_t div48_floor(int64_t s) { return (int32_t)((uint64_t)(s + SYN_BIAS) / 48u - ((uint64_t)1 << 40)); }
+static inline int32_t div48_floor(int64_t s) {
+    int64_t v = (int64_t)((uint64_t)(s + SYN_BIAS) / 48u) - ((int64_t)1 << 40);
+    return clamp_i32(v, -TF_VMAX, TF_VMAX);  /* reached only by corrupt data */
+}
 
 void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
               size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep) {
@@ -178,8 +181,9 @@ void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
         if (!l1 && !l2) continue;
         int32_t *r = v + (ptrdiff_t)jj * step;
         const int32_t *r1 = r + step, *r2 = jj + 2 < n ? r + 2 * step : r1;
+        /* clamped: only corrupt data comes near the limits */
         for (size_t k = 0; k < lanes; k++)
-            r[k] -= (int32_t)fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB);
+            r[k] = clamp_i32((int64_t)r[k] - fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB), -TF_VMAX, TF_VMAX);
     }
 }
 

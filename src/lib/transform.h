@@ -24,6 +24,10 @@
 #define TF_FRAC 8     /* fractional bits of samples and coefficients */
 #define TF_FB 24      /* fractional bits of the LDL^T factor entries */
 #define TF_MIN_LEN 9  /* shortest length that splits */
+/* Decoder values are clamped to +-TF_VMAX; valid files never reach it
+ * (16-bit data stays below 2^27), so the clamp only keeps corrupt data
+ * from overflowing. */
+#define TF_VMAX (1 << 30)
 
 static inline int tf_splits(uint32_t m) { return m >= TF_MIN_LEN; }
 static inline uint32_t tf_ext_len(uint32_t m) { return m | 1u; }

@@ -456,7 +456,7 @@ def main():
             mp = w * h / 1e6
         except ValueError:
             mp = None
-        out.append("Large image: %s (%.1f MP) mosaic of 512x512 mirror-extended crops of the photos. "
+        out.append("Large image: %s (%.1f MP) mosaic of 500x500 mirror-extended crops of the photos (500: block edges never meet the 256 or 1024 tile grid). "
                    "Lossy rows at about 1 bpp (parameter found by bisection on the top-left quarter). "
                    "Wall time best of 3 (one run when a run takes over 20 s); threads = 1 runs are "
                    "pinned to one core with taskset. Peak RSS from /usr/bin/time. Encoders read PNM "

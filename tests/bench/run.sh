@@ -529,7 +529,7 @@ else
         LS=4096; [ $QUICK = 1 ] && LS=2048
         LARGE=$BENCH_OUT/speed/large
         log "speed: building ${LS}x$LS mosaic of ${#photos[@]} photos"
-        if "$BENCH_BIN/imgtool" mosaic "$LARGE.png" $LS $LS 512 "${photos[@]}" &&
+        if "$BENCH_BIN/imgtool" mosaic "$LARGE.png" $LS $LS 500 "${photos[@]}" &&
             "$BENCH_BIN/imgtool" conv "$LARGE.png" "$LARGE.ppm" &&
             "$BENCH_BIN/imgtool" crop "$LARGE.png" "$LARGE.crop.png" 0 0 $((LS / 2)) $((LS / 2)) &&
             "$BENCH_BIN/imgtool" conv "$LARGE.crop.png" "$LARGE.crop.ppm"; then

@@ -1,0 +1,542 @@
+#!/usr/bin/env python3
+"""refdec.py - an independent rsw decoder written from spec/rsw-format.md.
+
+It shares no code with libsrsw; its purpose is to show that the format
+document is enough to decode the conformance vectors bit-exactly. It is slow
+(pure Python) and meant for the small vectors only.
+
+    python3 spec/vectors/refdec.py            check every line of SHA256SUMS
+    python3 spec/vectors/refdec.py FILE.rsw   print the SHA-256 of the full decode
+
+Section numbers in comments refer to spec/rsw-format.md.
+"""
+import hashlib
+import os
+import struct
+import sys
+import zlib
+
+M32 = 0xFFFFFFFF
+SIG = bytes([0x8B, 0x52, 0x53, 0x57, 0x0D, 0x0A, 0x1A, 0x0A])
+
+
+class Corrupt(Exception):
+    pass
+
+
+# ---- §5 line lengths ---------------------------------------------------------
+def splits(m): return m >= 9
+def ext(m): return m | 1
+def coarse_len(m): return (ext(m) + 3) // 2 if splits(m) else m
+def detail_len(m): return (ext(m) - 3) // 2 if splits(m) else 0
+
+
+def axis_len(m, l):
+    for _ in range(l):
+        m = coarse_len(m)
+    return m
+
+
+def band_size(w, h, l, o):
+    mw, mh = axis_len(w, l - 1), axis_len(h, l - 1)
+    bw = coarse_len(mw) if o == 1 else detail_len(mw)
+    bh = coarse_len(mh) if o == 0 else detail_len(mh)
+    return (0, 0) if bw == 0 or bh == 0 else (bw, bh)
+
+
+# ---- §8 range decoder ----------------------------------------------------------
+class RC:
+    def __init__(self, buf):
+        self.buf, self.pos, self.overrun = buf, 0, 0
+        self.range, self.code = M32, 0
+        for _ in range(4):
+            self.code = ((self.code << 8) | self.next()) & M32
+
+    def next(self):
+        if self.pos < len(self.buf):
+            self.pos += 1
+            return self.buf[self.pos - 1]
+        self.overrun += 1
+        return 0
+
+    def norm(self):
+        while self.range < (1 << 24):
+            self.range = (self.range << 8) & M32
+            self.code = ((self.code << 8) | self.next()) & M32
+
+    def bit(self, st):  # st = [fast, slow]
+        p0 = min(max((st[0] + st[1]) >> 1, 64), 65536 - 64)
+        bound = ((self.range >> 16) * p0) & M32
+        if self.code < bound:
+            self.range, b = bound, 0
+        else:
+            self.code -= bound
+            self.range -= bound
+            b = 1
+        if b:
+            st[0] -= st[0] >> 3
+            st[1] -= st[1] >> 6
+        else:
+            st[0] += (65535 - st[0]) >> 3
+            st[1] += (65535 - st[1]) >> 6
+        self.norm()
+        return b
+
+    def bypass(self, n):
+        v = 0
+        for _ in range(n):
+            self.range >>= 1
+            b = 1 if self.code >= self.range else 0
+            if b:
+                self.code -= self.range
+            v = (v << 1) | b
+            self.norm()
+        return v
+
+
+# ---- §7 band coding -------------------------------------------------------------
+TAB = [0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9]
+
+
+class Ctx:
+    def __init__(self):
+        s = lambda: [32768, 32768]
+        self.zero = [[s() for _ in range(30)] for _ in range(10)]
+        self.gt1 = [[s() for _ in range(30)] for _ in range(10)]
+        self.gt2 = [[s() for _ in range(30)] for _ in range(10)]
+        self.sign = [[s() for _ in range(9)] for _ in range(10)]
+        self.eg = [[[s() for _ in range(16)] for _ in range(5)] for _ in range(10)]
+        self.mant = [[s() for _ in range(27)] for _ in range(10)]
+
+
+def mag(v): return min(abs(v), 15)
+def sgn(v): return (v > 0) - (v < 0)
+
+
+def decode_band(rc, cx, cls, bw, bh, parent):
+    q = [0] * (bw * bh)
+    for y in range(bh):
+        for x in range(bw):
+            g = lambda xx, yy: q[yy * bw + xx] if 0 <= xx < bw and 0 <= yy else 0
+            W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
+            s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
+            p = 0
+            if parent:
+                P, pw, ph = parent
+                py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
+                p = 2 * mag(P[py * pw + px])
+                if px > 0: p += mag(P[py * pw + px - 1])
+                if px + 1 < pw: p += mag(P[py * pw + px + 1])
+                if py > 0: p += mag(P[(py - 1) * pw + px])
+                if py + 1 < ph: p += mag(P[(py + 1) * pw + px])
+            zb = TAB[s] if s < 24 else 9
+            pb = 0 if p == 0 else 1 if p <= 3 else 2
+            zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1)
+            v = 0
+            if rc.bit(cx.zero[cls][zctx]):
+                neg = rc.bit(cx.sign[cls][sctx])
+                a = 1
+                if rc.bit(cx.gt1[cls][zctx]):
+                    a = 2
+                    if rc.bit(cx.gt2[cls][zctx]):
+                        k = 0
+                        while k < 26 and rc.bit(cx.eg[cls][egctx][min(k, 15)]):
+                            k += 1
+                        r = 1
+                        if k > 0:
+                            r = (r << 1) | rc.bit(cx.mant[cls][k])
+                            if k > 1:
+                                r = (r << (k - 1)) | rc.bypass(k - 1)
+                        a = r + 2
+                v = -a if neg else a
+            q[y * bw + x] = v
+        if rc.overrun:
+            raise Corrupt("segment data ran out")
+    return q
+
+
+def decode_ll(rc, cx, cls, w, h):
+    q = decode_band(rc, cx, cls, w, h, None)
+    for y in range(h):
+        for x in range(w):
+            if y == 0:
+                pred = q[x - 1] if x > 0 else 0
+            elif x == 0:
+                pred = q[(y - 1) * w]
+            else:
+                W, N, NW = q[y * w + x - 1], q[(y - 1) * w + x], q[(y - 1) * w + x - 1]
+                pred = min(W, N) if NW >= max(W, N) else max(W, N) if NW <= min(W, N) else W + N - NW
+            v = q[y * w + x] + pred
+            if abs(v) > 1073741823:
+                raise Corrupt("LL value out of range")
+            q[y * w + x] = v
+    return q
+
+
+# ---- §9 quantization -------------------------------------------------------------
+def step(v): return ((2048 + (v & 2047)) << (v >> 11)) >> 11
+
+
+def dequant(q, s, rho):
+    if q == 0:
+        return 0
+    m = max(64 * abs(q) + rho, 0)
+    VMAX = 536870911
+    v = VMAX if m > (VMAX << 14) // s else min((m * s + 8192) >> 14, VMAX)
+    return -v if q < 0 else v
+
+
+# ---- §10 transform ---------------------------------------------------------------
+class Line:
+    """Tables of one odd length m: rows {col: weight} of 48P and 48Q, factors."""
+    cache = {}
+
+    def __init__(self, m):
+        self.m, self.n, self.e = m, (m + 3) // 2, (m - 3) // 2
+        m, n, e = self.m, self.n, self.e
+        P = [dict() for _ in range(m)]
+        top = {0: {0: 48}, 1: {0: 24, 1: 24}, 2: {1: 36, 2: 12}, 3: {1: 9, 2: 33, 3: 6}}
+        for i, row in top.items():
+            for j, wt in row.items():
+                P[i][j] = wt
+                P[m - 1 - i][n - 1 - j] = wt
+        for i in range(4, m - 4):
+            j = i // 2
+            if i % 2 == 0:
+                P[i][j] = 24; P[i][j + 1] = 24
+            else:
+                P[i][j] = 6; P[i][j + 1] = 36; P[i][j + 2] = 6
+        Q = [dict() for _ in range(m)]
+        endc, mid = [-24, 48, -36, 16, -4], [6, -24, 36, -24, 6]
+        for i in range(5):
+            Q[i][0] = endc[i]
+            Q[m - 1 - i][e - 1] = endc[i]
+        for k in range(1, e - 1):
+            for i in range(5):
+                Q[2 * k + i][k] = mid[i]
+        self.P, self.Q = P, Q
+        self.fp, self.fq = self.ldl(P, n), self.ldl(Q, e)
+
+    @staticmethod
+    def ldl(M, N):  # §10.2-10.3
+        g = [[0] * N for _ in range(3)]
+        for row in M:
+            for a, wa in row.items():
+                for b, wb in row.items():
+                    if 0 <= b - a <= 2:
+                        g[b - a][a] += wa * wb
+        A = lambda x: (x << 24) // 2304          # floor division
+        fmul = lambda a, b: (a * b) >> 24
+        fdiv = lambda a, b: (a << 24) // b
+        l1, l2, d = [0] * N, [0] * N, [0] * N
+        for i in range(N):
+            dd = A(g[0][i])
+            if i >= 1: dd -= fmul(fmul(l1[i - 1], l1[i - 1]), d[i - 1])
+            if i >= 2: dd -= fmul(fmul(l2[i - 2], l2[i - 2]), d[i - 2])
+            d[i] = dd
+            if i + 1 < N:
+                a1 = A(g[1][i])
+                if i >= 1: a1 -= fmul(fmul(l2[i - 1], l1[i - 1]), d[i - 1])
+                l1[i] = fdiv(a1, dd)
+            if i + 2 < N:
+                l2[i] = fdiv(A(g[2][i]), dd)
+        return (l1, l2)
+
+    @classmethod
+    def get(cls, m):
+        if m not in cls.cache:
+            cls.cache[m] = Line(m)
+        return cls.cache[m]
+
+    def synth(self, C, E):  # §10.5
+        out = []
+        for i in range(self.m):
+            s = 24
+            for j, wt in self.P[i].items(): s += wt * C[j]
+            for k, wt in self.Q[i].items(): s += wt * E[k]
+            out.append(s // 48)
+        return out
+
+
+def from_ortho(f, v):  # §10.4, in place
+    l1, l2 = f
+    N = len(v)
+    for j in range(N - 1, -1, -1):
+        c1 = l1[j] if j + 1 < N else 0
+        c2 = l2[j] if j + 2 < N else 0
+        if c1 == 0 and c2 == 0:
+            continue
+        v[j] -= (c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24
+
+
+def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
+    cw, ch = axis_len(w, L), axis_len(h, L)
+    a = [dequant(v, step(steps['LL']), 0) for v in tp['LL']]
+    for l in range(L, K, -1):
+        mw, mh = axis_len(w, l - 1), axis_len(h, l - 1)
+        nw, ew = coarse_len(mw), detail_len(mw)
+        tx = Line.get(ext(mw)) if splits(mw) else None
+        ty = Line.get(ext(mh)) if splits(mh) else None
+        B = {}
+        for o in range(3):
+            bw, bh = band_size(w, h, l, o)
+            if bw == 0:
+                B[o] = []
+                continue
+            if not have[l]:
+                B[o] = [0] * (bw * bh)
+                continue
+            b = [dequant(v, step(steps[(l, o)]), rho) for v in tp[(l, o)]]
+            if coords == 1:
+                fx = (tx.fp if o == 1 else tx.fq) if tx else None
+                fy = (ty.fp if o == 0 else ty.fq) if ty else None
+                if fy:
+                    for x in range(bw):
+                        col = b[x::bw]
+                        from_ortho(fy, col)
+                        b[x::bw] = col
+                if fx:
+                    for y in range(bh):
+                        row = b[y * bw:(y + 1) * bw]
+                        from_ortho(fx, row)
+                        b[y * bw:(y + 1) * bw] = row
+            B[o] = b
+        # vertical: lo is (rows) x nw, hi rows x ew; keep rows 0..mh-1
+        if ty:
+            nh, eh = ty.n, ty.e
+            lo = [[0] * nw for _ in range(mh)]
+            for j in range(nw):
+                col = ty.synth([a[i * nw + j] for i in range(nh)], [B[1][i * nw + j] for i in range(eh)])
+                for i in range(mh): lo[i][j] = col[i]
+            hi = [[0] * ew for _ in range(mh)]
+            for j in range(ew):
+                col = ty.synth([B[0][i * ew + j] for i in range(nh)], [B[2][i * ew + j] for i in range(eh)])
+                for i in range(mh): hi[i][j] = col[i]
+        else:
+            lo = [a[i * nw:(i + 1) * nw] for i in range(mh)]
+            hi = [B[0][i * ew:(i + 1) * ew] for i in range(mh)] if ew else [[] for _ in range(mh)]
+        a = []
+        for y in range(mh):
+            a += tx.synth(lo[y], hi[y])[:mw] if tx else lo[y]
+        cw, ch = mw, mh
+    return [(v + 128) >> 8 for v in a], cw, ch
+
+
+# ---- §2-§6 container -------------------------------------------------------------
+def parse_head(d):
+    if len(d) < 29: raise Corrupt("HEAD short")
+    if d[0] != 1: raise Corrupt("version")
+    H = dict(width=struct.unpack('>I', d[1:5])[0], height=struct.unpack('>I', d[5:9])[0], C=d[9], depth=d[10],
+             colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
+             quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
+             D=struct.unpack('>i', d[22:26])[0])
+    if d[26] or d[27]: raise Corrupt("reserved")
+    C, L = H['C'], H['L']
+    if not 1 <= C <= 4 or L > 16: raise Corrupt("C/L")
+    need = 29 + 2 * C * (3 * L + 1)
+    if len(d) < need: raise Corrupt("HEAD short")
+    pos, steps = 28, []
+    for p in range(C):
+        st = {}
+        for l in range(1, L + 1):
+            for o in range(3):
+                st[(l, o)] = struct.unpack('>H', d[pos:pos + 2])[0]; pos += 2
+        st['LL'] = struct.unpack('>H', d[pos:pos + 2])[0]; pos += 2
+        steps.append(st)
+    nb = d[pos]; pos += 1
+    if nb > 18 or len(d) != need + 4 * nb: raise Corrupt("nbounds")
+    H['bounds'] = [struct.unpack('>i', d[pos + 4 * i:pos + 4 * i + 4])[0] for i in range(nb)]
+    H['steps'] = steps
+    ok = (1 <= H['width'] <= 65535 and 1 <= H['height'] <= 65535 and 1 <= H['depth'] <= 16 and
+          H['colour'] <= 1 and (H['colour'] == 0 or C >= 3) and H['filter'] == 1 and H['coords'] <= 1 and
+          16 <= H['T'] <= 65535 and H['quality'] <= 100 and not (H['flags'] & 0xFE) and
+          (H['D'] >= 0 if H['flags'] & 1 else H['D'] == -1) and H['D'] <= 65535 and nb in (0, L + 2) and
+          all((v >> 11) <= 30 for st in steps for v in st.values()))
+    if not ok: raise Corrupt("HEAD field")
+    H['tx'] = -(-H['width'] // H['T'])
+    H['ty'] = -(-H['height'] // H['T'])
+    H['nseg'] = L + 1 + (H['flags'] & 1)
+    return H
+
+
+def tile_rect(H, t):
+    tx, ty = t % H['tx'], t // H['tx']
+    x0, y0 = tx * H['T'], ty * H['T']
+    return x0, y0, min(H['T'], H['width'] - x0), min(H['T'], H['height'] - y0)
+
+
+def decode_segment(H, tile, s, data):  # §6.3
+    rc, cx = RC(data), Ctx()
+    L, C = H['L'], H['C']
+    w, h = tile['w'], tile['h']
+    chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
+    if s == 0:
+        for p in range(C):
+            tile['planes'][p]['LL'] = decode_ll(rc, cx, 6 + chroma(p), axis_len(w, L), axis_len(h, L))
+    elif s <= L:
+        l = L + 1 - s
+        for p in range(C):
+            for o in range(3):
+                bw, bh = band_size(w, h, l, o)
+                if bw == 0:
+                    continue
+                parent = None
+                if l < L:
+                    pw, ph = band_size(w, h, l + 1, o)
+                    if pw:
+                        parent = (tile['planes'][p][(l + 1, o)], pw, ph)
+                tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent)
+    else:
+        tile['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, w, h, None) for c in range(C)]
+    tile['segs'] = s + 1
+
+
+def read_file(data):
+    """Returns (header, tiles, complete). Raises Corrupt on errors."""
+    if data[:8] != SIG: raise Corrupt("signature")
+    pos, H, tiles, nlevl, complete = 8, None, None, 0, False
+    while pos + 8 <= len(data):
+        n = struct.unpack('>I', data[pos:pos + 4])[0]
+        typ = data[pos + 4:pos + 8]
+        if n > 0x7FFFFFFF or not all(chr(c).isascii() and (chr(c).isalpha() or c == 32) for c in typ):
+            raise Corrupt("chunk header")
+        if H is None and typ != b'HEAD': raise Corrupt("HEAD not first")
+        body = data[pos + 8:pos + 8 + n]
+        have_crc = pos + 12 + n <= len(data)
+        if typ == b'LEVL' and H is not None:
+            if nlevl >= H['nseg'] or n < 1 + 8 * len(tiles): raise Corrupt("LEVL")
+            if body and body[0] != nlevl: raise Corrupt("LEVL index")
+            nt = len(tiles)
+            if len(body) >= 1 + 8 * nt:
+                tab = [struct.unpack('>II', body[1 + 8 * t:9 + 8 * t]) for t in range(nt)]
+                if 1 + 8 * nt + sum(x[0] for x in tab) != n: raise Corrupt("LEVL table")
+                off = 1 + 8 * nt
+                for t in range(nt):  # complete tile segments of a partial chunk are used (§6.2)
+                    ln, crc = tab[t]
+                    if off + ln > len(body): break
+                    seg = body[off:off + ln]
+                    if zlib.crc32(seg) != crc: raise Corrupt("tile CRC")
+                    decode_segment(H, tiles[t], nlevl, seg)
+                    off += ln
+        if not have_crc:
+            break
+        if zlib.crc32(typ + body) != struct.unpack('>I', data[pos + 8 + n:pos + 12 + n])[0]:
+            raise Corrupt("chunk CRC")
+        if typ == b'HEAD':
+            if H is not None: raise Corrupt("second HEAD")
+            if n > 512: raise Corrupt("HEAD length")
+            H = parse_head(body)
+            tiles = []
+            for t in range(H['tx'] * H['ty']):
+                x0, y0, w, h = tile_rect(H, t)
+                tiles.append(dict(x0=x0, y0=y0, w=w, h=h, segs=0, resid=None, planes=[{} for _ in range(H['C'])]))
+        elif typ == b'LEVL':
+            nlevl += 1
+        elif typ == b'IEND':
+            if n != 0 or nlevl != H['nseg']: raise Corrupt("IEND")
+            complete = True
+            break
+        elif typ[0:1].isupper() and typ != b'meta':
+            raise Corrupt("unknown critical chunk")
+        pos += 12 + n
+    if H is None: raise Corrupt("no HEAD")
+    return H, tiles, complete
+
+
+# ---- §11-§12 reconstruction ------------------------------------------------------
+def render_tile(H, tile, K):
+    L, C, k = H['L'], H['C'], tile['segs']
+    w, h = tile['w'], tile['h']
+    maxv = (1 << H['depth']) - 1
+    ow, oh = axis_len(w, K), axis_len(h, K)
+    have = {l: (L + 1 - l < k) for l in range(1, L + 1)}
+    planes = []
+    for p in range(C):
+        if k == 0:
+            planes.append([0] * (ow * oh))
+        else:
+            planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have)[0])
+    mid = (maxv + 1) // 2 if k == 0 else 0
+    out = []
+    for i in range(ow * oh):
+        if H['colour'] == 1:
+            Y, Co, Cg = planes[0][i] + mid, planes[1][i], planes[2][i]
+            t = Y - (Cg >> 1); G = Cg + t; B = t - (Co >> 1); R = B + Co
+            v = [R, G, B] + ([planes[3][i] + (maxv if k == 0 else 0)] if C == 4 else [])
+        else:
+            v = [planes[c][i] + mid for c in range(C)]
+        out.append([min(max(s, 0), maxv) for s in v])
+    if K == 0 and H['flags'] & 1 and k == H['nseg']:
+        st = 2 * H['D'] + 1
+        for i in range(ow * oh):
+            for c in range(C):
+                out[i][c] = min(max(out[i][c] + st * tile['resid'][c][i], 0), maxv)
+    return out, ow, oh
+
+
+def axis_part(full, T, K, a, b, i):
+    m = min(T, full - i * T)
+    n = axis_len(m, K)
+    x0 = i * T
+    la, lb = max(a - x0, 0), min(b - x0, m)
+    lo, hi = la * n // m, -(-lb * n // m)
+    if hi <= lo: hi = lo + 1
+    if hi > n:
+        hi = n
+        if lo >= n: lo = n - 1
+    return lo, hi
+
+
+def render(H, tiles, K, region=None):
+    x, y, w, h = region if region else (0, 0, H['width'], H['height'])
+    ax, bx = x, min(x + w, H['width'])
+    ay, by = y, min(y + h, H['height'])
+    T = H['T']
+    rows = []
+    for ty in range(ay // T, (by - 1) // T + 1):
+        y0, y1 = axis_part(H['height'], T, K, ay, by, ty)
+        band = [[] for _ in range(y1 - y0)]
+        for tx in range(ax // T, (bx - 1) // T + 1):
+            x0, x1 = axis_part(H['width'], T, K, ax, bx, tx)
+            px, ow, oh = render_tile(H, tiles[ty * H['tx'] + tx], K)
+            for yy in range(y0, y1):
+                band[yy - y0] += px[yy * ow + x0: yy * ow + x1]
+        rows += band
+    return rows
+
+
+def sample_hash(H, rows):
+    b = bytearray()
+    for row in rows:
+        for px in row:
+            for s in px:
+                b += bytes([s & 255, s >> 8]) if H['depth'] > 8 else bytes([s])
+    return hashlib.sha256(bytes(b)).hexdigest(), (len(rows[0]) if rows else 0), len(rows)
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    if len(sys.argv) > 1:
+        H, tiles, _ = read_file(open(sys.argv[1], 'rb').read())
+        print(sample_hash(H, render(H, tiles, 0))[0])
+        return 0
+    bad = 0
+    for line in open(os.path.join(here, 'SHA256SUMS')):
+        if line.startswith('#') or not line.strip():
+            continue
+        sha, f, lev, region, nb, w, h, c, d = line.split()
+        data = open(os.path.join(here, f), 'rb').read()
+        if nb != '-':
+            data = data[:int(nb)]
+        H, tiles, complete = read_file(data)
+        reg = tuple(map(int, region.split(','))) if region != '-' else None
+        got, gw, gh = sample_hash(H, render(H, tiles, int(lev), reg))
+        ok = got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d)) and complete == (nb == '-')
+        bad += not ok
+        print('%-4s %s level=%s region=%s bytes=%s' % ('ok' if ok else 'FAIL', f, lev, region, nb))
+    print('refdec: %d failed' % bad)
+    return 1 if bad else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
