@@ -235,6 +235,46 @@ fail_nofile:
     return -1;
 }
 
+int cli_reader_open(cli_reader *r, const char *path, char *err, size_t errlen)
+{
+    struct stat st;
+    r->is_stdin = strcmp(path, "-") == 0;
+    r->name = r->is_stdin ? "standard input" : path;
+    if (r->is_stdin) {
+        r->f = stdin;
+        return 0;
+    }
+    r->f = fopen(path, "rb");
+    if (!r->f) {
+        set_err(err, errlen, "cannot open %s: %s", path, strerror(errno));
+        return -1;
+    }
+    if (fstat(fileno(r->f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        set_err(err, errlen, "cannot read %s: is a directory", path);
+        fclose(r->f);
+        r->f = NULL;
+        return -1;
+    }
+    return 0;
+}
+
+size_t cli_reader_read(cli_reader *r, uint8_t *buf, size_t n, char *err, size_t errlen)
+{
+    size_t got = fread(buf, 1, n, r->f);
+    if (got == 0 && ferror(r->f)) {
+        set_err(err, errlen, "cannot read %s: %s", r->name, strerror(errno));
+        return (size_t)-1;
+    }
+    return got;
+}
+
+void cli_reader_close(cli_reader *r)
+{
+    if (r->f && !r->is_stdin)
+        fclose(r->f);
+    r->f = NULL;
+}
+
 int cli_read_file(const char *path, size_t max_bytes, uint8_t **data,
                   size_t *size, char *err, size_t errlen)
 {

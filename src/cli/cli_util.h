@@ -8,6 +8,7 @@
 #define RSW_CLI_UTIL_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include <stdint.h>
 
 #include "srsw.h"
@@ -30,6 +31,13 @@ int cli_write_file_atomic(const char *path, const void *data, size_t size,
 /* Read a whole file ("-" = stdin) into a new malloc'd buffer (*data, *size;
  * *data is non-NULL even when the file is empty).  At most max_bytes are
  * read (SIZE_MAX: no limit). */
+/* Piecewise reading of a file or standard input ("-"). */
+typedef struct cli_reader { FILE *f; int is_stdin; const char *name; } cli_reader;
+int cli_reader_open(cli_reader *r, const char *path, char *err, size_t errlen);
+/* Bytes read (0 at the end), or (size_t)-1 on a read error. */
+size_t cli_reader_read(cli_reader *r, uint8_t *buf, size_t n, char *err, size_t errlen);
+void cli_reader_close(cli_reader *r);
+
 int cli_read_file(const char *path, size_t max_bytes, uint8_t **data,
                   size_t *size, char *err, size_t errlen);
 

@@ -362,6 +362,55 @@ static void print_truncation_warning(const srsw_info *info)
             info->tiles_complete_next == 1 ? "" : "s");
 }
 
+/* Grow *data to hold len + n bytes and append. */
+static int append(uint8_t **data, size_t *cap, size_t len, const uint8_t *p, size_t n)
+{
+    if (len + n > *cap) {
+        size_t nc = *cap ? *cap : 65536;
+        uint8_t *nd;
+        while (nc < len + n)
+            nc *= 2;
+        nd = realloc(*data, nc);
+        if (!nd)
+            return -1;
+        *data = nd;
+        *cap = nc;
+    }
+    memcpy(*data + len, p, n);
+    return 0;
+}
+
+/* One frame of --frames: the image after `info.levels_complete` segments. */
+static int write_frame(srsw_decoder *dec, const srsw_info *info, const render_req *rq,
+                       const char *dir, unsigned frame, size_t bytes, int verbose)
+{
+    char err[512], *path;
+    size_t plen = strlen(dir) + 32;
+    srsw_image fimg;
+    int st = render(dec, info, rq, &fimg);
+    if (st)
+        return st;
+    path = malloc(plen);
+    if (!path) {
+        free(fimg.pixels);
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return EXIT_OUTPUT;
+    }
+    snprintf(path, plen, "%s%sframe_%02u.png", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", frame);
+    st = io_write_image(path, &fimg, NULL, 0, err, sizeof err);
+    free(fimg.pixels);
+    if (st) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        free(path);
+        return EXIT_OUTPUT;
+    }
+    if (verbose)
+        fprintf(stderr, "%s: %s: %u level boundaries complete, after %zu bytes\n", prog, path,
+                info->levels_complete, bytes);
+    free(path);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL, *frames_dir = NULL;
@@ -371,7 +420,8 @@ int main(int argc, char **argv)
     int i, only_positional = 0, r, status = EXIT_OK;
     char err[512];
     uint8_t *data = NULL;
-    size_t size = 0;
+    size_t size = 0, size_cap = 0;
+    int stopped_early = 0;
     srsw_decode_options dopt;
     srsw_decoder *dec = NULL;
     srsw_info info;
@@ -479,17 +529,11 @@ int main(int argc, char **argv)
                            "standard output)%s", "");
     in_name = strcmp(input, "-") == 0 ? "standard input" : input;
 
-    /* read */
-    if (cli_read_file(input, bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX,
-                      &data, &size, err, sizeof err)) {
-        fprintf(stderr, "%s: %s\n", prog, err);
-        return EXIT_INPUT;
-    }
-    if (frames_dir && make_dir(frames_dir)) {
-        free(data);
+    /* Read and feed the input in pieces: frames appear as soon as their
+     * bytes are in (a pipe shows the first image early), and a reduced
+     * level stops reading once the segments it needs are complete. */
+    if (frames_dir && make_dir(frames_dir))
         return EXIT_OUTPUT;
-    }
-
     srsw_decode_options_default(&dopt);
     if (threads >= 0)
         dopt.threads = threads;
@@ -497,70 +541,67 @@ int main(int argc, char **argv)
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,
                 srsw_strerror(r));
-        free(data);
         return EXIT_INPUT;
     }
-
-    /* feed */
     t0 = cli_now();
-    if (frames_dir) {
-        size_t pos = 0;
+    {
+        cli_reader rd;
+        uint8_t buf[65536];
+        size_t limit = bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX;
         uint32_t last_levels = 0;
         unsigned frame = 0;
+        if (cli_reader_open(&rd, input, err, sizeof err)) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            srsw_decoder_destroy(dec);
+            return EXIT_INPUT;
+        }
         r = SRSW_OK;
-        while (pos < size) {
-            size_t piece = size - pos < FRAME_PIECE ? size - pos : FRAME_PIECE;
-            r = srsw_decoder_feed(dec, data + pos, piece);
-            if (r != SRSW_OK && r != SRSW_ENEEDMORE)
+        while (size < limit) {
+            size_t want = limit - size < sizeof buf ? limit - size : sizeof buf;
+            size_t n = cli_reader_read(&rd, buf, want, err, sizeof err);
+            if (n == (size_t)-1) {
+                fprintf(stderr, "%s: %s\n", prog, err);
+                status = EXIT_INPUT;
+                cli_reader_close(&rd);
+                goto out;
+            }
+            if (n == 0)
                 break;
-            r = SRSW_OK;
-            pos += piece;
-            if (srsw_decoder_info(dec, &info) != SRSW_OK)
-                continue;
-            if (info.levels_complete > last_levels) {
-                char *path;
-                size_t plen = strlen(frames_dir) + 32;
-                srsw_image fimg;
-                int st;
-                last_levels = info.levels_complete;
-                st = render(dec, &info, &rq, &fimg);
-                if (st) {
-                    status = st;
-                    goto out;
+            if (want_info && append(&data, &size_cap, size, buf, n)) {
+                fprintf(stderr, "%s: out of memory\n", prog);
+                status = EXIT_INPUT;
+                cli_reader_close(&rd);
+                goto out;
+            }
+            for (size_t pos = 0; pos < n && r == SRSW_OK;) {
+                size_t piece = frames_dir ? (n - pos < FRAME_PIECE ? n - pos : FRAME_PIECE) : n - pos;
+                r = srsw_decoder_feed(dec, buf + pos, piece);
+                pos += piece;
+                if (frames_dir && r == SRSW_OK && srsw_decoder_info(dec, &info) == SRSW_OK &&
+                    info.levels_complete > last_levels) {
+                    last_levels = info.levels_complete;
+                    status = write_frame(dec, &info, &rq, frames_dir, frame++, size + pos,
+                                         verbose);
+                    if (status) {
+                        cli_reader_close(&rd);
+                        goto out;
+                    }
                 }
-                path = malloc(plen);
-                if (!path) {
-                    free(fimg.pixels);
-                    fprintf(stderr, "%s: out of memory\n", prog);
-                    status = EXIT_OUTPUT;
-                    goto out;
-                }
-                snprintf(path, plen, "%s%sframe_%02u.png", frames_dir,
-                         frames_dir[strlen(frames_dir) - 1] == '/' ? "" : "/",
-                         frame);
-                st = io_write_image(path, &fimg, NULL, 0, err, sizeof err);
-                free(fimg.pixels);
-                if (st) {
-                    fprintf(stderr, "%s: %s\n", prog, err);
-                    free(path);
-                    status = EXIT_OUTPUT;
-                    goto out;
-                }
-                if (verbose)
-                    fprintf(stderr, "%s: %s: %u level boundaries complete, "
-                            "after %zu bytes\n", prog, path,
-                            info.levels_complete, pos);
-                free(path);
-                frame++;
+            }
+            size += n;
+            if (r != SRSW_OK)
+                break;
+            if (!frames_dir && !want_info && rq.level > 0 &&
+                srsw_decoder_info(dec, &info) == SRSW_OK &&
+                info.levels_complete >= info.levels - rq.level + 1) {
+                stopped_early = 1;   /* everything level K needs is in */
+                break;
             }
         }
-        if (verbose)
+        cli_reader_close(&rd);
+        if (frames_dir && verbose)
             fprintf(stderr, "%s: wrote %u frame%s to %s\n", prog, frame,
                     frame == 1 ? "" : "s", frames_dir);
-    } else {
-        r = srsw_decoder_feed(dec, data, size);
-        if (r == SRSW_ENEEDMORE)
-            r = SRSW_OK;
     }
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: %s: corrupt input: %s\n", prog, in_name,
@@ -596,7 +637,7 @@ int main(int argc, char **argv)
             goto out;
         }
     }
-    if (strict && !info.complete) {
+    if (strict && !info.complete && !stopped_early) {
         fprintf(stderr, "%s: %s: input is truncated: %u level boundaries "
                 "complete (file has %u levels), %u tiles complete in the "
                 "next level (--strict: nothing written)\n", prog, in_name,
@@ -633,7 +674,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "%s: decode time %.3f s\n", prog, t1 - t0);
         }
     }
-    if (!info.complete) {
+    if (!info.complete && !stopped_early) {
         print_truncation_warning(&info);
         status = EXIT_TRUNCATED;
     }
