@@ -75,6 +75,7 @@ static void ldl(tf_ldl *f, const int64_t *g0, const int64_t *g1, const int64_t *
             f->l1[i] = fdiv(a1, d);
         }
         if (i + 2 < n) f->l2[i] = fdiv(fx_floor_div(g2[i] * ((int64_t)1 << TF_FB), 2304), d);
+        f->inv[i] = (((int64_t)1 << 46) + d / 2) / d;
     }
 }
 
@@ -83,12 +84,13 @@ static int ldl_alloc(tf_ldl *f, uint32_t n, srsw_mem *mem) {
     f->l1 = mem_alloc_array(mem, n, sizeof(int64_t));
     f->l2 = mem_alloc_array(mem, n, sizeof(int64_t));
     f->d = mem_alloc_array(mem, n, sizeof(int64_t));
-    return f->l1 && f->l2 && f->d;
+    f->inv = mem_alloc_array(mem, n, sizeof(int64_t));
+    return f->l1 && f->l2 && f->d && f->inv;
 }
 
 static void ldl_free(tf_ldl *f, srsw_mem *mem) {
-    mem_free(mem, f->l1); mem_free(mem, f->l2); mem_free(mem, f->d);
-    f->l1 = f->l2 = f->d = NULL;
+    mem_free(mem, f->l1); mem_free(mem, f->l2); mem_free(mem, f->d); mem_free(mem, f->inv);
+    f->l1 = f->l2 = f->d = f->inv = NULL;
 }
 
 int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
@@ -208,7 +210,9 @@ static void ldl_solve(const tf_ldl *f, int64_t *g) {
         g[j] -= fmul(f->l1[j - 1], g[j - 1]);
         if (j >= 2) g[j] -= fmul(f->l2[j - 2], g[j - 2]);
     }
-    for (uint32_t j = 0; j < n; j++) g[j] = fdiv(g[j], f->d[j]);
+    /* z = y / d by the reciprocal (2^46 / d, d ~ 2^24): exact enough for
+     * the encoder, which only needs a close least-squares solution */
+    for (uint32_t j = 0; j < n; j++) g[j] = fx_floor_shift(g[j] * f->inv[j], 22);
     for (uint32_t j = n - 1; j-- > 0;) {
         g[j] -= fmul(f->l1[j], g[j + 1]);
         if (j + 2 < n) g[j] -= fmul(f->l2[j], g[j + 2]);

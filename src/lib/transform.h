@@ -39,7 +39,8 @@ typedef struct tf_row { int32_t col; int32_t w[3]; } tf_row;
 
 /* Banded unit lower factor L (sub-diagonals l1[j] = L[j+1][j],
  * l2[j] = L[j+2][j]) and diagonal d, all with TF_FB fractional bits. */
-typedef struct tf_ldl { int64_t *l1, *l2, *d; uint32_t n; } tf_ldl;
+/* inv[j] = round(2^46 / d[j]) serves the encoder's solve only. */
+typedef struct tf_ldl { int64_t *l1, *l2, *d, *inv; uint32_t n; } tf_ldl;
 
 /* Everything one odd length needs.  Built once per length and shared. */
 typedef struct tf_line {
