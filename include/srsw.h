@@ -118,6 +118,16 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
 
 void srsw_free(const srsw_allocator *alloc, void *ptr);
 
+/* Stream variant: the encoded file is handed to write(user, data, size) in
+ * pieces, in order; a nonzero return from write stops with SRSW_EIO.  The
+ * callback is called only once the whole file has been encoded (and, for
+ * bounded files, verified), so a failing encode writes nothing. */
+typedef int (*srsw_write_fn)(void *user, const uint8_t *data, size_t size);
+int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
+                      const srsw_metadata *meta, size_t meta_count,
+                      const srsw_allocator *alloc, srsw_write_fn write,
+                      void *user, srsw_encode_stats *stats);
+
 /* ---- decoder ---------------------------------------------------------- */
 typedef struct srsw_decode_options {
     uint64_t max_pixels;  /* default 1 << 28 (268 MP) */

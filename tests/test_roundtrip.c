@@ -481,6 +481,43 @@ static void test_allocator_hooks(void **state) {
 
 /* ---- threads --------------------------------------------------------------------- */
 
+typedef struct sink { uint8_t *buf; size_t len, cap; int calls, fail_at; } sink;
+static int sink_write(void *user, const uint8_t *p, size_t n) {
+    sink *k = user;
+    if (++k->calls == k->fail_at) return 1;
+    if (k->len + n > k->cap) {
+        k->cap = (k->len + n) * 2;
+        k->buf = realloc(k->buf, k->cap);
+        assert_non_null(k->buf);
+    }
+    memcpy(k->buf + k->len, p, n);
+    k->len += n;
+    return 0;
+}
+
+/* srsw_encode_write hands out exactly the bytes of srsw_encode; a failing
+ * callback gives SRSW_EIO. */
+static void test_encode_write(void **state) {
+    (void)state;
+    srsw_image img = tu_image_make(1500, 900, 3, 8, 77, TU_MIXED);
+    srsw_encode_options o;
+    srsw_encode_options_default(&o);
+    o.quality = 95;
+    size_t n1;
+    uint8_t *f1 = encode_ok(&img, &o, &n1, NULL, "memory");
+    sink k = {0};
+    assert_int_equal(srsw_encode_write(&img, &o, NULL, 0, NULL, sink_write, &k, NULL), SRSW_OK);
+    assert_true(k.len == n1 && memcmp(k.buf, f1, n1) == 0);
+    assert_true(k.calls >= 1);
+    sink bad = {0};
+    bad.fail_at = 1;
+    assert_int_equal(srsw_encode_write(&img, &o, NULL, 0, NULL, sink_write, &bad, NULL), SRSW_EIO);
+    assert_int_equal(srsw_encode_write(&img, &o, NULL, 0, NULL, NULL, NULL, NULL), SRSW_EINVAL);
+    free(k.buf); free(bad.buf);
+    srsw_free(NULL, f1);
+    tu_image_free(&img);
+}
+
 static void test_threads_identical(void **state) {
     (void)state;
     srsw_image img = tu_image_make(300, 200, 3, 8, 900, TU_MIXED);
@@ -548,6 +585,7 @@ int main(void) {
         cmocka_unit_test(test_metadata),
         cmocka_unit_test(test_allocator_hooks),
         cmocka_unit_test(test_threads_identical),
+        cmocka_unit_test(test_encode_write),
         cmocka_unit_test(test_depth_clipping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

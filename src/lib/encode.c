@@ -393,3 +393,20 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
     }
     return SRSW_OK;
 }
+
+int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
+                      size_t meta_count, const srsw_allocator *alloc, srsw_write_fn write, void *user,
+                      srsw_encode_stats *stats) {
+    if (!write) return SRSW_EINVAL;
+    uint8_t *buf;
+    size_t n;
+    int rc = srsw_encode(img, opt, meta, meta_count, alloc, &buf, &n, stats);
+    if (rc) return rc;
+    for (size_t pos = 0; pos < n && !rc;) {
+        size_t piece = n - pos < ((size_t)1 << 20) ? n - pos : ((size_t)1 << 20);
+        if (write(user, buf + pos, piece)) rc = SRSW_EIO;
+        pos += piece;
+    }
+    srsw_free(alloc, buf);
+    return rc;
+}
