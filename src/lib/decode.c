@@ -111,10 +111,7 @@ static int on_head(srsw_decoder *d, const uint8_t *p, size_t n) {
     d->tiles = mem_alloc_array(&d->mem, nt, sizeof *d->tiles);
     if (!d->tiles) return SRSW_ENOMEM;
     d->ntiles = nt;
-    for (uint32_t t = 0; t < nt; t++) {
-        rc = tile_state_init(&d->tiles[t], h, t, &d->mem);
-        if (rc) return rc;
-    }
+    for (uint32_t t = 0; t < nt; t++) tile_state_init(&d->tiles[t], h, t, NULL);
     d->have_head = 1;
     return SRSW_OK;
 }
@@ -191,12 +188,21 @@ static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
         } else {
             if (d->lv_tile >= nt) return SRSW_ECORRUPT;
             uint32_t len = rd32(d->lv_table + 8 * (size_t)d->lv_tile);
-            if (d->lv_fill == 0 && len > 0) {
-                mem_free(&d->mem, d->lv_buf);
-                d->lv_buf = mem_alloc(&d->mem, len);
-                if (!d->lv_buf) return SRSW_ENOMEM;
-            }
             size_t want = len - d->lv_fill, k = n < want ? n : want;
+            /* The buffer grows with the bytes that arrive, not with the
+             * length the table claims: a short file cannot make the
+             * decoder allocate a large segment. */
+            if (d->lv_fill + k > d->lv_buf_len) {
+                size_t cap = d->lv_buf_len ? 2 * (size_t)d->lv_buf_len : 65536;
+                if (cap < d->lv_fill + k) cap = d->lv_fill + k;
+                if (cap > len) cap = len;
+                uint8_t *nb = mem_alloc(&d->mem, cap);
+                if (!nb) return SRSW_ENOMEM;
+                if (d->lv_fill) memcpy(nb, d->lv_buf, d->lv_fill);
+                mem_free(&d->mem, d->lv_buf);
+                d->lv_buf = nb;
+                d->lv_buf_len = (uint32_t)cap;
+            }
             if (k) memcpy(d->lv_buf + d->lv_fill, p, k);
             d->lv_fill += (uint32_t)k; p += k; n -= k;
             if (d->lv_fill == len) {
@@ -204,8 +210,7 @@ static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
                     return SRSW_ECRC;
                 int rc = seg_decode(&d->h, &d->tiles[d->lv_tile], d->lv_seg, d->lv_buf, len, &d->mem);
                 if (rc) return rc;
-                mem_free(&d->mem, d->lv_buf); d->lv_buf = NULL;
-                d->lv_tile++; d->lv_fill = 0;
+                d->lv_tile++; d->lv_fill = 0;   /* the buffer is reused */
             }
         }
     }
@@ -242,6 +247,7 @@ static int chunk_end(srsw_decoder *d) {
     else if (chunk_is(d->ctype, "LEVL")) {
         if (d->lv_state != LV_DATA || d->lv_tile != d->ntiles) return SRSW_ECORRUPT;
         mem_free(&d->mem, d->lv_table); d->lv_table = NULL;
+        mem_free(&d->mem, d->lv_buf); d->lv_buf = NULL; d->lv_buf_len = 0;
         d->next_seg++;
     } else if (chunk_is(d->ctype, "IEND")) {
         if (d->next_seg != d->h.nsegments) return SRSW_ECORRUPT;

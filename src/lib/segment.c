@@ -5,6 +5,10 @@
 int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem) {
     memset(ts, 0, sizeof *ts);
     tile_rect(h, t, &ts->x0, &ts->y0, &ts->w, &ts->h);
+    return mem ? tile_state_alloc(ts, h, mem) : SRSW_OK;
+}
+
+int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem) {
     for (uint32_t p = 0; p < h->nplanes; p++) {
         int rc = tile_plane_alloc(&ts->plane[p], ts->w, ts->h, h->levels, mem);
         if (rc) { tile_state_free(ts, mem); return rc; }
@@ -73,6 +77,10 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
 int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
                size_t n, srsw_mem *mem) {
     if (s != ts->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
+    if (!ts->plane[0].storage) {
+        int arc = tile_state_alloc(ts, h, mem);
+        if (arc) return arc;
+    }
     bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
     if (!ctx) return SRSW_ENOMEM;
     bc_ctx_init(ctx);

@@ -17,7 +17,11 @@ typedef struct tile_state {
     uint32_t segs_done;   /* segments 0..segs_done-1 are present */
 } tile_state;
 
+/* Geometry of tile t, and its coefficient storage unless mem is NULL (the
+ * decoder allocates a tile's storage when its first segment arrives, so
+ * that a short file cannot make it allocate a large image). */
 int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem);
+int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem);
 void tile_state_free(tile_state *ts, srsw_mem *mem);
 
 /* Encoder's quantization choices for detail segments. */
