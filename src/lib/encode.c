@@ -67,10 +67,12 @@ static uint32_t useful_levels(uint32_t tw, uint32_t th, uint32_t cap) {
  * 15.4 quality points; about 2.5 at q = 100 and 220 at q = 1. */
 static double quality_step(int q) { return 4.0 * pow(2.0, (90 - q) / 15.4); }
 
-#define CHROMA_FACTOR 5.0
+#define CHROMA_FACTOR 6.0
 #define THETA64 32
 #define RHO64 4
 #define LAMBDA 0.13
+#define FINE_HV_FACTOR 0.9
+#define LL_FACTOR 1.4
 
 /* Chroma (Co, Cg) step relative to luma: coarse at low quality where the
  * eye and PSNR-Y care least, near 1.5 at q = 100; 1 for bounded files,
@@ -91,13 +93,16 @@ static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma)
     for (uint32_t p = 0; p < h->nplanes; p++) {
         double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? chroma : 1.0) * 65536.0;
         for (uint32_t l = 1; l <= h->levels; l++) {
-            h->steps[p].detail[l][BAND_HL] = q_step_code(dp / (nd[l] * no[l]));
-            h->steps[p].detail[l][BAND_LH] = q_step_code(dp / (no[l] * nd[l]));
+            /* Measured on the corpus: the finest HL/LH bands a little finer
+             * than the norms alone say (about -1 % BD-rate). */
+            double lm = l == 1 ? FINE_HV_FACTOR : 1.0;
+            h->steps[p].detail[l][BAND_HL] = q_step_code(lm * dp / (nd[l] * no[l]));
+            h->steps[p].detail[l][BAND_LH] = q_step_code(lm * dp / (no[l] * nd[l]));
             h->steps[p].detail[l][BAND_HH] = q_step_code(dp / (nd[l] * nd[l]));
         }
         double ll = h->levels ? nc[h->levels] * nc[h->levels] : 1.0;
         /* The coarsest band is cheap and visible: a finer step there. */
-        h->steps[p].ll = q_step_code(dp / ll / 2.0);
+        h->steps[p].ll = q_step_code(dp / ll / LL_FACTOR);
     }
 }
 
