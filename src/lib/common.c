@@ -41,13 +41,18 @@ void mem_init(srsw_mem *m, const srsw_allocator *a, uint64_t limit) {
 }
 
 void *mem_alloc(srsw_mem *m, size_t size) {
+    uint8_t *p = mem_alloc_scratch(m, size);
+    if (p) memset(p, 0, size);
+    return p;
+}
+
+void *mem_alloc_scratch(srsw_mem *m, size_t size) {
     if (size > SIZE_MAX - MEM_HDR) return NULL;
     if (m->limit && (uint64_t)size + m->in_use > m->limit) return NULL;
     uint8_t *p = m->have_hooks ? m->hooks.alloc(m->hooks.opaque, size + MEM_HDR)
                                : malloc(size + MEM_HDR);
     if (!p) return NULL;
     memcpy(p, &size, sizeof size);
-    memset(p + MEM_HDR, 0, size);
     m->in_use += size;
     return p + MEM_HDR;
 }

@@ -44,6 +44,7 @@ typedef struct srsw_mem {
 
 void mem_init(srsw_mem *m, const srsw_allocator *a, uint64_t limit);
 void *mem_alloc(srsw_mem *m, size_t size);            /* zeroed */
+void *mem_alloc_scratch(srsw_mem *m, size_t size);    /* not zeroed */
 void *mem_alloc_array(srsw_mem *m, size_t n, size_t elem); /* zeroed, checked */
 void mem_free(srsw_mem *m, void *p);
 

@@ -161,14 +161,16 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, srsw_mem *mem) {
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
-    uint32_t maxw = tf_ext_len(w) + 4, maxh = tf_ext_len(h) + 4;
+    /* Scratch for the largest level synthesized (the one rendered); every
+     * entry is written before it is read, so it is not cleared. */
+    uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
     size_t big = (size_t)maxw * maxh;
     int rc = SRSW_ENOMEM;
-    int32_t *a = mem_alloc_array(mem, big, sizeof *a);
-    int32_t *lo = mem_alloc_array(mem, big, sizeof *lo);
-    int32_t *hi = mem_alloc_array(mem, big, sizeof *hi);
-    int32_t *bands = mem_alloc_array(mem, big, sizeof *bands);
-    int32_t *x = mem_alloc_array(mem, maxw, sizeof *x);
+    int32_t *a = mem_alloc_scratch(mem, big * sizeof *a);
+    int32_t *lo = mem_alloc_scratch(mem, big * sizeof *lo);
+    int32_t *hi = mem_alloc_scratch(mem, big * sizeof *hi);
+    int32_t *bands = mem_alloc_scratch(mem, big * sizeof *bands);
+    int32_t *x = mem_alloc_scratch(mem, maxw * sizeof *x);
     if (!a || !lo || !hi || !bands || !x) goto out;
     uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
     uint64_t s = q_code_step(st->ll);
