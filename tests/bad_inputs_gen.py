@@ -91,7 +91,8 @@ def main():
         case('len%05d' % n, base[:n])
 
     group('C_bitflip', 'single-bit flips: every byte of each chunk\'s length, type and CRC '
-          'fields, up to 16 payload bytes per chunk, the signature', 'error (ECRC mostly), no crash')
+          'fields, up to 16 payload bytes per chunk, the signature',
+          'error (ECRC mostly; a damaged ancillary meta chunk is dropped and the image decodes), no crash')
     for i in range(8):
         b = bytearray(base); b[i] ^= 1 << rnd.randrange(8); case('sig%d' % i, bytes(b))
     for ci, (t, d, c, pos) in enumerate(C):
@@ -103,7 +104,8 @@ def main():
             b = bytearray(base); b[p] ^= 1 << rnd.randrange(8)
             case('%s%d_at%d' % (t.decode(), ci, p), bytes(b))
 
-    group('D_crc', 'wrong CRC-32 of each chunk in turn (CRC + 1)', 'SRSW_ECRC, exit 2')
+    group('D_crc', 'wrong CRC-32 of each chunk in turn (CRC + 1)',
+          'critical chunks: SRSW_ECRC, exit 2; the ancillary meta chunk is dropped (like PNG) and the image decodes')
     for ci, (t, d, c, pos) in enumerate(C):
         cs = [list(x) for x in C]
         out = SIG + b''.join(chunk(x[0], x[1], (crc(x[0], x[1]) + 1) & 0xffffffff if k == ci else None)
@@ -248,7 +250,7 @@ def main():
     case('png_signature', b'\x89PNG\r\n\x1a\n' + base[8:])
 
     group('I_unknown', 'unknown chunks, critical (XXXX) and ancillary (xxxx), bad type bytes, broken meta',
-          'critical: EUNSUPPORTED; ancillary: skipped, decodes; bad type: ECORRUPT')
+          'critical: EUNSUPPORTED; ancillary, and broken or oversized meta: skipped, decodes; bad type bytes: ECORRUPT')
     def insert_after(k, t, d):
         return build(cs[:k + 1] + [[t, d]] + cs[k + 1:])
     case('XXXX_after_HEAD', insert_after(0, b'XXXX', b'hello'))

@@ -163,6 +163,72 @@ static int chunk_begin(srsw_decoder *d) {
     return d->cbuf ? SRSW_OK : SRSW_ENOMEM;
 }
 
+typedef struct levl_job {
+    srsw_decoder *d;
+    const uint8_t *data;
+    size_t *off;
+    int *rcs;
+    srsw_mem *mems;
+} levl_job;
+
+/* Never fails the loop, so that every tile gets its result in rcs[]. */
+static int levl_tile(void *arg, uint32_t t, int worker) {
+    levl_job *j = arg;
+    srsw_decoder *d = j->d;
+    uint32_t len = rd32(d->lv_table + 8 * (size_t)t);
+    j->rcs[t] = seg_decode(&d->h, &d->tiles[t], d->lv_seg, j->data + j->off[t], len, &j->mems[worker]);
+    return 0;
+}
+
+/* Every tile segment of the current LEVL chunk is in `data`: check the
+ * CRCs, allocate what the tiles keep on this thread (the decoder's memory
+ * accounting is not shared), then entropy-decode the tiles on the workers.
+ * The result does not depend on the number of threads. */
+static int levl_parallel(srsw_decoder *d, const uint8_t *data) {
+    uint32_t nt = d->ntiles;
+    size_t *off = mem_alloc_array(&d->mem, nt, sizeof *off);
+    int *rcs = mem_alloc_array(&d->mem, nt, sizeof *rcs);
+    if (!off || !rcs) { mem_free(&d->mem, off); mem_free(&d->mem, rcs); return SRSW_ENOMEM; }
+    /* As in the sequential path, the tiles before a damaged segment are
+     * still decoded and kept. */
+    int rc = SRSW_OK, crc_rc = SRSW_OK;
+    uint32_t good = nt;
+    size_t pos = 0;
+    for (uint32_t t = 0; t < nt && !rc; t++) {
+        uint32_t len = rd32(d->lv_table + 8 * (size_t)t);
+        off[t] = pos;
+        if (srsw_crc32(0, data + pos, len) != rd32(d->lv_table + 8 * (size_t)t + 4)) {
+            good = t; crc_rc = SRSW_ECRC;
+            break;
+        }
+        pos += len;
+        tile_state *ts = &d->tiles[t];
+        if (!ts->plane[0].storage) rc = tile_state_alloc(ts, &d->h, &d->mem);
+        if (!rc && d->lv_seg == d->h.levels + 1 && !ts->resid) {
+            ts->resid = mem_alloc_array(&d->mem, (size_t)ts->w * ts->h * d->h.channels, sizeof(int32_t));
+            if (!ts->resid) rc = SRSW_ENOMEM;
+        }
+    }
+    if (!rc) {
+        int nw = srsw_worker_count(d->opt.threads, good);
+        srsw_mem mems[SRSW_MAX_THREADS];
+        for (int i = 0; i < nw; i++) mem_init(&mems[i], d->alloc_hooks, 0);
+        levl_job j = {d, data, off, rcs, mems};
+        srsw_parallel_for(nw, good, levl_tile, &j);
+        /* keep what the sequential decoder would: the tiles before the
+         * first failure (later ones are rolled back) */
+        for (uint32_t t = 0; t < good; t++)
+            if (rcs[t]) { rc = rcs[t]; good = t; break; }
+        for (uint32_t t = good; t < nt; t++)
+            if (d->tiles[t].segs_done > d->lv_seg) d->tiles[t].segs_done = d->lv_seg;
+    }
+    mem_free(&d->mem, off);
+    mem_free(&d->mem, rcs);
+    if (!rc) rc = crc_rc;
+    d->lv_tile = good;
+    return rc;
+}
+
 /* LEVL payload bytes, consumed as they come. */
 static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
     uint32_t nt = d->ntiles;
@@ -187,6 +253,14 @@ static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
             }
         } else {
             if (d->lv_tile >= nt) return SRSW_ECORRUPT;
+            if (d->lv_tile == 0 && d->lv_fill == 0 && n >= (size_t)(d->clen - 1 - 8 * (uint64_t)nt)) {
+                /* the whole level is in this piece: decode its tiles in parallel */
+                int rc = levl_parallel(d, p);
+                if (rc) return rc;
+                size_t all = d->clen - 1 - 8 * (size_t)nt;
+                p += all; n -= all;
+                continue;
+            }
             uint32_t len = rd32(d->lv_table + 8 * (size_t)d->lv_tile);
             size_t want = len - d->lv_fill, k = n < want ? n : want;
             /* The buffer grows with the bytes that arrive, not with the

@@ -104,11 +104,13 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
             }
     } else {
         size_t area = (size_t)ts->w * ts->h;
-        ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
+        /* the parallel decoder allocates it beforehand */
+        if (!ts->resid) ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
         if (!ts->resid) rc = SRSW_ENOMEM;
         for (uint32_t c = 0; c < h->channels && !rc; c++)
             rc = bc_decode_band(&d, ctx, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
-        if (rc) { mem_free(mem, ts->resid); ts->resid = NULL; }
+        /* on failure the residual stays allocated (it is not used: segs_done
+         * stays below) and is freed with the tile */
     }
     mem_free(mem, ctx);
     if (rc == SRSW_OK) ts->segs_done = s + 1;
