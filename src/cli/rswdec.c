@@ -544,7 +544,17 @@ int main(int argc, char **argv)
         return EXIT_INPUT;
     }
     t0 = cli_now();
-    {
+    if (!frames_dir && rq.level == 0) {
+        /* Whole input at once: the decoder then entropy-decodes each level's
+         * tiles in parallel. */
+        if (cli_read_file(input, bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX, &data, &size,
+                          err, sizeof err)) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            srsw_decoder_destroy(dec);
+            return EXIT_INPUT;
+        }
+        r = srsw_decoder_feed(dec, data, size);
+    } else {
         cli_reader rd;
         uint8_t buf[65536];
         size_t limit = bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX;
