@@ -213,7 +213,7 @@ for i, (gid, title, expect) in enumerate(groups):
     rs = rows.get(gid, [])
     total += len(rs)
     if len(rs) > 40:  # numbers in the messages vary from case to case
-        msgs = collections.Counter(re.sub(r'\d+', 'N', r[3]) for r in rs if r[3])
+        msgs = collections.Counter(re.sub(r'(?<!CRC-)\d+', 'N', r[3]) for r in rs if r[3])
     else:
         msgs = collections.Counter(r[3] for r in rs if r[3])
     mtxt = '; '.join('`%s`%s' % (esc(m), ' (×%d)' % n if len(rs) > 1 else '') for m, n in msgs.most_common(4))
