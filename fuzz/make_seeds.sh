@@ -143,8 +143,10 @@ names = sorted(os.listdir(src))
 files = [(n[:-4], open(os.path.join(src, n), 'rb').read()) for n in names]
 for h in ('fuzz_decode', 'fuzz_stream', 'fuzz_info', 'fuzz_roundtrip'):
     d = os.path.join(dst, h)
-    shutil.rmtree(d, ignore_errors=True)
-    os.makedirs(d)
+    os.makedirs(d, exist_ok=True)
+    for old in os.listdir(d):  # seeds are rewritten; grown-* (merged fuzzer finds) stay
+        if not old.startswith('grown-'):
+            os.remove(os.path.join(d, old))
 def put(h, name, data):
     assert len(data) < 20000, (name, len(data))
     open(os.path.join(dst, h, name), 'wb').write(data)

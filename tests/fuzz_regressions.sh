@@ -5,8 +5,10 @@
 # Each fuzz/fuzz_<name>.c harness is linked with tests/fuzz_driver.c (a
 # main() that calls LLVMFuzzerTestOneInput on each file) and libsrsw.a,
 # using $CC (default cc).  Every file under fuzz/corpus/fuzz_<name>/ and
-# every fuzz/regressions/fuzz_<name>-* goes through its harness, one
-# process per file; a file passes when the harness returns (its checks
+# every fuzz/regressions/fuzz_<name>-* goes through its harness: all files
+# of a harness in one process first (FUZZ_REGRESSIONS_BATCH_TIMEOUT, default
+# 300 s), and when that fails each file in a process of its own, so that the
+# culprits are named; a file passes when the harness returns (its checks
 # abort() otherwise) within FUZZ_REGRESSIONS_TIMEOUT seconds (default 20).
 #
 # FUZZ_SAN=1 builds the library sources and the harnesses with
@@ -21,6 +23,7 @@ cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
 HCC=${CC:-cc}
 TMO=${FUZZ_REGRESSIONS_TIMEOUT:-20}
+BATCH_TMO=${FUZZ_REGRESSIONS_BATCH_TIMEOUT:-300}
 B="$ROOT/build/fuzz_regressions"
 mkdir -p "$B"
 
@@ -70,25 +73,39 @@ if [ "${#harnesses[@]}" -eq 0 ]; then
 fi
 
 TO=()
-if command -v timeout >/dev/null 2>&1; then TO=(timeout -k 5 "$TMO"); fi
+TOB=()
+if command -v timeout >/dev/null 2>&1; then TO=(timeout -k 5 "$TMO"); TOB=(timeout -k 5 "$BATCH_TMO"); fi
 
+# one process per harness over all its files; when that fails, each file
+# on its own to name the culprits
+run_one() {  # harness file -> 0 when it passed, message in $why otherwise
+    "${TO[@]}" "$B/$1" "$2" >"$B/out" 2>"$B/err"
+    local rc=$?
+    [ "$rc" -eq 0 ] && return 0
+    if [ "$rc" -eq 124 ]; then why="timeout after ${TMO}s"
+    elif [ "$rc" -gt 128 ]; then why="signal $((rc - 128))"
+    else why="exit $rc"; fi
+    return 1
+}
 for h in "${harnesses[@]}"; do
     files=()
     if [ -d "fuzz/corpus/$h" ]; then
         for f in "fuzz/corpus/$h"/*; do [ -f "$f" ] && files+=("$f"); done
     fi
     for f in fuzz/regressions/"$h"-*; do [ -f "$f" ] && files+=("$f"); done
+    [ "${#files[@]}" -gt 0 ] || continue
+    if "${TOB[@]}" "$B/$h" "${files[@]}" >"$B/out" 2>"$B/err"; then
+        pass=$((pass + ${#files[@]}))
+        echo "$h: ${#files[@]} of ${#files[@]} inputs passed ($mode)"
+        continue
+    fi
     hp=0
     for f in "${files[@]}"; do
-        if "${TO[@]}" "$B/$h" "$f" >"$B/out" 2>"$B/err"; then
+        if run_one "$h" "$f"; then
             pass=$((pass + 1))
             hp=$((hp + 1))
         else
-            rc=$?
             fail=$((fail + 1))
-            if [ "$rc" -eq 124 ]; then why="timeout after ${TMO}s"
-            elif [ "$rc" -gt 128 ]; then why="signal $((rc - 128))"
-            else why="exit $rc"; fi
             echo "FAIL: $h $f ($why)"
             grep -E "ERROR|SUMMARY|runtime error|check failed|#[0-9] " "$B/err" | head -n 8 | sed 's/^/    | /'
         fi

@@ -157,7 +157,7 @@ static void print_chunk(void *user, const char type[4], uint64_t offset,
     t[j] = '\0';
     printf("  %-6s offset %10llu  length %10lu  crc %s\n", t,
            (unsigned long long)offset, (unsigned long)length,
-           crc_ok ? "ok" : "BAD");
+           crc_ok < 0 ? "truncated" : crc_ok ? "ok" : "BAD");
     c->count++;
     if (!crc_ok)
         c->bad++;

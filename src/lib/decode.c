@@ -47,7 +47,7 @@ void srsw_decode_options_default(srsw_decode_options *o) {
     memset(o, 0, sizeof *o);
     o->max_pixels = (uint64_t)1 << 28;
     o->max_memory = (uint64_t)4 << 30;
-    o->max_tiles = 1u << 20;
+    o->max_tiles = 1u << 16;  /* per-tile state is allocated at HEAD */
     o->max_levels = MAX_LEVELS;
     o->threads = 0;
 }
