@@ -25,6 +25,14 @@
         }                                                                      \
     } while (0)
 
+/* Per-sample loops of the harnesses carry no coverage worth having; the
+ * comparison callbacks would dominate the run time. */
+#if defined(__clang__)
+#define FUZZ_NO_COVERAGE __attribute__((no_sanitize("coverage")))
+#else
+#define FUZZ_NO_COVERAGE
+#endif
+
 /* xorshift32: a tiny deterministic PRNG driven by the input. */
 typedef struct fuzz_rng { uint32_t s; } fuzz_rng;
 static inline void fuzz_rng_seed(fuzz_rng *r, uint32_t seed) { r->s = seed ? seed : 0x9E3779B9u; }
@@ -110,6 +118,7 @@ static inline void fuzz_check_padding(const uint8_t *buf, size_t stride, size_t 
 }
 
 /* Every sample of a rendered image must lie in 0 .. 2^depth - 1. */
+FUZZ_NO_COVERAGE
 static inline void fuzz_check_range(const srsw_image *img) {
     size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
     if (img->bit_depth <= 8) {

@@ -49,6 +49,7 @@ static uint32_t get_sample(const srsw_image *img, uint32_t x, uint32_t y, uint32
 }
 
 /* max |expected - decoded| over the image; expected clips to the depth */
+FUZZ_NO_COVERAGE
 static uint32_t max_error(const srsw_image *src, const srsw_image *dec) {
     uint32_t maxv = (1u << src->bit_depth) - 1, m = 0;
     for (uint32_t y = 0; y < src->height; y++)
@@ -62,6 +63,7 @@ static uint32_t max_error(const srsw_image *src, const srsw_image *dec) {
     return m;
 }
 
+FUZZ_NO_COVERAGE
 static void fill_pixels(srsw_image *img, uint32_t mode, int over, const uint8_t *p, size_t n) {
     uint32_t maxv = (1u << img->bit_depth) - 1;
     uint32_t mask = over ? (img->bit_depth > 8 ? 0xFFFFu : 0xFFu) : maxv;

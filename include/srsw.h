@@ -132,7 +132,7 @@ int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
 typedef struct srsw_decode_options {
     uint64_t max_pixels;  /* default 1 << 28 (268 MP) */
     uint64_t max_memory;  /* bytes the decoder may allocate, default 4 GiB */
-    uint32_t max_tiles;   /* default 1 << 16 */
+    uint32_t max_tiles;   /* default 1 << 20 */
     uint32_t max_levels;  /* default 16 */
     int threads;          /* 0 = all cores (default) */
 } srsw_decode_options;

@@ -465,6 +465,82 @@ static void test_strerror(void **state) {
     assert_int_equal(srsw_version(), SRSW_VERSION_MAJOR * 10000 + SRSW_VERSION_MINOR * 100 + SRSW_VERSION_PATCH);
 }
 
+/* ---- per-tile cost of a header ------------------------------------------------- */
+
+/* Peak of the bytes the decoder holds, through its allocator hooks. */
+typedef struct peak_alloc { size_t live, peak; } peak_alloc;
+static void *pk_alloc(void *opaque, size_t n) {
+    peak_alloc *a = opaque;
+    size_t *p = malloc(n + 16);
+    if (!p) return NULL;
+    p[0] = n;
+    a->live += n;
+    if (a->live > a->peak) a->peak = a->live;
+    return (uint8_t *)p + 16;
+}
+static void pk_release(void *opaque, void *ptr) {
+    peak_alloc *a = opaque;
+    if (!ptr) return;
+    size_t *p = (size_t *)(void *)((uint8_t *)ptr - 16);
+    a->live -= p[0];
+    free(p);
+}
+
+/* A 16384 x 16384 header with 16-sample tiles claims 2^20 tiles in a few
+ * dozen bytes.  The decoder takes it with the default limits, keeps one
+ * pointer per tile until data arrives (found by fuzzing: it used to hold
+ * ~1.8 KB of state per tile from HEAD on), and renders tiles that no
+ * segment reached as mid-grey. */
+static void test_many_tiles_cost_little(void **state) {
+    (void)state;
+    rsw_header h;
+    memset(&h, 0, sizeof h);
+    h.version = SRSW_FORMAT_VERSION;
+    h.width = 16384; h.height = 16384;
+    h.channels = 1; h.bit_depth = 8;
+    h.filter = RSW_FILTER_CUBIC_BSPLINE;
+    h.tile_size = 16; h.levels = 1; h.quality = 50; h.max_error = -1;
+    h.steps[0].detail[1][0] = h.steps[0].detail[1][1] = h.steps[0].detail[1][2] = 0x8000;
+    h.steps[0].ll = 0x8000;
+    assert_int_equal(header_finish(&h), SRSW_OK);
+    assert_int_equal(h.tiles_x * h.tiles_y, 1u << 20);
+    uint8_t payload[HEADER_MAX_BYTES];
+    header_write(&h, payload);
+    obuf b;
+    obuf_init(&b, NULL);
+    assert_int_equal(obuf_put(&b, rsw_signature, RSW_SIG_LEN), SRSW_OK);
+    assert_int_equal(obuf_chunk(&b, "HEAD", payload, header_size(&h)), SRSW_OK);
+    /* the start of a LEVL chunk: length, type, segment index 0, a table entry */
+    uint8_t levl[17] = {0};
+    wr32(levl, 1 + 8u * (1u << 20) + 100);
+    memcpy(levl + 4, "LEVL", 4);
+    assert_int_equal(obuf_put(&b, levl, sizeof levl), SRSW_OK);
+
+    peak_alloc pk = {0, 0};
+    srsw_allocator a = {pk_alloc, pk_release, &pk};
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(NULL, &a, &d), SRSW_OK);
+    assert_int_equal(srsw_decoder_feed(d, b.p, b.len), SRSW_OK);
+    srsw_info info;
+    assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
+    assert_int_equal(info.tiles_x, 1024);
+    assert_int_equal(info.levels_complete, 0);
+    /* pointers (8 MiB) + the LEVL tile table (8 MiB), not 2^20 tile states */
+    print_message("2^20 tiles from %zu bytes: peak %zu bytes held\n", b.len, pk.peak);
+    assert_true(pk.peak <= ((size_t)17 << 20));
+    uint32_t ow, oh;
+    assert_int_equal(srsw_decoder_render_size(d, 0, 100, 100, 40, 20, &ow, &oh), SRSW_OK);
+    assert_int_equal(ow, 40);
+    assert_int_equal(oh, 20);
+    uint8_t px[40 * 20];
+    srsw_image img = {40, 20, 1, 8, 40, px};
+    assert_int_equal(srsw_decoder_render(d, 0, 100, 100, 40, 20, &img), SRSW_OK);
+    for (size_t i = 0; i < sizeof px; i++) assert_int_equal(px[i], 128);
+    srsw_decoder_destroy(d);
+    assert_int_equal(pk.live, 0);
+    obuf_release(&b);
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
@@ -474,6 +550,7 @@ int main(void) {
         cmocka_unit_test(test_meta_chunks),
         cmocka_unit_test(test_list_chunks),
         cmocka_unit_test(test_strerror),
+        cmocka_unit_test(test_many_tiles_cost_little),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -23,6 +23,15 @@ static inline int64_t fx_floor_div(int64_t a, int64_t b) {
     return (a % b != 0 && a < 0) ? q - 1 : q;
 }
 
+/* Per-sample loops with no control flow worth exploring: the fuzzers'
+ * coverage instrumentation (a callback per comparison) would make them
+ * two orders of magnitude slower than the code around them. */
+#if defined(__clang__)
+#define SRSW_NO_COVERAGE __attribute__((no_sanitize("coverage")))
+#else
+#define SRSW_NO_COVERAGE
+#endif
+
 static inline int32_t clamp_i32(int64_t v, int32_t lo, int32_t hi) {
     return v < lo ? lo : v > hi ? hi : (int32_t)v;
 }

@@ -37,7 +37,7 @@ struct srsw_decoder {
     /* file state */
     int have_head, complete;
     rsw_header h;
-    tile_state *tiles;
+    tile_state **tiles;     /* one pointer per tile, NULL until its first segment */
     uint32_t ntiles, next_seg;
     srsw_metadata *meta;
     size_t nmeta;
@@ -47,7 +47,7 @@ void srsw_decode_options_default(srsw_decode_options *o) {
     memset(o, 0, sizeof *o);
     o->max_pixels = (uint64_t)1 << 28;
     o->max_memory = (uint64_t)4 << 30;
-    o->max_tiles = 1u << 16;  /* per-tile state is allocated at HEAD */
+    o->max_tiles = 1u << 20;  /* at HEAD a tile costs one pointer; its state comes with its data */
     o->max_levels = MAX_LEVELS;
     o->threads = 0;
 }
@@ -71,7 +71,9 @@ int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *al
 
 void srsw_decoder_destroy(srsw_decoder *d) {
     if (!d) return;
-    if (d->tiles) for (uint32_t t = 0; t < d->ntiles; t++) tile_state_free(&d->tiles[t], &d->mem);
+    if (d->tiles)
+        for (uint32_t t = 0; t < d->ntiles; t++)
+            if (d->tiles[t]) { tile_state_free(d->tiles[t], &d->mem); mem_free(&d->mem, d->tiles[t]); }
     mem_free(&d->mem, d->tiles);
     for (size_t i = 0; i < d->nmeta; i++) mem_free(&d->mem, (void *)(uintptr_t)d->meta[i].data);
     mem_free(&d->mem, d->meta);
@@ -101,17 +103,23 @@ static int on_head(srsw_decoder *d, const uint8_t *p, size_t n) {
     /* what the coefficients will need, before allocating any of it */
     uint64_t need = 0;
     uint32_t nt = h->tiles_x * h->tiles_y;
-    for (uint32_t t = 0; t < nt; t++) {
-        uint32_t x0, y0, w, ht;
-        tile_rect(h, t, &x0, &y0, &w, &ht);
-        need += tile_coef_count(w, ht, h->levels) * h->nplanes * 4 + sizeof(tile_state);
-        if (h->flags & RSW_FLAG_RESIDUAL) need += (uint64_t)w * ht * h->channels * 4;
-    }
+    /* tiles have at most four shapes: full, last column, last row, corner */
+    uint32_t T = h->tile_size;
+    uint32_t cw[2] = {T, h->width - (h->tiles_x - 1) * T}, chh[2] = {T, h->height - (h->tiles_y - 1) * T};
+    uint32_t ncol[2] = {h->tiles_x - 1, 1}, nrow[2] = {h->tiles_y - 1, 1};
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 2; k++) {
+            uint64_t count = (uint64_t)ncol[i] * nrow[k];
+            if (!count) continue;
+            uint64_t per = tile_coef_count(cw[i], chh[k], h->levels) * h->nplanes * 4 + sizeof(tile_state) +
+                           sizeof(tile_state *);
+            if (h->flags & RSW_FLAG_RESIDUAL) per += (uint64_t)cw[i] * chh[k] * h->channels * 4;
+            need += count * per;
+        }
     if (d->opt.max_memory && need > d->opt.max_memory) return SRSW_ELIMIT;
     d->tiles = mem_alloc_array(&d->mem, nt, sizeof *d->tiles);
     if (!d->tiles) return SRSW_ENOMEM;
     d->ntiles = nt;
-    for (uint32_t t = 0; t < nt; t++) tile_state_init(&d->tiles[t], h, t, NULL);
     d->have_head = 1;
     return SRSW_OK;
 }
@@ -163,6 +171,23 @@ static int chunk_begin(srsw_decoder *d) {
     return d->cbuf ? SRSW_OK : SRSW_ENOMEM;
 }
 
+/* Tile t's state, created (geometry only; coefficients come with its first
+ * segment) when a segment first reaches it. */
+static int tile_get(srsw_decoder *d, uint32_t t, tile_state **out) {
+    if (!d->tiles[t]) {
+        tile_state *ts = mem_alloc(&d->mem, sizeof *ts);
+        if (!ts) return SRSW_ENOMEM;
+        tile_state_init(ts, &d->h, t, NULL);
+        d->tiles[t] = ts;
+    }
+    *out = d->tiles[t];
+    return SRSW_OK;
+}
+
+static uint32_t tile_done(const srsw_decoder *d, uint32_t t) {
+    return d->tiles[t] ? d->tiles[t]->segs_done : 0;
+}
+
 typedef struct levl_job {
     srsw_decoder *d;
     const uint8_t *data;
@@ -176,7 +201,7 @@ static int levl_tile(void *arg, uint32_t t, int worker) {
     levl_job *j = arg;
     srsw_decoder *d = j->d;
     uint32_t len = rd32(d->lv_table + 8 * (size_t)t);
-    j->rcs[t] = seg_decode(&d->h, &d->tiles[t], d->lv_seg, j->data + j->off[t], len, &j->mems[worker]);
+    j->rcs[t] = seg_decode(&d->h, d->tiles[t], d->lv_seg, j->data + j->off[t], len, &j->mems[worker]);
     return 0;
 }
 
@@ -202,8 +227,9 @@ static int levl_parallel(srsw_decoder *d, const uint8_t *data) {
             break;
         }
         pos += len;
-        tile_state *ts = &d->tiles[t];
-        if (!ts->plane[0].storage) rc = tile_state_alloc(ts, &d->h, &d->mem);
+        tile_state *ts;
+        rc = tile_get(d, t, &ts);
+        if (!rc && !ts->plane[0].storage) rc = tile_state_alloc(ts, &d->h, &d->mem);
         if (!rc && d->lv_seg == d->h.levels + 1 && !ts->resid) {
             ts->resid = mem_alloc_array(&d->mem, (size_t)ts->w * ts->h * d->h.channels, sizeof(int32_t));
             if (!ts->resid) rc = SRSW_ENOMEM;
@@ -220,7 +246,7 @@ static int levl_parallel(srsw_decoder *d, const uint8_t *data) {
         for (uint32_t t = 0; t < good; t++)
             if (rcs[t]) { rc = rcs[t]; good = t; break; }
         for (uint32_t t = good; t < nt; t++)
-            if (d->tiles[t].segs_done > d->lv_seg) d->tiles[t].segs_done = d->lv_seg;
+            if (d->tiles[t] && d->tiles[t]->segs_done > d->lv_seg) d->tiles[t]->segs_done = d->lv_seg;
     }
     mem_free(&d->mem, off);
     mem_free(&d->mem, rcs);
@@ -282,7 +308,9 @@ static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
             if (d->lv_fill == len) {
                 if (srsw_crc32(0, d->lv_buf, len) != rd32(d->lv_table + 8 * (size_t)d->lv_tile + 4))
                     return SRSW_ECRC;
-                int rc = seg_decode(&d->h, &d->tiles[d->lv_tile], d->lv_seg, d->lv_buf, len, &d->mem);
+                tile_state *ts;
+                int rc = tile_get(d, d->lv_tile, &ts);
+                if (!rc) rc = seg_decode(&d->h, ts, d->lv_seg, d->lv_buf, len, &d->mem);
                 if (rc) return rc;
                 d->lv_tile++; d->lv_fill = 0;   /* the buffer is reused */
             }
@@ -300,7 +328,9 @@ static int levl_finish(srsw_decoder *d) {
         if (rc) return rc;
         uint32_t t = d->lv_tile;
         if (rd32(d->lv_table + 4 + 8 * (size_t)t) != 0) return SRSW_ECRC;
-        rc = seg_decode(&d->h, &d->tiles[t], d->lv_seg, NULL, 0, &d->mem);
+        tile_state *ts;
+        rc = tile_get(d, t, &ts);
+        if (!rc) rc = seg_decode(&d->h, ts, d->lv_seg, NULL, 0, &d->mem);
         if (rc) return rc;
         d->lv_tile++;
     }
@@ -372,7 +402,7 @@ int srsw_decoder_feed(srsw_decoder *d, const uint8_t *p, size_t n) {
 
 static uint32_t segments_complete(const srsw_decoder *d) {
     uint32_t m = d->h.nsegments;
-    for (uint32_t t = 0; t < d->ntiles; t++) if (d->tiles[t].segs_done < m) m = d->tiles[t].segs_done;
+    for (uint32_t t = 0; t < d->ntiles; t++) if (tile_done(d, t) < m) m = tile_done(d, t);
     return m;
 }
 
@@ -395,7 +425,7 @@ int srsw_decoder_info(const srsw_decoder *d, srsw_info *info) {
     info->max_error = h->max_error;
     uint32_t done = segments_complete(d);
     info->levels_complete = done;
-    for (uint32_t t = 0; t < d->ntiles; t++) if (d->tiles[t].segs_done > done) info->tiles_complete_next++;
+    for (uint32_t t = 0; t < d->ntiles; t++) if (tile_done(d, t) > done) info->tiles_complete_next++;
     info->complete = d->complete;
     for (uint32_t k = 0; k < 19; k++) info->level_bound[k] = -1;
     for (uint32_t k = 1; k <= h->nbounds && k < 19; k++) info->level_bound[k] = h->bounds[k - 1];
@@ -474,36 +504,71 @@ typedef struct render_job {
     tf_cache *tcs;
 } render_job;
 
+/* Rows y0..y1-1, columns x0..x1-1 of a tile's level-K samples (tw per row,
+ * channels interleaved) into the output at (ox, oy). */
+SRSW_NO_COVERAGE
+static void store_rows(srsw_image *o, const int32_t *buf, uint32_t tw, uint32_t x0, uint32_t x1, uint32_t y0,
+                       uint32_t y1, uint32_t ox, uint32_t oy) {
+    uint32_t C = o->channels;
+    size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, C, o->bit_depth);
+    size_t n = (size_t)(x1 - x0) * C;
+    for (uint32_t y = y0; y < y1; y++) {
+        uint8_t *row = (uint8_t *)o->pixels + (size_t)(oy + y - y0) * stride;
+        size_t base = (size_t)ox * C;
+        const int32_t *src = buf + ((size_t)y * tw + x0) * C;
+        if (o->bit_depth > 8) {
+            uint8_t *r16 = row + 2 * base;  /* caller buffers need no alignment */
+            for (size_t i = 0; i < n; i++) { uint16_t u = (uint16_t)src[i]; memcpy(r16 + 2 * i, &u, 2); }
+        } else {
+            uint8_t *r8 = row + base;
+            for (size_t i = 0; i < n; i++) r8[i] = (uint8_t)src[i];
+        }
+    }
+}
+
+/* A tile that no segment has reached: one constant pixel, written without
+ * reconstructing anything (a header alone can claim many such tiles). */
+static void store_empty(srsw_image *o, const rsw_header *h, uint32_t x0, uint32_t x1, uint32_t y0, uint32_t y1,
+                        uint32_t ox, uint32_t oy) {
+    int32_t px[MAX_PLANES];
+    tile_empty_pixel(h, px);
+    uint32_t C = o->channels;
+    size_t bps = o->bit_depth > 8 ? 2 : 1, pix = C * bps, n = (size_t)(x1 - x0) * pix;
+    size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, C, o->bit_depth);
+    uint8_t *first = (uint8_t *)o->pixels + (size_t)oy * stride + (size_t)ox * pix;
+    for (uint32_t c = 0; c < C; c++) {
+        if (bps == 2) { uint16_t u = (uint16_t)px[c]; memcpy(first + 2 * c, &u, 2); }
+        else first[c] = (uint8_t)px[c];
+    }
+    for (size_t done = pix; done < n;) {   /* doubling copies */
+        size_t k = done < n - done ? done : n - done;
+        memcpy(first + done, first, k);
+        done += k;
+    }
+    for (uint32_t y = 1; y < y1 - y0; y++) memcpy(first + (size_t)y * stride, first, n);
+}
+
 static int render_tile(void *arg, uint32_t k, int worker) {
     render_job *j = arg;
     srsw_decoder *d = j->d;
     const rsw_header *h = &d->h;
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
     uint32_t tx = j->sx.t0 + k % ncols, ty = j->sy.t0 + k / ncols;
-    const tile_state *ts = &d->tiles[ty * h->tiles_x + tx];
+    const tile_state *ts = d->tiles[ty * h->tiles_x + tx];
+    uint32_t x0, x1, y0, y1;
+    axis_tile_part(h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
+    axis_tile_part(h->height, h->tile_size, j->level, j->ay, j->by, ty, &y0, &y1);
+    uint32_t ox = j->xoff[tx - j->sx.t0], oy = j->yoff[ty - j->sy.t0];
+    if (!ts || ts->segs_done == 0) {
+        store_empty(j->out, h, x0, x1, y0, y1, ox, oy);
+        return SRSW_OK;
+    }
     srsw_mem *mem = &j->mems[worker];
     uint32_t tw = tile_axis_len(ts->w, j->level), th = tile_axis_len(ts->h, j->level), C = h->channels;
     int32_t *buf = mem_alloc_array(mem, (size_t)tw * th * C, sizeof *buf);
     if (!buf) return SRSW_ENOMEM;
     int rc = tile_reconstruct(h, ts, &j->tcs[worker], j->level, ts->segs_done, buf, mem);
-    if (!rc) {
-        uint32_t x0, x1, y0, y1;
-        axis_tile_part(h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
-        axis_tile_part(h->height, h->tile_size, j->level, j->ay, j->by, ty, &y0, &y1);
-        srsw_image *o = j->out;
-        size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, C, o->bit_depth);
-        for (uint32_t y = y0; y < y1; y++) {
-            uint8_t *row = (uint8_t *)o->pixels + (size_t)(j->yoff[ty - j->sy.t0] + y - y0) * stride;
-            size_t base = (size_t)(j->xoff[tx - j->sx.t0]) * C;
-            const int32_t *src = buf + ((size_t)y * tw + x0) * C;
-            size_t n = (size_t)(x1 - x0) * C;
-            if (o->bit_depth > 8) {
-                uint8_t *r16 = row + 2 * base;  /* caller buffers need no alignment */
-                for (size_t i = 0; i < n; i++) { uint16_t u = (uint16_t)src[i]; memcpy(r16 + 2 * i, &u, 2); }
-            }
-            else { uint8_t *r8 = row + base; for (size_t i = 0; i < n; i++) r8[i] = (uint8_t)src[i]; }
-        }
-    }
+    if (!rc) store_rows(j->out, buf, tw, x0, x1, y0, y1, ox, oy);
     mem_free(mem, buf);
     return rc;
 }

@@ -117,6 +117,45 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
     return rc;
 }
 
+/* Planes (nplanes x area, already reconstructed) to interleaved final
+ * samples.  Before anything of a tile has arrived (empty) it is mid-grey
+ * and opaque. */
+SRSW_NO_COVERAGE
+static void planes_to_samples(const rsw_header *h, const int32_t *planes, size_t area, int empty,
+                              int32_t *out) {
+    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
+    const int32_t *P0 = planes, *P1 = planes + area, *P2 = planes + 2 * area;
+    uint32_t C = h->channels;
+    int32_t mid = empty ? (maxv + 1) / 2 : 0;
+    uint32_t alpha = (C == 2 || C == 4) ? C - 1 : 4;
+    for (size_t i = 0; i < area; i++) {
+        int32_t v[4];
+        if (h->colour == 1) {
+            ycocg_inverse(P0[i] + mid, P1[i], P2[i], &v[0], &v[1], &v[2]);
+            if (C == 4) v[3] = planes[3 * area + i];
+        } else {
+            for (uint32_t c = 0; c < C; c++) v[c] = planes[c * area + i] + mid;
+        }
+        if (empty && alpha < 4) v[alpha] = maxv;
+        for (uint32_t c = 0; c < C; c++) out[i * C + c] = clamp_i32(v[c], 0, maxv);
+    }
+}
+
+SRSW_NO_COVERAGE
+static void add_residual(const rsw_header *h, const int32_t *resid, size_t area, int32_t *out) {
+    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
+    int64_t step = 2 * (int64_t)h->max_error + 1;
+    uint32_t C = h->channels;
+    for (uint32_t c = 0; c < C; c++)
+        for (size_t i = 0; i < area; i++)
+            out[i * C + c] = clamp_i32(out[i * C + c] + step * resid[c * area + i], 0, maxv);
+}
+
+void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
+    int32_t zero[MAX_PLANES] = {0};
+    planes_to_samples(h, zero, 1, 1, px);
+}
+
 int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level,
                      uint32_t nsegs, int32_t *out, srsw_mem *mem) {
     uint32_t ow = tile_axis_len(ts->w, level), oh = tile_axis_len(ts->h, level);
@@ -127,34 +166,11 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
     tile_quant tq = {(int)h->coords, h->rho, 0, 0};
     int rc = SRSW_OK;
-    for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
-        if (nsegs == 0) { memset(planes + p * area, 0, area * sizeof *planes); continue; }
+    for (uint32_t p = 0; p < h->nplanes && !rc && nsegs > 0; p++)
         rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, mem);
-    }
     if (rc) { mem_free(mem, planes); return rc; }
-    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
-    const int32_t *P0 = planes, *P1 = planes + area, *P2 = planes + 2 * area;
-    uint32_t C = h->channels;
-    /* Before anything of the tile has arrived it is mid-grey and opaque. */
-    int32_t mid = nsegs == 0 ? (maxv + 1) / 2 : 0;
-    uint32_t alpha = (C == 2 || C == 4) ? C - 1 : 4;
-    for (size_t i = 0; i < area; i++) {
-        int32_t v[4];
-        if (h->colour == 1) {
-            ycocg_inverse(P0[i] + mid, P1[i], P2[i], &v[0], &v[1], &v[2]);
-            if (C == 4) v[3] = planes[3 * area + i];
-        } else {
-            for (uint32_t c = 0; c < C; c++) v[c] = planes[c * area + i] + mid;
-        }
-        if (nsegs == 0 && alpha < 4) v[alpha] = maxv;
-        for (uint32_t c = 0; c < C; c++) out[i * C + c] = clamp_i32(v[c], 0, maxv);
-    }
+    planes_to_samples(h, planes, area, nsegs == 0, out);
     mem_free(mem, planes);
-    if (level == 0 && ts->resid && nsegs > h->levels + 1) {
-        int64_t step = 2 * (int64_t)h->max_error + 1;
-        for (uint32_t c = 0; c < C; c++)
-            for (size_t i = 0; i < area; i++)
-                out[i * C + c] = clamp_i32(out[i * C + c] + step * ts->resid[c * area + i], 0, maxv);
-    }
+    if (level == 0 && ts->resid && nsegs > h->levels + 1) add_residual(h, ts->resid, area, out);
     return SRSW_OK;
 }

@@ -41,6 +41,9 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
  * sample values (clamped to the bit depth), ow x oh samples where
  * ow = tile_axis_len(w, level), oh = tile_axis_len(h, level).  The residual
  * applies only at level 0. */
+/* The samples (channels interleaved) of a tile that nothing has reached. */
+void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]);
+
 int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc,
                      uint32_t level, uint32_t nsegs, int32_t *out, srsw_mem *mem);
 

@@ -54,6 +54,7 @@ void tile_plane_free(tile_plane *tp, srsw_mem *mem) {
 
 /* Coordinate change of a band along x (per row) and along y (per column):
  * to_ortho does x then y; from_ortho undoes y then x. */
+SRSW_NO_COVERAGE
 static void band_coords(const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
                         uint32_t bh, int forward) {
     if (forward) {
@@ -79,6 +80,7 @@ static void band_factors(const tf_line *lx, const tf_line *ly, int o, int coords
 
 /* Analysis of every line of a w x h array along x (rows) into c (h x nw)
  * and e (h x ew). */
+SRSW_NO_COVERAGE
 static void analyze_rows(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
                          int32_t *c, int32_t *e, int32_t *x, int64_t *scr) {
     for (uint32_t y = 0; y < h; y++) {
@@ -89,6 +91,7 @@ static void analyze_rows(const tf_line *t, const int32_t *a, uint32_t w, uint32_
 }
 
 /* Same along y: columns of a (h x w) into c (nh x w) and e (eh x w). */
+SRSW_NO_COVERAGE
 static void analyze_cols(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
                          int32_t *c, int32_t *e, int32_t *x, int32_t *oc, int32_t *oe,
                          int64_t *scr) {

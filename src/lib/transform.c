@@ -44,6 +44,7 @@ static void build_q(tf_row *rows, uint32_t m, uint32_t e) {
 }
 
 /* Band Gram matrix G = (48 M)^T (48 M) as three diagonals g0, g1, g2. */
+SRSW_NO_COVERAGE
 static void gram(const tf_row *rows, uint32_t m, int64_t *g0, int64_t *g1, int64_t *g2) {
     for (uint32_t r = 0; r < m; r++)
         for (int a = 0; a < 3; a++) {
@@ -155,6 +156,7 @@ static inline int32_t div48_floor(int64_t s) {
     return clamp_i32(v, -TF_VMAX, TF_VMAX);  /* reached only by corrupt data */
 }
 
+SRSW_NO_COVERAGE
 void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
               size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep) {
     for (uint32_t i = 0; i < t->m; i++) {
@@ -176,6 +178,7 @@ void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
     }
 }
 
+SRSW_NO_COVERAGE
 void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
     uint32_t n = f->n;
     for (uint32_t jj = n; jj-- > 0;) {
@@ -189,6 +192,7 @@ void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
     }
 }
 
+SRSW_NO_COVERAGE
 void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
     uint32_t n = f->n;
     for (uint32_t jj = 0; jj < n; jj++) {
@@ -204,6 +208,7 @@ void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
 /* ---- analysis (encoder only; any close approximation would do) ------- */
 
 /* Solve (L D L^T) z = g in place, values in any common fixed-point scale. */
+SRSW_NO_COVERAGE
 static void ldl_solve(const tf_ldl *f, int64_t *g) {
     uint32_t n = f->n;
     for (uint32_t j = 1; j < n; j++) {
@@ -221,6 +226,7 @@ static void ldl_solve(const tf_ldl *f, int64_t *g) {
 
 #define AN_GUARD 4
 
+SRSW_NO_COVERAGE
 void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, int64_t *scratch) {
     int64_t *g = scratch, *h = scratch + t->m;
     memset(g, 0, t->n * sizeof *g);
