@@ -66,11 +66,16 @@ FUZZ_CC ?= clang
 FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
 FUZZ_HARNESS := $(basename $(notdir $(wildcard fuzz/fuzz_*.c)))
 SECONDS ?= 60
+# fuzz_roundtrip's input is parameters and pixels, not a format to parse:
+# comparison tracing finds nothing there and made it 4x slower.
+# Binaries are built aside and renamed, so a running fuzzer is not disturbed.
 fuzz:
 	@mkdir -p build/fuzz
 	@for h in $(FUZZ_HARNESS); do \
 	  echo "== $$h"; \
-	  $(FUZZ_CC) $(CPPFLAGS_ALL) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) -o build/fuzz/$$h fuzz/$$h.c $(LIB_SRC) -lz -lm -pthread || exit 1; \
+	  extra=""; [ $$h = fuzz_roundtrip ] && extra="-fno-sanitize-coverage=trace-cmp"; \
+	  $(FUZZ_CC) $(CPPFLAGS_ALL) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) $$extra -o build/fuzz/$$h.tmp fuzz/$$h.c $(LIB_SRC) -lz -lm -pthread || exit 1; \
+	  mv -f build/fuzz/$$h.tmp build/fuzz/$$h; \
 	done
 
 fuzz-run: fuzz

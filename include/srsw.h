@@ -38,7 +38,7 @@ enum {
     SRSW_ENOMEM = -2,     /* an allocation failed */
     SRSW_ELIMIT = -3,     /* the input exceeds a configured limit */
     SRSW_ESIGNATURE = -4, /* not an .rsw file, or corrupted in transfer */
-    SRSW_EVERSION = -5,   /* format version newer than this library */
+    SRSW_EVERSION = -5,   /* format version other than the one this library reads */
     SRSW_ECORRUPT = -6,   /* malformed header, chunk or coded data */
     SRSW_ECRC = -7,       /* a chunk's CRC-32 does not match */
     SRSW_EUNSUPPORTED = -8, /* a feature this library does not implement */

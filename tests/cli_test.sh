@@ -238,7 +238,7 @@ sz=$(wc -c <"$T/big.rsw")
 head -c $((sz * 2 / 3)) "$T/big.rsw" >"$T/trunc.rsw"
 expect 5 "truncated input exits 5" "$DEC" "$T/trunc.rsw" -o "$T/trunc.png"
 if [ "$(dims "$T/trunc.png")" = "160 120 3 8" ]; then ok; else bad "truncated input still gives a full-size image"; fi
-if grep -qi "truncated" "$T/err" && grep -q "level" "$T/err"; then ok; else bad "truncation warning says what was complete"; fi
+if grep -qi "truncated" "$T/err" && grep -Eq "[0-9]+ of [0-9]+ segments complete" "$T/err"; then ok; else bad "truncation warning says what was complete"; fi
 expect 2 "--strict on truncated input exits 2" "$DEC" --strict "$T/trunc.rsw" -o "$T/strict.png"
 if [ ! -e "$T/strict.png" ]; then ok; else bad "--strict wrote output"; fi
 expect 0 "--strict on complete input" "$DEC" --strict "$T/big.rsw" -o "$T/strict_ok.png"

@@ -206,7 +206,7 @@ static void print_info(const char *name, const uint8_t *data, size_t size,
             if (info->level_bound[k] >= 0)
                 last = (int)k;
         if (last >= 0) {
-            printf("certified bound after k complete level boundaries:");
+            printf("certified bound after k complete segments:");
             for (k = 0; (int)k <= last; k++) {
                 if (info->level_bound[k] >= 0)
                     printf(" %u:%d", k, info->level_bound[k]);
@@ -217,12 +217,12 @@ static void print_info(const char *name, const uint8_t *data, size_t size,
         }
     }
     if (info->complete)
-        printf("progress: complete (%u level boundaries)\n",
-               info->levels_complete);
+        printf("progress: complete (%u of %u segments)\n",
+               info->levels_complete, info->segments);
     else
-        printf("progress: TRUNCATED: %u level boundaries complete (file has "
-               "%u levels), %u tiles complete in the next level\n",
-               info->levels_complete, info->levels,
+        printf("progress: TRUNCATED: %u of %u segments complete, %u tiles "
+               "complete in the next segment\n",
+               info->levels_complete, info->segments,
                info->tiles_complete_next);
     printf("metadata: %zu item%s\n", nmeta, nmeta == 1 ? "" : "s");
     for (i = 0; i < nmeta; i++) {
@@ -354,10 +354,10 @@ static int make_dir(const char *dir)
 static void print_truncation_warning(const srsw_info *info)
 {
     fprintf(stderr,
-            "%s: warning: decoded from truncated input: %u level "
-            "boundaries complete (file has %u levels), %u tile%s complete "
-            "in the next level; missing details are zero\n",
-            prog, info->levels_complete, info->levels,
+            "%s: warning: decoded from truncated input: %u of %u "
+            "segments complete, %u tile%s complete in the next segment; "
+            "missing details are zero\n",
+            prog, info->levels_complete, info->segments,
             info->tiles_complete_next,
             info->tiles_complete_next == 1 ? "" : "s");
 }
@@ -405,7 +405,7 @@ static int write_frame(srsw_decoder *dec, const srsw_info *info, const render_re
         return EXIT_OUTPUT;
     }
     if (verbose)
-        fprintf(stderr, "%s: %s: %u level boundaries complete, after %zu bytes\n", prog, path,
+        fprintf(stderr, "%s: %s: %u segments complete, after %zu bytes\n", prog, path,
                 info->levels_complete, bytes);
     free(path);
     return 0;
@@ -648,10 +648,10 @@ int main(int argc, char **argv)
         }
     }
     if (strict && !info.complete && !stopped_early) {
-        fprintf(stderr, "%s: %s: input is truncated: %u level boundaries "
-                "complete (file has %u levels), %u tiles complete in the "
-                "next level (--strict: nothing written)\n", prog, in_name,
-                info.levels_complete, info.levels, info.tiles_complete_next);
+        fprintf(stderr, "%s: %s: input is truncated: %u of %u segments "
+                "complete, %u tiles complete in the next segment (--strict: "
+                "nothing written)\n", prog, in_name,
+                info.levels_complete, info.segments, info.tiles_complete_next);
         status = EXIT_INPUT;
         goto out;
     }

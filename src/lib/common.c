@@ -14,7 +14,7 @@ const char *srsw_strerror(int code) {
     case SRSW_ENOMEM: return "out of memory";
     case SRSW_ELIMIT: return "input exceeds a decoder or encoder limit";
     case SRSW_ESIGNATURE: return "not an .rsw file (bad signature, or corrupted in transfer)";
-    case SRSW_EVERSION: return "format version is newer than this library";
+    case SRSW_EVERSION: return "unsupported format version (this library reads version 1)";
     case SRSW_ECORRUPT: return "corrupt .rsw data";
     case SRSW_ECRC: return "chunk CRC-32 mismatch";
     case SRSW_EUNSUPPORTED: return "unsupported feature";
