@@ -421,3 +421,44 @@ int cli_psnr(const srsw_image *a, const srsw_image *b, double *psnr,
         *max_abs_error = maxe;
     return 0;
 }
+
+/* Matches argv[*i] against a long option (--name or --name=value) and/or a
+ * short one (-c, -cVALUE).  For options that take a value, *val receives it
+ * (taken from the next argument when not attached).  Returns 1 on a match,
+ * 0 otherwise, -1 when the value is missing, -2 when a value is attached to
+ * a long option that takes none. */
+int cli_match_opt(int argc, char **argv, int *i, const char *lng, char shrt,
+                  int takes_value, const char **val)
+{
+    const char *a = argv[*i];
+    size_t n;
+    if (lng && a[0] == '-' && a[1] == '-') {
+        n = strlen(lng);
+        if (strncmp(a + 2, lng, n) == 0 && (a[2 + n] == '\0' || a[2 + n] == '=')) {
+            if (!takes_value)
+                return a[2 + n] == '\0' ? 1 : -2;
+            if (a[2 + n] == '=') {
+                *val = a + 3 + n;
+                return 1;
+            }
+            if (*i + 1 >= argc)
+                return -1;
+            *val = argv[++*i];
+            return 1;
+        }
+        return 0;
+    }
+    if (shrt && a[0] == '-' && a[1] == shrt) {
+        if (!takes_value)
+            return a[2] == '\0' ? 1 : 0;
+        if (a[2]) {
+            *val = a + 2;
+            return 1;
+        }
+        if (*i + 1 >= argc)
+            return -1;
+        *val = argv[++*i];
+        return 1;
+    }
+    return 0;
+}

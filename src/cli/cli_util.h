@@ -54,4 +54,12 @@ int cli_psnr(const srsw_image *a, const srsw_image *b, double *psnr,
 /* Does name end with suffix (ASCII case-insensitive)? */
 int cli_ends_with(const char *name, const char *suffix);
 
+/* Matches argv[*i] against a long option (--name or --name=value) and/or a
+ * short one (-c, -cVALUE).  For options that take a value, *val receives it
+ * (taken from the next argument when not attached).  Returns 1 on a match,
+ * 0 otherwise, -1 when the value is missing, -2 when a value is attached to
+ * a long option that takes none. */
+int cli_match_opt(int argc, char **argv, int *i, const char *lng, char shrt,
+                  int takes_value, const char **val);
+
 #endif /* RSW_CLI_UTIL_H */

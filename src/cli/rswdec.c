@@ -76,44 +76,6 @@ static int usage_error(const char *fmt, const char *arg)
     return EXIT_USAGE;
 }
 
-/* See rswenc.c: 1 match, 0 no match, -1 value missing, -2 value given to a
- * flag. */
-static int match_opt(int argc, char **argv, int *i, const char *lng, char shrt,
-                     int takes_value, const char **val)
-{
-    const char *a = argv[*i];
-    size_t n;
-    if (lng && a[0] == '-' && a[1] == '-') {
-        n = strlen(lng);
-        if (strncmp(a + 2, lng, n) == 0 && (a[2 + n] == '\0' || a[2 + n] == '=')) {
-            if (!takes_value)
-                return a[2 + n] == '\0' ? 1 : -2;
-            if (a[2 + n] == '=') {
-                *val = a + 3 + n;
-                return 1;
-            }
-            if (*i + 1 >= argc)
-                return -1;
-            *val = argv[++*i];
-            return 1;
-        }
-        return 0;
-    }
-    if (shrt && a[0] == '-' && a[1] == shrt) {
-        if (!takes_value)
-            return a[2] == '\0' ? 1 : 0;
-        if (a[2]) {
-            *val = a + 2;
-            return 1;
-        }
-        if (*i + 1 >= argc)
-            return -1;
-        *val = argv[++*i];
-        return 1;
-    }
-    return 0;
-}
-
 /* ---- --info ------------------------------------------------------------- */
 
 static void print_escaped(FILE *f, const uint8_t *p, size_t n, size_t max)
@@ -447,13 +409,13 @@ int main(int argc, char **argv)
             only_positional = 1;
             continue;
         }
-        if ((m = match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
+        if ((m = cli_match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
             usage(stdout);
             return EXIT_OK;
         }
         if (m == -2)
             return usage_error("option '%s' takes no value", a);
-        if ((m = match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
+        if ((m = cli_match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
             printf("rswdec %s (library %d.%d.%d, reads rsw format up to "
                    "version %d)\n", SRSW_VERSION_STRING,
                    srsw_version() / 10000, srsw_version() / 100 % 100,
@@ -462,7 +424,7 @@ int main(int argc, char **argv)
         }
         if (m == -2)
             return usage_error("option '%s' takes no value", a);
-        if ((m = match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
+        if ((m = cli_match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a file name", a);
             if (output)
@@ -470,19 +432,19 @@ int main(int argc, char **argv)
             if (!*v)
                 return usage_error("empty output file name%s", "");
             output = v;
-        } else if ((m = match_opt(argc, argv, &i, "level", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "level", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, 64, &n))
                 return usage_error("level must be an integer >= 0, not '%s'", v);
             rq.level = (uint32_t)n;
-        } else if ((m = match_opt(argc, argv, &i, "bytes", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "bytes", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, LONG_MAX, &n))
                 return usage_error("bytes must be an integer >= 0, not '%s'", v);
             bytes_limit = n;
-        } else if ((m = match_opt(argc, argv, &i, "region", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "region", 0, 1, &v)) != 0) {
             uint32_t vals[4];
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
@@ -494,27 +456,27 @@ int main(int argc, char **argv)
             rq.ry = vals[1];
             rq.rw = vals[2];
             rq.rh = vals[3];
-        } else if ((m = match_opt(argc, argv, &i, "frames", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "frames", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a directory", a);
             if (!*v)
                 return usage_error("empty frames directory name%s", "");
             frames_dir = v;
-        } else if ((m = match_opt(argc, argv, &i, "strict", 0, 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "strict", 0, 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             strict = 1;
-        } else if ((m = match_opt(argc, argv, &i, "info", 0, 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "info", 0, 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             want_info = 1;
-        } else if ((m = match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, 1024, &n))
                 return usage_error("threads must be an integer 0..1024, not '%s'", v);
             threads = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             verbose = 1;

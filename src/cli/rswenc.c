@@ -64,46 +64,6 @@ static int usage_error(const char *fmt, const char *arg)
     return EXIT_USAGE;
 }
 
-/* Matches argv[*i] against a long option (--name or --name=value) and/or a
- * short one (-c, -cVALUE).  For options that take a value, *val receives it
- * (taken from the next argument when not attached).  Returns 1 on a match,
- * 0 otherwise, -1 when the value is missing. */
-static int match_opt(int argc, char **argv, int *i, const char *lng, char shrt,
-                     int takes_value, const char **val)
-{
-    const char *a = argv[*i];
-    size_t n;
-    if (lng && a[0] == '-' && a[1] == '-') {
-        n = strlen(lng);
-        if (strncmp(a + 2, lng, n) == 0 && (a[2 + n] == '\0' || a[2 + n] == '=')) {
-            if (!takes_value)
-                return a[2 + n] == '\0' ? 1 : -2;
-            if (a[2 + n] == '=') {
-                *val = a + 3 + n;
-                return 1;
-            }
-            if (*i + 1 >= argc)
-                return -1;
-            *val = argv[++*i];
-            return 1;
-        }
-        return 0;
-    }
-    if (shrt && a[0] == '-' && a[1] == shrt) {
-        if (!takes_value)
-            return a[2] == '\0' ? 1 : 0;
-        if (a[2]) {
-            *val = a + 2;
-            return 1;
-        }
-        if (*i + 1 >= argc)
-            return -1;
-        *val = argv[++*i];
-        return 1;
-    }
-    return 0;
-}
-
 int main(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL;
@@ -134,13 +94,13 @@ int main(int argc, char **argv)
             only_positional = 1;
             continue;
         }
-        if ((m = match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
+        if ((m = cli_match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
             usage(stdout);
             return EXIT_OK;
         }
         if (m == -2)
             return usage_error("option '%s' takes no value", a);
-        if ((m = match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
+        if ((m = cli_match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
             printf("rswenc %s (library %d.%d.%d, rsw format version %d)\n",
                    SRSW_VERSION_STRING, srsw_version() / 10000,
                    srsw_version() / 100 % 100, srsw_version() % 100,
@@ -149,7 +109,7 @@ int main(int argc, char **argv)
         }
         if (m == -2)
             return usage_error("option '%s' takes no value", a);
-        if ((m = match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
+        if ((m = cli_match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a file name", a);
             if (output)
@@ -157,13 +117,13 @@ int main(int argc, char **argv)
             if (!*v)
                 return usage_error("empty output file name%s", "");
             output = v;
-        } else if ((m = match_opt(argc, argv, &i, "quality", 'q', 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "quality", 'q', 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 1, 100, &n))
                 return usage_error("quality must be an integer 1..100, not '%s'", v);
             quality = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "max-error", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "max-error", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, 65535, &n))
@@ -171,31 +131,31 @@ int main(int argc, char **argv)
             if (max_error >= 0 && max_error != (int)n)
                 return usage_error("conflicting --max-error/--lossless ('%s')", v);
             max_error = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "lossless", 0, 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "lossless", 0, 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             if (max_error > 0)
                 return usage_error("--lossless conflicts with --max-error%s", "");
             max_error = 0;
-        } else if ((m = match_opt(argc, argv, &i, "levels", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "levels", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, 16, &n))
                 return usage_error("levels must be an integer 0..16, not '%s'", v);
             levels = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "tile", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "tile", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 16, 65535, &n))
                 return usage_error("tile must be an integer 16..65535, not '%s'", v);
             tile = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (cli_parse_long(v, 0, 1024, &n))
                 return usage_error("threads must be an integer 0..1024, not '%s'", v);
             threads = (int)n;
-        } else if ((m = match_opt(argc, argv, &i, "coords", 0, 1, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "coords", 0, 1, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' needs a value", a);
             if (strcmp(v, "paper") == 0)
@@ -204,15 +164,15 @@ int main(int argc, char **argv)
                 coords = 1;
             else
                 return usage_error("coords must be 'paper' or 'ortho', not '%s'", v);
-        } else if ((m = match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             verbose = 1;
-        } else if ((m = match_opt(argc, argv, &i, "psnr", 0, 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "psnr", 0, 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             want_psnr = 1;
-        } else if ((m = match_opt(argc, argv, &i, "strip", 0, 0, &v)) != 0) {
+        } else if ((m = cli_match_opt(argc, argv, &i, "strip", 0, 0, &v)) != 0) {
             if (m < 0)
                 return usage_error("option '%s' takes no value", a);
             strip = 1;
