@@ -50,7 +50,7 @@ static inline uint32_t fuzz_rng_below(fuzz_rng *r, uint32_t n) { return n ? fuzz
  * carries its size; release checks a canary so that a pointer not from
  * this allocator (or freed twice with a stale header) is caught. */
 typedef struct fuzz_alloc_state {
-    size_t cap, live;
+    size_t cap, live, peak;         /* peak: most bytes live at once */
     unsigned long count, fail_at;   /* fail_at 0: never */
     unsigned long failed;
     size_t blocks;
@@ -72,6 +72,8 @@ static void *fuzz_alloc_fn(void *opaque, size_t size) {
         __atomic_add_fetch(&st->failed, 1, __ATOMIC_SEQ_CST);
         return NULL;
     }
+    size_t pk = __atomic_load_n(&st->peak, __ATOMIC_SEQ_CST);
+    while (live > pk && !__atomic_compare_exchange_n(&st->peak, &pk, live, 1, __ATOMIC_SEQ_CST, __ATOMIC_SEQ_CST)) {}
     unsigned char *p = malloc(size + FUZZ_ALLOC_HDR);
     if (!p) { __atomic_sub_fetch(&st->live, size, __ATOMIC_SEQ_CST); return NULL; }
     uint64_t magic = FUZZ_ALLOC_MAGIC;
@@ -159,7 +161,7 @@ static inline uint32_t fuzz_crc32(const uint8_t *p, size_t n) {
 }
 static inline void fuzz_fix_crcs(uint8_t *b, size_t n) {
     size_t pos = 8;
-    uint64_t ntiles = 0;
+    uint64_t ntiles = 0, hl = 1;   /* LEVL header: segment index, + stream id from version 2 */
     while (pos + 12 <= n) {
         uint32_t len = fuzz_rd32(b + pos);
         if ((uint64_t)len + 12 > n - pos) break;
@@ -167,12 +169,13 @@ static inline void fuzz_fix_crcs(uint8_t *b, size_t n) {
         if (memcmp(type, "HEAD", 4) == 0 && ntiles == 0 && len >= 18) {
             uint32_t w = fuzz_rd32(d + 1), h = fuzz_rd32(d + 5), ts = fuzz_rd32(d + 14);
             if (ts) ntiles = (uint64_t)((w + (uint64_t)ts - 1) / ts) * ((h + (uint64_t)ts - 1) / ts);
-        } else if (memcmp(type, "LEVL", 4) == 0 && ntiles && 1 + 8 * ntiles <= len) {
-            uint64_t off = 1 + 8 * ntiles;
+            hl = d[0] >= 2 ? 5 : 1;
+        } else if (memcmp(type, "LEVL", 4) == 0 && ntiles && hl + 8 * ntiles <= len) {
+            uint64_t off = hl + 8 * ntiles;
             for (uint64_t t = 0; t < ntiles; t++) {
-                uint32_t l = fuzz_rd32(d + 1 + 8 * t);
+                uint32_t l = fuzz_rd32(d + hl + 8 * t);
                 if (off + l > len) break;
-                fuzz_wr32(d + 5 + 8 * t, fuzz_crc32(d + off, l));
+                fuzz_wr32(d + hl + 4 + 8 * t, fuzz_crc32(d + off, l));
                 off += l;
             }
         }

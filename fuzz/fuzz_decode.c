@@ -2,27 +2,29 @@
  *
  * Input: one mode byte, then the .rsw bytes.
  *   mode bit 0    allow_truncated (1) or strict (0)
- *   mode bit 1    options NULL (library defaults, all cores) or defaults
- *                 with threads = 1
+ *   mode bit 1    threads = 1 (set) or all cores
  *   mode bits 2-3 == 3: the allocator fails its Nth allocation,
  *                 N = 1 + ((mode >> 4) & 3) (out-of-memory paths)
  *   mode bit 6    first rewrite every chunk and tile CRC-32 to match
  *                 (fuzz_fix_crcs), so that mutations reach the parsers
  *                 and the segment decoder behind the CRC checks
- * The decode limits are the library's defaults; the allocator given to the
- * library caps the bytes live at once (FUZZ_DECODE_CAP) so that a header
- * claiming a huge image fails with SRSW_ENOMEM instead of taking the
- * fuzzer past its RSS limit.
+ * The decode limits are the library's defaults except max_memory =
+ * FUZZ_DECODE_LIMIT; the allocator given to the library counts the bytes
+ * live at once and fails past FUZZ_DECODE_CAP (above the limit), so the
+ * fuzzer hunts memory bombs: any input whose decode makes the allocator see
+ * more than max_memory at once is a finding.
  *
- * Checked: the return code is one of the library's; an image is returned
- * exactly on success (and on SRSW_ETRUNCATED with allow_truncated), packed,
- * with a valid shape and every sample within its bit depth; nothing is
- * left allocated. */
+ * Checked: the return code is one of the library's; the peak seen by the
+ * allocator is within max_memory; an image is returned on success, and
+ * otherwise only with allow_truncated (the best image of what came before
+ * a truncation or damage), packed, with a valid shape and every sample
+ * within its bit depth; nothing is left allocated. */
 #include "fuzz_common.h"
 
 #ifndef FUZZ_DECODE_CAP
 #define FUZZ_DECODE_CAP ((size_t)192 << 20)
 #endif
+#define FUZZ_DECODE_LIMIT ((uint64_t)128 << 20)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (size < 1) return 0;
@@ -43,20 +45,18 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     srsw_allocator alloc = fuzz_allocator(&st, FUZZ_DECODE_CAP, fail_at);
     srsw_decode_options opt;
     srsw_decode_options_default(&opt);
-    opt.threads = 1;
+    opt.threads = (mode & 2) ? 1 : 0;
+    opt.max_memory = FUZZ_DECODE_LIMIT;
 
     srsw_image img;
     memset(&img, 0xA5, sizeof img);
-    int rc = srsw_decode(size ? data : NULL, size, (mode & 2) ? &opt : NULL, &alloc, allow_truncated, &img);
+    int rc = srsw_decode(size ? data : NULL, size, &opt, &alloc, allow_truncated, &img);
     FUZZ_CHECK(fuzz_known_error(rc));
     FUZZ_CHECK(srsw_strerror(rc) != NULL);
-    int have_image = rc == SRSW_OK || (rc == SRSW_ETRUNCATED && allow_truncated);
-    if (have_image && !img.pixels) {
-        /* SRSW_ETRUNCATED also means "no header at all": then no image */
-        FUZZ_CHECK(rc == SRSW_ETRUNCATED);
-        have_image = 0;
-    }
-    if (have_image) {
+    FUZZ_CHECK(st.peak <= FUZZ_DECODE_LIMIT);
+    if (rc == SRSW_OK) FUZZ_CHECK(img.pixels != NULL);
+    if (img.pixels && rc != SRSW_OK) FUZZ_CHECK(allow_truncated);
+    if (img.pixels) {
         FUZZ_CHECK(img.width >= 1 && img.width <= 65535 && img.height >= 1 && img.height <= 65535);
         FUZZ_CHECK(img.channels >= 1 && img.channels <= 4);
         FUZZ_CHECK(img.bit_depth >= 1 && img.bit_depth <= 16);

@@ -48,7 +48,7 @@ static void check_info(const srsw_info *in) {
     FUZZ_CHECK(in->width >= 1 && in->width <= 65535 && in->height >= 1 && in->height <= 65535);
     FUZZ_CHECK(in->channels >= 1 && in->channels <= 4);
     FUZZ_CHECK(in->bit_depth >= 1 && in->bit_depth <= 16);
-    FUZZ_CHECK(in->format_version == SRSW_FORMAT_VERSION);
+    FUZZ_CHECK(in->format_version >= 1 && in->format_version <= SRSW_FORMAT_VERSION);
     FUZZ_CHECK(in->filter_id == 1);
     FUZZ_CHECK(in->tile_size >= 16 && in->tile_size <= 65535);
     FUZZ_CHECK(in->levels <= 16);

@@ -42,7 +42,7 @@ static void check_info(const srsw_info *in) {
     FUZZ_CHECK(in->width >= 1 && in->width <= 65535 && in->height >= 1 && in->height <= 65535);
     FUZZ_CHECK(in->channels >= 1 && in->channels <= 4);
     FUZZ_CHECK(in->bit_depth >= 1 && in->bit_depth <= 16);
-    FUZZ_CHECK(in->format_version == SRSW_FORMAT_VERSION);
+    FUZZ_CHECK(in->format_version >= 1 && in->format_version <= SRSW_FORMAT_VERSION);
     FUZZ_CHECK(in->tile_size >= 16 && in->tile_size <= 65535);
     FUZZ_CHECK(in->levels <= 16);
     FUZZ_CHECK(in->segments == in->levels + 1 || in->segments == in->levels + 2);
@@ -52,6 +52,17 @@ static void check_info(const srsw_info *in) {
     FUZZ_CHECK((uint64_t)in->tiles_complete_next <= (uint64_t)in->tiles_x * in->tiles_y);
     FUZZ_CHECK(in->colour_transform <= 1 && in->coords <= 1);
     FUZZ_CHECK(!in->complete || in->levels_complete == in->segments);
+}
+
+/* Rows from srsw_decoder_render_rows into a caller buffer: in order, each
+ * strip where the last one ended. */
+typedef struct strip_sink { uint8_t *buf; size_t stride, row; uint32_t height, next; } strip_sink;
+static int strip_copy(void *user, uint32_t y, uint32_t rows, const uint8_t *px, size_t stride) {
+    strip_sink *sk = user;
+    FUZZ_CHECK(y == sk->next && rows >= 1 && y + rows <= sk->height && stride >= sk->row);
+    for (uint32_t i = 0; i < rows; i++) memcpy(sk->buf + (size_t)(y + i) * sk->stride, px + (size_t)i * stride, sk->row);
+    sk->next = y + rows;
+    return 0;
 }
 
 /* Render (level, region) into a fresh buffer with a random stride; returns
@@ -98,9 +109,18 @@ static srsw_image render(ctx *c, uint32_t level, uint32_t x, uint32_t y, uint32_
         FUZZ_CHECK(srsw_decoder_render(c->dec, level, x, y, w, h, &bad) == SRSW_EINVAL);
         FUZZ_CHECK(srsw_decoder_render(c->dec, level, x, y, w, h, NULL) == SRSW_EINVAL);
     }
-    rc = srsw_decoder_render(c->dec, level, x, y, w, h, &img);
-    FUZZ_CHECK(rc == SRSW_OK || rc == SRSW_ENOMEM);
-    if (rc) { free(buf); img.pixels = NULL; return img; }
+    if (r & 0x1000) {
+        /* the strip renderer, assembled into the same buffer */
+        strip_sink sk = {buf, stride, row, oh, 0};
+        rc = srsw_decoder_render_rows(c->dec, level, x, y, w, h, (r >> 13) % 5, strip_copy, &sk);
+        if (rc == SRSW_OK || rc == SRSW_ECORRUPT) FUZZ_CHECK(sk.next == oh);
+    } else {
+        rc = srsw_decoder_render(c->dec, level, x, y, w, h, &img);
+    }
+    /* SRSW_ECORRUPT: a segment that passed its CRC did not decode; the
+       image is complete all the same */
+    FUZZ_CHECK(rc == SRSW_OK || rc == SRSW_ENOMEM || rc == SRSW_ECORRUPT);
+    if (rc == SRSW_ENOMEM) { free(buf); img.pixels = NULL; return img; }
     fuzz_check_padding(buf, stride, row, oh, 0x5A);
     img.stride = stride;
     fuzz_check_range(&img);
@@ -240,8 +260,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         fuzz_alloc_state st2;
         srsw_allocator a2 = fuzz_allocator(&st2, FUZZ_STREAM_CAP, 0);
         int rc = srsw_decode(data, size, &opt, &a2, 1, &one);
-        if (full.pixels && (rc == SRSW_OK || rc == SRSW_ETRUNCATED)) {
-            FUZZ_CHECK((rc == SRSW_OK) == (c.info.complete != 0));
+        if (full.pixels && one.pixels) {
+            if (rc == SRSW_OK) FUZZ_CHECK(c.info.complete != 0);
             FUZZ_CHECK(one.width == full.width && one.height == full.height);
             size_t rb = srsw_image_row_bytes(one.width, one.channels, one.bit_depth);
             for (uint32_t y = 0; y < one.height; y++)

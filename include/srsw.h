@@ -25,8 +25,9 @@ extern "C" {
 #define SRSW_VERSION_MINOR 0
 #define SRSW_VERSION_PATCH 0
 #define SRSW_VERSION_STRING "1.0.0"
-/* The container format version this library writes (and the highest it reads). */
-#define SRSW_FORMAT_VERSION 1
+/* The container format version this library writes, and the highest it
+ * reads (it reads every version from 1 on). */
+#define SRSW_FORMAT_VERSION 2
 
 /* Library version at run time, as MAJOR*10000 + MINOR*100 + PATCH. */
 int srsw_version(void);
@@ -52,6 +53,9 @@ enum {
 const char *srsw_strerror(int code);
 
 /* ---- memory ----------------------------------------------------------- */
+/* Both functions, or pass NULL for malloc/free (an allocator with only one
+ * of them is rejected with SRSW_EINVAL).  With more than one thread they
+ * are called from several threads at once. */
 typedef struct srsw_allocator {
     void *(*alloc)(void *opaque, size_t size);
     void (*release)(void *opaque, void *ptr);
@@ -130,8 +134,11 @@ int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
 
 /* ---- decoder ---------------------------------------------------------- */
 typedef struct srsw_decode_options {
-    uint64_t max_pixels;  /* default 1 << 28 (268 MP) */
-    uint64_t max_memory;  /* bytes the decoder may allocate, default 4 GiB */
+    uint64_t max_pixels;  /* width x height at most; default 1 << 28 (268 MP) */
+    uint64_t max_memory;  /* bytes the decoder may have allocated at once,
+                             everything counted (coded bytes kept, worker
+                             buffers, srsw_decode's output); default 4 GiB,
+                             0 = no limit */
     uint32_t max_tiles;   /* default 1 << 20 */
     uint32_t max_levels;  /* default 16 */
     int threads;          /* 0 = all cores (default) */
@@ -188,9 +195,46 @@ int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
 /* Render the best image available now into caller memory: out->width,
  * height must be those given by srsw_decoder_render_size, out->channels and
  * out->bit_depth those of the file, out->pixels and out->stride the caller's.
- * Missing details count as zero. */
+ * Missing details count as zero.
+ *
+ * The decoder keeps the coded segments and reconstructs tiles when a render
+ * needs them, on worker buffers that are reused from render to render: the
+ * memory it needs is the compressed bytes plus a working set per thread
+ * (about 16 bytes per sample of one tile, for all channels), and a reduced
+ * level or a region decodes only the segments and tiles it needs.  Returns
+ * SRSW_ECORRUPT when a segment that passed its CRC check turns out to be
+ * undecodable: the image is then complete, with the tiles concerned
+ * rendered from the segments before the damaged one
+ * (srsw_decoder_error() says which). */
 int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
                         uint32_t y, uint32_t w, uint32_t h, srsw_image *out);
+
+/* Render in strips of rows: fn(user, y, rows, pixels, stride) is called
+ * with the rendered rows y .. y + rows - 1 (relative to the region) in
+ * order, top to bottom, at most max_rows at a time (0: as produced, one tile
+ * row at a time); samples are packed as in srsw_image for the file's
+ * channels and bit depth.  The pixels are valid during the call only.  The
+ * image never has to be in memory: the decoder holds one tile row of it.
+ * A nonzero return from fn stops the render with SRSW_EIO.  Same result,
+ * and same SRSW_ECORRUPT rule, as srsw_decoder_render. */
+typedef int (*srsw_rows_fn)(void *user, uint32_t y, uint32_t rows,
+                            const uint8_t *pixels, size_t stride);
+int srsw_decoder_render_rows(srsw_decoder *dec, uint32_t level, uint32_t x,
+                             uint32_t y, uint32_t w, uint32_t h,
+                             uint32_t max_rows, srsw_rows_fn fn, void *user);
+
+/* Where the decoder's first error happened.  code is 0 while there is none. */
+typedef struct srsw_error_info {
+    int code;              /* SRSW_E* */
+    char chunk[5];         /* type of the chunk concerned, "" if none */
+    uint32_t chunk_index;  /* 0 = the first chunk after the signature */
+    uint64_t offset;       /* file offset of that chunk (or of the byte
+                              where the error was found, without chunk) */
+    int32_t tile;          /* tile index, -1 if not about one tile */
+    int32_t segment;       /* segment index, -1 if not about one segment */
+    char message[160];     /* one line saying all of the above */
+} srsw_error_info;
+int srsw_decoder_error(const srsw_decoder *dec, srsw_error_info *info);
 
 /* Metadata chunks received so far; pointers stay valid until destroy. */
 size_t srsw_decoder_metadata_count(const srsw_decoder *dec);
@@ -198,9 +242,13 @@ int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
                           srsw_metadata *out);
 
 /* One-shot decode of a whole buffer into a newly allocated packed image
- * (free img->pixels with srsw_free).  Built on the incremental decoder.  A
- * truncated buffer gives the best image it holds and SRSW_ETRUNCATED when
- * `allow_truncated`, an error otherwise. */
+ * (free img->pixels with srsw_free).  Built on the incremental decoder.
+ * With `allow_truncated`, a buffer that ends early (SRSW_ETRUNCATED) or is
+ * damaged after its header (SRSW_ECRC, SRSW_ECORRUPT) still gives the best
+ * image of what came before the damage; whether an image was returned is
+ * told by img->pixels != NULL alone (a buffer without a complete header
+ * gives SRSW_ETRUNCATED and no image).  The output image counts towards
+ * max_memory. */
 int srsw_decode(const uint8_t *data, size_t size,
                 const srsw_decode_options *opt, const srsw_allocator *alloc,
                 int allow_truncated, srsw_image *img);

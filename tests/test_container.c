@@ -11,7 +11,7 @@ static int setup(void **state) { (void)state; mem_init(&g_mem, NULL, 0); return 
 /* Offsets in the HEAD payload (see header_write). */
 enum { H_VERSION = 0, H_WIDTH = 1, H_HEIGHT = 5, H_CHANNELS = 9, H_DEPTH = 10, H_COLOUR = 11,
        H_FILTER = 12, H_COORDS = 13, H_TILE = 14, H_LEVELS = 18, H_QUALITY = 19, H_RHO = 20,
-       H_FLAGS = 21, H_MAXERR = 22, H_RES0 = 26, H_RES1 = 27, H_STEPS = 28 };
+       H_FLAGS = 21, H_MAXERR = 22, H_RES0 = 26, H_RES1 = 27, H_STREAM = 28, H_STEPS = 32 };
 
 static rsw_header sample_header(int bounded) {
     rsw_header h;
@@ -512,7 +512,7 @@ static void test_many_tiles_cost_little(void **state) {
     assert_int_equal(obuf_chunk(&b, "HEAD", payload, header_size(&h)), SRSW_OK);
     /* the start of a LEVL chunk: length, type, segment index 0, a table entry */
     uint8_t levl[17] = {0};
-    wr32(levl, 1 + 8u * (1u << 20) + 100);
+    wr32(levl, levl_header_size(&h) + 8u * (1u << 20) + 100);
     memcpy(levl + 4, "LEVL", 4);
     assert_int_equal(obuf_put(&b, levl, sizeof levl), SRSW_OK);
 

@@ -52,9 +52,10 @@ static void parse_layout(layout *L, const uint8_t *f, size_t n) {
             assert_true(L->nt <= 64 && L->nseg <= 32);
         } else if (chunk_is(type, "LEVL")) {
             assert_int_equal(d[0], s);
-            size_t at = pos + 8 + 1 + 8 * (size_t)L->nt;
+            size_t hl = levl_header_size(&L->h);
+            size_t at = pos + 8 + hl + 8 * (size_t)L->nt;
             for (uint32_t t = 0; t < L->nt; t++) {
-                uint32_t sl = rd32(d + 1 + 8 * t);
+                uint32_t sl = rd32(d + hl + 8 * t);
                 L->seg[s][t].start = at;
                 L->seg[s][t].end = at + sl;
                 at += sl;
@@ -90,6 +91,7 @@ typedef struct reference {
     const layout *L;
     srsw_mem mem;
     tf_cache tc;
+    tile_scratch scr;
     tile_state ts[64];
 } reference;
 
@@ -98,6 +100,7 @@ static void ref_init(reference *R, const layout *L) {
     R->L = L;
     mem_init(&R->mem, NULL, 0);
     tf_cache_init(&R->tc, &R->mem);
+    tile_scratch_init(&R->scr, &R->mem);
     for (uint32_t t = 0; t < L->nt; t++) assert_int_equal(tile_state_init(&R->ts[t], &L->h, t, &R->mem), SRSW_OK);
 }
 
@@ -127,7 +130,7 @@ static srsw_image ref_render(reference *R, uint32_t K, const uint32_t *nsegs) {
         int32_t *buf = malloc((size_t)tw * th * h->channels * sizeof *buf);
         assert_non_null(buf);
         uint32_t k = nsegs ? nsegs[t] : ts->segs_done;
-        assert_int_equal(tile_reconstruct(h, ts, &R->tc, K, k, buf, &R->mem), SRSW_OK);
+        assert_int_equal(tile_reconstruct(h, ts, &R->tc, K, k, buf, &R->scr), SRSW_OK);
         uint32_t tx = t % h->tiles_x, ty = t / h->tiles_x;
         uint32_t bx = axis_base(h->width, h->tile_size, K, tx), by = axis_base(h->height, h->tile_size, K, ty);
         for (uint32_t y = 0; y < th; y++)
@@ -142,6 +145,7 @@ static srsw_image ref_render(reference *R, uint32_t K, const uint32_t *nsegs) {
 static void ref_free(reference *R) {
     for (uint32_t t = 0; t < R->L->nt; t++) tile_state_free(&R->ts[t], &R->mem);
     tf_cache_free(&R->tc);
+    tile_scratch_free(&R->scr);
     assert_int_equal(R->mem.in_use, 0);
 }
 
@@ -386,7 +390,9 @@ static void test_regions(void **state) {
 }
 
 /* A damaged tile segment: ECRC from feed, the decoder keeps (and renders)
- * what it had; later feeds return the same error. */
+ * what it had; later feeds return the same error; the error record names
+ * the chunk, its offset, the tile and the segment.  One shot: the same
+ * best image with allow_truncated, none without. */
 static void test_damaged_segment(void **state) {
     (void)state;
     size_t n;
@@ -406,19 +412,30 @@ static void test_damaged_segment(void **state) {
     assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
     assert_int_equal(info.levels_complete, 2);
     assert_int_equal(info.tiles_complete_next, 3); /* tiles 0..2 got segment 2 */
+    srsw_error_info e;
+    assert_int_equal(srsw_decoder_error(d, &e), SRSW_OK);
+    assert_int_equal(e.code, SRSW_ECRC);
+    assert_string_equal(e.chunk, "LEVL");
+    assert_int_equal(e.tile, 3);
+    assert_int_equal(e.segment, 2);
+    assert_true(e.offset < bad->start && e.offset + 8 + 5 + 8 * L.nt <= bad->start);
+    assert_non_null(strstr(e.message, "tile 3, segment 2"));
     reference R;
     ref_init(&R, &L);
     ref_advance(&R, bad->end - 1);
     srsw_image ref = ref_render(&R, 0, NULL), im = render(d, 0, 0, 0, 0, 0);
     assert_int_equal(tu_max_abs_diff(&ref, &im), 0);
-    tu_image_free(&ref);
     tu_image_free(&im);
     ref_free(&R);
     srsw_decoder_destroy(d);
-    /* one shot: the error, even with allow_truncated */
     srsw_image one;
     assert_int_equal(srsw_decode(g, n, NULL, NULL, 1, &one), SRSW_ECRC);
+    assert_non_null(one.pixels);
+    assert_int_equal(tu_max_abs_diff(&ref, &one), 0);
+    srsw_free(NULL, one.pixels);
+    assert_int_equal(srsw_decode(g, n, NULL, NULL, 0, &one), SRSW_ECRC);
     assert_null(one.pixels);
+    tu_image_free(&ref);
     free(g);
     srsw_free(NULL, f);
 }

@@ -537,7 +537,10 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
                      depth, levels, coords, code, smooth, (unsigned long)i, tp.storage[i]);
     uint8_t have[MAX_LEVELS + 1];
     memset(have, 1, sizeof have);
-    assert_int_equal(tile_inverse(tc, &tp, &st, &tq, 0, have, out, &g_mem), SRSW_OK);
+    tile_scratch scr;
+    tile_scratch_init(&scr, &g_mem);
+    assert_int_equal(tile_inverse(tc, &tp, &st, &tq, 0, have, out, &scr), SRSW_OK);
+    tile_scratch_free(&scr);
     for (size_t i = 0; i < area; i++)
         if (out[i] != s[i])
             fail_msg("%ux%u depth %u L%u coords %d code %#x: sample %zu = %d came back as %d", w, h, depth,
@@ -591,6 +594,8 @@ static void test_tile_levels_constant(void **state) {
     (void)state;
     tf_cache tc;
     tf_cache_init(&tc, &g_mem);
+    tile_scratch scr;
+    tile_scratch_init(&scr, &g_mem);
     const uint32_t w = 100, h = 37, L = 4;
     int32_t *s = malloc(w * h * sizeof *s), *out = malloc(w * h * sizeof *out);
     assert_true(s && out);
@@ -607,7 +612,7 @@ static void test_tile_levels_constant(void **state) {
     for (int with = 0; with < 2; with++) {
         memset(have, with, sizeof have);
         for (uint32_t k = 0; k <= L; k++) {
-            assert_int_equal(tile_inverse(&tc, &tp, &st, &tq, k, have, out, &g_mem), SRSW_OK);
+            assert_int_equal(tile_inverse(&tc, &tp, &st, &tq, k, have, out, &scr), SRSW_OK);
             uint32_t ow = tile_axis_len(w, k), oh = tile_axis_len(h, k);
             for (uint32_t i = 0; i < ow * oh; i++) assert_int_equal(out[i], 200);
         }
@@ -620,6 +625,7 @@ static void test_tile_levels_constant(void **state) {
             for (uint32_t i = 0; i < bw * bh; i++) assert_int_equal(tp.band[l][o][i], 0);
         }
     tile_plane_free(&tp, &g_mem);
+    tile_scratch_free(&scr);
     tf_cache_free(&tc);
     free(s); free(out);
 }

@@ -27,17 +27,32 @@ const char *srsw_strerror(int code) {
     }
 }
 
-void *srsw_default_alloc(void *opaque, size_t size) { (void)opaque; return malloc(size); }
-void srsw_default_release(void *opaque, void *ptr) { (void)opaque; free(ptr); }
-
 /* Each block carries its size in a 16-byte header so that the in-use count
  * can be kept without the caller's help. */
 #define MEM_HDR 16
 
 void mem_init(srsw_mem *m, const srsw_allocator *a, uint64_t limit) {
     memset(m, 0, sizeof *m);
+    /* both hooks or neither: a lone alloc with free() (or the reverse)
+     * would release blocks through the wrong allocator */
     if (a && a->alloc && a->release) { m->hooks = *a; m->have_hooks = 1; }
     m->limit = limit;
+}
+
+int mem_fits(const srsw_mem *m, uint64_t size) {
+    return !m->limit || (size <= m->limit && mem_in_use(m) <= m->limit - size);
+}
+
+/* Reserve `size` bytes of the limit, atomically; 0 when they do not fit. */
+static int mem_reserve(srsw_mem *m, uint64_t size) {
+    uint64_t cur = __atomic_load_n(&m->in_use, __ATOMIC_RELAXED), next;
+    do {
+        if (m->limit && (size > m->limit || cur > m->limit - size)) return 0;
+        next = cur + size;
+    } while (!__atomic_compare_exchange_n(&m->in_use, &cur, next, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED));
+    uint64_t pk = __atomic_load_n(&m->peak, __ATOMIC_RELAXED);
+    while (next > pk && !__atomic_compare_exchange_n(&m->peak, &pk, next, 1, __ATOMIC_RELAXED, __ATOMIC_RELAXED)) {}
+    return 1;
 }
 
 void *mem_alloc(srsw_mem *m, size_t size) {
@@ -48,12 +63,12 @@ void *mem_alloc(srsw_mem *m, size_t size) {
 
 void *mem_alloc_scratch(srsw_mem *m, size_t size) {
     if (size > SIZE_MAX - MEM_HDR) return NULL;
-    if (m->limit && (uint64_t)size + m->in_use > m->limit) return NULL;
+    /* the block header counts too: the limit bounds what the allocator sees */
+    if (!mem_reserve(m, (uint64_t)size + MEM_HDR)) return NULL;
     uint8_t *p = m->have_hooks ? m->hooks.alloc(m->hooks.opaque, size + MEM_HDR)
                                : malloc(size + MEM_HDR);
-    if (!p) return NULL;
+    if (!p) { __atomic_fetch_sub(&m->in_use, (uint64_t)size + MEM_HDR, __ATOMIC_RELAXED); return NULL; }
     memcpy(p, &size, sizeof size);
-    m->in_use += size;
     return p + MEM_HDR;
 }
 
@@ -68,10 +83,20 @@ void mem_free(srsw_mem *m, void *p) {
     uint8_t *b = (uint8_t *)p - MEM_HDR;
     size_t size;
     memcpy(&size, b, sizeof size);
-    m->in_use -= size;
+    __atomic_fetch_sub(&m->in_use, (uint64_t)size + MEM_HDR, __ATOMIC_RELAXED);
     if (m->have_hooks) m->hooks.release(m->hooks.opaque, b);
     else free(b);
 }
+
+void *mem_reuse_get(srsw_mem *m, mem_reuse *r, size_t size) {
+    if (size <= r->size && r->p) return r->p;
+    mem_free(m, r->p);
+    r->p = mem_alloc_scratch(m, size ? size : 1);
+    r->size = r->p ? size : 0;
+    return r->p;
+}
+
+void mem_reuse_free(srsw_mem *m, mem_reuse *r) { mem_free(m, r->p); r->p = NULL; r->size = 0; }
 
 void srsw_free(const srsw_allocator *alloc, void *ptr) {
     if (!ptr) return;

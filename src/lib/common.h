@@ -44,11 +44,17 @@ static inline int size_mul(size_t a, size_t b, size_t *out) {
     return 1;
 }
 
+/* One accounting context per encoder or decoder, shared by its worker
+ * threads: every byte the library allocates for that context is counted
+ * here, and an allocation that would take the count past `limit` fails
+ * before the allocator is called.  The counters are updated atomically; the
+ * caller's hooks may be called from several threads at once. */
 typedef struct srsw_mem {
     srsw_allocator hooks;
     int have_hooks;
     uint64_t limit;    /* bytes, 0 = none */
-    uint64_t in_use;
+    uint64_t in_use;   /* atomic */
+    uint64_t peak;     /* atomic: highest in_use seen */
 } srsw_mem;
 
 void mem_init(srsw_mem *m, const srsw_allocator *a, uint64_t limit);
@@ -56,10 +62,15 @@ void *mem_alloc(srsw_mem *m, size_t size);            /* zeroed */
 void *mem_alloc_scratch(srsw_mem *m, size_t size);    /* not zeroed */
 void *mem_alloc_array(srsw_mem *m, size_t n, size_t elem); /* zeroed, checked */
 void mem_free(srsw_mem *m, void *p);
+/* Would `size` more bytes fit under the limit now? */
+int mem_fits(const srsw_mem *m, uint64_t size);
+static inline uint64_t mem_in_use(const srsw_mem *m) { return __atomic_load_n(&m->in_use, __ATOMIC_RELAXED); }
 
-/* Default allocator used when the caller gives none. */
-void *srsw_default_alloc(void *opaque, size_t size);
-void srsw_default_release(void *opaque, void *ptr);
+/* A buffer reused across jobs of one worker: grows (never shrinks) to the
+ * largest size asked for, so that per-tile work does not allocate. */
+typedef struct mem_reuse { void *p; size_t size; } mem_reuse;
+void *mem_reuse_get(srsw_mem *m, mem_reuse *r, size_t size);   /* not zeroed */
+void mem_reuse_free(srsw_mem *m, mem_reuse *r);
 
 uint32_t srsw_crc32(uint32_t crc, const uint8_t *p, size_t n);
 

@@ -47,10 +47,22 @@ void obuf_release(obuf *b) { srsw_free(b->alloc, b->p); memset(b, 0, sizeof *b);
 
 /* ---- HEAD ----------------------------------------------------------------- */
 
-#define HEAD_FIXED 28
+/* Fixed part of HEAD: 28 bytes in version 1, 32 from version 2 (stream id). */
+static size_t head_fixed(uint32_t version) { return version >= 2 ? 32 : 28; }
 
 size_t header_size(const rsw_header *h) {
-    return HEAD_FIXED + (size_t)h->channels * (3 * h->levels + 1) * 2 + 1 + 4 * (size_t)h->nbounds;
+    return head_fixed(h->version) + (size_t)h->channels * (3 * h->levels + 1) * 2 + 1 + 4 * (size_t)h->nbounds;
+}
+
+void levl_header_write(const rsw_header *h, uint32_t seg, uint8_t *out) {
+    out[0] = (uint8_t)seg;
+    if (header_has_stream_id(h)) wr32(out + 1, h->stream_id);
+}
+
+int levl_header_check(const rsw_header *h, const uint8_t *p, uint32_t seg) {
+    if (p[0] != seg) return SRSW_ECORRUPT;
+    if (header_has_stream_id(h) && rd32(p + 1) != h->stream_id) return SRSW_ECORRUPT;
+    return SRSW_OK;
 }
 
 void header_write(const rsw_header *h, uint8_t *o) {
@@ -63,7 +75,8 @@ void header_write(const rsw_header *h, uint8_t *o) {
     o[20] = (uint8_t)(int8_t)h->rho; o[21] = (uint8_t)h->flags;
     wr32(o + 22, (uint32_t)h->max_error);
     o[26] = 0; o[27] = 0; /* reserved */
-    uint8_t *p = o + HEAD_FIXED;
+    if (h->version >= 2) wr32(o + 28, h->stream_id);
+    uint8_t *p = o + head_fixed(h->version);
     for (uint32_t c = 0; c < h->channels; c++) {
         for (uint32_t l = 1; l <= h->levels; l++)
             for (int b = 0; b < 3; b++) { wr16(p, h->steps[c].detail[l][b]); p += 2; }
@@ -74,7 +87,7 @@ void header_write(const rsw_header *h, uint8_t *o) {
 }
 
 int header_finish(rsw_header *h) {
-    if (h->version != SRSW_FORMAT_VERSION) return SRSW_EVERSION;
+    if (h->version < RSW_OLDEST_VERSION || h->version > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
     if (h->width == 0 || h->height == 0 || h->width > 65535 || h->height > 65535) return SRSW_ECORRUPT;
     if (h->channels < 1 || h->channels > 4) return SRSW_ECORRUPT;
     if (h->bit_depth < 1 || h->bit_depth > 16) return SRSW_ECORRUPT;
@@ -105,9 +118,11 @@ int header_finish(rsw_header *h) {
 
 int header_parse(rsw_header *h, const uint8_t *o, size_t n) {
     memset(h, 0, sizeof *h);
-    if (n < HEAD_FIXED + 1) return SRSW_ECORRUPT;
+    if (n < 1) return SRSW_ECORRUPT;
     h->version = o[0];
-    if (h->version != SRSW_FORMAT_VERSION) return SRSW_EVERSION;
+    if (h->version < RSW_OLDEST_VERSION || h->version > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
+    const size_t fixed = head_fixed(h->version);
+    if (n < fixed + 1) return SRSW_ECORRUPT;
     h->width = rd32(o + 1); h->height = rd32(o + 5);
     h->channels = o[9]; h->bit_depth = o[10]; h->colour = o[11];
     h->filter = o[12]; h->coords = o[13];
@@ -116,10 +131,11 @@ int header_parse(rsw_header *h, const uint8_t *o, size_t n) {
     h->rho = (int8_t)o[20]; h->flags = o[21];
     h->max_error = (int32_t)rd32(o + 22);
     if (o[26] || o[27]) return SRSW_ECORRUPT;
+    if (h->version >= 2) h->stream_id = rd32(o + 28);
     if (h->channels < 1 || h->channels > 4 || h->levels > MAX_LEVELS) return SRSW_ECORRUPT;
-    size_t need = HEAD_FIXED + (size_t)h->channels * (3 * h->levels + 1) * 2 + 1;
+    size_t need = fixed + (size_t)h->channels * (3 * h->levels + 1) * 2 + 1;
     if (n < need) return SRSW_ECORRUPT;
-    const uint8_t *p = o + HEAD_FIXED;
+    const uint8_t *p = o + fixed;
     for (uint32_t c = 0; c < h->channels; c++) {
         for (uint32_t l = 1; l <= h->levels; l++)
             for (int b = 0; b < 3; b++) { h->steps[c].detail[l][b] = rd16(p); p += 2; }
@@ -135,6 +151,7 @@ int header_parse(rsw_header *h, const uint8_t *o, size_t n) {
 
 int meta_chunk_write(obuf *b, const srsw_metadata *m, srsw_mem *mem) {
     size_t nl = strnlen(m->name, sizeof m->name - 1);
+    if (!m->data && m->size) return SRSW_EINVAL;
     if (m->size > 0x3FFFFFFF) return SRSW_ELIMIT;
     uLong bound = compressBound((uLong)m->size);
     uint8_t *buf = mem_alloc(mem, 2 + nl + bound);

@@ -52,7 +52,8 @@ typedef struct rsw_header {
     uint32_t flags;         /* bit 0: residual segment present */
     int32_t max_error;      /* certified bound, -1 none */
     plane_steps steps[MAX_PLANES];
-    uint32_t nbounds;       /* 0 or levels + 2 */
+    uint32_t nbounds;       /* 0 or nsegments */
+    uint32_t stream_id;     /* version >= 2: CRC-32 of every tile segment's CRC, in file order */
     int32_t bounds[MAX_LEVELS + 2];
     /* derived, not stored */
     uint32_t nplanes, tiles_x, tiles_y, nsegments;
@@ -61,6 +62,8 @@ typedef struct rsw_header {
 #define RSW_FLAG_RESIDUAL 1u
 
 #define HEADER_MAX_BYTES 512
+/* Oldest format version this library still reads. */
+#define RSW_OLDEST_VERSION 1
 size_t header_size(const rsw_header *h);
 void header_write(const rsw_header *h, uint8_t *out);
 /* Parse and validate a HEAD payload; fills derived fields. */
@@ -75,6 +78,14 @@ static inline void tile_rect(const rsw_header *h, uint32_t t, uint32_t *x0, uint
     *w = h->width - *x0 < h->tile_size ? h->width - *x0 : h->tile_size;
     *ht = h->height - *y0 < h->tile_size ? h->height - *y0 : h->tile_size;
 }
+
+/* The start of a LEVL payload: the segment index, and from version 2 on
+ * the header's stream id, which binds the chunk to its HEAD. */
+static inline int header_has_stream_id(const rsw_header *h) { return h->version >= 2; }
+static inline uint32_t levl_header_size(const rsw_header *h) { return header_has_stream_id(h) ? 5 : 1; }
+void levl_header_write(const rsw_header *h, uint32_t seg, uint8_t *out);
+/* SRSW_ECORRUPT unless p holds segment `seg` of this header's stream. */
+int levl_header_check(const rsw_header *h, const uint8_t *p, uint32_t seg);
 
 /* Metadata chunk 'meta': kind:u8 namelen:u8 name zlib(payload). */
 int meta_chunk_write(obuf *b, const srsw_metadata *m, srsw_mem *mem);

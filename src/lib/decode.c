@@ -1,26 +1,57 @@
 /* decode.c - the incremental decoder: bytes in, best image out.
  *
- * A state machine over the chunk stream.  LEVL chunks are consumed tile
- * segment by tile segment, so memory holds the coefficients, the segment
- * being received and nothing else of the file; each segment is decoded as
- * soon as its bytes are in and its CRC-32 matches.  srsw_decode() is this
- * same path fed in one piece. */
+ * Feeding is a state machine over the chunk stream that keeps the coded
+ * tile segments (checked against their CRC-32 as they complete) and
+ * nothing decoded.  Rendering reconstructs the tiles it touches from their
+ * segments on per-worker buffers, so memory is the compressed bytes plus a
+ * working set per thread, and a thumbnail or a region decodes only what it
+ * needs.  Every allocation goes through one accounting context (d->mem)
+ * whose limit is max_memory.  srsw_decode() is this same path fed in one
+ * piece, with the caller's buffer borrowed instead of copied. */
+#include <stdio.h>
 #include <stdlib.h>
 #include "segment.h"
 #include "parallel.h"
 
 #define META_MAX_BYTES (64u << 20)
 #define META_MAX_COUNT 256
+#define MAX_SEGMENTS (MAX_LEVELS + 2)
 
 enum { ST_SIG, ST_CHDR, ST_BODY, ST_CRC, ST_DONE, ST_FAILED };
 enum { LV_INDEX, LV_TABLE, LV_DATA };
 
+/* One LEVL chunk: segment s of every tile, back to back. */
+typedef struct levl_store {
+    const uint8_t *data;   /* the tile segments (owned, or the caller's buffer) */
+    uint8_t *owned;        /* == data when copied */
+    size_t fill, cap;      /* bytes of tile data received; capacity of owned */
+    size_t total;          /* bytes of tile data the index announces */
+    uint8_t *table;        /* 8 bytes per tile: length, CRC-32 */
+    uint64_t *end;         /* end of each tile's segment in data */
+    uint32_t tiles_ok;     /* leading tiles whose segment is in and checked */
+    uint32_t chunk_index;  /* where the chunk is, for error reports */
+    uint64_t chunk_off;
+} levl_store;
+
+/* What one worker keeps between tiles and between renders. */
+typedef struct render_worker {
+    tf_cache tc;
+    tile_scratch scr;
+    mem_reuse coef, resid, samples;
+    /* first undecodable segment this worker met in the current render */
+    int fail_rc;
+    uint32_t fail_tile, fail_seg;
+} render_worker;
+
 struct srsw_decoder {
     srsw_mem mem;
     srsw_decode_options opt;
-    const srsw_allocator *alloc_hooks;
-    srsw_allocator hooks_copy;
     int state, err;
+    srsw_error_info errinfo;
+    int borrow;             /* fed bytes outlive the decoder (srsw_decode) */
+    uint64_t pos;           /* file offset of the next byte fed */
+    uint64_t chunk_off;     /* file offset of the current chunk */
+    uint32_t chunk_index;
     uint8_t small[8];
     size_t small_len;
     /* current chunk */
@@ -28,66 +59,110 @@ struct srsw_decoder {
     uint8_t ctype[4];
     uint8_t *cbuf;          /* whole payload for HEAD/meta; NULL when streamed */
     int skip;               /* ancillary chunk streamed without keeping it */
-    /* LEVL streaming */
+    /* LEVL chunks */
     int lv_state;
-    uint32_t lv_seg, lv_tile, lv_fill;
-    uint8_t *lv_table;      /* 8 bytes per tile */
-    uint8_t *lv_buf;        /* current tile segment */
-    uint32_t lv_buf_len;
+    uint32_t lv_fill, lv_hdr_len;
+    uint8_t lv_hdr[8];
+    levl_store levl[MAX_SEGMENTS];
+    uint32_t nlevl;         /* LEVL chunks begun */
     /* file state */
     int have_head, complete;
     rsw_header h;
-    tile_state **tiles;     /* one pointer per tile, NULL until its first segment */
-    uint32_t ntiles, next_seg;
+    uint32_t ntiles;
     srsw_metadata *meta;
     size_t nmeta;
+    render_worker *workers[SRSW_MAX_THREADS];
 };
 
 void srsw_decode_options_default(srsw_decode_options *o) {
     memset(o, 0, sizeof *o);
     o->max_pixels = (uint64_t)1 << 28;
     o->max_memory = (uint64_t)4 << 30;
-    o->max_tiles = 1u << 20;  /* at HEAD a tile costs one pointer; its state comes with its data */
+    o->max_tiles = 1u << 20;  /* at HEAD a tile costs nothing; its index entries come with the bytes */
     o->max_levels = MAX_LEVELS;
     o->threads = 0;
 }
 
+static int alloc_valid(const srsw_allocator *a) { return !a || (a->alloc && a->release) || (!a->alloc && !a->release); }
+
 int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *alloc, srsw_decoder **out) {
     if (!out) return SRSW_EINVAL;
     *out = NULL;
+    if (!alloc_valid(alloc)) return SRSW_EINVAL;
+    srsw_decode_options o;
+    if (opt) o = *opt; else srsw_decode_options_default(&o);
     srsw_mem m;
-    mem_init(&m, alloc, 0);
+    mem_init(&m, alloc, o.max_memory);
     srsw_decoder *d = mem_alloc(&m, sizeof *d);
     if (!d) return SRSW_ENOMEM;
     d->mem = m;
-    if (opt) d->opt = *opt; else srsw_decode_options_default(&d->opt);
+    d->opt = o;
     if (d->opt.max_levels > MAX_LEVELS) d->opt.max_levels = MAX_LEVELS;
-    d->mem.limit = d->opt.max_memory;
-    if (alloc) { d->hooks_copy = *alloc; d->alloc_hooks = &d->hooks_copy; }
     d->state = ST_SIG;
+    d->errinfo.tile = d->errinfo.segment = -1;
     *out = d;
     return SRSW_OK;
 }
 
+static void worker_free(srsw_decoder *d, render_worker *w) {
+    tf_cache_free(&w->tc);
+    tile_scratch_free(&w->scr);
+    mem_reuse_free(&d->mem, &w->coef);
+    mem_reuse_free(&d->mem, &w->resid);
+    mem_reuse_free(&d->mem, &w->samples);
+    mem_free(&d->mem, w);
+}
+
 void srsw_decoder_destroy(srsw_decoder *d) {
     if (!d) return;
-    if (d->tiles)
-        for (uint32_t t = 0; t < d->ntiles; t++)
-            if (d->tiles[t]) { tile_state_free(d->tiles[t], &d->mem); mem_free(&d->mem, d->tiles[t]); }
-    mem_free(&d->mem, d->tiles);
+    for (uint32_t s = 0; s < MAX_SEGMENTS; s++) {
+        mem_free(&d->mem, d->levl[s].owned);
+        mem_free(&d->mem, d->levl[s].table);
+        mem_free(&d->mem, d->levl[s].end);
+    }
+    for (int i = 0; i < SRSW_MAX_THREADS; i++) if (d->workers[i]) worker_free(d, d->workers[i]);
     for (size_t i = 0; i < d->nmeta; i++) mem_free(&d->mem, (void *)(uintptr_t)d->meta[i].data);
     mem_free(&d->mem, d->meta);
     mem_free(&d->mem, d->cbuf);
-    mem_free(&d->mem, d->lv_table);
-    mem_free(&d->mem, d->lv_buf);
     srsw_mem m = d->mem;
     mem_free(&m, d);
 }
 
-static int fail(srsw_decoder *d, int err) {
+/* ---- errors ------------------------------------------------------------------ */
+
+static void error_note(srsw_error_info *e, int code, const uint8_t *chunk, uint32_t index, uint64_t offset,
+                       int32_t tile, int32_t seg) {
+    e->code = code;
+    memset(e->chunk, 0, sizeof e->chunk);
+    if (chunk) memcpy(e->chunk, chunk, 4);
+    e->chunk_index = index;
+    e->offset = offset;
+    e->tile = tile;
+    e->segment = seg;
+    int n = chunk ? snprintf(e->message, sizeof e->message, "%s (chunk %u) at offset %llu", e->chunk,
+                             (unsigned)index, (unsigned long long)offset)
+                  : snprintf(e->message, sizeof e->message, "at offset %llu", (unsigned long long)offset);
+    if (n < 0) n = 0;
+    if (tile >= 0 && (size_t)n < sizeof e->message)
+        n += snprintf(e->message + n, sizeof e->message - (size_t)n, ", tile %d, segment %d", (int)tile, (int)seg);
+    if (n >= 0 && (size_t)n < sizeof e->message)
+        snprintf(e->message + n, sizeof e->message - (size_t)n, ": %s", srsw_strerror(code));
+}
+
+/* A feed error: the decoder stops, and keeps what it had before. */
+static int fail(srsw_decoder *d, int err, int32_t tile) {
     d->state = ST_FAILED;
     d->err = err;
+    int in_chunk = d->state != ST_SIG;
+    error_note(&d->errinfo, err, in_chunk ? d->ctype : NULL, d->chunk_index, in_chunk ? d->chunk_off : d->pos,
+               tile, tile >= 0 ? (int32_t)d->nlevl - 1 : -1);
     return err;
+}
+
+int srsw_decoder_error(const srsw_decoder *d, srsw_error_info *info) {
+    if (!d || !info) return SRSW_EINVAL;
+    *info = d->errinfo;
+    return SRSW_OK;
 }
 
 /* ---- chunk handlers ------------------------------------------------------- */
@@ -100,26 +175,10 @@ static int on_head(srsw_decoder *d, const uint8_t *p, size_t n) {
     if ((uint64_t)h->width * h->height > d->opt.max_pixels) return SRSW_ELIMIT;
     if ((uint64_t)h->tiles_x * h->tiles_y > d->opt.max_tiles) return SRSW_ELIMIT;
     if (h->levels > d->opt.max_levels) return SRSW_ELIMIT;
-    /* what the coefficients will need, before allocating any of it */
-    uint64_t need = 0;
-    uint32_t nt = h->tiles_x * h->tiles_y;
-    /* tiles have at most four shapes: full, last column, last row, corner */
-    uint32_t T = h->tile_size;
-    uint32_t cw[2] = {T, h->width - (h->tiles_x - 1) * T}, chh[2] = {T, h->height - (h->tiles_y - 1) * T};
-    uint32_t ncol[2] = {h->tiles_x - 1, 1}, nrow[2] = {h->tiles_y - 1, 1};
-    for (int i = 0; i < 2; i++)
-        for (int k = 0; k < 2; k++) {
-            uint64_t count = (uint64_t)ncol[i] * nrow[k];
-            if (!count) continue;
-            uint64_t per = tile_coef_count(cw[i], chh[k], h->levels) * h->nplanes * 4 + sizeof(tile_state) +
-                           sizeof(tile_state *);
-            if (h->flags & RSW_FLAG_RESIDUAL) per += (uint64_t)cw[i] * chh[k] * h->channels * 4;
-            need += count * per;
-        }
-    if (d->opt.max_memory && need > d->opt.max_memory) return SRSW_ELIMIT;
-    d->tiles = mem_alloc_array(&d->mem, nt, sizeof *d->tiles);
-    if (!d->tiles) return SRSW_ENOMEM;
-    d->ntiles = nt;
+    /* Nothing is allocated for the tiles here: their index entries and
+     * segments come with the bytes of the LEVL chunks, and their
+     * reconstruction with a render. */
+    d->ntiles = h->tiles_x * h->tiles_y;
     d->have_head = 1;
     return SRSW_OK;
 }
@@ -152,10 +211,14 @@ static int chunk_begin(srsw_decoder *d) {
     if (chunk_is(d->ctype, "HEAD")) {
         if (d->clen > HEADER_MAX_BYTES) return SRSW_ECORRUPT;
     } else if (chunk_is(d->ctype, "LEVL")) {
+        if (d->nlevl >= d->h.nsegments) return SRSW_ECORRUPT;
+        d->lv_hdr_len = levl_header_size(&d->h);
+        if ((uint64_t)d->clen < d->lv_hdr_len + 8 * (uint64_t)d->ntiles) return SRSW_ECORRUPT;
         d->lv_state = LV_INDEX;
-        d->lv_tile = 0; d->lv_fill = 0;
-        if (d->next_seg >= d->h.nsegments) return SRSW_ECORRUPT;
-        if ((uint64_t)d->clen < 1 + 8 * (uint64_t)d->ntiles) return SRSW_ECORRUPT;
+        d->lv_fill = 0;
+        d->levl[d->nlevl].chunk_index = d->chunk_index;
+        d->levl[d->nlevl].chunk_off = d->chunk_off;
+        d->nlevl++;
         return SRSW_OK;
     } else if (chunk_is(d->ctype, "IEND")) {
         if (d->clen != 0) return SRSW_ECORRUPT;
@@ -171,170 +234,104 @@ static int chunk_begin(srsw_decoder *d) {
     return d->cbuf ? SRSW_OK : SRSW_ENOMEM;
 }
 
-/* Tile t's state, created (geometry only; coefficients come with its first
- * segment) when a segment first reaches it. */
-static int tile_get(srsw_decoder *d, uint32_t t, tile_state **out) {
-    if (!d->tiles[t]) {
-        tile_state *ts = mem_alloc(&d->mem, sizeof *ts);
-        if (!ts) return SRSW_ENOMEM;
-        tile_state_init(ts, &d->h, t, NULL);
-        d->tiles[t] = ts;
-    }
-    *out = d->tiles[t];
+/* The index of the current LEVL chunk is complete: lay out where each
+ * tile's segment ends. */
+static int levl_index_done(srsw_decoder *d, levl_store *lv) {
+    uint32_t nt = d->ntiles;
+    lv->end = mem_alloc_array(&d->mem, nt, sizeof *lv->end);
+    if (!lv->end) return SRSW_ENOMEM;
+    uint64_t pos = 0;
+    for (uint32_t t = 0; t < nt; t++) { pos += rd32(lv->table + 8 * (size_t)t); lv->end[t] = pos; }
+    if (pos + d->lv_hdr_len + 8 * (uint64_t)nt != d->clen) return SRSW_ECORRUPT;
+    lv->total = (size_t)pos;
     return SRSW_OK;
 }
 
-static uint32_t tile_done(const srsw_decoder *d, uint32_t t) {
-    return d->tiles[t] ? d->tiles[t]->segs_done : 0;
+/* Check the CRC of every tile segment that is now complete.  On a
+ * mismatch, *bad_tile says which. */
+static int levl_check_tiles(srsw_decoder *d, levl_store *lv, int32_t *bad_tile) {
+    while (lv->tiles_ok < d->ntiles && lv->end[lv->tiles_ok] <= lv->fill) {
+        uint32_t t = lv->tiles_ok;
+        uint64_t start = t ? lv->end[t - 1] : 0;
+        if (srsw_crc32(0, lv->data + start, (size_t)(lv->end[t] - start)) != rd32(lv->table + 8 * (size_t)t + 4)) {
+            *bad_tile = (int32_t)t;
+            return SRSW_ECRC;
+        }
+        lv->tiles_ok++;
+    }
+    return SRSW_OK;
 }
 
-typedef struct levl_job {
-    srsw_decoder *d;
-    const uint8_t *data;
-    size_t *off;
-    int *rcs;
-    srsw_mem *mems;
-} levl_job;
-
-/* Never fails the loop, so that every tile gets its result in rcs[]. */
-static int levl_tile(void *arg, uint32_t t, int worker) {
-    levl_job *j = arg;
-    srsw_decoder *d = j->d;
-    uint32_t len = rd32(d->lv_table + 8 * (size_t)t);
-    j->rcs[t] = seg_decode(&d->h, d->tiles[t], d->lv_seg, j->data + j->off[t], len, &j->mems[worker]);
-    return 0;
-}
-
-/* Every tile segment of the current LEVL chunk is in `data`: check the
- * CRCs, allocate what the tiles keep on this thread (the decoder's memory
- * accounting is not shared), then entropy-decode the tiles on the workers.
- * The result does not depend on the number of threads. */
-static int levl_parallel(srsw_decoder *d, const uint8_t *data) {
-    uint32_t nt = d->ntiles;
-    size_t *off = mem_alloc_array(&d->mem, nt, sizeof *off);
-    int *rcs = mem_alloc_array(&d->mem, nt, sizeof *rcs);
-    if (!off || !rcs) { mem_free(&d->mem, off); mem_free(&d->mem, rcs); return SRSW_ENOMEM; }
-    /* As in the sequential path, the tiles before a damaged segment are
-     * still decoded and kept. */
-    int rc = SRSW_OK, crc_rc = SRSW_OK;
-    uint32_t good = nt;
-    size_t pos = 0;
-    for (uint32_t t = 0; t < nt && !rc; t++) {
-        uint32_t len = rd32(d->lv_table + 8 * (size_t)t);
-        off[t] = pos;
-        if (srsw_crc32(0, data + pos, len) != rd32(d->lv_table + 8 * (size_t)t + 4)) {
-            good = t; crc_rc = SRSW_ECRC;
-            break;
-        }
-        pos += len;
-        tile_state *ts;
-        rc = tile_get(d, t, &ts);
-        if (!rc && !ts->plane[0].storage) rc = tile_state_alloc(ts, &d->h, &d->mem);
-        if (!rc && d->lv_seg == d->h.levels + 1 && !ts->resid) {
-            ts->resid = mem_alloc_array(&d->mem, (size_t)ts->w * ts->h * d->h.channels, sizeof(int32_t));
-            if (!ts->resid) rc = SRSW_ENOMEM;
-        }
+/* Tile data bytes: borrowed when the whole of it is in one piece of a
+ * buffer that outlives the decoder, else copied into a buffer that grows
+ * with the bytes that arrive (not with the length the index claims: a short
+ * file cannot make the decoder allocate a large one). */
+static int levl_data(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n) {
+    if (d->borrow && lv->fill == 0 && n == lv->total) {
+        lv->data = p;
+        lv->fill = n;
+        return SRSW_OK;
     }
-    if (!rc) {
-        int nw = srsw_worker_count(d->opt.threads, good);
-        srsw_mem mems[SRSW_MAX_THREADS];
-        for (int i = 0; i < nw; i++) mem_init(&mems[i], d->alloc_hooks, 0);
-        levl_job j = {d, data, off, rcs, mems};
-        srsw_parallel_for(nw, good, levl_tile, &j);
-        /* keep what the sequential decoder would: the tiles before the
-         * first failure (later ones are rolled back) */
-        for (uint32_t t = 0; t < good; t++)
-            if (rcs[t]) { rc = rcs[t]; good = t; break; }
-        for (uint32_t t = good; t < nt; t++)
-            if (d->tiles[t] && d->tiles[t]->segs_done > d->lv_seg) d->tiles[t]->segs_done = d->lv_seg;
+    if (lv->fill + n > lv->cap) {
+        size_t cap = lv->cap ? 2 * lv->cap : 65536;
+        if (cap < lv->fill + n) cap = lv->fill + n;
+        if (cap > lv->total) cap = lv->total;
+        uint8_t *nb = mem_alloc_scratch(&d->mem, cap);
+        if (!nb) return SRSW_ENOMEM;
+        if (lv->fill) memcpy(nb, lv->data, lv->fill);
+        mem_free(&d->mem, lv->owned);
+        lv->owned = nb;
+        lv->data = nb;
+        lv->cap = cap;
     }
-    mem_free(&d->mem, off);
-    mem_free(&d->mem, rcs);
-    if (!rc) rc = crc_rc;
-    d->lv_tile = good;
-    return rc;
+    memcpy(lv->owned + lv->fill, p, n);
+    lv->fill += n;
+    return SRSW_OK;
 }
 
 /* LEVL payload bytes, consumed as they come. */
-static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n) {
+static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n, int32_t *bad_tile) {
     uint32_t nt = d->ntiles;
-    while (n > 0) {
+    levl_store *lv = &d->levl[d->nlevl - 1];
+    while (n > 0 || d->lv_state == LV_DATA) {
         if (d->lv_state == LV_INDEX) {
-            d->lv_seg = p[0];
-            if (d->lv_seg != d->next_seg) return SRSW_ECORRUPT;
-            p++; n--;
-            d->lv_table = mem_alloc_array(&d->mem, nt, 8);
-            if (!d->lv_table) return SRSW_ENOMEM;
+            size_t k = d->lv_hdr_len - d->lv_fill < n ? d->lv_hdr_len - d->lv_fill : n;
+            memcpy(d->lv_hdr + d->lv_fill, p, k);
+            d->lv_fill += (uint32_t)k; p += k; n -= k;
+            if (d->lv_fill < d->lv_hdr_len) break;
+            int rc = levl_header_check(&d->h, d->lv_hdr, d->nlevl - 1);
+            if (rc) return rc;
+            lv->table = mem_alloc_array(&d->mem, nt, 8);
+            if (!lv->table) return SRSW_ENOMEM;
             d->lv_state = LV_TABLE; d->lv_fill = 0;
         } else if (d->lv_state == LV_TABLE) {
             size_t want = 8 * (size_t)nt - d->lv_fill, k = n < want ? n : want;
-            memcpy(d->lv_table + d->lv_fill, p, k);
+            memcpy(lv->table + d->lv_fill, p, k);
             d->lv_fill += (uint32_t)k; p += k; n -= k;
-            if (d->lv_fill == 8 * nt) {
-                uint64_t total = 1 + 8 * (uint64_t)nt;
-                for (uint32_t t = 0; t < nt; t++) total += rd32(d->lv_table + 8 * (size_t)t);
-                if (total != d->clen) return SRSW_ECORRUPT;
-                d->lv_state = LV_DATA; d->lv_tile = 0; d->lv_fill = 0;
-                d->lv_buf_len = 0;
-            }
+            if (d->lv_fill < 8 * (size_t)nt) break;
+            int rc = levl_index_done(d, lv);
+            if (rc) return rc;
+            d->lv_state = LV_DATA;
         } else {
-            if (d->lv_tile >= nt) return SRSW_ECORRUPT;
-            if (d->lv_tile == 0 && d->lv_fill == 0 && n >= (size_t)(d->clen - 1 - 8 * (uint64_t)nt)) {
-                /* the whole level is in this piece: decode its tiles in parallel */
-                int rc = levl_parallel(d, p);
-                if (rc) return rc;
-                size_t all = d->clen - 1 - 8 * (size_t)nt;
-                p += all; n -= all;
-                continue;
-            }
-            uint32_t len = rd32(d->lv_table + 8 * (size_t)d->lv_tile);
-            size_t want = len - d->lv_fill, k = n < want ? n : want;
-            /* The buffer grows with the bytes that arrive, not with the
-             * length the table claims: a short file cannot make the
-             * decoder allocate a large segment. */
-            if (d->lv_fill + k > d->lv_buf_len) {
-                size_t cap = d->lv_buf_len ? 2 * (size_t)d->lv_buf_len : 65536;
-                if (cap < d->lv_fill + k) cap = d->lv_fill + k;
-                if (cap > len) cap = len;
-                uint8_t *nb = mem_alloc(&d->mem, cap);
-                if (!nb) return SRSW_ENOMEM;
-                if (d->lv_fill) memcpy(nb, d->lv_buf, d->lv_fill);
-                mem_free(&d->mem, d->lv_buf);
-                d->lv_buf = nb;
-                d->lv_buf_len = (uint32_t)cap;
-            }
-            if (k) memcpy(d->lv_buf + d->lv_fill, p, k);
-            d->lv_fill += (uint32_t)k; p += k; n -= k;
-            if (d->lv_fill == len) {
-                if (srsw_crc32(0, d->lv_buf, len) != rd32(d->lv_table + 8 * (size_t)d->lv_tile + 4))
-                    return SRSW_ECRC;
-                tile_state *ts;
-                int rc = tile_get(d, d->lv_tile, &ts);
-                if (!rc) rc = seg_decode(&d->h, ts, d->lv_seg, d->lv_buf, len, &d->mem);
-                if (rc) return rc;
-                d->lv_tile++; d->lv_fill = 0;   /* the buffer is reused */
-            }
+            size_t k = lv->total - lv->fill < n ? lv->total - lv->fill : n;
+            int rc = k ? levl_data(d, lv, p, k) : SRSW_OK;
+            if (rc) return rc;
+            p += k; n -= k;
+            rc = levl_check_tiles(d, lv, bad_tile);
+            if (rc || n == 0) return rc;
+            return SRSW_ECORRUPT;   /* more bytes than the index announced */
         }
     }
     return SRSW_OK;
 }
 
-/* Decode the zero-length segments that end a LEVL chunk (they need no
- * bytes, so levl_bytes never sees them). */
-static int levl_finish(srsw_decoder *d) {
-    while (d->lv_state == LV_DATA && d->lv_tile < d->ntiles &&
-           rd32(d->lv_table + 8 * (size_t)d->lv_tile) == 0) {
-        int rc = levl_bytes(d, NULL, 0);
-        if (rc) return rc;
-        uint32_t t = d->lv_tile;
-        if (rd32(d->lv_table + 4 + 8 * (size_t)t) != 0) return SRSW_ECRC;
-        tile_state *ts;
-        rc = tile_get(d, t, &ts);
-        if (!rc) rc = seg_decode(&d->h, ts, d->lv_seg, NULL, 0, &d->mem);
-        if (rc) return rc;
-        d->lv_tile++;
-    }
-    return SRSW_OK;
+/* CRC-32 over the CRCs of every tile segment, in file order: what the
+ * header's stream id must be. */
+static uint32_t stream_digest(const srsw_decoder *d) {
+    uint32_t c = 0;
+    for (uint32_t s = 0; s < d->nlevl; s++)
+        for (uint32_t t = 0; t < d->ntiles; t++) c = srsw_crc32(c, d->levl[s].table + 8 * (size_t)t + 4, 4);
+    return c;
 }
 
 static int chunk_end(srsw_decoder *d) {
@@ -349,16 +346,41 @@ static int chunk_end(srsw_decoder *d) {
     if (chunk_is(d->ctype, "HEAD")) rc = on_head(d, d->cbuf, d->clen);
     else if (chunk_is(d->ctype, "meta") && !d->skip) rc = on_meta(d, d->cbuf, d->clen);
     else if (chunk_is(d->ctype, "LEVL")) {
-        if (d->lv_state != LV_DATA || d->lv_tile != d->ntiles) return SRSW_ECORRUPT;
-        mem_free(&d->mem, d->lv_table); d->lv_table = NULL;
-        mem_free(&d->mem, d->lv_buf); d->lv_buf = NULL; d->lv_buf_len = 0;
-        d->next_seg++;
+        const levl_store *lv = &d->levl[d->nlevl - 1];
+        if (d->lv_state != LV_DATA || lv->tiles_ok != d->ntiles) return SRSW_ECORRUPT;
     } else if (chunk_is(d->ctype, "IEND")) {
-        if (d->next_seg != d->h.nsegments) return SRSW_ECORRUPT;
+        if (d->nlevl != d->h.nsegments) return SRSW_ECORRUPT;
+        if (header_has_stream_id(&d->h) && stream_digest(d) != d->h.stream_id) return SRSW_ECORRUPT;
         d->complete = 1;
     }
     mem_free(&d->mem, d->cbuf);
     d->cbuf = NULL;
+    return rc;
+}
+
+/* Signature, chunk header or CRC bytes into d->small. */
+static int feed_small(srsw_decoder *d, const uint8_t **p, size_t *n) {
+    size_t need = d->state == ST_CRC ? 4 : 8;
+    size_t k = need - d->small_len < *n ? need - d->small_len : *n;
+    memcpy(d->small + d->small_len, *p, k);
+    d->small_len += k; *p += k; *n -= k; d->pos += k;
+    if (d->small_len < need) return SRSW_OK;
+    d->small_len = 0;
+    if (d->state == ST_SIG) {
+        if (memcmp(d->small, rsw_signature, RSW_SIG_LEN)) return SRSW_ESIGNATURE;
+        d->state = ST_CHDR;
+        return SRSW_OK;
+    }
+    if (d->state == ST_CHDR) {
+        d->chunk_off = d->pos - 8;
+        int rc = chunk_begin(d);
+        d->state = ST_BODY;
+        if (!rc && d->clen == 0) d->state = ST_CRC;
+        return rc;
+    }
+    int rc = chunk_end(d);
+    d->state = d->complete ? ST_DONE : ST_CHDR;
+    if (!rc) d->chunk_index++;
     return rc;
 }
 
@@ -367,43 +389,35 @@ int srsw_decoder_feed(srsw_decoder *d, const uint8_t *p, size_t n) {
     if (d->state == ST_FAILED) return d->err;
     while (n > 0 && d->state != ST_DONE) {
         int rc = SRSW_OK;
-        if (d->state == ST_SIG || d->state == ST_CHDR || d->state == ST_CRC) {
-            size_t want = (d->state == ST_CRC ? 4 : 8) - d->small_len, k = n < want ? n : want;
-            memcpy(d->small + d->small_len, p, k);
-            d->small_len += k; p += k; n -= k;
-            if (d->small_len < (d->state == ST_CRC ? 4u : 8u)) break;
-            d->small_len = 0;
-            if (d->state == ST_SIG) {
-                if (memcmp(d->small, rsw_signature, RSW_SIG_LEN)) return fail(d, SRSW_ESIGNATURE);
-                d->state = ST_CHDR;
-            } else if (d->state == ST_CHDR) {
-                rc = chunk_begin(d);
-                d->state = ST_BODY;
-                if (!rc && d->clen == 0) d->state = ST_CRC;
-            } else {
-                rc = chunk_end(d);
-                d->state = d->complete ? ST_DONE : ST_CHDR;
-            }
-        } else { /* ST_BODY */
+        int32_t bad_tile = -1;
+        if (d->state != ST_BODY) {
+            rc = feed_small(d, &p, &n);
+        } else {
             size_t want = d->clen - d->cpos, k = n < want ? n : want;
             d->crc = srsw_crc32(d->crc, p, k);
-            if (chunk_is(d->ctype, "LEVL")) rc = levl_bytes(d, p, k);
+            if (chunk_is(d->ctype, "LEVL")) rc = levl_bytes(d, p, k, &bad_tile);
             else if (!d->skip) memcpy(d->cbuf + d->cpos, p, k);
-            d->cpos += (uint32_t)k; p += k; n -= k;
-            if (!rc && chunk_is(d->ctype, "LEVL")) rc = levl_finish(d);
+            d->cpos += (uint32_t)k; p += k; n -= k; d->pos += k;
             if (d->cpos == d->clen) d->state = ST_CRC;
         }
-        if (rc) return fail(d, rc);
+        if (rc) return fail(d, rc, bad_tile);
     }
     return SRSW_OK;
 }
 
 /* ---- progress and info ------------------------------------------------------- */
 
+/* Segments of tile t that are in and checked. */
+static uint32_t tile_segments(const srsw_decoder *d, uint32_t t) {
+    uint32_t s = 0;
+    while (s < d->nlevl && d->levl[s].tiles_ok > t) s++;
+    return s;
+}
+
 static uint32_t segments_complete(const srsw_decoder *d) {
-    uint32_t m = d->h.nsegments;
-    for (uint32_t t = 0; t < d->ntiles; t++) if (tile_done(d, t) < m) m = tile_done(d, t);
-    return m;
+    uint32_t s = 0;
+    while (s < d->nlevl && d->levl[s].tiles_ok == d->ntiles) s++;
+    return s;
 }
 
 int srsw_decoder_info(const srsw_decoder *d, srsw_info *info) {
@@ -425,7 +439,7 @@ int srsw_decoder_info(const srsw_decoder *d, srsw_info *info) {
     info->max_error = h->max_error;
     uint32_t done = segments_complete(d);
     info->levels_complete = done;
-    for (uint32_t t = 0; t < d->ntiles; t++) if (tile_done(d, t) > done) info->tiles_complete_next++;
+    if (done < d->nlevl) info->tiles_complete_next = d->levl[done].tiles_ok;
     info->complete = d->complete;
     for (uint32_t k = 0; k < 19; k++) info->level_bound[k] = -1;
     for (uint32_t k = 1; k <= h->nbounds && k < 19; k++) info->level_bound[k] = h->bounds[k - 1];
@@ -440,7 +454,7 @@ int srsw_decoder_metadata(const srsw_decoder *d, size_t i, srsw_metadata *out) {
     return SRSW_OK;
 }
 
-/* ---- rendering --------------------------------------------------------------- */
+/* ---- rendering geometry ------------------------------------------------------ */
 
 /* One axis of a region at a level: the tiles it touches and, per tile, the
  * part of the tile's level-K line it covers. */
@@ -494,15 +508,50 @@ int srsw_decoder_render_size(const srsw_decoder *d, uint32_t level, uint32_t x, 
     return SRSW_OK;
 }
 
+/* A render: the region's geometry, where each touched tile column and row
+ * lands in the output, and the output (the caller's image, or a strip). */
 typedef struct render_job {
     srsw_decoder *d;
     uint32_t level, ax, bx, ay, by;
     axis_span sx, sy;
     uint32_t *xoff, *yoff;  /* output offset of each touched tile column/row */
+    uint32_t row0;          /* first tile row of this pass (index into yoff) */
+    uint32_t out_y0;        /* output row that out's first row holds */
     srsw_image *out;
-    srsw_mem *mems;
-    tf_cache *tcs;
 } render_job;
+
+static int job_init(srsw_decoder *d, render_job *j, uint32_t level, uint32_t x, uint32_t y, uint32_t w,
+                    uint32_t h) {
+    memset(j, 0, sizeof *j);
+    j->d = d; j->level = level;
+    axis_region(d->h.width, d->h.tile_size, level, x, w, &j->ax, &j->bx, &j->sx);
+    axis_region(d->h.height, d->h.tile_size, level, y, h, &j->ay, &j->by, &j->sy);
+    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1, nrows = j->sy.t1 - j->sy.t0 + 1;
+    j->xoff = mem_alloc_array(&d->mem, ncols, sizeof *j->xoff);
+    j->yoff = mem_alloc_array(&d->mem, nrows + 1, sizeof *j->yoff);
+    if (!j->xoff || !j->yoff) return SRSW_ENOMEM;
+    uint32_t acc = 0, lo, hi;
+    for (uint32_t i = 0; i < ncols; i++) {
+        j->xoff[i] = acc;
+        axis_tile_part(d->h.width, d->h.tile_size, level, j->ax, j->bx, j->sx.t0 + i, &lo, &hi);
+        acc += hi - lo;
+    }
+    acc = 0;
+    for (uint32_t i = 0; i < nrows; i++) {
+        j->yoff[i] = acc;
+        axis_tile_part(d->h.height, d->h.tile_size, level, j->ay, j->by, j->sy.t0 + i, &lo, &hi);
+        acc += hi - lo;
+    }
+    j->yoff[nrows] = acc;
+    return SRSW_OK;
+}
+
+static void job_free(render_job *j) {
+    mem_free(&j->d->mem, j->xoff);
+    mem_free(&j->d->mem, j->yoff);
+}
+
+/* ---- rendering one tile ------------------------------------------------------- */
 
 /* Rows y0..y1-1, columns x0..x1-1 of a tile's level-K samples (tw per row,
  * channels interleaved) into the output at (ox, oy). */
@@ -548,29 +597,129 @@ static void store_empty(srsw_image *o, const rsw_header *h, uint32_t x0, uint32_
     for (uint32_t y = 1; y < y1 - y0; y++) memcpy(first + (size_t)y * stride, first, n);
 }
 
+/* Segments a render at `level` uses: LL and the details of levels above it,
+ * and at level 0 the residual too. */
+static uint32_t segments_for_level(const rsw_header *h, uint32_t level) {
+    return level == 0 ? h->nsegments : h->levels + 1 - level;
+}
+
+/* Entropy-decode the first nsegs segments of tile t into ts; returns how
+ * many decoded (a damaged one stops it and is noted for the worker). */
+static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, uint32_t t, uint32_t nsegs,
+                           uint32_t *decoded) {
+    uint32_t s = 0;
+    for (; s < nsegs; s++) {
+        const levl_store *lv = &d->levl[s];
+        uint64_t start = t ? lv->end[t - 1] : 0;
+        int rc = seg_decode(&d->h, ts, s, lv->data + start, (size_t)(lv->end[t] - start), &d->mem);
+        if (rc == SRSW_ENOMEM) return rc;
+        if (rc) {
+            if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }
+            break;
+        }
+    }
+    *decoded = s;
+    return SRSW_OK;
+}
+
 static int render_tile(void *arg, uint32_t k, int worker) {
     render_job *j = arg;
     srsw_decoder *d = j->d;
     const rsw_header *h = &d->h;
+    render_worker *w = d->workers[worker];
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
-    uint32_t tx = j->sx.t0 + k % ncols, ty = j->sy.t0 + k / ncols;
-    const tile_state *ts = d->tiles[ty * h->tiles_x + tx];
+    uint32_t tx = j->sx.t0 + k % ncols, ty = j->sy.t0 + j->row0 + k / ncols;
+    uint32_t t = ty * h->tiles_x + tx;
     uint32_t x0, x1, y0, y1;
     axis_tile_part(h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
     axis_tile_part(h->height, h->tile_size, j->level, j->ay, j->by, ty, &y0, &y1);
-    uint32_t ox = j->xoff[tx - j->sx.t0], oy = j->yoff[ty - j->sy.t0];
-    if (!ts || ts->segs_done == 0) {
+    uint32_t ox = j->xoff[tx - j->sx.t0], oy = j->yoff[ty - j->sy.t0] - j->out_y0;
+    uint32_t want = segments_for_level(h, j->level), have = tile_segments(d, t);
+    uint32_t nsegs = want < have ? want : have;
+    tile_state ts;
+    tile_state_bind(&ts, h, t, j->level, w->coef.p, w->resid.p);
+    int rc = nsegs ? decode_segments(d, w, &ts, t, nsegs, &nsegs) : SRSW_OK;
+    if (rc) return rc;
+    if (nsegs == 0) {
         store_empty(j->out, h, x0, x1, y0, y1, ox, oy);
         return SRSW_OK;
     }
-    srsw_mem *mem = &j->mems[worker];
-    uint32_t tw = tile_axis_len(ts->w, j->level), th = tile_axis_len(ts->h, j->level), C = h->channels;
-    int32_t *buf = mem_alloc_array(mem, (size_t)tw * th * C, sizeof *buf);
+    uint32_t tw = tile_axis_len(ts.w, j->level), th = tile_axis_len(ts.h, j->level);
+    int32_t *buf = mem_reuse_get(&d->mem, &w->samples, (size_t)tw * th * h->channels * sizeof *buf);
     if (!buf) return SRSW_ENOMEM;
-    int rc = tile_reconstruct(h, ts, &j->tcs[worker], j->level, ts->segs_done, buf, mem);
+    rc = tile_reconstruct(h, &ts, &w->tc, j->level, nsegs, buf, &w->scr);
     if (!rc) store_rows(j->out, buf, tw, x0, x1, y0, y1, ox, oy);
-    mem_free(mem, buf);
     return rc;
+}
+
+/* ---- workers ---------------------------------------------------------------- */
+
+/* Worker i with buffers for the largest tile of a render at `level`. */
+static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
+    const rsw_header *h = &d->h;
+    if (!d->workers[i]) {
+        render_worker *w = mem_alloc(&d->mem, sizeof *w);
+        if (!w) return SRSW_ENOMEM;
+        tf_cache_init(&w->tc, &d->mem);
+        tile_scratch_init(&w->scr, &d->mem);
+        d->workers[i] = w;
+    }
+    render_worker *w = d->workers[i];
+    /* the largest of the (at most four) tile shapes: coefficient counts
+     * are not monotonic in the tile's size once a direction stops splitting */
+    uint64_t coef = 0, resid = 0;
+    uint32_t T = h->tile_size;
+    uint32_t ws[2] = {h->width < T ? h->width : T, h->width - (h->tiles_x - 1) * T};
+    uint32_t hs[2] = {h->height < T ? h->height : T, h->height - (h->tiles_y - 1) * T};
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+            uint64_t c = tile_state_coef_need(h, ws[a], hs[b], level) * sizeof(int32_t);
+            uint64_t r = level == 0 ? tile_state_resid_need(h, ws[a], hs[b]) * sizeof(int32_t) : 0;
+            if (c > coef) coef = c;
+            if (r > resid) resid = r;
+        }
+    if (coef > SIZE_MAX || resid > SIZE_MAX) return SRSW_ELIMIT;
+    if (!mem_reuse_get(&d->mem, &w->coef, (size_t)coef)) return SRSW_ENOMEM;
+    if (resid && !mem_reuse_get(&d->mem, &w->resid, (size_t)resid)) return SRSW_ENOMEM;
+    return SRSW_OK;
+}
+
+/* As many workers as threads allow and memory holds (at least one): the
+ * result does not depend on how many. */
+static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, int *count) {
+    int nw = srsw_worker_count(d->opt.threads, jobs);
+    for (int i = 0; i < nw; i++) {
+        int rc = worker_ready(d, i, level);
+        if (rc == SRSW_ENOMEM && i > 0) { nw = i; break; }
+        if (rc) return rc;
+    }
+    for (int i = 0; i < nw; i++) d->workers[i]->fail_rc = 0;
+    *count = nw;
+    return SRSW_OK;
+}
+
+/* After a pass: a damaged segment (the lowest tile's, whatever the thread
+ * count) becomes the decoder's error record, and the pass's result. */
+static int workers_verdict(srsw_decoder *d, int nw) {
+    const render_worker *worst = NULL;
+    for (int i = 0; i < nw; i++) {
+        const render_worker *w = d->workers[i];
+        if (w->fail_rc && (!worst || w->fail_tile < worst->fail_tile)) worst = w;
+    }
+    if (!worst) return SRSW_OK;
+    if (!d->errinfo.code) {
+        const levl_store *lv = &d->levl[worst->fail_seg];
+        error_note(&d->errinfo, worst->fail_rc, (const uint8_t *)"LEVL", lv->chunk_index, lv->chunk_off,
+                   (int32_t)worst->fail_tile, (int32_t)worst->fail_seg);
+    }
+    return worst->fail_rc;
+}
+
+/* Tiles of tile rows row0 .. row0 + nrows - 1 of the job. */
+static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int nw) {
+    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
+    j->row0 = row0;
+    return srsw_parallel_for(nw, ncols * nrows, render_tile, j);
 }
 
 int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
@@ -584,40 +733,83 @@ int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y,
     size_t rb = srsw_image_row_bytes(ow, out->channels, out->bit_depth);
     if (out->stride && out->stride < rb) return SRSW_EINVAL;
     render_job j;
-    memset(&j, 0, sizeof j);
-    j.d = d; j.level = level; j.out = out;
-    axis_region(d->h.width, d->h.tile_size, level, x, w, &j.ax, &j.bx, &j.sx);
-    axis_region(d->h.height, d->h.tile_size, level, y, h, &j.ay, &j.by, &j.sy);
+    rc = job_init(d, &j, level, x, y, w, h);
     uint32_t ncols = j.sx.t1 - j.sx.t0 + 1, nrows = j.sy.t1 - j.sy.t0 + 1;
-    j.xoff = mem_alloc_array(&d->mem, ncols, sizeof *j.xoff);
-    j.yoff = mem_alloc_array(&d->mem, nrows, sizeof *j.yoff);
-    int nw = srsw_worker_count(d->opt.threads, ncols * nrows);
-    srsw_mem mems[SRSW_MAX_THREADS];
-    tf_cache tcs[SRSW_MAX_THREADS];
-    for (int i = 0; i < nw; i++) { mem_init(&mems[i], d->alloc_hooks, 0); tf_cache_init(&tcs[i], &mems[i]); }
-    j.mems = mems; j.tcs = tcs;
-    rc = (j.xoff && j.yoff) ? SRSW_OK : SRSW_ENOMEM;
+    int nw = 1;
+    if (!rc) rc = workers_ready(d, ncols * nrows, level, &nw);
     if (!rc) {
-        uint32_t acc = 0, lo, hi;
-        for (uint32_t i = 0; i < ncols; i++) {
-            j.xoff[i] = acc;
-            axis_tile_part(d->h.width, d->h.tile_size, level, j.ax, j.bx, j.sx.t0 + i, &lo, &hi);
-            acc += hi - lo;
-        }
-        acc = 0;
-        for (uint32_t i = 0; i < nrows; i++) {
-            j.yoff[i] = acc;
-            axis_tile_part(d->h.height, d->h.tile_size, level, j.ay, j.by, j.sy.t0 + i, &lo, &hi);
-            acc += hi - lo;
-        }
-        rc = srsw_parallel_for(nw, ncols * nrows, render_tile, &j);
+        j.out = out;
+        rc = render_pass(&j, 0, nrows, nw);
+        if (!rc) rc = workers_verdict(d, nw);
     }
-    for (int i = 0; i < nw; i++) tf_cache_free(&tcs[i]);
-    mem_free(&d->mem, j.xoff); mem_free(&d->mem, j.yoff);
+    job_free(&j);
     return rc;
 }
 
+int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
+                             uint32_t max_rows, srsw_rows_fn fn, void *user) {
+    uint32_t ow, oh;
+    int rc = srsw_decoder_render_size(d, level, x, y, w, h, &ow, &oh);
+    if (rc) return rc;
+    if (!fn) return SRSW_EINVAL;
+    render_job j;
+    rc = job_init(d, &j, level, x, y, w, h);
+    uint32_t ncols = j.sx.t1 - j.sx.t0 + 1, nrows = j.sy.t1 - j.sy.t0 + 1;
+    int nw = 1;
+    if (!rc) rc = workers_ready(d, ncols, level, &nw);
+    /* one strip holds the tallest tile row */
+    uint32_t tall = 0;
+    for (uint32_t r = 0; r < nrows && !rc; r++)
+        if (j.yoff[r + 1] - j.yoff[r] > tall) tall = j.yoff[r + 1] - j.yoff[r];
+    srsw_image strip = {ow, tall, d->h.channels, d->h.bit_depth, 0, NULL};
+    strip.stride = srsw_image_row_bytes(ow, strip.channels, strip.bit_depth);
+    size_t bytes = 0;
+    if (!rc && !size_mul(strip.stride, tall, &bytes)) rc = SRSW_ELIMIT;
+    if (!rc) {
+        strip.pixels = mem_alloc_scratch(&d->mem, bytes ? bytes : 1);
+        if (!strip.pixels) rc = SRSW_ENOMEM;
+    }
+    int damaged = SRSW_OK;
+    for (uint32_t r = 0; r < nrows && !rc; r++) {
+        uint32_t rows = j.yoff[r + 1] - j.yoff[r];
+        j.out = &strip;
+        j.out_y0 = j.yoff[r];
+        strip.height = rows;
+        rc = render_pass(&j, r, 1, nw);
+        if (!rc && !damaged) damaged = workers_verdict(d, nw);
+        for (uint32_t done = 0; done < rows && !rc;) {
+            uint32_t k = max_rows && max_rows < rows - done ? max_rows : rows - done;
+            if (fn(user, j.yoff[r] + done, k, (const uint8_t *)strip.pixels + (size_t)done * strip.stride,
+                   strip.stride))
+                rc = SRSW_EIO;
+            done += k;
+        }
+    }
+    mem_free(&d->mem, strip.pixels);
+    job_free(&j);
+    return rc ? rc : damaged;
+}
+
 /* ---- one shot ------------------------------------------------------------------ */
+
+/* The whole image of a decoder whose feeding has ended, into a new buffer
+ * that counts towards max_memory. */
+static int render_whole(srsw_decoder *d, srsw_image *img) {
+    uint32_t w = 0, h = 0;
+    int rc = srsw_decoder_render_size(d, 0, 0, 0, 0, 0, &w, &h);
+    if (rc) return rc;
+    img->width = w; img->height = h;
+    img->channels = d->h.channels; img->bit_depth = d->h.bit_depth;
+    img->stride = srsw_image_row_bytes(w, img->channels, img->bit_depth);
+    size_t bytes;
+    if (!size_mul(img->stride, h, &bytes)) return SRSW_ELIMIT;
+    if (!mem_fits(&d->mem, bytes)) return SRSW_ENOMEM;
+    img->pixels = d->mem.have_hooks ? d->mem.hooks.alloc(d->mem.hooks.opaque, bytes) : malloc(bytes);
+    if (!img->pixels) return SRSW_ENOMEM;
+    /* the output's bytes stay reserved while the workers allocate */
+    if (d->mem.limit) d->mem.limit = d->mem.limit - bytes > 0 ? d->mem.limit - bytes : 1;
+    return srsw_decoder_render(d, 0, 0, 0, 0, 0, img);
+}
 
 int srsw_decode(const uint8_t *data, size_t size, const srsw_decode_options *opt,
                 const srsw_allocator *alloc, int allow_truncated, srsw_image *img) {
@@ -626,27 +818,21 @@ int srsw_decode(const uint8_t *data, size_t size, const srsw_decode_options *opt
     srsw_decoder *d;
     int rc = srsw_decoder_create(opt, alloc, &d);
     if (rc) return rc;
-    rc = srsw_decoder_feed(d, data, size);
-    int truncated = !rc && !d->complete;
-    if (!rc && !d->have_head) rc = SRSW_ETRUNCATED;
-    if (!rc && truncated && !allow_truncated) rc = SRSW_ETRUNCATED;
-    uint32_t w = 0, h = 0;
-    if (!rc) rc = srsw_decoder_render_size(d, 0, 0, 0, 0, 0, &w, &h);
-    if (!rc) {
-        img->width = w; img->height = h;
-        img->channels = d->h.channels; img->bit_depth = d->h.bit_depth;
-        img->stride = srsw_image_row_bytes(w, img->channels, img->bit_depth);
-        size_t bytes;
-        if (!size_mul(img->stride, h, &bytes)) rc = SRSW_ELIMIT;
-        else {
-            img->pixels = alloc && alloc->alloc ? alloc->alloc(alloc->opaque, bytes) : malloc(bytes);
-            if (!img->pixels) rc = SRSW_ENOMEM;
+    d->borrow = 1;   /* data outlives d: tile segments are not copied */
+    int feed_rc = srsw_decoder_feed(d, data, size);
+    if (!feed_rc && !d->complete) feed_rc = SRSW_ETRUNCATED;
+    rc = feed_rc;
+    if (d->have_head && (!feed_rc || allow_truncated)) {
+        int render_rc = render_whole(d, img);
+        /* an undecodable segment is damage like a bad CRC: the image
+         * stands for a partial one; anything else is a failure */
+        rc = render_rc && render_rc != SRSW_ECORRUPT ? render_rc : feed_rc ? feed_rc : render_rc;
+        if (rc && (!allow_truncated || (render_rc && render_rc != SRSW_ECORRUPT))) {
+            srsw_free(alloc, img->pixels);
+            memset(img, 0, sizeof *img);
         }
-        if (!rc) rc = srsw_decoder_render(d, 0, 0, 0, 0, 0, img);
-        if (rc) { srsw_free(alloc, img->pixels); img->pixels = NULL; }
     }
     srsw_decoder_destroy(d);
-    if (!rc && truncated) return SRSW_ETRUNCATED;
     return rc;
 }
 

@@ -83,12 +83,13 @@ static double chroma_factor(int quality, int bounded) {
     return CHROMA_FACTOR - (CHROMA_FACTOR - 2.0) * f * f;
 }
 
-static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
+static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
     double nc[MAX_LEVELS + 1], no[MAX_LEVELS + 1], nd[MAX_LEVELS + 1];
     for (uint32_t l = 1; l <= h->levels; l++) {
-        nc[l] = tile_synthesis_norm(tc, l, 0, (int)h->coords);
-        no[l] = tile_synthesis_norm(tc, l, 1, (int)h->coords);
-        nd[l] = tile_synthesis_norm(tc, l, 2, (int)h->coords);
+        int rc = tile_synthesis_norm(tc, l, 0, (int)h->coords, &nc[l]);
+        if (!rc) rc = tile_synthesis_norm(tc, l, 1, (int)h->coords, &no[l]);
+        if (!rc) rc = tile_synthesis_norm(tc, l, 2, (int)h->coords, &nd[l]);
+        if (rc) return rc;
     }
     for (uint32_t p = 0; p < h->nplanes; p++) {
         double dp = delta * ((h->colour == 1 && (p == 1 || p == 2)) ? chroma : 1.0) * 65536.0;
@@ -104,6 +105,7 @@ static void make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma)
         /* The coarsest band is cheap and visible: a finer step there. */
         h->steps[p].ll = q_step_code(dp / ll / LL_FACTOR);
     }
+    return SRSW_OK;
 }
 
 typedef struct enc_job {
@@ -112,7 +114,8 @@ typedef struct enc_job {
     tile_state *tiles;
     obuf *segs;             /* [s * ntiles + t] */
     tf_cache *tcs;          /* one per worker */
-    srsw_mem *mems;
+    tile_scratch *scrs;     /* one per worker */
+    srsw_mem *mem;          /* shared by the workers */
     int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
     int theta64;
     double lambda;
@@ -153,7 +156,7 @@ static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
 /* Worker: transform, quantize and code segments 0..L of one tile. */
 static int encode_tile(void *arg, uint32_t t, int worker) {
     enc_job *j = arg;
-    srsw_mem *mem = &j->mems[worker];
+    srsw_mem *mem = j->mem;
     tile_state *ts = &j->tiles[t];
     const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
@@ -176,7 +179,7 @@ static int encode_tile(void *arg, uint32_t t, int worker) {
 SRSW_NO_COVERAGE
 static int residual_tile(void *arg, uint32_t t, int worker) {
     enc_job *j = arg;
-    srsw_mem *mem = &j->mems[worker];
+    srsw_mem *mem = j->mem;
     tile_state *ts = &j->tiles[t];
     rsw_header *h = (rsw_header *)j->h;
     size_t area = (size_t)ts->w * ts->h;
@@ -184,7 +187,7 @@ static int residual_tile(void *arg, uint32_t t, int worker) {
     int32_t *rec = mem_alloc_array(mem, area * C, sizeof *rec);
     ts->resid = mem_alloc_array(mem, area * C, sizeof(int32_t));
     if (!rec || !ts->resid) { mem_free(mem, rec); return SRSW_ENOMEM; }
-    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, mem);
+    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, &j->scrs[worker]);
     int64_t step = 2 * (int64_t)h->max_error + 1;
     for (size_t i = 0; i < area && !rc; i++)
         for (uint32_t c = 0; c < C; c++) {
@@ -201,7 +204,7 @@ static int residual_tile(void *arg, uint32_t t, int worker) {
 SRSW_NO_COVERAGE
 static int bounds_tile(void *arg, uint32_t t, int worker) {
     enc_job *j = arg;
-    srsw_mem *mem = &j->mems[worker];
+    srsw_mem *mem = j->mem;
     tile_state *ts = &j->tiles[t];
     const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
@@ -211,7 +214,7 @@ static int bounds_tile(void *arg, uint32_t t, int worker) {
     int rc = SRSW_OK;
     int32_t *out = j->tile_bounds[t];
     for (uint32_t k = 1; k <= h->nsegments && !rc; k++) {
-        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, mem);
+        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, &j->scrs[worker]);
         int32_t m = 0;
         for (size_t i = 0; i < area && !rc; i++)
             for (uint32_t c = 0; c < C; c++) {
@@ -224,26 +227,41 @@ static int bounds_tile(void *arg, uint32_t t, int worker) {
     return rc;
 }
 
-static int assemble(const rsw_header *h, const srsw_metadata *meta, size_t nmeta, obuf *segs,
+/* CRC-32 over the CRC of every tile segment in file order: the stream id
+ * that binds the LEVL chunks to this header. */
+static uint32_t stream_id(const rsw_header *h, const obuf *segs) {
+    size_t n = (size_t)h->nsegments * h->tiles_x * h->tiles_y;
+    uint32_t c = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint8_t b[4];
+        wr32(b, srsw_crc32(0, segs[i].p, segs[i].len));
+        c = srsw_crc32(c, b, 4);
+    }
+    return c;
+}
+
+static int assemble(rsw_header *h, const srsw_metadata *meta, size_t nmeta, obuf *segs,
                     obuf *out, srsw_mem *mem) {
     uint32_t nt = h->tiles_x * h->tiles_y;
+    h->stream_id = stream_id(h, segs);
     obuf_put(out, rsw_signature, RSW_SIG_LEN);
     uint8_t head[HEADER_MAX_BYTES];
     header_write(h, head);
     int rc = obuf_chunk(out, "HEAD", head, header_size(h));
     for (size_t i = 0; i < nmeta && !rc; i++) rc = meta_chunk_write(out, &meta[i], mem);
     for (uint32_t s = 0; s < h->nsegments && !rc; s++) {
-        size_t total = 1 + 8 * (size_t)nt;
+        size_t hl = levl_header_size(h);
+        size_t total = hl + 8 * (size_t)nt;
         for (uint32_t t = 0; t < nt; t++) total += segs[(size_t)s * nt + t].len;
         if (total > RSW_MAX_CHUNK) return SRSW_ELIMIT;
         uint8_t *buf = mem_alloc(mem, total);
         if (!buf) return SRSW_ENOMEM;
-        buf[0] = (uint8_t)s;
-        size_t pos = 1 + 8 * (size_t)nt;
+        levl_header_write(h, s, buf);
+        size_t pos = hl + 8 * (size_t)nt;
         for (uint32_t t = 0; t < nt; t++) {
             obuf *sg = &segs[(size_t)s * nt + t];
-            wr32(buf + 1 + 8 * (size_t)t, (uint32_t)sg->len);
-            wr32(buf + 5 + 8 * (size_t)t, srsw_crc32(0, sg->p, sg->len));
+            wr32(buf + hl + 8 * (size_t)t, (uint32_t)sg->len);
+            wr32(buf + hl + 4 + 8 * (size_t)t, srsw_crc32(0, sg->p, sg->len));
             if (sg->len) memcpy(buf + pos, sg->p, sg->len);
             pos += sg->len;
         }
@@ -322,19 +340,22 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     memset(&j, 0, sizeof j);
     j.h = &h; j.img = img; j.theta64 = THETA64;
     j.lambda = LAMBDA;
-    srsw_mem mems[SRSW_MAX_THREADS];
+    /* one accounting context for the whole encode, shared by the workers */
+    srsw_mem mem;
+    mem_init(&mem, alloc, 0);
     tf_cache tcs[SRSW_MAX_THREADS];
-    for (int i = 0; i < nw; i++) { mem_init(&mems[i], alloc, 0); tf_cache_init(&tcs[i], &mems[i]); }
-    j.mems = mems; j.tcs = tcs;
+    tile_scratch scrs[SRSW_MAX_THREADS];
+    for (int i = 0; i < nw; i++) { tf_cache_init(&tcs[i], &mem); tile_scratch_init(&scrs[i], &mem); }
+    j.mem = &mem; j.tcs = tcs; j.scrs = scrs;
+    srsw_mem *m0 = &mem;
     /* Quality steps are in 8-bit units and follow the depth; a bound's
      * base step is in sample units already. */
     double depth_scale = opt->max_error >= 0 ? 1.0 : ldexp(1.0, (int)h.bit_depth - 8);
-    make_steps(&h, &tcs[0], delta * depth_scale, chroma_factor(opt->quality, opt->max_error >= 0));
-    srsw_mem *m0 = &mems[0];
+    rc = make_steps(&h, &tcs[0], delta * depth_scale, chroma_factor(opt->quality, opt->max_error >= 0));
     size_t nslots = (size_t)h.nsegments * nt;
     j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);
     j.segs = mem_alloc_array(m0, nslots, sizeof *j.segs);
-    rc = (j.tiles && j.segs) ? SRSW_OK : SRSW_ENOMEM;
+    if (!rc) rc = (j.tiles && j.segs) ? SRSW_OK : SRSW_ENOMEM;
     for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], alloc);
     for (uint32_t t = 0; t < nt && !rc; t++) rc = tile_state_init(&j.tiles[t], &h, t, m0);
     if (!rc) rc = srsw_parallel_for(nw, nt, encode_tile, &j);
@@ -355,7 +376,7 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     if (j.tiles) for (uint32_t t = 0; t < nt; t++) tile_state_free(&j.tiles[t], m0);
     if (j.segs) for (size_t i = 0; i < nslots; i++) obuf_release(&j.segs[i]);
     mem_free(m0, j.tiles); mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
-    for (int i = 0; i < nw; i++) tf_cache_free(&tcs[i]);
+    for (int i = 0; i < nw; i++) { tf_cache_free(&tcs[i]); tile_scratch_free(&scrs[i]); }
     if (hout) *hout = h;
     return rc;
 }

@@ -17,9 +17,29 @@ int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem) {
 }
 
 void tile_state_free(tile_state *ts, srsw_mem *mem) {
+    if (ts->bound) return;
     for (int p = 0; p < MAX_PLANES; p++) tile_plane_free(&ts->plane[p], mem);
     mem_free(mem, ts->resid);
     ts->resid = NULL;
+}
+
+uint64_t tile_state_coef_need(const rsw_header *h, uint32_t w, uint32_t ht, uint32_t level) {
+    return tile_coef_count_above(w, ht, h->levels, level) * h->nplanes;
+}
+
+uint64_t tile_state_resid_need(const rsw_header *h, uint32_t w, uint32_t ht) {
+    return (h->flags & RSW_FLAG_RESIDUAL) ? (uint64_t)w * ht * h->channels : 0;
+}
+
+void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t level, int32_t *coef,
+                     int32_t *resid) {
+    memset(ts, 0, sizeof *ts);
+    tile_rect(h, t, &ts->x0, &ts->y0, &ts->w, &ts->h);
+    size_t per = (size_t)tile_coef_count_above(ts->w, ts->h, h->levels, level);
+    for (uint32_t p = 0; p < h->nplanes; p++)
+        tile_plane_layout(&ts->plane[p], ts->w, ts->h, h->levels, level, coef + p * per);
+    ts->resid = resid;
+    ts->bound = 1;
 }
 
 static int plane_chroma(const rsw_header *h, uint32_t p) { return h->colour == 1 && (p == 1 || p == 2); }
@@ -77,7 +97,7 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
 int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
                size_t n, srsw_mem *mem) {
     if (s != ts->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
-    if (!ts->plane[0].storage) {
+    if (!ts->plane[0].ll) {
         int arc = tile_state_alloc(ts, h, mem);
         if (arc) return arc;
     }
@@ -157,20 +177,20 @@ void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
 }
 
 int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level,
-                     uint32_t nsegs, int32_t *out, srsw_mem *mem) {
+                     uint32_t nsegs, int32_t *out, tile_scratch *scr) {
     uint32_t ow = tile_axis_len(ts->w, level), oh = tile_axis_len(ts->h, level);
     size_t area = (size_t)ow * oh;
-    int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
+    int32_t *planes = mem_reuse_get(scr->mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
     if (!planes) return SRSW_ENOMEM;
+    if (nsegs == 0) memset(planes, 0, area * h->nplanes * sizeof *planes);
     uint8_t have[MAX_LEVELS + 1] = {0};
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
     tile_quant tq = {(int)h->coords, h->rho, 0, 0};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc && nsegs > 0; p++)
-        rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, mem);
-    if (rc) { mem_free(mem, planes); return rc; }
+        rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, scr);
+    if (rc) return rc;
     planes_to_samples(h, planes, area, nsegs == 0, out);
-    mem_free(mem, planes);
     if (level == 0 && ts->resid && nsegs > h->levels + 1) add_residual(h, ts->resid, area, out);
     return SRSW_OK;
 }

@@ -14,6 +14,7 @@ typedef struct tile_state {
     uint32_t x0, y0, w, h;
     tile_plane plane[MAX_PLANES];
     int32_t *resid;       /* channels x w x h quantized residual, or NULL */
+    int bound;            /* storage belongs to a worker (tile_state_bind) */
     uint32_t segs_done;   /* segments 0..segs_done-1 are present */
 } tile_state;
 
@@ -23,6 +24,14 @@ typedef struct tile_state {
 int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *mem);
 int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem);
 void tile_state_free(tile_state *ts, srsw_mem *mem);
+/* Values of coefficient storage (all planes) and of residual a tile of w x h
+ * needs; the decoder binds a tile to a worker's buffers of that size. */
+uint64_t tile_state_coef_need(const rsw_header *h, uint32_t w, uint32_t ht, uint32_t level);
+uint64_t tile_state_resid_need(const rsw_header *h, uint32_t w, uint32_t ht);
+/* Tile t on a worker's buffers, for a render at `level` (bands of levels
+ * 1..level have no storage: their segments must not be decoded). */
+void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t level, int32_t *coef,
+                     int32_t *resid);
 
 /* Encoder's quantization choices for detail segments. */
 typedef struct seg_rdo { int theta64; double lambda; } seg_rdo;
@@ -45,6 +54,6 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
 void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]);
 
 int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc,
-                     uint32_t level, uint32_t nsegs, int32_t *out, srsw_mem *mem);
+                     uint32_t level, uint32_t nsegs, int32_t *out, tile_scratch *scr);
 
 #endif

@@ -15,9 +15,9 @@ void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uin
     if (*bw == 0 || *bh == 0) *bw = *bh = 0;
 }
 
-uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels) {
+uint64_t tile_coef_count_above(uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from) {
     uint64_t n = (uint64_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
-    for (uint32_t l = 1; l <= levels; l++)
+    for (uint32_t l = keep_from + 1; l <= levels; l++)
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
             tile_band_size(w, h, l, o, &bw, &bh);
@@ -26,25 +26,38 @@ uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels) {
     return n;
 }
 
+uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels) { return tile_coef_count_above(w, h, levels, 0); }
+
 int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem) {
     memset(tp, 0, sizeof *tp);
     if (levels > MAX_LEVELS) return SRSW_EINVAL;
     uint64_t n = tile_coef_count(w, h, levels);
     if (n > SIZE_MAX / sizeof(int32_t)) return SRSW_ELIMIT;
-    tp->storage = mem_alloc_array(mem, (size_t)n, sizeof(int32_t));
-    if (!tp->storage) return SRSW_ENOMEM;
+    int32_t *storage = mem_alloc_array(mem, (size_t)n, sizeof(int32_t));
+    if (!storage) return SRSW_ENOMEM;
+    tile_plane_layout(tp, w, h, levels, 0, storage);
+    tp->storage = storage;
+    return SRSW_OK;
+}
+
+void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
+                       int32_t *storage) {
+    memset(tp, 0, sizeof *tp);
     tp->w = w; tp->h = h; tp->levels = levels;
-    int32_t *p = tp->storage;
+    int32_t *p = storage;
     tp->ll = p;
     p += (size_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
-    for (uint32_t l = 1; l <= levels; l++)
+    for (uint32_t l = levels; l > keep_from; l--)
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
             tile_band_size(w, h, l, o, &bw, &bh);
             tp->band[l][o] = p;
             p += (size_t)bw * bh;
         }
-    return SRSW_OK;
+}
+
+void tile_scratch_free(tile_scratch *s) {
+    for (int i = 0; i < TS_COUNT; i++) mem_reuse_free(s->mem, &s->buf[i]);
 }
 
 void tile_plane_free(tile_plane *tp, srsw_mem *mem) {
@@ -162,19 +175,18 @@ out:
 
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
-                 int32_t *out, srsw_mem *mem) {
+                 int32_t *out, tile_scratch *scr) {
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
     /* Scratch for the largest level synthesized (the one rendered); every
      * entry is written before it is read, so it is not cleared. */
     uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
-    size_t big = (size_t)maxw * maxh;
-    int rc = SRSW_ENOMEM;
-    int32_t *a = mem_alloc_scratch(mem, big * sizeof *a);
-    int32_t *lo = mem_alloc_scratch(mem, big * sizeof *lo);
-    int32_t *hi = mem_alloc_scratch(mem, big * sizeof *hi);
-    int32_t *bands = mem_alloc_scratch(mem, big * sizeof *bands);
-    int32_t *x = mem_alloc_scratch(mem, maxw * sizeof *x);
-    if (!a || !lo || !hi || !bands || !x) goto out;
+    size_t big = (size_t)maxw * maxh * sizeof(int32_t);
+    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], big);
+    int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
+    int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
+    int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
+    int32_t *x = mem_reuse_get(scr->mem, &scr->buf[TS_X], maxw * sizeof *x);
+    if (!a || !lo || !hi || !bands || !x) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
     uint64_t s = q_code_step(st->ll);
     for (size_t i = 0; i < (size_t)cw * ch; i++) a[i] = q_dequant(tp->ll[i], s, 0);
@@ -182,7 +194,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
         const tf_line *lx = tf_splits(mw) ? tf_cache_get(tc, tf_ext_len(mw)) : NULL;
         const tf_line *ly = tf_splits(mh) ? tf_cache_get(tc, tf_ext_len(mh)) : NULL;
-        if ((tf_splits(mw) && !lx) || (tf_splits(mh) && !ly)) goto out;
+        if ((tf_splits(mw) && !lx) || (tf_splits(mh) && !ly)) return SRSW_ENOMEM;
         uint32_t nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
         /* dequantized detail bands, back in B-spline coordinates */
         int32_t *band[3];
@@ -223,15 +235,12 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
     }
     for (size_t i = 0; i < (size_t)cw * ch; i++)
         out[i] = (int32_t)fx_round_shift(a[i], TF_FRAC);
-    rc = SRSW_OK;
-out:
-    mem_free(mem, a); mem_free(mem, lo); mem_free(mem, hi); mem_free(mem, bands); mem_free(mem, x);
-    return rc;
+    return SRSW_OK;
 }
 
 /* ---- statistics for the encoder's step weights --------------------------- */
 
-double tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords) {
+int tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords, double *norm_out) {
     /* A line long enough that level l is well inside; the response of an
      * impulse of amplitude 2^20 through the integer synthesis is linear to
      * far better than the precision needed here. */
@@ -243,7 +252,7 @@ double tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords) {
     int32_t *c = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *c);
     int32_t *e = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *e);
     int32_t *x = mem_alloc_array(mem, (size_t)m0 + 8, sizeof *x);
-    double norm = 1.0;
+    int rc = SRSW_ENOMEM;
     if (!c || !e || !x) goto out;
     const tf_line *t = tf_cache_get(tc, len[l - 1]);
     if (!t) goto out;
@@ -264,8 +273,9 @@ double tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords) {
     }
     double s2 = 0;
     for (uint32_t i = 0; i < m0; i++) s2 += (double)c[i] * c[i];
-    norm = sqrt(s2) / amp;
+    *norm_out = sqrt(s2) / amp;
+    rc = SRSW_OK;
 out:
     mem_free(mem, c); mem_free(mem, e); mem_free(mem, x);
-    return norm;
+    return rc;
 }

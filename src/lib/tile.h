@@ -22,8 +22,11 @@ enum { BAND_HL = 0, BAND_LH = 1, BAND_HH = 2 };
 uint32_t tile_axis_len(uint32_t m, uint32_t l);
 /* Size of band o of level l (1..L) of a w x h tile. */
 void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh);
-/* Number of coefficients of one plane of a w x h tile with L levels. */
+/* Number of coefficients of one plane of a w x h tile with L levels: all
+ * of them, or those of LL and of the levels above `keep_from` (a render at
+ * level K needs no band of levels 1..K). */
 uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels);
+uint64_t tile_coef_count_above(uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from);
 
 /* Quantized coefficients of one tile plane, in one allocation. */
 typedef struct tile_plane {
@@ -35,6 +38,17 @@ typedef struct tile_plane {
 
 int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem);
 void tile_plane_free(tile_plane *tp, srsw_mem *mem);
+/* Lay LL and the bands of levels above `keep_from`, coarse to fine, out in
+ * caller storage of tile_coef_count_above(w, h, levels, keep_from) values
+ * (the others stay NULL; the storage is not owned). */
+void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
+                       int32_t *storage);
+
+/* Work buffers of one worker, reused from tile to tile. */
+enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_COUNT };
+typedef struct tile_scratch { srsw_mem *mem; mem_reuse buf[TS_COUNT]; } tile_scratch;
+static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) { memset(s, 0, sizeof *s); s->mem = mem; }
+void tile_scratch_free(tile_scratch *s);
 
 /* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
 typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;
@@ -54,11 +68,12 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
  * (tile_axis_len(w,level) x tile_axis_len(h,level)). */
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
-                 int32_t *out, srsw_mem *mem);
+                 int32_t *out, tile_scratch *scr);
 
 /* 1-D L2 norm of the pixel-domain synthesis of a unit coefficient of
- * type (0 coarse in B-spline coordinates, 1 detail) at level l, in the
- * given coordinates: encoder statistics for the step weights. */
-double tile_synthesis_norm(tf_cache *tc, uint32_t l, int detail, int coords);
+ * kind 0 (coarse, B-spline coordinates), 1 (coarse, orthonormal when
+ * coords) or 2 (detail) at level l: encoder statistics for the step
+ * weights.  Returns 0 and sets *norm, or SRSW_ENOMEM. */
+int tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords, double *norm);
 
 #endif
