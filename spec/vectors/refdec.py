@@ -5,8 +5,13 @@ It shares no code with libsrsw; its purpose is to show that the format
 document is enough to decode the conformance vectors bit-exactly. It is slow
 (pure Python) and meant for the small vectors only.
 
-    python3 spec/vectors/refdec.py            check every line of SHA256SUMS
-    python3 spec/vectors/refdec.py FILE.rsw   print the SHA-256 of the full decode
+    python3 spec/vectors/refdec.py                  check every line of SHA256SUMS
+    python3 spec/vectors/refdec.py --max-size N     ... whose vector has at most N bytes
+    python3 spec/vectors/refdec.py FILE.rsw         print the SHA-256 of the full decode
+    python3 spec/vectors/refdec.py --meta FILE.rsw  list the meta items a decoder keeps
+
+The check prints "ok", "FAIL" or "skip" per line and a summary; it exits 1
+if a line failed (tests/refdec_check.sh runs it in `make check`).
 
 Section numbers in comments refer to spec/rsw-format.md.
 """
@@ -18,6 +23,19 @@ import zlib
 
 M32 = 0xFFFFFFFF
 SIG = bytes([0x8B, 0x52, 0x53, 0x57, 0x0D, 0x0A, 0x1A, 0x0A])
+
+# §10.8: the saturations and clamps of the decoding process.  They are
+# module constants only so that make_crafted.py can check that a vector
+# really depends on them (by decoding it once without); decoding always uses
+# these values.
+Q_VMAX = 536870911          # §9.2: dequantized magnitudes saturate at 2^29 - 1
+TF_VMAX = 1 << 30           # §10.4, §10.5: coordinate change and synthesis clamp
+LL_MAX = 1073741823         # §7.7: |LL value| above this is a corrupt segment
+META_MAX = 1 << 26          # §4.2: meta chunk length and inflated item size
+META_COUNT = 256            # §4.2: items kept
+
+
+def clamp(v, lo, hi): return lo if v < lo else hi if v > hi else v
 
 
 class Corrupt(Exception):
@@ -167,7 +185,7 @@ def decode_ll(rc, cx, cls, w, h):
                 W, N, NW = q[y * w + x - 1], q[(y - 1) * w + x], q[(y - 1) * w + x - 1]
                 pred = min(W, N) if NW >= max(W, N) else max(W, N) if NW <= min(W, N) else W + N - NW
             v = q[y * w + x] + pred
-            if abs(v) > 1073741823:
+            if abs(v) > LL_MAX:
                 raise Corrupt("LL value out of range")
             q[y * w + x] = v
     return q
@@ -181,8 +199,7 @@ def dequant(q, s, rho):
     if q == 0:
         return 0
     m = max(64 * abs(q) + rho, 0)
-    VMAX = 536870911
-    v = VMAX if m > (VMAX << 14) // s else min((m * s + 8192) >> 14, VMAX)
+    v = Q_VMAX if m > (Q_VMAX << 14) // s else min((m * s + 8192) >> 14, Q_VMAX)
     return -v if q < 0 else v
 
 
@@ -254,7 +271,7 @@ class Line:
             s = 24
             for j, wt in self.P[i].items(): s += wt * C[j]
             for k, wt in self.Q[i].items(): s += wt * E[k]
-            out.append(s // 48)
+            out.append(clamp(s // 48, -TF_VMAX, TF_VMAX))
         return out
 
 
@@ -266,7 +283,8 @@ def from_ortho(f, v):  # §10.4, in place
         c2 = l2[j] if j + 2 < N else 0
         if c1 == 0 and c2 == 0:
             continue
-        v[j] -= (c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24
+        t = v[j] - ((c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24)
+        v[j] = clamp(t, -TF_VMAX, TF_VMAX)
 
 
 def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
@@ -323,7 +341,7 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
 
 
 # ---- §2-§6 container -------------------------------------------------------------
-def parse_head(d):
+def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
     if len(d) < 29: raise Corrupt("HEAD short")
     if d[0] != 1: raise Corrupt("version")
     H = dict(width=struct.unpack('>I', d[1:5])[0], height=struct.unpack('>I', d[5:9])[0], C=d[9], depth=d[10],
@@ -347,15 +365,16 @@ def parse_head(d):
     if nb > 18 or len(d) != need + 4 * nb: raise Corrupt("nbounds")
     H['bounds'] = [struct.unpack('>i', d[pos + 4 * i:pos + 4 * i + 4])[0] for i in range(nb)]
     H['steps'] = steps
+    H['nseg'] = L + 1 + (H['flags'] & 1)
     ok = (1 <= H['width'] <= 65535 and 1 <= H['height'] <= 65535 and 1 <= H['depth'] <= 16 and
           H['colour'] <= 1 and (H['colour'] == 0 or C >= 3) and H['filter'] == 1 and H['coords'] <= 1 and
           16 <= H['T'] <= 65535 and H['quality'] <= 100 and not (H['flags'] & 0xFE) and
-          (H['D'] >= 0 if H['flags'] & 1 else H['D'] == -1) and H['D'] <= 65535 and nb in (0, L + 2) and
+          (H['D'] >= 0 if H['flags'] & 1 else H['D'] == -1) and H['D'] <= 65535 and
+          nb in (0, H['nseg']) and all(0 <= b <= 65535 for b in H['bounds']) and
           all((v >> 11) <= 30 for st in steps for v in st.values()))
     if not ok: raise Corrupt("HEAD field")
     H['tx'] = -(-H['width'] // H['T'])
     H['ty'] = -(-H['height'] // H['T'])
-    H['nseg'] = L + 1 + (H['flags'] & 1)
     return H
 
 
@@ -391,24 +410,43 @@ def decode_segment(H, tile, s, data):  # §6.3
     tile['segs'] = s + 1
 
 
+def parse_meta(d):  # §4: the item of a meta chunk, or None when the chunk is skipped
+    if len(d) < 2 or d[1] >= 80 or 2 + d[1] > len(d):
+        return None
+    z = zlib.decompressobj()
+    try:
+        item = z.decompress(d[2 + d[1]:], META_MAX + 1)
+    except zlib.error:
+        return None
+    if len(item) > META_MAX or not z.eof:   # too large, or the stream ends early
+        return None
+    return d[0], d[2:2 + d[1]].decode('latin-1'), item
+
+
 def read_file(data):
-    """Returns (header, tiles, complete). Raises Corrupt on errors."""
+    """Returns (header, tiles, complete, metadata items). Raises Corrupt on errors."""
     if data[:8] != SIG: raise Corrupt("signature")
-    pos, H, tiles, nlevl, complete = 8, None, None, 0, False
+    pos, H, tiles, nlevl, complete, meta = 8, None, None, 0, False, []
     while pos + 8 <= len(data):
+        # §2.3-§2.4: checks at the chunk header
         n = struct.unpack('>I', data[pos:pos + 4])[0]
         typ = data[pos + 4:pos + 8]
         if n > 0x7FFFFFFF or not all(chr(c).isascii() and (chr(c).isalpha() or c == 32) for c in typ):
             raise Corrupt("chunk header")
+        critical = 65 <= typ[0] <= 90
         if H is None and typ != b'HEAD': raise Corrupt("HEAD not first")
+        if typ == b'HEAD' and n > 512: raise Corrupt("HEAD length")
+        if typ == b'IEND' and n != 0: raise Corrupt("IEND length")
+        if critical and typ not in (b'HEAD', b'LEVL', b'IEND'): raise Corrupt("unknown critical chunk")
         body = data[pos + 8:pos + 8 + n]
         have_crc = pos + 12 + n <= len(data)
-        if typ == b'LEVL' and H is not None:
+        if typ == b'LEVL':  # §6.2, tile segments are used as they arrive
             if nlevl >= H['nseg'] or n < 1 + 8 * len(tiles): raise Corrupt("LEVL")
             if body and body[0] != nlevl: raise Corrupt("LEVL index")
             nt = len(tiles)
             if len(body) >= 1 + 8 * nt:
                 tab = [struct.unpack('>II', body[1 + 8 * t:9 + 8 * t]) for t in range(nt)]
+                # exact sum (Python integers), as the u64 sum of §6.2
                 if 1 + 8 * nt + sum(x[0] for x in tab) != n: raise Corrupt("LEVL table")
                 off = 1 + 8 * nt
                 for t in range(nt):  # complete tile segments of a partial chunk are used (§6.2)
@@ -421,10 +459,11 @@ def read_file(data):
         if not have_crc:
             break
         if zlib.crc32(typ + body) != struct.unpack('>I', data[pos + 8 + n:pos + 12 + n])[0]:
-            raise Corrupt("chunk CRC")
+            if critical: raise Corrupt("chunk CRC")
+            pos += 12 + n   # §2.3: a damaged ancillary chunk is dropped
+            continue
         if typ == b'HEAD':
             if H is not None: raise Corrupt("second HEAD")
-            if n > 512: raise Corrupt("HEAD length")
             H = parse_head(body)
             tiles = []
             for t in range(H['tx'] * H['ty']):
@@ -433,14 +472,16 @@ def read_file(data):
         elif typ == b'LEVL':
             nlevl += 1
         elif typ == b'IEND':
-            if n != 0 or nlevl != H['nseg']: raise Corrupt("IEND")
+            if nlevl != H['nseg']: raise Corrupt("IEND")
             complete = True
             break
-        elif typ[0:1].isupper() and typ != b'meta':
-            raise Corrupt("unknown critical chunk")
-        pos += 12 + n
+        elif typ == b'meta' and n <= META_MAX and len(meta) < META_COUNT:
+            item = parse_meta(body)      # §4.2: a broken or oversized item is skipped
+            if item is not None:
+                meta.append(item)
+        pos += 12 + n                    # other ancillary chunks are skipped
     if H is None: raise Corrupt("no HEAD")
-    return H, tiles, complete
+    return H, tiles, complete, meta
 
 
 # ---- §11-§12 reconstruction ------------------------------------------------------
@@ -458,19 +499,21 @@ def render_tile(H, tile, K):
             planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have)[0])
     mid = (maxv + 1) // 2 if k == 0 else 0
     out = []
-    for i in range(ow * oh):
+    for i in range(ow * oh):  # §11.3
         if H['colour'] == 1:
             Y, Co, Cg = planes[0][i] + mid, planes[1][i], planes[2][i]
             t = Y - (Cg >> 1); G = Cg + t; B = t - (Co >> 1); R = B + Co
-            v = [R, G, B] + ([planes[3][i] + (maxv if k == 0 else 0)] if C == 4 else [])
+            v = [R, G, B] + ([planes[3][i]] if C == 4 else [])
         else:
             v = [planes[c][i] + mid for c in range(C)]
-        out.append([min(max(s, 0), maxv) for s in v])
+        if k == 0 and C in (2, 4):
+            v[C - 1] = maxv  # a tile no segment reached is opaque
+        out.append([clamp(s, 0, maxv) for s in v])
     if K == 0 and H['flags'] & 1 and k == H['nseg']:
         st = 2 * H['D'] + 1
         for i in range(ow * oh):
             for c in range(C):
-                out[i][c] = min(max(out[i][c] + st * tile['resid'][c][i], 0), maxv)
+                out[i][c] = clamp(out[i][c] + st * tile['resid'][c][i], 0, maxv)
     return out, ow, oh
 
 
@@ -514,28 +557,54 @@ def sample_hash(H, rows):
     return hashlib.sha256(bytes(b)).hexdigest(), (len(rows[0]) if rows else 0), len(rows)
 
 
+def check_line(here, line):
+    """One line of SHA256SUMS: True when refdec.py gives the same result."""
+    sha, f, lev, region, nb, w, h, c, d = line.split()
+    data = open(os.path.join(here, f), 'rb').read()
+    if nb != '-':
+        data = data[:int(nb)]
+    H, tiles, complete, _ = read_file(data)
+    reg = tuple(map(int, region.split(','))) if region != '-' else None
+    got, gw, gh = sample_hash(H, render(H, tiles, int(lev), reg))
+    return got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d)) and complete == (nb == '-')
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    if len(sys.argv) > 1:
-        H, tiles, _ = read_file(open(sys.argv[1], 'rb').read())
+    args = sys.argv[1:]
+    if args and args[0] == '--meta' and len(args) == 2:
+        H, tiles, complete, meta = read_file(open(args[1], 'rb').read())
+        for kind, name, item in meta:
+            print('kind=%d name=%r bytes=%d' % (kind, name, len(item)))
+        print('%d item%s' % (len(meta), '' if len(meta) == 1 else 's'))
+        return 0
+    max_size = None
+    if len(args) == 2 and args[0] == '--max-size':
+        max_size = int(args[1])
+    elif args:
+        H, tiles, _, _ = read_file(open(args[0], 'rb').read())
         print(sample_hash(H, render(H, tiles, 0))[0])
         return 0
-    bad = 0
+    passed = failed = skipped = 0
     for line in open(os.path.join(here, 'SHA256SUMS')):
         if line.startswith('#') or not line.strip():
             continue
-        sha, f, lev, region, nb, w, h, c, d = line.split()
-        data = open(os.path.join(here, f), 'rb').read()
-        if nb != '-':
-            data = data[:int(nb)]
-        H, tiles, complete = read_file(data)
-        reg = tuple(map(int, region.split(','))) if region != '-' else None
-        got, gw, gh = sample_hash(H, render(H, tiles, int(lev), reg))
-        ok = got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d)) and complete == (nb == '-')
-        bad += not ok
-        print('%-4s %s level=%s region=%s bytes=%s' % ('ok' if ok else 'FAIL', f, lev, region, nb))
-    print('refdec: %d failed' % bad)
-    return 1 if bad else 0
+        f, lev, region, nb = line.split()[1:5]
+        name = '%s level=%s region=%s bytes=%s' % (f, lev, region, nb)
+        if max_size is not None and os.path.getsize(os.path.join(here, f)) > max_size:
+            skipped += 1
+            print('skip %s' % name)
+            continue
+        try:
+            ok, why = check_line(here, line), ''
+        except Exception as e:  # a crash on one line must not hide the others
+            ok, why = False, ' (%s: %s)' % (type(e).__name__, e)
+        passed += ok
+        failed += not ok
+        print('%-4s %s%s' % ('ok' if ok else 'FAIL', name, why))
+        sys.stdout.flush()
+    print('refdec: %d passed, %d failed%s' % (passed, failed, ', %d skipped' % skipped if skipped else ''))
+    return 1 if failed else 0
 
 
 if __name__ == '__main__':
