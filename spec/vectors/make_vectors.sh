@@ -1,7 +1,12 @@
 #!/usr/bin/env bash
 # make_vectors.sh - regenerate the rsw conformance vectors and SHA256SUMS.
 #
-# Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh
+# Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh [--keep]
+#
+# --keep: do not re-encode the encoded vectors (keep the committed ones);
+# only remake the crafted and derived vectors of make_crafted.py and
+# SHA256SUMS.  Use it when vectors are added, so that an encoder change does
+# not change the existing ones.
 #
 # The source images are synthetic and made here by a small C program (integer
 # arithmetic only, so every platform makes the same bytes); they are encoded
@@ -13,7 +18,15 @@
 #
 # Regenerating is only needed when the format or the reference encoder
 # changes on purpose; the vectors and SHA256SUMS are committed.
+#
+# The vectors the encoder cannot write (coefficients that reach the
+# decoder's clamps, RGBA without colour transform, damaged ancillary chunks,
+# an oversized meta item) are made by make_crafted.py (python3), byte by
+# byte from the format document; their hashes come from ./rswdec like the
+# others, and refdec.py must agree.
 set -euo pipefail
+KEEP=0
+[ "${1:-}" = --keep ] && KEEP=1
 
 cd "$(dirname "$0")/../.."
 ROOT=$(pwd)
@@ -22,6 +35,7 @@ ENC="$ROOT/rswenc"
 DEC="$ROOT/rswdec"
 CC=${CC:-cc}
 [ -x "$ENC" ] && [ -x "$DEC" ] || { echo "make_vectors: build ./rswenc and ./rswdec first (make all)" >&2; exit 2; }
+command -v python3 >/dev/null 2>&1 || { echo "make_vectors: python3 is needed (make_crafted.py)" >&2; exit 2; }
 
 W="$ROOT/build/vectors"
 rm -rf "$W"
@@ -244,6 +258,7 @@ EOF
 $CC -O1 -std=c11 -Wall -Wextra -o "$W/vecgen" "$W/vecgen.c"
 G="$W/vecgen"
 
+if [ "$KEEP" = 0 ]; then
 # ---- sources -----------------------------------------------------------------
 $G pngtext 64 48 1 Comment "rsw conformance vector 1" "$W/gray8.png"
 $G pam 80 72 3 255 2 "$W/rgb8.pam"
@@ -267,6 +282,10 @@ enc rgb8_lossless_tile16.rsw "$W/rgb8_small.pam"  --lossless --tile 16
 enc gray8_maxerr3.rsw        "$W/gray8_b.pam"     --max-error 3
 enc rgb8_paper_q70.rsw       "$W/rgb8_paper.pam"  -q 70 --coords paper
 enc ga12_1x97_q90.rsw        "$W/ga12.pam"        -q 90
+fi
+
+# ---- crafted and derived vectors (need gray8_q75_meta.rsw and ga12_1x97_q90.rsw) ----
+python3 "$OUT/make_crafted.py" "$OUT"
 
 # ---- SHA256SUMS ----------------------------------------------------------------
 # hashline FILE LEVEL REGION BYTES: decode with rswdec and print the line.
@@ -311,6 +330,19 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     hashline rgba8_q85.rsw 1 10,5,20,20 -
     hashline ga12_1x97_q90.rsw 4 - -
     hashline gray16_q80.rsw 0 - "$(end_of_chunk gray16_q80.rsw 2)"
+    # tiles that no segment reached are mid-grey and opaque: prefixes ending
+    # inside LEVL 0 (RGBA, colour 1) and right after HEAD (gray+alpha)
+    hashline rgba8_q85.rsw 0 - "$(mid_of_chunk rgba8_q85.rsw 1)"
+    hashline ga12_1x97_q90.rsw 0 - "$(end_of_chunk ga12_1x97_q90.rsw 0)"
+    # crafted and derived vectors (make_crafted.py)
+    for f in gray16_clamps.rsw rgba8_colour0_tile16.rsw gray8_bad_ancillary.rsw ga12_meta_oversized.rsw; do
+        hashline "$f" 0 - -
+    done
+    hashline gray16_clamps.rsw 1 - -
+    hashline gray16_clamps.rsw 0 30,0,20,41 -
+    hashline rgba8_colour0_tile16.rsw 0 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 1)"
+    hashline rgba8_colour0_tile16.rsw 0 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 2)"
+    hashline rgba8_colour0_tile16.rsw 1 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 1)"
 } >"$OUT/SHA256SUMS"
 
 ls -l "$OUT"/*.rsw

@@ -1,0 +1,500 @@
+#!/usr/bin/env python3
+"""make_crafted.py - the conformance vectors that the reference encoder
+cannot write, made byte by byte from the format document.
+
+    python3 spec/vectors/make_crafted.py [OUTDIR]      (default: this directory)
+
+Called by make_vectors.sh.  It writes:
+
+  gray16_clamps.rsw        crafted: coefficients that reach every saturation
+                           and clamp of the decoder (§10.8)
+  rgba8_colour0_tile16.rsw crafted: RGBA coded without colour transform,
+                           3 x 3 tiles; its prefixes leave tiles that no
+                           segment reached (opaque alpha, §11.3)
+  gray8_bad_ancillary.rsw  gray8_q75_meta.rsw with damaged ancillary chunks
+                           inserted (bad CRCs, broken meta items, §2.3, §4.2)
+  ga12_meta_oversized.rsw  ga12_1x97_q90.rsw with a meta item that inflates
+                           to 2^26 + 1 bytes (skipped, §4.2, §14.1)
+
+Everything is deterministic (a fixed linear congruential generator, zlib
+level 9), so the same bytes are written everywhere.  The last two need the
+encoded vectors they are derived from.  The script also checks, with
+refdec.py, that each file exercises what it is made for: gray16_clamps.rsw
+must decode differently when any one of the clamps is left out.
+
+Section numbers refer to spec/rsw-format.md.
+"""
+import os
+import struct
+import sys
+import zlib
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.dont_write_bytecode = True   # no __pycache__ in spec/vectors
+import refdec  # noqa: E402  (only for the self-checks)
+
+M32 = 0xFFFFFFFF
+SIG = bytes([0x8B, 0x52, 0x53, 0x57, 0x0D, 0x0A, 0x1A, 0x0A])
+
+
+class Rng:
+    def __init__(self, seed): self.s = seed & M32
+
+    def next(self):
+        self.s = (self.s * 1664525 + 1013904223) & M32
+        return self.s >> 16
+
+    def range(self, lo, hi):  # lo..hi inclusive
+        return lo + self.next() % (hi - lo + 1)
+
+
+# ---- container ---------------------------------------------------------------
+def chunk(typ, data, crc=None):
+    if crc is None:
+        crc = zlib.crc32(typ + data)
+    return struct.pack('>I', len(data)) + typ + data + struct.pack('>I', crc & M32)
+
+
+def split_chunks(data):
+    """[(type, whole chunk bytes)] of a file, signature excluded."""
+    out, pos = [], 8
+    while pos + 12 <= len(data):
+        n = struct.unpack('>I', data[pos:pos + 4])[0]
+        out.append((data[pos + 4:pos + 8], data[pos:pos + 12 + n]))
+        pos += 12 + n
+    return out
+
+
+def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, flags=0, D=-1, bounds=()):
+    """steps[p] = (detail[l][o] for l = 1..L as a dict {(l, o): code}, ll code)."""
+    d = struct.pack('>BIIBBBBBIBBbBi', 1, width, height, C, depth, colour, 1, coords, T, L, quality, rho,
+                    flags, D) + b'\0\0'
+    for p in range(C):
+        det, ll = steps[p]
+        for l in range(1, L + 1):
+            for o in range(3):
+                d += struct.pack('>H', det[(l, o)])
+        d += struct.pack('>H', ll)
+    d += bytes([len(bounds)]) + b''.join(struct.pack('>i', b) for b in bounds)
+    return chunk(b'HEAD', d)
+
+
+def levl(s, segs):
+    tab = b''.join(struct.pack('>II', len(g), zlib.crc32(g)) for g in segs)
+    return chunk(b'LEVL', bytes([s]) + tab + b''.join(segs))
+
+
+# ---- §8 range encoder (LZMA style; the decoder of §8 inverts it) ----------------
+class RCEnc:
+    def __init__(self):
+        self.low, self.range, self.cache, self.cache_size = 0, M32, 0, 1
+        self.skip_first, self.out = True, bytearray()
+
+    def put(self, b):
+        if self.skip_first:   # the always-zero first byte is not stored (§8.1)
+            self.skip_first = False
+            return
+        self.out.append(b & 255)
+
+    def shift_low(self):
+        if (self.low & M32) < 0xFF000000 or (self.low >> 32) != 0:
+            carry, temp = self.low >> 32, self.cache
+            while True:
+                self.put(temp + carry)
+                temp = 0xFF
+                self.cache_size -= 1
+                if self.cache_size == 0:
+                    break
+            self.cache = (self.low >> 24) & 255
+        self.cache_size += 1
+        self.low = (self.low & 0x00FFFFFF) << 8
+
+    def norm(self):
+        while self.range < (1 << 24):
+            self.range = (self.range << 8) & M32
+            self.shift_low()
+
+    def bit(self, st, b):
+        p0 = min(max((st[0] + st[1]) >> 1, 64), 65536 - 64)
+        bound = (self.range >> 16) * p0
+        if b:
+            self.low += bound
+            self.range -= bound
+            st[0] -= st[0] >> 3
+            st[1] -= st[1] >> 6
+        else:
+            self.range = bound
+            st[0] += (65535 - st[0]) >> 3
+            st[1] += (65535 - st[1]) >> 6
+        self.norm()
+
+    def bypass(self, v, n):
+        for i in range(n - 1, -1, -1):
+            self.range >>= 1
+            if (v >> i) & 1:
+                self.low += self.range
+            self.norm()
+
+    def finish(self):
+        for _ in range(5):
+            self.shift_low()
+        return bytes(self.out)
+
+
+# ---- §7 band coding --------------------------------------------------------------
+TAB = [0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9]
+
+
+def new_ctx():
+    s = lambda n: [[32768, 32768] for _ in range(n)]
+    return dict(zero=[s(30) for _ in range(10)], gt1=[s(30) for _ in range(10)], gt2=[s(30) for _ in range(10)],
+                sign=[s(9) for _ in range(10)], eg=[[s(16) for _ in range(5)] for _ in range(10)],
+                mant=[s(27) for _ in range(10)])
+
+
+def encode_band(rc, cx, cls, q, bw, bh, parent):
+    m = lambda v: min(abs(v), 15)
+    sg = lambda v: (v > 0) - (v < 0)
+    g = lambda x, y: q[y * bw + x] if 0 <= x < bw and 0 <= y else 0
+    for y in range(bh):
+        for x in range(bw):
+            W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
+            s = 2 * m(W) + 2 * m(N) + m(NW) + m(NE) + m(WW) + m(NN)
+            p = 0
+            if parent:
+                P, pw, ph = parent
+                py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
+                p = 2 * m(P[py * pw + px]) + (m(P[py * pw + px - 1]) if px > 0 else 0) + \
+                    (m(P[py * pw + px + 1]) if px + 1 < pw else 0) + (m(P[(py - 1) * pw + px]) if py > 0 else 0) + \
+                    (m(P[(py + 1) * pw + px]) if py + 1 < ph else 0)
+            zb = TAB[s] if s < 24 else 9
+            pb = 0 if p == 0 else 1 if p <= 3 else 2
+            zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sg(W) + 1) + (sg(N) + 1)
+            v = q[y * bw + x]
+            rc.bit(cx['zero'][cls][zctx], v != 0)
+            if v == 0:
+                continue
+            rc.bit(cx['sign'][cls][sctx], v < 0)
+            a = abs(v)
+            assert a <= (1 << 27) + 1
+            rc.bit(cx['gt1'][cls][zctx], a > 1)
+            if a == 1:
+                continue
+            rc.bit(cx['gt2'][cls][zctx], a > 2)
+            if a == 2:
+                continue
+            r = a - 2
+            k = r.bit_length() - 1
+            for i in range(k):
+                rc.bit(cx['eg'][cls][egctx][min(i, 15)], 1)
+            if k < 26:
+                rc.bit(cx['eg'][cls][egctx][min(k, 15)], 0)
+            if k > 0:
+                rc.bit(cx['mant'][cls][k], (r >> (k - 1)) & 1)
+                if k > 1:
+                    rc.bypass(r & ((1 << (k - 1)) - 1), k - 1)
+
+
+def med_residuals(v, w, h):
+    res = []
+    for y in range(h):
+        for x in range(w):
+            if y == 0:
+                pred = v[x - 1] if x > 0 else 0
+            elif x == 0:
+                pred = v[(y - 1) * w]
+            else:
+                W, N, NW = v[y * w + x - 1], v[(y - 1) * w + x], v[(y - 1) * w + x - 1]
+                pred = min(W, N) if NW >= max(W, N) else max(W, N) if NW <= min(W, N) else W + N - NW
+            res.append(v[y * w + x] - pred)
+    return res
+
+
+def tile_segments(H, w, h, planes):
+    """The L + 1 segments of one tile.  planes[p] = {'LL': values, (l, o): values}."""
+    L, C = H['L'], H['C']
+    chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
+    segs = []
+    for s in range(L + 1):
+        rc, cx = RCEnc(), new_ctx()
+        if s == 0:
+            cw, ch = refdec.axis_len(w, L), refdec.axis_len(h, L)
+            for p in range(C):
+                res = med_residuals(planes[p]['LL'], cw, ch)
+                assert max(abs(x) for x in res) <= (1 << 27) + 1
+                encode_band(rc, cx, 6 + chroma(p), res, cw, ch, None)
+        else:
+            l = L + 1 - s
+            for p in range(C):
+                for o in range(3):
+                    bw, bh = refdec.band_size(w, h, l, o)
+                    if bw == 0:
+                        continue
+                    parent = None
+                    if l < L:
+                        pw, ph = refdec.band_size(w, h, l + 1, o)
+                        if pw:
+                            parent = (planes[p][(l + 1, o)], pw, ph)
+                    encode_band(rc, cx, o + 3 * chroma(p), planes[p][(l, o)], bw, bh, parent)
+        segs.append(rc.finish())
+    return segs
+
+
+def crafted_file(H, tile_planes, steps):
+    """H: width, height, C, depth, colour, coords, T, L, rho; tile_planes(t, w, h) -> planes."""
+    tx, ty = -(-H['width'] // H['T']), -(-H['height'] // H['T'])
+    allsegs = []
+    for t in range(tx * ty):
+        x0, y0 = (t % tx) * H['T'], (t // tx) * H['T']
+        w, h = min(H['T'], H['width'] - x0), min(H['T'], H['height'] - y0)
+        allsegs.append(tile_segments(H, w, h, tile_planes(t, w, h)))
+    out = SIG + head(H['width'], H['height'], H['C'], H['depth'], H['colour'], H['coords'], H['T'], H['L'], 0,
+                     H['rho'], steps)
+    for s in range(H['L'] + 1):
+        out += levl(s, [allsegs[t][s] for t in range(tx * ty)])
+    return out + chunk(b'IEND', b'')
+
+
+def band_sizes(w, h, L):
+    return {(l, o): refdec.band_size(w, h, l, o) for l in range(1, L + 1) for o in range(3)}
+
+
+def ll_towards(target, w, h):
+    """LL values as close to target as MED residuals of at most 2^27 + 1 and
+    |value| <= 2^30 - 1 (§7.5, §7.7) allow, chosen in raster order."""
+    v = [0] * (w * h)
+    lim, vmax = (1 << 27) + 1, 1073741823
+    for y in range(h):
+        for x in range(w):
+            if y == 0:
+                pred = v[x - 1] if x > 0 else 0
+            elif x == 0:
+                pred = v[(y - 1) * w]
+            else:
+                W, N, NW = v[y * w + x - 1], v[(y - 1) * w + x], v[(y - 1) * w + x - 1]
+                pred = min(W, N) if NW >= max(W, N) else max(W, N) if NW <= min(W, N) else W + N - NW
+            want = max(-vmax, min(vmax, target[y * w + x]))
+            v[y * w + x] = pred + max(-lim, min(lim, want - pred))
+    return v
+
+
+# ---- gray16_clamps.rsw -------------------------------------------------------------
+# 82 x 41 samples of 16-bit gray in two 41 x 41 tiles (T = 41), L = 2,
+# orthonormal coordinates, rho = -128.
+#
+# Detail steps are the largest there are (level 1: code 0xF7FF, 32760
+# sample units; level 2: exponent 30), so every |q| >= 64 saturates in the
+# dequantizer (|c| = 2^29 - 1, §9.2), and |q| = 1 or 2 gives 64|q| + rho <= 0,
+# which dequantizes to 0.  In tile 0 the top-left part of every band holds
+# such values with alternating signs: the coordinate change (§10.4) and the
+# synthesis (§10.5) reach their clamps at +-2^30.  The rest of tile 0 is
+# quiet (details that dequantize to 0, LL values on a ramp of samples), so
+# the transition shows how the clamped values spread.  The LL step is 16
+# sample units: LL values of magnitude above 2^17 saturate too.
+#
+# Tile 1 has no details; its LL band climbs, with MED residuals of 2^27, to
+# the largest value a segment may hold, 2^30 - 1 in row 0, and falls to
+# -(2^30 - 1) in row 6 (§7.7), both saturating in the dequantizer.
+def clamps_file():
+    H = dict(width=82, height=41, C=1, depth=16, colour=0, coords=1, T=41, L=2, rho=-128)
+    w = h = 41
+    sizes = band_sizes(w, h, H['L'])
+    big = (1 << 27) + 1
+    cw, ch = refdec.axis_len(w, 2), refdec.axis_len(h, 2)
+    quiet = lambda x, y, bw, bh: 5 * x >= 3 * bw or 5 * y >= 3 * bh
+
+    def tile0(r):
+        planes = {}
+        target = []
+        for y in range(ch):
+            for x in range(cw):
+                if quiet(x, y, cw, ch):
+                    target.append(500 + 160 * x + 90 * y + r.range(0, 60))   # samples / 16
+                else:
+                    target.append((1 if (x + y) % 2 else -1) * r.range(1 << 18, 1 << 26))
+        planes['LL'] = ll_towards(target, cw, ch)
+        for (l, o), (bw, bh) in sizes.items():
+            vals = []
+            for y in range(bh):
+                for x in range(bw):
+                    u = r.next() % 8
+                    if quiet(x, y, bw, bh):
+                        v = r.range(0, 2)             # dequantizes to 0 (rho = -128)
+                    elif u == 0:
+                        v = r.range(1, 2)             # 64|q| + rho <= 0: dequantizes to 0
+                    elif u < 3:
+                        v = r.range(3, 63)            # below the saturation
+                    else:
+                        v = r.range(64, big)          # saturates
+                    sign = 1 if (x + y + (l + o) % 2) % 2 else -1
+                    if l == 1 and o == 0 and y < bh // 2:
+                        sign = 1 if x % 2 else -1      # column stripes for the vertical pass
+                    vals.append(sign * v)
+            planes[(l, o)] = vals
+        return planes
+
+    def tile1(r):
+        target = []
+        for y in range(ch):
+            for x in range(cw):
+                if y == 0:
+                    target.append(min(x << 27, (1 << 30) - 1))
+                elif y == 6:
+                    target.append(-min(x << 27, (1 << 30) - 1))
+                else:
+                    target.append(2000 + 150 * y)          # rows without noise: MED follows W
+        ll = ll_towards(target, cw, ch)
+        assert ll[8] == (1 << 30) - 1 and ll[6 * cw + 8] == -((1 << 30) - 1)
+        planes = {'LL': ll}
+        for (l, o), (bw, bh) in sizes.items():
+            planes[(l, o)] = [0] * (bw * bh)
+        return planes
+
+    r = Rng(20251216)
+    tiles = [tile0(r), tile1(r)]
+    steps = [({(l, o): (0xF7FF if l == 1 else 0xF000 + 0x100 * o) for l in (1, 2) for o in range(3)}, 0xA000)]
+    return crafted_file(H, lambda t, tw, th: [tiles[t]], steps)
+
+
+# ---- rgba8_colour0_tile16.rsw ------------------------------------------------------
+# 40 x 40 RGBA, 8 bit, colour = 0 (R, G, B, A coded directly), T = 16: 3 x 3
+# tiles, the last column and row 8 samples wide (not split), L = 1.  Smooth
+# LL values (step 1.0, so each LL value is a sample value) and small details.
+def colour0_file():
+    H = dict(width=40, height=40, C=4, depth=8, colour=0, coords=1, T=16, L=1, rho=4)
+    r = Rng(7)
+
+    def planes_of(t, w, h):
+        tx, ty = t % 3, t // 3
+        out = []
+        for p in range(4):
+            cw, ch = refdec.axis_len(w, 1), refdec.axis_len(h, 1)
+            ll = []
+            for y in range(ch):
+                for x in range(cw):
+                    if p == 3:
+                        v = 255 if (tx + ty) % 2 else 64 + 16 * x
+                    else:
+                        v = (40 * p + 60 * tx + 50 * ty + 9 * x + 7 * y + r.range(-3, 3)) % 256
+                    ll.append(v)
+            pl = {'LL': ll}
+            for (l, o), (bw, bh) in band_sizes(w, h, 1).items():
+                pl[(l, o)] = [r.range(-3, 3) if r.next() % 3 == 0 else 0 for _ in range(bw * bh)]
+            out.append(pl)
+        return out
+    steps = [({(1, 0): 0x8800, (1, 1): 0x8800, (1, 2): 0x9000}, 0x8000) for _ in range(4)]
+    return crafted_file(H, planes_of, steps)
+
+
+# ---- gray8_bad_ancillary.rsw -----------------------------------------------------------
+def bad_ancillary_file(base):
+    ch = split_chunks(base)
+    assert [t for t, _ in ch][:2] == [b'HEAD', b'meta']
+    good = zlib.compress(b'damaged item', 9)
+    bad_crc = lambda t, d: chunk(t, d, zlib.crc32(t + d) ^ 0x00010000)
+    ins = {
+        # after HEAD: a meta chunk with a wrong CRC (dropped, §2.3)
+        0: [bad_crc(b'meta', bytes([4, 7]) + b'Comment' + good)],
+        # after LEVL 0 (and before xTRa): broken items with good CRCs (skipped, §4.2)
+        2: [chunk(b'meta', b'\x04'),                                        # shorter than 2 bytes
+            chunk(b'meta', bytes([4, 80]) + b'k' * 80 + good),              # namelen 80
+            chunk(b'meta', bytes([4, 9]) + b'Comment'),                     # name runs past the data
+            chunk(b'meta', bytes([4, 1]) + b'K' + good[:-3]),               # zlib stream ends early
+            chunk(b'meta', bytes([4, 1]) + b'K' + good[:-1] + bytes([good[-1] ^ 1])),  # bad Adler-32
+            chunk(b'meta', bytes([4, 1]) + b'K' + b'\x78\x9c\xff\xff')],    # invalid deflate data
+        # between LEVL chunks: an unknown ancillary chunk with a wrong CRC
+        4: [bad_crc(b'xBAD', b'unknown ancillary chunk with a bad CRC: drop it')],
+        # after the last LEVL, before IEND: a damaged meta and a damaged chunk of a space type
+        len(ch) - 2: [bad_crc(b'meta', bytes([2, 0]) + good), bad_crc(b'x  y', b'')],
+    }
+    out = SIG
+    for i, (t, c) in enumerate(ch):
+        out += c + b''.join(ins.get(i, []))
+    return out
+
+
+# ---- ga12_meta_oversized.rsw -------------------------------------------------------------
+def oversized_meta_file(base):
+    ch = split_chunks(base)
+    assert ch[0][0] == b'HEAD'
+    z = zlib.compress(b'\0' * ((1 << 26) + 1), 9)       # inflates to 2^26 + 1 bytes
+    small = zlib.compress(b'kept', 9)
+    return SIG + ch[0][1] + chunk(b'meta', bytes([4, 7]) + b'Comment' + z) + \
+        chunk(b'meta', bytes([4, 4]) + b'Note' + small) + b''.join(c for _, c in ch[1:])
+
+
+# ---- self-checks with refdec.py ----------------------------------------------------------
+def full_hash(data):
+    H, tiles, complete, meta = refdec.read_file(data)
+    assert complete
+    return refdec.sample_hash(H, refdec.render(H, tiles, 0))[0], meta
+
+
+def _from_ortho_unclamped(f, v):
+    l1, l2 = f
+    N = len(v)
+    for j in range(N - 1, -1, -1):
+        c1 = l1[j] if j + 1 < N else 0
+        c2 = l2[j] if j + 2 < N else 0
+        if c1 or c2:
+            v[j] -= (c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24
+
+
+def _synth_unclamped(self, C, E):
+    out = []
+    for i in range(self.m):
+        s = 24
+        for j, wt in self.P[i].items(): s += wt * C[j]
+        for k, wt in self.Q[i].items(): s += wt * E[k]
+        out.append(s // 48)
+    return out
+
+
+def check_clamps(data):
+    """Each clamp must matter: leaving any one out changes the decode."""
+    ref, _ = full_hash(data)
+    results = {}
+    saved = (refdec.Q_VMAX, refdec.from_ortho, refdec.Line.synth)
+    try:
+        refdec.Q_VMAX = 1 << 62
+        results['dequantizer saturation'] = full_hash(data)[0]
+        refdec.Q_VMAX = saved[0]
+        refdec.from_ortho = _from_ortho_unclamped
+        results['coordinate change clamp'] = full_hash(data)[0]
+        refdec.from_ortho = saved[1]
+        refdec.Line.synth = _synth_unclamped
+        results['synthesis clamp'] = full_hash(data)[0]
+    finally:
+        refdec.Q_VMAX, refdec.from_ortho, refdec.Line.synth = saved
+    for name, hsh in results.items():
+        if hsh == ref:
+            sys.exit('make_crafted: gray16_clamps.rsw does not depend on the %s' % name)
+    H, tiles, _, _ = refdec.read_file(data)
+    px = [s for row in refdec.render(H, tiles, 0) for p in row for s in p]
+    inner = sum(1 for s in px if 0 < s < 65535)
+    print('make_crafted: gray16_clamps.rsw depends on each clamp; %d of %d samples inside (0, 65535)'
+          % (inner, len(px)))
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else HERE
+    files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file()}
+    base = open(os.path.join(out, 'gray8_q75_meta.rsw'), 'rb').read()
+    files['gray8_bad_ancillary.rsw'] = bad_ancillary_file(base)
+    base2 = open(os.path.join(out, 'ga12_1x97_q90.rsw'), 'rb').read()
+    files['ga12_meta_oversized.rsw'] = oversized_meta_file(base2)
+    for name, data in files.items():
+        with open(os.path.join(out, name), 'wb') as f:
+            f.write(data)
+        print('make_crafted: %s, %d bytes' % (name, len(data)))
+    check_clamps(files['gray16_clamps.rsw'])
+    # the damaged chunks change nothing: same image, same items as the base
+    assert full_hash(files['gray8_bad_ancillary.rsw']) == full_hash(base)
+    h, meta = full_hash(files['ga12_meta_oversized.rsw'])
+    assert h == full_hash(base2)[0] and [m[1] for m in meta] == ['Note'], meta
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
