@@ -50,6 +50,7 @@ check: all $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; ./$$t; done
 	@bash tests/cli_test.sh
 	@CC="$(CC)" FUZZ_LDFLAGS="$(LDFLAGS)" bash tests/fuzz_regressions.sh
+	@bash tests/refdec_check.sh
 
 demo: all
 	./rswenc samples/sample.png -o build/sample.rsw -q 75 -v --psnr

@@ -9,7 +9,8 @@
  *       bit 3 threads (1 or 2); bits 4-5 pixel source (0 the bytes,
  *       1 smooth synthetic, 2 flat with a few dots, 3 PRNG noise; 1-3
  *       seeded from the bytes); bit 6 samples may exceed the bit depth
- *       (the encoder clips them); bit 7 rows padded (stride > packed)
+ *       (the encoder must then refuse the image with SRSW_EINVAL);
+ *       bit 7 rows padded (stride > packed)
  *   b3  bit depth: b3 % 20 in 0..3 -> 8, 4..7 -> 16, else 1 + b3 % 16
  *   b4  quality = 1 + b4 % 100
  *   b5  max_error = b5 % 10 - 1   (-1 lossy, 0 lossless, 1..8 bounded)
@@ -61,6 +62,17 @@ static uint32_t max_error(const srsw_image *src, const srsw_image *dec) {
                 if (d > m) m = d;
             }
     return m;
+}
+
+/* Does a sample exceed the declared bit depth? */
+FUZZ_NO_COVERAGE
+static int over_depth(const srsw_image *img) {
+    uint32_t maxv = (1u << img->bit_depth) - 1;
+    for (uint32_t y = 0; y < img->height; y++)
+        for (uint32_t x = 0; x < img->width; x++)
+            for (uint32_t c = 0; c < img->channels; c++)
+                if (get_sample(img, x, y, c) > maxv) return 1;
+    return 0;
 }
 
 FUZZ_NO_COVERAGE
@@ -137,6 +149,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     size_t enc_size = 0;
     srsw_encode_stats stats;
     int rc = srsw_encode(&src, &eo, NULL, 0, NULL, &enc, &enc_size, &stats);
+    if (over_depth(&src)) {
+        FUZZ_CHECK(rc == SRSW_EINVAL && enc == NULL);
+        free(src.pixels);
+        return 0;
+    }
     if (rc) fail_rc("srsw_encode", rc);
     FUZZ_CHECK(enc && enc_size > 8 && stats.bytes == enc_size);
 

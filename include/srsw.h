@@ -28,6 +28,7 @@ extern "C" {
 /* The container format version this library writes, and the highest it
  * reads (it reads every version from 1 on). */
 #define SRSW_FORMAT_VERSION 2
+#define SRSW_FORMAT_VERSION_STRING "2"
 
 /* Library version at run time, as MAJOR*10000 + MINOR*100 + PATCH. */
 int srsw_version(void);
@@ -95,7 +96,7 @@ typedef struct srsw_metadata {
 
 /* ---- encoder ---------------------------------------------------------- */
 typedef struct srsw_encode_options {
-    int quality;        /* 1..100, default 75; ignored when max_error >= 0 */
+    int quality;        /* 1..100, default 75; ignored (any value) when max_error >= 0 */
     int max_error;      /* -1 (default): plain lossy; D >= 0: every decoded
                            sample within D of the source (0 = lossless) */
     int levels;         /* pyramid levels, 0 = automatic (default) */
@@ -113,8 +114,9 @@ typedef struct srsw_encode_stats {
 } srsw_encode_stats;
 
 /* Encode img into a newly allocated buffer (*out, *out_size), freed with
- * srsw_free(alloc, *out).  meta may be NULL when meta_count is 0.  stats may
- * be NULL. */
+ * srsw_free(alloc, *out).  meta may be NULL when meta_count is 0; an item's
+ * data may be NULL only when its size is 0.  stats may be NULL.  Samples
+ * above 2^bit_depth - 1 are an error (SRSW_EINVAL), not clipped. */
 int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
                 const srsw_metadata *meta, size_t meta_count,
                 const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
@@ -133,12 +135,13 @@ int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
                       void *user, srsw_encode_stats *stats);
 
 /* ---- decoder ---------------------------------------------------------- */
+/* Every limit: 0 means no limit. */
 typedef struct srsw_decode_options {
     uint64_t max_pixels;  /* width x height at most; default 1 << 28 (268 MP) */
     uint64_t max_memory;  /* bytes the decoder may have allocated at once,
                              everything counted (coded bytes kept, worker
-                             buffers, srsw_decode's output); default 4 GiB,
-                             0 = no limit */
+                             buffers, srsw_decode's output); default 4 GiB;
+                             an allocation past it fails with SRSW_ENOMEM */
     uint32_t max_tiles;   /* default 1 << 20 */
     uint32_t max_levels;  /* default 16 */
     int threads;          /* 0 = all cores (default) */

@@ -554,19 +554,22 @@ static void test_threads_identical(void **state) {
 }
 
 /* Samples above the declared depth are clipped, not wrapped (encode.c). */
+/* Samples above the declared depth are the caller's mistake: refused
+ * (rsw 1.0 clipped them silently); within the depth, exact. */
 static void test_depth_clipping(void **state) {
     (void)state;
     srsw_image img = tu_image_make(9, 9, 1, 16, 950, TU_NOISE);
     img.bit_depth = 10; /* uint16 samples up to 65535 declared as 10-bit */
     srsw_encode_options o = tu_opts(-2, 0, -2, -2, -2);
     size_t n;
-    uint8_t *f = encode_ok(&img, &o, &n, NULL, "clipping");
-    srsw_image out = decode_ok(f, n, "clipping");
+    uint8_t *f = NULL;
+    assert_int_equal(srsw_encode(&img, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_EINVAL);
+    assert_null(f);
     for (uint32_t y = 0; y < 9; y++)
-        for (uint32_t x = 0; x < 9; x++) {
-            uint32_t v = tu_get(&img, x, y, 0);
-            assert_int_equal(tu_get(&out, x, y, 0), v > 1023 ? 1023 : v);
-        }
+        for (uint32_t x = 0; x < 9; x++) tu_set(&img, x, y, 0, tu_get(&img, x, y, 0) & 1023);
+    f = encode_ok(&img, &o, &n, NULL, "10-bit");
+    srsw_image out = decode_ok(f, n, "10-bit");
+    assert_int_equal(tu_max_abs_diff(&img, &out), 0);
     srsw_free(NULL, out.pixels);
     srsw_free(NULL, f);
     tu_image_free(&img);

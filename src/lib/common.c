@@ -11,10 +11,10 @@ const char *srsw_strerror(int code) {
     switch (code) {
     case SRSW_OK: return "success";
     case SRSW_EINVAL: return "invalid argument";
-    case SRSW_ENOMEM: return "out of memory";
+    case SRSW_ENOMEM: return "out of memory (or past the max_memory limit)";
     case SRSW_ELIMIT: return "input exceeds a decoder or encoder limit";
     case SRSW_ESIGNATURE: return "not an .rsw file (bad signature, or corrupted in transfer)";
-    case SRSW_EVERSION: return "unsupported format version (this library reads version 1)";
+    case SRSW_EVERSION: return "unsupported format version (this library reads versions 1 to " SRSW_FORMAT_VERSION_STRING ")";
     case SRSW_ECORRUPT: return "corrupt .rsw data";
     case SRSW_ECRC: return "chunk CRC-32 mismatch";
     case SRSW_EUNSUPPORTED: return "unsupported feature";
@@ -100,7 +100,7 @@ void mem_reuse_free(srsw_mem *m, mem_reuse *r) { mem_free(m, r->p); r->p = NULL;
 
 void srsw_free(const srsw_allocator *alloc, void *ptr) {
     if (!ptr) return;
-    if (alloc && alloc->release) alloc->release(alloc->opaque, ptr);
+    if (alloc && alloc->alloc && alloc->release) alloc->release(alloc->opaque, ptr);
     else free(ptr);
 }
 

@@ -57,6 +57,8 @@ typedef struct srsw_mem {
     uint64_t peak;     /* atomic: highest in_use seen */
 } srsw_mem;
 
+/* Both hooks or neither (a NULL allocator or two NULL hooks: malloc/free). */
+static inline int mem_hooks_valid(const srsw_allocator *a) { return !a || (!a->alloc == !a->release); }
 void mem_init(srsw_mem *m, const srsw_allocator *a, uint64_t limit);
 void *mem_alloc(srsw_mem *m, size_t size);            /* zeroed */
 void *mem_alloc_scratch(srsw_mem *m, size_t size);    /* not zeroed */

@@ -83,12 +83,10 @@ void srsw_decode_options_default(srsw_decode_options *o) {
     o->threads = 0;
 }
 
-static int alloc_valid(const srsw_allocator *a) { return !a || (a->alloc && a->release) || (!a->alloc && !a->release); }
-
 int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *alloc, srsw_decoder **out) {
     if (!out) return SRSW_EINVAL;
     *out = NULL;
-    if (!alloc_valid(alloc)) return SRSW_EINVAL;
+    if (!mem_hooks_valid(alloc)) return SRSW_EINVAL;
     srsw_decode_options o;
     if (opt) o = *opt; else srsw_decode_options_default(&o);
     srsw_mem m;
@@ -172,9 +170,11 @@ static int on_head(srsw_decoder *d, const uint8_t *p, size_t n) {
     int rc = header_parse(&d->h, p, n);
     if (rc) return rc;
     const rsw_header *h = &d->h;
-    if ((uint64_t)h->width * h->height > d->opt.max_pixels) return SRSW_ELIMIT;
-    if ((uint64_t)h->tiles_x * h->tiles_y > d->opt.max_tiles) return SRSW_ELIMIT;
-    if (h->levels > d->opt.max_levels) return SRSW_ELIMIT;
+    /* a limit of 0 means none, for every limit */
+    const srsw_decode_options *o = &d->opt;
+    if (o->max_pixels && (uint64_t)h->width * h->height > o->max_pixels) return SRSW_ELIMIT;
+    if (o->max_tiles && (uint64_t)h->tiles_x * h->tiles_y > o->max_tiles) return SRSW_ELIMIT;
+    if (o->max_levels && h->levels > o->max_levels) return SRSW_ELIMIT;
     /* Nothing is allocated for the tiles here: their index entries and
      * segments come with the bytes of the LEVL chunks, and their
      * reconstruction with a render. */
@@ -671,16 +671,23 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
     uint32_t T = h->tile_size;
     uint32_t ws[2] = {h->width < T ? h->width : T, h->width - (h->tiles_x - 1) * T};
     uint32_t hs[2] = {h->height < T ? h->height : T, h->height - (h->tiles_y - 1) * T};
+    uint64_t samples = 0;
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++) {
             uint64_t c = tile_state_coef_need(h, ws[a], hs[b], level) * sizeof(int32_t);
             uint64_t r = level == 0 ? tile_state_resid_need(h, ws[a], hs[b]) * sizeof(int32_t) : 0;
+            uint64_t sm = (uint64_t)tile_axis_len(ws[a], level) * tile_axis_len(hs[b], level) * h->channels * 4;
             if (c > coef) coef = c;
             if (r > resid) resid = r;
+            if (sm > samples) samples = sm;
+            /* everything a tile of this shape needs, before any tile runs */
+            int rc = tile_scratch_reserve(&w->scr, ws[a], hs[b], level, h->nplanes);
+            if (rc) return rc;
         }
-    if (coef > SIZE_MAX || resid > SIZE_MAX) return SRSW_ELIMIT;
+    if (coef > SIZE_MAX || resid > SIZE_MAX || samples > SIZE_MAX) return SRSW_ELIMIT;
     if (!mem_reuse_get(&d->mem, &w->coef, (size_t)coef)) return SRSW_ENOMEM;
     if (resid && !mem_reuse_get(&d->mem, &w->resid, (size_t)resid)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(&d->mem, &w->samples, (size_t)samples)) return SRSW_ENOMEM;
     return SRSW_OK;
 }
 
@@ -690,7 +697,13 @@ static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, int *co
     int nw = srsw_worker_count(d->opt.threads, jobs);
     for (int i = 0; i < nw; i++) {
         int rc = worker_ready(d, i, level);
-        if (rc == SRSW_ENOMEM && i > 0) { nw = i; break; }
+        if (rc == SRSW_ENOMEM && i > 0) {
+            /* what it got goes back to the workers that run */
+            worker_free(d, d->workers[i]);
+            d->workers[i] = NULL;
+            nw = i;
+            break;
+        }
         if (rc) return rc;
     }
     for (int i = 0; i < nw; i++) d->workers[i]->fail_rc = 0;
@@ -715,11 +728,23 @@ static int workers_verdict(srsw_decoder *d, int nw) {
     return worst->fail_rc;
 }
 
-/* Tiles of tile rows row0 .. row0 + nrows - 1 of the job. */
-static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int nw) {
+/* Tiles of tile rows row0 .. row0 + nrows - 1 of the job.  Workers hold
+ * their big buffers from the start, but small ones (line tables, contexts)
+ * come as tiles need them: if those do not fit beside the other workers,
+ * the pass runs again on one worker, with their memory given back (the
+ * output is the same, tiles are simply written again). */
+static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
+    srsw_decoder *d = j->d;
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
     j->row0 = row0;
-    return srsw_parallel_for(nw, ncols * nrows, render_tile, j);
+    int rc = srsw_parallel_for(*nw, ncols * nrows, render_tile, j);
+    if (rc == SRSW_ENOMEM && *nw > 1) {
+        for (int i = 1; i < *nw; i++) { worker_free(d, d->workers[i]); d->workers[i] = NULL; }
+        *nw = 1;
+        d->workers[0]->fail_rc = 0;
+        rc = srsw_parallel_for(1, ncols * nrows, render_tile, j);
+    }
+    return rc;
 }
 
 int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
@@ -739,7 +764,7 @@ int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y,
     if (!rc) rc = workers_ready(d, ncols * nrows, level, &nw);
     if (!rc) {
         j.out = out;
-        rc = render_pass(&j, 0, nrows, nw);
+        rc = render_pass(&j, 0, nrows, &nw);
         if (!rc) rc = workers_verdict(d, nw);
     }
     job_free(&j);
@@ -775,7 +800,7 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
         j.out = &strip;
         j.out_y0 = j.yoff[r];
         strip.height = rows;
-        rc = render_pass(&j, r, 1, nw);
+        rc = render_pass(&j, r, 1, &nw);
         if (!rc && !damaged) damaged = workers_verdict(d, nw);
         for (uint32_t done = 0; done < rows && !rc;) {
             uint32_t k = max_rows && max_rows < rows - done ? max_rows : rows - done;

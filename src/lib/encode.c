@@ -35,8 +35,26 @@ static int check_image(const srsw_image *img) {
     return SRSW_OK;
 }
 
+/* Samples must fit the declared depth (a 16-bit buffer labelled 12-bit
+ * with values above 4095 is a caller's mistake, not something to clip). */
+SRSW_NO_COVERAGE
+static int check_samples(const srsw_image *img) {
+    if (img->bit_depth == 8 || img->bit_depth == 16) return SRSW_OK;
+    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    size_t n = (size_t)img->width * img->channels;
+    uint32_t maxv = (1u << img->bit_depth) - 1, over = 0;
+    for (uint32_t y = 0; y < img->height; y++) {
+        const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
+        if (img->bit_depth > 8)
+            for (size_t i = 0; i < n; i++) { uint16_t u; memcpy(&u, row + 2 * i, 2); over |= u > maxv; }
+        else
+            for (size_t i = 0; i < n; i++) over |= row[i] > maxv;
+    }
+    return over ? SRSW_EINVAL : SRSW_OK;
+}
+
 static int check_options(const srsw_encode_options *o) {
-    if (o->quality < 1 || o->quality > 100) return SRSW_EINVAL;
+    if (o->max_error < 0 && (o->quality < 1 || o->quality > 100)) return SRSW_EINVAL;
     if (o->max_error < -1 || o->max_error > 65535) return SRSW_EINVAL;
     if (o->levels < 0 || o->levels > MAX_LEVELS) return SRSW_EINVAL;
     if (o->tile_size != 0 && (o->tile_size < 16 || o->tile_size > 65535)) return SRSW_EINVAL;
@@ -52,7 +70,7 @@ static inline int32_t sample_at(const srsw_image *img, uint32_t x, uint32_t y, u
     int32_t v;
     if (img->bit_depth > 8) { uint16_t u; memcpy(&u, row + 2 * i, 2); v = u; } /* any alignment */
     else v = row[i];
-    return v > maxv ? maxv : v;  /* samples above the declared depth are clipped */
+    return v > maxv ? maxv : v;  /* never clips: check_samples refused such images */
 }
 
 /* Automatic number of levels: split while a direction of the nominal tile
@@ -390,7 +408,11 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
     if (opt_in) opt = *opt_in; else srsw_encode_options_default(&opt);
     int rc = check_image(img);
     if (!rc) rc = check_options(&opt);
+    if (!rc && !mem_hooks_valid(alloc)) rc = SRSW_EINVAL;
     if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
+    for (size_t i = 0; i < meta_count && !rc; i++)
+        if (!meta[i].data && meta[i].size) rc = SRSW_EINVAL;
+    if (!rc) rc = check_samples(img);
     if (rc) return rc;
     double t0 = now_seconds();
     obuf o;

@@ -56,6 +56,24 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
         }
 }
 
+/* Scratch of tile_inverse: three arrays of the largest level synthesized
+ * (the one rendered), the bands of a level, one line. */
+static void inverse_sizes(uint32_t w, uint32_t h, uint32_t level, size_t *big, size_t *line) {
+    uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
+    *big = (size_t)maxw * maxh * sizeof(int32_t);
+    *line = (size_t)maxw * sizeof(int32_t);
+}
+
+int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes) {
+    size_t big, line;
+    inverse_sizes(w, h, level, &big, &line);
+    size_t area = (size_t)tile_axis_len(w, level) * tile_axis_len(h, level) * sizeof(int32_t);
+    for (int i = TS_A; i <= TS_BANDS; i++) if (!mem_reuse_get(s->mem, &s->buf[i], big)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(s->mem, &s->buf[TS_X], line)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
+    return SRSW_OK;
+}
+
 void tile_scratch_free(tile_scratch *s) {
     for (int i = 0; i < TS_COUNT; i++) mem_reuse_free(s->mem, &s->buf[i]);
 }
@@ -177,15 +195,15 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr) {
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
-    /* Scratch for the largest level synthesized (the one rendered); every
-     * entry is written before it is read, so it is not cleared. */
-    uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
-    size_t big = (size_t)maxw * maxh * sizeof(int32_t);
+    /* every entry of the scratch is written before it is read, so it is
+     * not cleared */
+    size_t big, line;
+    inverse_sizes(w, h, level, &big, &line);
     int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], big);
     int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
     int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
     int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
-    int32_t *x = mem_reuse_get(scr->mem, &scr->buf[TS_X], maxw * sizeof *x);
+    int32_t *x = mem_reuse_get(scr->mem, &scr->buf[TS_X], line);
     if (!a || !lo || !hi || !bands || !x) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
     uint64_t s = q_code_step(st->ll);

@@ -49,6 +49,10 @@ enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_COUNT };
 typedef struct tile_scratch { srsw_mem *mem; mem_reuse buf[TS_COUNT]; } tile_scratch;
 static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) { memset(s, 0, sizeof *s); s->mem = mem; }
 void tile_scratch_free(tile_scratch *s);
+/* Grow s to what tile_inverse (and tile_reconstruct, for nplanes planes)
+ * of a w x h tile at `level` needs, so that a worker can be given all its
+ * memory before it starts. */
+int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes);
 
 /* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
 typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;

@@ -1,0 +1,383 @@
+/* test_memory.c - what the decoder allocates, and the row renderer.
+ *
+ * Every allocation of a decoder goes through one accounting context whose
+ * limit is max_memory: these tests give the library a counting allocator
+ * and check that the peak it sees never passes the limit, for a memory bomb
+ * (a 428-byte file that claims a 16384 x 16384 x 3 image in one tile: rsw
+ * 1.0 peaked at 12.3 GB on it) and for real files under limits from tiny to
+ * ample, with one and two threads.  The row renderer must give exactly the
+ * whole render, for every strip height, level, region and prefix.  Also:
+ * API edges of the allocator and the encoder's argument checks, and
+ * chunks spliced from two files. */
+#include "test_util.h"
+#include "container.h"
+
+/* ---- a thread-safe counting allocator -------------------------------------- */
+
+typedef struct counting { size_t live, peak, calls; } counting;
+
+static void *cnt_alloc(void *opaque, size_t n) {
+    counting *c = opaque;
+    size_t *p = malloc(n + 16);
+    if (!p) return NULL;
+    p[0] = n;
+    size_t live = __atomic_add_fetch(&c->live, n, __ATOMIC_SEQ_CST);
+    size_t pk = __atomic_load_n(&c->peak, __ATOMIC_SEQ_CST);
+    while (live > pk && !__atomic_compare_exchange_n(&c->peak, &pk, live, 1, __ATOMIC_SEQ_CST, __ATOMIC_SEQ_CST)) {}
+    __atomic_add_fetch(&c->calls, 1, __ATOMIC_SEQ_CST);
+    return (uint8_t *)p + 16;
+}
+
+static void cnt_release(void *opaque, void *ptr) {
+    counting *c = opaque;
+    if (!ptr) return;
+    size_t *p = (size_t *)(void *)((uint8_t *)ptr - 16);
+    __atomic_sub_fetch(&c->live, p[0], __ATOMIC_SEQ_CST);
+    free(p);
+}
+
+/* ---- the bomb of the hardening report ----------------------------------------- */
+
+static void put_chunk(uint8_t *out, size_t *pos, const char *type, const uint8_t *data, uint32_t n) {
+    wr32(out + *pos, n);
+    memcpy(out + *pos + 4, type, 4);
+    if (n) memcpy(out + *pos + 8, data, n);
+    wr32(out + *pos + 8 + n, srsw_crc32(0, out + *pos + 4, 4 + (size_t)n));
+    *pos += 12 + n;
+}
+
+/* Signature, HEAD 16384 x 16384, 3 channels, tile 16384, 16 levels, one LEVL
+ * 0 with one 64-byte all-zero tile segment, no IEND: 428 bytes in format
+ * version 1 (436 in version 2). */
+static size_t make_bomb(uint32_t version, uint8_t *out) {
+    rsw_header h;
+    memset(&h, 0, sizeof h);
+    h.version = version;
+    h.width = h.height = 16384;
+    h.channels = 3; h.bit_depth = 8; h.colour = 1;
+    h.filter = RSW_FILTER_CUBIC_BSPLINE; h.coords = 1;
+    h.tile_size = 16384; h.levels = 16; h.quality = 75; h.rho = 4; h.max_error = -1;
+    for (uint32_t c = 0; c < 3; c++) {
+        for (uint32_t l = 1; l <= 16; l++) h.steps[c].detail[l][0] = h.steps[c].detail[l][1] = h.steps[c].detail[l][2] = 0x4000;
+        h.steps[c].ll = 0x4000;
+    }
+    h.stream_id = 0x12345678;
+    assert_int_equal(header_finish(&h), SRSW_OK);
+    uint8_t head[HEADER_MAX_BYTES], levl[80];
+    header_write(&h, head);
+    uint8_t seg[64] = {0};
+    uint32_t hl = levl_header_size(&h);
+    levl_header_write(&h, 0, levl);
+    wr32(levl + hl, 64);
+    wr32(levl + hl + 4, srsw_crc32(0, seg, 64));
+    memcpy(levl + hl + 8, seg, 64);
+    size_t pos = 0;
+    memcpy(out, rsw_signature, RSW_SIG_LEN);
+    pos = RSW_SIG_LEN;
+    put_chunk(out, &pos, "HEAD", head, (uint32_t)header_size(&h));
+    put_chunk(out, &pos, "LEVL", levl, hl + 8 + 64);
+    return pos;
+}
+
+static void test_bomb_is_bounded(void **state) {
+    (void)state;
+    for (uint32_t version = 1; version <= 2; version++) {
+        uint8_t f[512];
+        size_t n = make_bomb(version, f);
+        assert_int_equal(n, version == 1 ? 428 : 436);
+        const uint64_t limit = (uint64_t)1200 << 20;
+        for (int threads = 1; threads <= 2; threads++) {
+            counting c = {0, 0, 0};
+            srsw_allocator a = {cnt_alloc, cnt_release, &c};
+            srsw_decode_options o;
+            srsw_decode_options_default(&o);
+            o.max_memory = limit;
+            o.threads = threads;
+            srsw_image img;
+            int rc = srsw_decode(f, n, &o, &a, 1, &img);
+            /* a full-size render needs 768 MiB of output and a 3 GiB tile:
+             * it must fail cleanly, having seen no more than the limit */
+            assert_int_equal(rc, SRSW_ENOMEM);
+            assert_null(img.pixels);
+            print_message("v%u bomb, %d thread(s): %s, allocator peak %.1f MiB (limit %.0f MiB)\n", version,
+                          threads, srsw_strerror(rc), c.peak / 1048576.0, limit / 1048576.0);
+            assert_true(c.peak <= limit);
+            assert_int_equal(c.live, 0);
+            /* a thumbnail of it fits: 1/16 of each side */
+            srsw_decoder *d;
+            assert_int_equal(srsw_decoder_create(&o, &a, &d), SRSW_OK);
+            assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+            uint32_t w, hh;
+            assert_int_equal(srsw_decoder_render_size(d, 4, 0, 0, 0, 0, &w, &hh), SRSW_OK);
+            srsw_image th = tu_image_alloc(w, hh, 3, 8, 0, 1);
+            assert_int_equal(srsw_decoder_render(d, 4, 0, 0, 0, 0, &th), SRSW_OK);
+            srsw_decoder_destroy(d);
+            tu_image_free(&th);
+            assert_true(c.peak <= limit);
+            assert_int_equal(c.live, 0);
+        }
+    }
+}
+
+/* ---- real files under every limit ------------------------------------------------ */
+
+static uint8_t *encode(const srsw_image *im, int quality, int max_error, int tile, size_t *n) {
+    srsw_encode_options o = tu_opts(quality, max_error, -2, tile, 2);
+    uint8_t *f = NULL;
+    assert_int_equal(srsw_encode(im, &o, NULL, 0, NULL, &f, n, NULL), SRSW_OK);
+    return f;
+}
+
+static void test_limits_hold(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(300, 200, 3, 8, 7, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        size_t n;
+        uint8_t *f = encode(&im, 75, mode ? 1 : -1, 64, &n);
+        srsw_image ref;
+        assert_int_equal(srsw_decode(f, n, NULL, NULL, 0, &ref), SRSW_OK);
+        int ok_seen[3] = {0, 0, 0};
+        for (uint64_t limit = 4096; limit <= ((uint64_t)64 << 20); limit = limit * 3 / 2) {
+            for (int threads = 1; threads <= 2; threads++) {
+                counting c = {0, 0, 0};
+                srsw_allocator a = {cnt_alloc, cnt_release, &c};
+                srsw_decode_options o;
+                srsw_decode_options_default(&o);
+                o.max_memory = limit;
+                o.threads = threads;
+                srsw_image img;
+                int rc = srsw_decode(f, n, &o, &a, 0, &img);
+                if (rc != SRSW_OK && rc != SRSW_ENOMEM) fail_msg("limit %llu: %s", (unsigned long long)limit, srsw_strerror(rc));
+                if (c.peak > limit) fail_msg("limit %llu, %d threads: the allocator saw %zu bytes at once",
+                                             (unsigned long long)limit, threads, c.peak);
+                if (rc == SRSW_OK) {
+                    ok_seen[threads] = 1;
+                    assert_int_equal(tu_max_abs_diff(&ref, &img), 0);
+                    srsw_free(&a, img.pixels);
+                } else {
+                    /* once a limit is enough, larger ones are too; two
+                     * threads need no more than one (workers that do not
+                     * fit are not started) */
+                    assert_false(ok_seen[threads]);
+                    assert_false(ok_seen[1]);
+                }
+                assert_int_equal(c.live, 0);
+            }
+        }
+        assert_true(ok_seen[1] && ok_seen[2]);
+        srsw_free(NULL, ref.pixels);
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&im);
+}
+
+/* ---- the row renderer ---------------------------------------------------------------- */
+
+typedef struct rows_sink { srsw_image *img; uint32_t next, max_rows, calls; } rows_sink;
+
+static int rows_copy(void *user, uint32_t y, uint32_t rows, const uint8_t *px, size_t stride) {
+    rows_sink *s = user;
+    assert_int_equal(y, s->next);
+    assert_true(rows >= 1 && y + rows <= s->img->height);
+    if (s->max_rows) assert_true(rows <= s->max_rows);
+    size_t rb = srsw_image_row_bytes(s->img->width, s->img->channels, s->img->bit_depth);
+    assert_true(stride >= rb);
+    for (uint32_t i = 0; i < rows; i++)
+        memcpy((uint8_t *)s->img->pixels + (size_t)(y + i) * tu_stride(s->img), px + (size_t)i * stride, rb);
+    s->next = y + rows;
+    s->calls++;
+    return 0;
+}
+
+static int rows_stop(void *user, uint32_t y, uint32_t rows, const uint8_t *px, size_t stride) {
+    (void)y; (void)rows; (void)px; (void)stride;
+    return ++*(int *)user >= 2;
+}
+
+/* Whole render and row render of the same request: identical. */
+static void check_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
+                       uint32_t max_rows, uint32_t C, uint32_t depth) {
+    uint32_t ow, oh;
+    assert_int_equal(srsw_decoder_render_size(d, level, x, y, w, h, &ow, &oh), SRSW_OK);
+    srsw_image whole = tu_image_alloc(ow, oh, C, depth, 3 * (depth > 8 ? 2 : 1), 0);
+    srsw_image strips = tu_image_alloc(ow, oh, C, depth, 0, 1);
+    assert_int_equal(srsw_decoder_render(d, level, x, y, w, h, &whole), SRSW_OK);
+    rows_sink s = {&strips, 0, max_rows, 0};
+    assert_int_equal(srsw_decoder_render_rows(d, level, x, y, w, h, max_rows, rows_copy, &s), SRSW_OK);
+    assert_int_equal(s.next, oh);
+    if (tu_max_abs_diff(&whole, &strips) != 0)
+        fail_msg("level %u region %u,%u,%u,%u strips of %u: differs from the whole render", level, x, y, w, h, max_rows);
+    tu_image_free(&whole);
+    tu_image_free(&strips);
+}
+
+static void test_render_rows(void **state) {
+    (void)state;
+    const struct { uint32_t w, h, c, depth; int tile, max_error; } cases[] = {
+        {300, 200, 3, 8, 64, -1}, {97, 131, 1, 12, 32, 2}, {80, 45, 4, 8, 0, -1}, {40, 300, 2, 16, 16, 0}};
+    const uint32_t heights[] = {0, 1, 7, 64, 1000};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        srsw_image im = tu_image_make(cases[k].w, cases[k].h, cases[k].c, cases[k].depth, 11 + k, TU_MIXED);
+        size_t n;
+        uint8_t *f = encode(&im, 80, cases[k].max_error, cases[k].tile, &n);
+        /* prefixes: a third, two thirds, all */
+        for (int part = 1; part <= 3; part++) {
+            srsw_decoder *d;
+            srsw_decode_options o;
+            srsw_decode_options_default(&o);
+            o.threads = part == 2 ? 1 : 2;
+            assert_int_equal(srsw_decoder_create(&o, NULL, &d), SRSW_OK);
+            assert_int_equal(srsw_decoder_feed(d, f, n * (size_t)part / 3), SRSW_OK);
+            srsw_info info;
+            assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
+            for (uint32_t level = 0; level <= info.levels && level <= 2; level++)
+                for (size_t hi = 0; hi < sizeof heights / sizeof heights[0]; hi++) {
+                    check_rows(d, level, 0, 0, 0, 0, heights[hi], cases[k].c, cases[k].depth);
+                    check_rows(d, level, cases[k].w / 3, cases[k].h / 4, cases[k].w / 2 + 1, cases[k].h / 2 + 3,
+                               heights[hi], cases[k].c, cases[k].depth);
+                }
+            /* a callback that stops the render */
+            int calls = 0;
+            assert_int_equal(srsw_decoder_render_rows(d, 0, 0, 0, 0, 0, 1, rows_stop, &calls), SRSW_EIO);
+            assert_int_equal(calls, 2);
+            assert_int_equal(srsw_decoder_render_rows(d, 0, 0, 0, 0, 0, 1, NULL, NULL), SRSW_EINVAL);
+            srsw_decoder_destroy(d);
+        }
+        srsw_free(NULL, f);
+        tu_image_free(&im);
+    }
+}
+
+/* The row renderer holds one tile row of the image, not the image. */
+static void test_render_rows_memory(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(2048, 1024, 3, 8, 5, TU_SMOOTH);
+    size_t n;
+    uint8_t *f = encode(&im, 75, -1, 128, &n);
+    counting c = {0, 0, 0};
+    srsw_allocator a = {cnt_alloc, cnt_release, &c};
+    srsw_decode_options o;
+    srsw_decode_options_default(&o);
+    o.threads = 1;
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(&o, &a, &d), SRSW_OK);
+    assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+    srsw_image out = tu_image_alloc(2048, 1024, 3, 8, 0, 1);
+    rows_sink s = {&out, 0, 0, 0};
+    assert_int_equal(srsw_decoder_render_rows(d, 0, 0, 0, 0, 0, 0, rows_copy, &s), SRSW_OK);
+    assert_int_equal(s.calls, 8);  /* one call per tile row */
+    size_t raw = (size_t)2048 * 1024 * 3;
+    print_message("2048x1024 RGB, tile 128, rows: decoder peak %.2f MiB (image %.2f MiB, file %.2f MiB)\n",
+                  c.peak / 1048576.0, raw / 1048576.0, n / 1048576.0);
+    /* coded bytes + one strip of 128 rows (1/8 of the image) + one tile's
+     * working set (~1 MiB), well below the image */
+    assert_true(c.peak < n + raw / 3);
+    assert_true(tu_psnr(&im, &out) > 30.0);
+    srsw_decoder_destroy(d);
+    tu_image_free(&out);
+    tu_image_free(&im);
+    srsw_free(NULL, f);
+}
+
+/* ---- API edges ----------------------------------------------------------------------- */
+
+static void test_api_edges(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(40, 30, 1, 7, 3, TU_SMOOTH);
+    srsw_encode_options o = tu_opts(75, -1, -2, -2, 1);
+    uint8_t *f;
+    size_t n;
+    /* an allocator with one hook of two */
+    counting c = {0, 0, 0};
+    srsw_allocator half = {cnt_alloc, NULL, &c}, other = {NULL, cnt_release, &c};
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(NULL, &half, &d), SRSW_EINVAL);
+    assert_int_equal(srsw_decoder_create(NULL, &other, &d), SRSW_EINVAL);
+    assert_int_equal(srsw_encode(&im, &o, NULL, 0, &half, &f, &n, NULL), SRSW_EINVAL);
+    assert_int_equal(c.calls, 0);
+    /* metadata without data */
+    srsw_metadata m;
+    memset(&m, 0, sizeof m);
+    m.kind = SRSW_META_EXIF;
+    m.size = 100000;
+    assert_int_equal(srsw_encode(&im, &o, &m, 1, NULL, &f, &n, NULL), SRSW_EINVAL);
+    m.size = 0;
+    assert_int_equal(srsw_encode(&im, &o, &m, 1, NULL, &f, &n, NULL), SRSW_OK);
+    srsw_free(NULL, f);
+    /* quality is ignored, whatever it is, when max_error is set */
+    o.quality = 0;
+    o.max_error = 2;
+    assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_OK);
+    srsw_free(NULL, f);
+    o.max_error = -1;
+    assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_EINVAL);
+    /* samples above the declared depth are refused, not clipped */
+    o.quality = 75;
+    tu_set(&im, 5, 5, 0, 200);
+    assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_EINVAL);
+    tu_set(&im, 5, 5, 0, 127);
+    assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_OK);
+    /* 0 means "no limit" for every decoder limit */
+    srsw_decode_options dopt;
+    memset(&dopt, 0, sizeof dopt);
+    srsw_image out;
+    assert_int_equal(srsw_decode(f, n, &dopt, NULL, 0, &out), SRSW_OK);
+    srsw_free(NULL, out.pixels);
+    srsw_free(NULL, f);
+    tu_image_free(&im);
+}
+
+/* LEVL chunks of one file after the HEAD of another: refused at the first
+ * LEVL, whose stream id does not match, even when the two headers are
+ * identical but for it (same size, same options, other pixels). */
+static size_t head_end(const uint8_t *f) { return RSW_SIG_LEN + 12 + rd32(f + RSW_SIG_LEN); }
+
+static void test_spliced_chunks(void **state) {
+    (void)state;
+    srsw_image a = tu_image_make(96, 64, 3, 8, 1, TU_MIXED), b = tu_image_make(96, 64, 3, 8, 2, TU_MIXED);
+    const int qa[2] = {30, 75}, qb[2] = {90, 75};
+    for (int k = 0; k < 2; k++) {
+        size_t na, nb;
+        uint8_t *fa = encode(&a, qa[k], -1, 0, &na), *fb = encode(k ? &b : &a, qb[k], -1, 0, &nb);
+        size_t ha = head_end(fa), hb = head_end(fb);
+        if (k == 1) {
+            assert_int_equal(ha, hb);
+            /* the headers differ in the stream id (bytes 28..31) only */
+            assert_int_equal(memcmp(fa + RSW_SIG_LEN + 8, fb + RSW_SIG_LEN + 8, 28), 0);
+        }
+        uint8_t *g = malloc(ha + nb - hb);
+        assert_non_null(g);
+        memcpy(g, fa, ha);
+        memcpy(g + ha, fb + hb, nb - hb);
+        srsw_image out;
+        assert_int_equal(srsw_decode(g, ha + nb - hb, NULL, NULL, 0, &out), SRSW_ECORRUPT);
+        assert_null(out.pixels);
+        srsw_decoder *d;
+        assert_int_equal(srsw_decoder_create(NULL, NULL, &d), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(d, g, ha + nb - hb), SRSW_ECORRUPT);
+        srsw_error_info e;
+        assert_int_equal(srsw_decoder_error(d, &e), SRSW_OK);
+        assert_string_equal(e.chunk, "LEVL");
+        assert_int_equal(e.offset, ha);
+        print_message("spliced (q%d head, q%d data): %s\n", qa[k], qb[k], e.message);
+        srsw_decoder_destroy(d);
+        free(g);
+        srsw_free(NULL, fa);
+        srsw_free(NULL, fb);
+    }
+    tu_image_free(&a);
+    tu_image_free(&b);
+}
+
+int main(void) {
+    tu_filter_from_env();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_bomb_is_bounded),
+        cmocka_unit_test(test_limits_hold),
+        cmocka_unit_test(test_render_rows),
+        cmocka_unit_test(test_render_rows_memory),
+        cmocka_unit_test(test_api_edges),
+        cmocka_unit_test(test_spliced_chunks),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
