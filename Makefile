@@ -10,7 +10,7 @@ ALL_CFLAGS := $(WARN) $(CFLAGS) -fPIC -pthread
 LIBS_LIB := -lz -lm -pthread
 LIBS_CLI := -lpng -lz -lm -pthread
 
-LIB_SRC := $(sort $(wildcard src/lib/*.c))
+LIB_SRC := $(sort $(wildcard src/lib/*.c src/lib/*/*.c))
 LIB_OBJ := $(LIB_SRC:%.c=build/%.o)
 CLI_COMMON := build/src/cli/image_io.o build/src/cli/cli_util.o
 

@@ -63,6 +63,14 @@ typedef struct srsw_allocator {
     void *opaque;
 } srsw_allocator;
 
+/* ---- processor features ---------------------------------------------- */
+/* Which kernels to run: the best this processor has (default), or the
+ * portable C reference only.  Every choice gives the same bits. */
+enum { SRSW_CPU_AUTO = 0, SRSW_CPU_C = 1 };
+
+/* Name of the kernel set `cpu` selects on this processor ("c", "avx2"). */
+const char *srsw_cpu_name(int cpu);
+
 /* ---- images ----------------------------------------------------------- */
 /* Interleaved samples.  bit_depth 8: uint8_t samples; 1..16 (>8): uint16_t
  * samples in native byte order.  channels: 1 gray, 2 gray+alpha, 3 RGB,
@@ -145,6 +153,7 @@ typedef struct srsw_decode_options {
     uint32_t max_tiles;   /* default 1 << 20 */
     uint32_t max_levels;  /* default 16 */
     int threads;          /* 0 = all cores (default) */
+    int cpu;              /* SRSW_CPU_AUTO (default) or SRSW_CPU_C */
 } srsw_decode_options;
 
 void srsw_decode_options_default(srsw_decode_options *opt);

@@ -340,10 +340,10 @@ static void test_reconstruction_1d(void **state) {
                 if (coords) {
                     tf_to_ortho(&t.fp, c, 1, 1);
                     tf_to_ortho(&t.fq, e, 1, 1);
-                    tf_from_ortho(&t.fq, e, 1, 1);
-                    tf_from_ortho(&t.fp, c, 1, 1);
+                    tf_from_ortho(&t.fq, e, 1, 1, TF_VMAX);
+                    tf_from_ortho(&t.fp, c, 1, 1, TF_VMAX);
                 }
-                tf_synth(&t, c, e, y, 1, 1, 1, 1);
+                tf_synth(&t, c, e, y, 1, 1, 1, 1, TF_VMAX);
                 for (uint32_t i = 0; i < m; i++) {
                     int32_t d = abs(y[i] - x[i]);
                     if (d > worst[kind]) worst[kind] = d;
@@ -372,11 +372,11 @@ static void test_synth_lanes(void **state) {
     int32_t c[32 * 5], e[32 * 5], x[37 * 5], c1[32], e1[32], x1[37];
     for (uint32_t i = 0; i < t.n * lanes; i++) c[i] = (int32_t)tu_range(&r, -100000, 100000);
     for (uint32_t i = 0; i < t.e * lanes; i++) e[i] = (int32_t)tu_range(&r, -100000, 100000);
-    tf_synth(&t, c, e, x, lanes, lanes, lanes, lanes);
+    tf_synth(&t, c, e, x, lanes, lanes, lanes, lanes, TF_VMAX);
     for (uint32_t j = 0; j < lanes; j++) {
         for (uint32_t i = 0; i < t.n; i++) c1[i] = c[i * lanes + j];
         for (uint32_t i = 0; i < t.e; i++) e1[i] = e[i * lanes + j];
-        tf_synth(&t, c1, e1, x1, 1, 1, 1, 1);
+        tf_synth(&t, c1, e1, x1, 1, 1, 1, 1, TF_VMAX);
         for (uint32_t i = 0; i < m; i++) assert_int_equal(x1[i], x[i * lanes + j]);
     }
     /* and the lifting in lanes is bit-exact against single lanes too */
@@ -413,10 +413,10 @@ static void test_ortho_exact_inverse(void **state) {
             tf_to_ortho(f, w, lanes, (ptrdiff_t)lanes);
             int changed = memcmp(v, w, n * sizeof *v) != 0;
             assert_true(changed);
-            tf_from_ortho(f, w, lanes, (ptrdiff_t)lanes);
+            tf_from_ortho(f, w, lanes, (ptrdiff_t)lanes, TF_VMAX);
             assert_memory_equal(v, w, n * sizeof *v);
             /* the other order too */
-            tf_from_ortho(f, w, lanes, (ptrdiff_t)lanes);
+            tf_from_ortho(f, w, lanes, (ptrdiff_t)lanes, TF_VMAX);
             tf_to_ortho(f, w, lanes, (ptrdiff_t)lanes);
             assert_memory_equal(v, w, n * sizeof *v);
             free(v); free(w);
@@ -525,7 +525,7 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
     st.ll = code;
     tile_quant tq;
     memset(&tq, 0, sizeof tq);
-    tq.coords = coords; tq.rho = 0; tq.theta64 = 32;
+    tq.coords = coords; tq.rho = 0; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
     assert_int_equal(tile_plane_alloc(&tp, w, h, levels, &g_mem), SRSW_OK);
     assert_int_equal(tile_forward(tc, s, &st, &tq, &tp, &g_mem), SRSW_OK);
@@ -604,7 +604,7 @@ static void test_tile_levels_constant(void **state) {
     memset(&st, 0, sizeof st);
     tile_quant tq;
     memset(&tq, 0, sizeof tq);
-    tq.coords = 1; tq.theta64 = 32;
+    tq.coords = 1; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
     assert_int_equal(tile_plane_alloc(&tp, w, h, L, &g_mem), SRSW_OK);
     assert_int_equal(tile_forward(&tc, s, &st, &tq, &tp, &g_mem), SRSW_OK);

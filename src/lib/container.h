@@ -79,6 +79,11 @@ static inline void tile_rect(const rsw_header *h, uint32_t t, uint32_t *x0, uint
     *ht = h->height - *y0 < h->tile_size ? h->height - *y0 : h->tile_size;
 }
 
+/* The decoder's clamp of transform values (transform.h). */
+static inline int32_t header_vmax(const rsw_header *h) {
+    return h->version >= 2 && h->bit_depth <= 12 ? TF_VMAX32 : TF_VMAX;
+}
+
 /* The start of a LEVL payload: the segment index, and from version 2 on
  * the header's stream id, which binds the chunk to its HEAD. */
 static inline int header_has_stream_id(const rsw_header *h) { return h->version >= 2; }

@@ -662,6 +662,7 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
         if (!w) return SRSW_ENOMEM;
         tf_cache_init(&w->tc, &d->mem);
         tile_scratch_init(&w->scr, &d->mem);
+        w->scr.dsp = srsw_dsp_get(d->opt.cpu);
         d->workers[i] = w;
     }
     render_worker *w = d->workers[i];

@@ -181,7 +181,7 @@ static int encode_tile(void *arg, uint32_t t, int worker) {
     int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
     if (!planes) return SRSW_ENOMEM;
     tile_samples(h, j->img, ts, planes);
-    tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1};
+    tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
         rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);

@@ -185,7 +185,7 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
     if (nsegs == 0) memset(planes, 0, area * h->nplanes * sizeof *planes);
     uint8_t have[MAX_LEVELS + 1] = {0};
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
-    tile_quant tq = {(int)h->coords, h->rho, 0, 0};
+    tile_quant tq = {(int)h->coords, h->rho, 0, 0, header_vmax(h)};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc && nsegs > 0; p++)
         rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, scr);

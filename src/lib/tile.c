@@ -69,7 +69,7 @@ int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level
     inverse_sizes(w, h, level, &big, &line);
     size_t area = (size_t)tile_axis_len(w, level) * tile_axis_len(h, level) * sizeof(int32_t);
     for (int i = TS_A; i <= TS_BANDS; i++) if (!mem_reuse_get(s->mem, &s->buf[i], big)) return SRSW_ENOMEM;
-    if (!mem_reuse_get(s->mem, &s->buf[TS_X], line)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(s->mem, &s->buf[TS_X], 8 * line)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
     return SRSW_OK;
 }
@@ -86,15 +86,9 @@ void tile_plane_free(tile_plane *tp, srsw_mem *mem) {
 /* Coordinate change of a band along x (per row) and along y (per column):
  * to_ortho does x then y; from_ortho undoes y then x. */
 SRSW_NO_COVERAGE
-static void band_coords(const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
-                        uint32_t bh, int forward) {
-    if (forward) {
-        if (fx) for (uint32_t y = 0; y < bh; y++) tf_to_ortho(fx, b + (size_t)y * bw, 1, 1);
-        if (fy) tf_to_ortho(fy, b, bw, (ptrdiff_t)bw);
-    } else {
-        if (fy) tf_from_ortho(fy, b, bw, (ptrdiff_t)bw);
-        if (fx) for (uint32_t y = 0; y < bh; y++) tf_from_ortho(fx, b + (size_t)y * bw, 1, 1);
-    }
+static void band_to_ortho(const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw, uint32_t bh) {
+    if (fx) for (uint32_t y = 0; y < bh; y++) tf_to_ortho(fx, b + (size_t)y * bw, 1, 1);
+    if (fy) tf_to_ortho(fy, b, bw, (ptrdiff_t)bw);
 }
 
 /* Which factors apply to band o along x and y (NULL: that direction did
@@ -173,7 +167,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
             if (!bw) continue;
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
-            band_coords(fx, fy, band[o], bw, bh, 1);
+            band_to_ortho(fx, fy, band[o], bw, bh);
             uint64_t s = q_code_step(st->detail[l][o]);
             if (!tq->defer)
                 for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
@@ -203,11 +197,13 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
     int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
     int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
     int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
-    int32_t *x = mem_reuse_get(scr->mem, &scr->buf[TS_X], line);
-    if (!a || !lo || !hi || !bands || !x) return SRSW_ENOMEM;
+    int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 8 * line);
+    if (!a || !lo || !hi || !bands || !t8) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
     uint64_t s = q_code_step(st->ll);
-    for (size_t i = 0; i < (size_t)cw * ch; i++) a[i] = q_dequant(tp->ll[i], s, 0);
+    const srsw_dsp *dsp = scr->dsp;
+    const int32_t vmax = tq->vmax;
+    dsp->dequant(tp->ll, (size_t)cw * ch, s, 0, vmax, a);
     for (uint32_t l = L; l > level; l--) {
         uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
         const tf_line *lx = tf_splits(mw) ? tf_cache_get(tc, tf_ext_len(mw)) : NULL;
@@ -226,26 +222,27 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             if (!n) continue;
             if (!have_level[l]) { memset(band[o], 0, n * sizeof(int32_t)); continue; }
             uint64_t bs = q_code_step(st->detail[l][o]);
-            const int32_t *q = tp->band[l][o];
-            for (size_t i = 0; i < n; i++) band[o][i] = q_dequant(q[i], bs, tq->rho);
+            dsp->dequant(tp->band[l][o], n, bs, tq->rho, vmax, band[o]);
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
-            band_coords(fx, fy, band[o], bw, bh, 0);
+            /* back from the orthonormal coordinates: y, then x */
+            if (fy) dsp->from_ortho_lanes(fy, band[o], bw, vmax);
+            if (fx) dsp->from_ortho_rows(fx, band[o], bw, bh, vmax, t8);
         }
         /* vertical synthesis: [LL; LH] -> lo (mh x nw), [HL; HH] -> hi */
         if (ly) {
-            tf_synth(ly, a, band[BAND_LH], lo, nw, nw, nw, nw);
-            if (ew) tf_synth(ly, band[BAND_HL], band[BAND_HH], hi, ew, ew, ew, ew);
+            dsp->synth_lanes(ly, a, band[BAND_LH], lo, nw, vmax);
+            if (ew) dsp->synth_lanes(ly, band[BAND_HL], band[BAND_HH], hi, ew, vmax);
         } else {
             memcpy(lo, a, (size_t)nw * mh * sizeof *a);
             if (ew) memcpy(hi, band[BAND_HL], (size_t)ew * mh * sizeof *a);
         }
         /* horizontal synthesis into a (mh x mw) */
         if (lx) {
-            for (uint32_t y = 0; y < mh; y++) {
-                tf_synth(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, x, 1, 1, 1, 1);
-                memcpy(a + (size_t)y * mw, x, mw * sizeof *x);
-            }
+            /* rows of t->m values at a stride of mw: the extension sample of
+             * an even length lands where the next row starts, and is
+             * overwritten by it (the last one in the scratch's slack) */
+            for (uint32_t y = 0; y < mh; y++) dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, a + (size_t)y * mw, vmax);
         } else {
             memcpy(a, lo, (size_t)mw * mh * sizeof *a);
         }
@@ -277,15 +274,15 @@ int tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords, double *
     const double amp = 1048576.0;
     if (kind == 2) {
         e[t->e / 2] = (int32_t)amp;
-        if (coords) tf_from_ortho(&t->fq, e, 1, 1);
+        if (coords) tf_from_ortho(&t->fq, e, 1, 1, TF_VMAX);
     } else {
         c[t->n / 2] = (int32_t)amp;
-        if (kind == 1 && coords) tf_from_ortho(&t->fp, c, 1, 1);
+        if (kind == 1 && coords) tf_from_ortho(&t->fp, c, 1, 1, TF_VMAX);
     }
     for (uint32_t i = l; i >= 1; i--) {
         const tf_line *ti = tf_cache_get(tc, len[i - 1]);
         if (!ti) goto out;
-        tf_synth(ti, c, e, x, 1, 1, 1, 1);
+        tf_synth(ti, c, e, x, 1, 1, 1, 1, TF_VMAX);
         memcpy(c, x, ti->m * sizeof *c);
         memset(e, 0, ((size_t)m0 + 8) * sizeof *e);
     }

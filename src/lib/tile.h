@@ -12,6 +12,7 @@
 
 #include "transform.h"
 #include "quant.h"
+#include "dsp/dsp.h"
 
 #define MAX_LEVELS 16
 #define MAX_PLANES 4
@@ -46,8 +47,13 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
 
 /* Work buffers of one worker, reused from tile to tile. */
 enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_COUNT };
-typedef struct tile_scratch { srsw_mem *mem; mem_reuse buf[TS_COUNT]; } tile_scratch;
-static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) { memset(s, 0, sizeof *s); s->mem = mem; }
+typedef struct tile_scratch { srsw_mem *mem; const srsw_dsp *dsp; mem_reuse buf[TS_COUNT]; } tile_scratch;
+/* With the best kernels of this processor; set s->dsp to choose others. */
+static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) {
+    memset(s, 0, sizeof *s);
+    s->mem = mem;
+    s->dsp = srsw_dsp_get(SRSW_CPU_AUTO);
+}
 void tile_scratch_free(tile_scratch *s);
 /* Grow s to what tile_inverse (and tile_reconstruct, for nplanes planes)
  * of a w x h tile at `level` needs, so that a worker can be given all its
@@ -59,7 +65,8 @@ typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } 
 
 /* defer: leave the detail bands unquantized (TF_FRAC coefficients) for a
  * rate-distortion optimised quantizer in the coding stage. */
-typedef struct tile_quant { int coords; int rho; int theta64; int defer; } tile_quant;
+/* vmax: the decoder's clamp (TF_VMAX or TF_VMAX32, see transform.h). */
+typedef struct tile_quant { int coords; int rho; int theta64; int defer; int32_t vmax; } tile_quant;
 
 /* Encoder: forward transform of `samples` (w x h integers) and quantization
  * into tp.  Returns 0 or SRSW_ENOMEM. */

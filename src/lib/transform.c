@@ -94,6 +94,27 @@ static void ldl_free(tf_ldl *f, srsw_mem *mem) {
     f->l1 = f->l2 = f->d = f->inv = NULL;
 }
 
+static int row_is(const tf_row *r, int32_t col, int32_t w0, int32_t w1, int32_t w2) {
+    return r->col == col && r->w[0] == w0 && r->w[1] == w1 && r->w[2] == w2;
+}
+
+/* The run of j where rows 2j and 2j+1 are the interior rule of eq. 18 and
+ * 25 (P: 1/2 1/2 and 1/8 3/4 1/8; Q: 1/8 3/4 1/8 and -1/2 -1/2), so that
+ * kernels can compute them as a filter along the line. */
+static void find_interior(tf_line *t) {
+    t->int_lo = t->int_hi = 0;
+    uint32_t best = 0;
+    for (uint32_t j = 0; 2 * j + 1 < t->m;) {
+        uint32_t k = j;
+        while (2 * k + 1 < t->m && k >= 2 && row_is(&t->p48[2 * k], (int32_t)k, 24, 24, 0) &&
+               row_is(&t->q48[2 * k], (int32_t)k - 2, 6, 36, 6) && row_is(&t->p48[2 * k + 1], (int32_t)k, 6, 36, 6) &&
+               row_is(&t->q48[2 * k + 1], (int32_t)k - 1, -24, -24, 0))
+            k++;
+        if (k - j > best) { best = k - j; t->int_lo = j; t->int_hi = k; }
+        j = k > j ? k : j + 1;
+    }
+}
+
 int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
     memset(t, 0, sizeof *t);
     if (m < TF_MIN_LEN || m % 2 == 0) return SRSW_EINVAL;
@@ -110,6 +131,7 @@ int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
         memset(g, 0, 3 * (size_t)t->n * sizeof(int64_t));
         gram(t->q48, m, g, g + t->n, g + 2 * t->n);
         ldl(&t->fq, g, g + t->n, g + 2 * t->n);
+        find_interior(t);
     }
     mem_free(mem, g);
     if (!ok) { tf_line_free(t, mem); return SRSW_ENOMEM; }
@@ -151,15 +173,21 @@ const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {
 /* floor(s / 48) for |s| < 2^46: shift the numerator positive so that the
  * division truncates like a floor, then shift back. */
 #define SYN_BIAS ((int64_t)48 << 40)
-static inline int32_t div48_floor(int64_t s) {
+static inline int32_t div48_floor(int64_t s, int32_t vmax) {
     int64_t v = (int64_t)((uint64_t)(s + SYN_BIAS) / 48u) - ((int64_t)1 << 40);
-    return clamp_i32(v, -TF_VMAX, TF_VMAX);  /* reached only by corrupt data */
+    return clamp_i32(v, -vmax, vmax);  /* reached only by corrupt data */
 }
 
 SRSW_NO_COVERAGE
 void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
-              size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep) {
-    for (uint32_t i = 0; i < t->m; i++) {
+              size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax) {
+    tf_synth_rows(t, 0, t->m, c, e, x, lanes, cstep, estep, xstep, vmax);
+}
+
+SRSW_NO_COVERAGE
+void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
+                   size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax) {
+    for (uint32_t i = i0; i < i1; i++) {
         const tf_row *p = &t->p48[i], *q = &t->q48[i];
         /* Rows have at most three nonzeros in consecutive columns; a column
          * past the band has weight zero and is pointed at column 0 of the
@@ -173,13 +201,13 @@ void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
         int32_t *xo = x + (ptrdiff_t)i * xstep;
         for (size_t j = 0; j < lanes; j++) {
             int64_t s = 24 + pw0 * c0[j] + pw1 * c1[j] + pw2 * c2[j] + qw0 * e0[j] + qw1 * e1[j] + qw2 * e2[j];
-            xo[j] = div48_floor(s);
+            xo[j] = div48_floor(s, vmax);
         }
     }
 }
 
 SRSW_NO_COVERAGE
-void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
+void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step, int32_t vmax) {
     uint32_t n = f->n;
     for (uint32_t jj = n; jj-- > 0;) {
         int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
@@ -188,7 +216,7 @@ void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
         const int32_t *r1 = r + step, *r2 = jj + 2 < n ? r + 2 * step : r1;
         /* clamped: only corrupt data comes near the limits */
         for (size_t k = 0; k < lanes; k++)
-            r[k] = clamp_i32((int64_t)r[k] - fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB), -TF_VMAX, TF_VMAX);
+            r[k] = clamp_i32((int64_t)r[k] - fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB), -vmax, vmax);
     }
 }
 

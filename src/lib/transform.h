@@ -24,10 +24,14 @@
 #define TF_FRAC 8     /* fractional bits of samples and coefficients */
 #define TF_FB 24      /* fractional bits of the LDL^T factor entries */
 #define TF_MIN_LEN 9  /* shortest length that splits */
-/* Decoder values are clamped to +-TF_VMAX; valid files never reach it
- * (16-bit data stays below 2^27), so the clamp only keeps corrupt data
- * from overflowing. */
+/* Decoder values are clamped to +-vmax: TF_VMAX for format version 1 and
+ * for depths above 12; TF_VMAX32 from version 2 on for depths up to 12, so
+ * that kernels can compute in int32 lanes (sums of up to 16 such values
+ * fit).  Valid files never reach either (12-bit data stays below 2^23,
+ * 16-bit below 2^27): the clamps only keep corrupt data from overflowing,
+ * and make its decoding the same on every path. */
 #define TF_VMAX (1 << 30)
+#define TF_VMAX32 (1 << 26)
 
 static inline int tf_splits(uint32_t m) { return m >= TF_MIN_LEN; }
 static inline uint32_t tf_ext_len(uint32_t m) { return m | 1u; }
@@ -46,6 +50,7 @@ typedef struct tf_ldl { int64_t *l1, *l2, *d, *inv; uint32_t n; } tf_ldl;
 typedef struct tf_line {
     uint32_t m, n, e;        /* m odd >= 9 */
     tf_row *p48, *q48;       /* m rows of 48 P and 48 Q */
+    uint32_t int_lo, int_hi; /* rows 2j, 2j+1 for j in [int_lo, int_hi) follow the interior rule */
     tf_ldl fp, fq;           /* factors of P^T P (n) and Q^T Q (e) */
 } tf_line;
 
@@ -68,13 +73,16 @@ void tf_line_free(tf_line *t, srsw_mem *mem);
  * base[k*step + j].  x gets t->m values per lane. */
 void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e,
               int32_t *x, size_t lanes, ptrdiff_t cstep, ptrdiff_t estep,
-              ptrdiff_t xstep);
+              ptrdiff_t xstep, int32_t vmax);
+/* The same for output rows i0 .. i1-1 only (x still points at row 0). */
+void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
+                   size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax);
 /* Analysis of one contiguous line of t->m values (encoder). */
 void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e,
                 int64_t *scratch /* 2*m */);
 /* Coordinate change for lanes: to_ortho multiplies by L^T (encoder),
  * from_ortho back-substitutes (decoder); exact inverses of each other. */
 void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step);
-void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step);
+void tf_from_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step, int32_t vmax);
 
 #endif

@@ -1,0 +1,49 @@
+/* dsp.c - the C reference table and the choice of a table at run time. */
+#include "dsp.h"
+#include "quant.h"
+
+static void synth_lanes_c(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                          int32_t vmax) {
+    tf_synth(t, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+}
+
+static void synth_row_c(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax) {
+    tf_synth(t, c, e, x, 1, 1, 1, 1, vmax);
+}
+
+static void from_ortho_lanes_c(const tf_ldl *f, int32_t *v, size_t lanes, int32_t vmax) {
+    tf_from_ortho(f, v, lanes, (ptrdiff_t)lanes, vmax);
+}
+
+static void from_ortho_rows_c(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax,
+                              int32_t *tmp) {
+    (void)tmp;
+    for (uint32_t y = 0; y < rows; y++) tf_from_ortho(f, v + (size_t)y * stride, 1, 1, vmax);
+}
+
+SRSW_NO_COVERAGE
+static void dequant_c(const int32_t *q, size_t n, uint64_t step, int rho, int32_t vmax, int32_t *out) {
+    for (size_t i = 0; i < n; i++) out[i] = clamp_i32(q_dequant(q[i], step, rho), -vmax, vmax);
+}
+
+const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c};
+
+#if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))
+const srsw_dsp *srsw_dsp_avx2(void) { return NULL; }
+#endif
+
+int srsw_dsp_all(const srsw_dsp **out, int max) {
+    int n = 0;
+    if (n < max) out[n++] = &srsw_dsp_c;
+    const srsw_dsp *a = srsw_dsp_avx2();
+    if (a && n < max) out[n++] = a;
+    return n;
+}
+
+const srsw_dsp *srsw_dsp_get(int cpu) {
+    if (cpu == SRSW_CPU_C) return &srsw_dsp_c;
+    const srsw_dsp *a = srsw_dsp_avx2();
+    return a ? a : &srsw_dsp_c;
+}
+
+const char *srsw_cpu_name(int cpu) { return srsw_dsp_get(cpu)->name; }

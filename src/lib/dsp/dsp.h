@@ -1,0 +1,41 @@
+/* dsp.h - the decoder's per-sample kernels, one table per instruction set.
+ *
+ * Every kernel family has a portable C reference (the normative arithmetic
+ * of spec section 10) and, on x86-64, AVX2 versions chosen at run time from
+ * cpuid.  Every variant gives the same bits as the reference for every
+ * input (tests/checkasm.c compares them); a variant that cannot for some
+ * input (a clamp above what its int32 lanes hold) hands that call to the
+ * reference.  Tables are constant: selecting one changes no global state. */
+#ifndef SRSW_DSP_H
+#define SRSW_DSP_H
+
+#include "transform.h"
+
+typedef struct srsw_dsp {
+    const char *name;   /* "c", "avx2" */
+    /* synthesis of `lanes` parallel lines stored as rows of `lanes` values
+     * (c: t->n rows, e: t->e rows, x: t->m rows) */
+    void (*synth_lanes)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                        int32_t vmax);
+    /* synthesis of one line: t->m values of x from t->n of c and t->e of e */
+    void (*synth_row)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax);
+    /* back from orthonormal coordinates along the lanes (rows of `lanes`
+     * values, f->n rows) / along each of `rows` rows of f->n values stored
+     * `stride` apart (tmp: 8 * f->n values of scratch) */
+    void (*from_ortho_lanes)(const tf_ldl *f, int32_t *v, size_t lanes, int32_t vmax);
+    void (*from_ortho_rows)(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax, int32_t *tmp);
+    /* dequantization of n values (spec 9.2), clamped to +-vmax */
+    void (*dequant)(const int32_t *q, size_t n, uint64_t step, int rho, int32_t vmax, int32_t *out);
+} srsw_dsp;
+
+/* SRSW_CPU_* of srsw.h: AUTO picks the best the processor runs. */
+const srsw_dsp *srsw_dsp_get(int cpu);
+/* Every table this build has that this processor runs, C first; returns
+ * how many (at most max). */
+int srsw_dsp_all(const srsw_dsp **out, int max);
+
+/* The C reference and the variants (NULL when not built). */
+extern const srsw_dsp srsw_dsp_c;
+const srsw_dsp *srsw_dsp_avx2(void);
+
+#endif

@@ -1,0 +1,253 @@
+/* transform_avx2.c - AVX2 kernels of the transform, bit for bit those of
+ * the C reference (transform.c).
+ *
+ * Synthesis: a row of 48 P and 48 Q whose six weights are multiples of 6
+ * (all but a few rows at each end of a line) gives exactly
+ *     floor((24 + sum w v) / 48) = floor((4 + sum (w/6) v) / 8),
+ * and with |v| <= TF_VMAX32 = 2^26 and sum |w/6| <= 16 that sum fits in
+ * int32 lanes.  The other rows, and any call whose clamp is above
+ * TF_VMAX32 (format version 1, depths above 12), go to the reference.
+ * Coordinate change: the products l v need 64 bits (|l| < 2^24 in Q24), so
+ * they are formed with _mm256_mul_epi32 on even and odd lanes; along rows
+ * (a recurrence along the row) blocks of 8 rows are transposed so that the
+ * rows become lanes. */
+#include "dsp.h"
+#include "quant.h"
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#include <immintrin.h>
+
+#define AVX2 __attribute__((target("avx2")))
+
+static int row_div6(const tf_row *p, const tf_row *q) {
+    for (int k = 0; k < 3; k++)
+        if (p->w[k] % 6 || q->w[k] % 6) return 0;
+    return 1;
+}
+
+AVX2 static inline __m256i clamp8(__m256i v, __m256i lo, __m256i hi) {
+    return _mm256_min_epi32(_mm256_max_epi32(v, lo), hi);
+}
+
+static inline int32_t clamp1(int32_t v, int32_t vmax) { return v < -vmax ? -vmax : v > vmax ? vmax : v; }
+
+/* ---- synthesis along lanes ----------------------------------------------- */
+
+SRSW_NO_COVERAGE AVX2
+static void synth_lanes_avx2(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                             int32_t vmax) {
+    if (vmax > TF_VMAX32) {
+        tf_synth(t, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+        return;
+    }
+    const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i], *q = &t->q48[i];
+        if (!row_div6(p, q)) {
+            tf_synth_rows(t, i, i + 1, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+            continue;
+        }
+        /* as in the reference, a zero weight past the band reads column 0 */
+        const int32_t *s[6];
+        s[0] = c + (size_t)p->col * lanes;
+        s[1] = p->w[1] ? s[0] + lanes : s[0];
+        s[2] = p->w[2] ? s[0] + 2 * lanes : s[0];
+        s[3] = e + (size_t)q->col * lanes;
+        s[4] = q->w[1] ? s[3] + lanes : s[3];
+        s[5] = q->w[2] ? s[3] + 2 * lanes : s[3];
+        const int32_t w[6] = {p->w[0] / 6, p->w[1] / 6, p->w[2] / 6, q->w[0] / 6, q->w[1] / 6, q->w[2] / 6};
+        __m256i W[6];
+        for (int k = 0; k < 6; k++) W[k] = _mm256_set1_epi32(w[k]);
+        int32_t *xo = x + (size_t)i * lanes;
+        size_t j = 0;
+        for (; j + 8 <= lanes; j += 8) {
+            __m256i acc = four;
+            for (int k = 0; k < 6; k++)
+                if (w[k]) acc = _mm256_add_epi32(acc, _mm256_mullo_epi32(W[k], _mm256_loadu_si256((const __m256i *)(s[k] + j))));
+            _mm256_storeu_si256((__m256i *)(xo + j), clamp8(_mm256_srai_epi32(acc, 3), lo, hi));
+        }
+        for (; j < lanes; j++) {
+            int32_t acc = 4;
+            for (int k = 0; k < 6; k++) acc += w[k] * s[k][j];
+            xo[j] = clamp1(acc >> 3, vmax);
+        }
+    }
+}
+
+/* ---- synthesis of one line -------------------------------------------------- */
+
+/* Rows 2j, 2j+1 of the interior rule, 8 values of j at once:
+ *   x[2j]   = (4 + 4 c[j] + 4 c[j+1] + e[j-2] + 6 e[j-1] + e[j]) >> 3
+ *   x[2j+1] = (4 + c[j] + 6 c[j+1] + c[j+2] - 4 e[j-1] - 4 e[j]) >> 3 */
+SRSW_NO_COVERAGE AVX2
+static void synth_row_avx2(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax) {
+    if (vmax > TF_VMAX32 || t->int_hi < t->int_lo + 8) {
+        tf_synth(t, c, e, x, 1, 1, 1, 1, vmax);
+        return;
+    }
+    const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
+    uint32_t j = t->int_lo;
+    tf_synth_rows(t, 0, 2 * j, c, e, x, 1, 1, 1, 1, vmax);
+    for (; j + 8 <= t->int_hi; j += 8) {
+        __m256i c0 = _mm256_loadu_si256((const __m256i *)(c + j));
+        __m256i c1 = _mm256_loadu_si256((const __m256i *)(c + j + 1));
+        __m256i c2 = _mm256_loadu_si256((const __m256i *)(c + j + 2));
+        __m256i em2 = _mm256_loadu_si256((const __m256i *)(e + j - 2));
+        __m256i em1 = _mm256_loadu_si256((const __m256i *)(e + j - 1));
+        __m256i e0 = _mm256_loadu_si256((const __m256i *)(e + j));
+        __m256i six_em1 = _mm256_add_epi32(_mm256_slli_epi32(em1, 2), _mm256_slli_epi32(em1, 1));
+        __m256i six_c1 = _mm256_add_epi32(_mm256_slli_epi32(c1, 2), _mm256_slli_epi32(c1, 1));
+        __m256i ev = _mm256_add_epi32(_mm256_add_epi32(four, _mm256_slli_epi32(_mm256_add_epi32(c0, c1), 2)),
+                                      _mm256_add_epi32(_mm256_add_epi32(em2, e0), six_em1));
+        __m256i od = _mm256_sub_epi32(_mm256_add_epi32(_mm256_add_epi32(four, six_c1), _mm256_add_epi32(c0, c2)),
+                                      _mm256_slli_epi32(_mm256_add_epi32(em1, e0), 2));
+        ev = clamp8(_mm256_srai_epi32(ev, 3), lo, hi);
+        od = clamp8(_mm256_srai_epi32(od, 3), lo, hi);
+        __m256i a = _mm256_unpacklo_epi32(ev, od), b = _mm256_unpackhi_epi32(ev, od);
+        _mm256_storeu_si256((__m256i *)(x + 2 * j), _mm256_permute2x128_si256(a, b, 0x20));
+        _mm256_storeu_si256((__m256i *)(x + 2 * j + 8), _mm256_permute2x128_si256(a, b, 0x31));
+    }
+    tf_synth_rows(t, 2 * j, t->m, c, e, x, 1, 1, 1, 1, vmax);
+}
+
+/* ---- coordinate change ---------------------------------------------------------- */
+
+/* r - round((l1 r1 + l2 r2) / 2^24), clamped, for 8 lanes.  The sum fits
+ * in 52 bits; a logical shift of it keeps the right low 32 bits. */
+AVX2 static inline __m256i ortho8(__m256i r, __m256i r1, __m256i r2, __m256i L1, __m256i L2, __m256i lo,
+                                  __m256i hi) {
+    const __m256i half = _mm256_set1_epi64x((int64_t)1 << (TF_FB - 1));
+    __m256i pe = _mm256_add_epi64(_mm256_mul_epi32(r1, L1), _mm256_mul_epi32(r2, L2));
+    __m256i po = _mm256_add_epi64(_mm256_mul_epi32(_mm256_srli_epi64(r1, 32), L1),
+                                  _mm256_mul_epi32(_mm256_srli_epi64(r2, 32), L2));
+    pe = _mm256_srli_epi64(_mm256_add_epi64(pe, half), TF_FB);
+    po = _mm256_slli_epi64(_mm256_srli_epi64(_mm256_add_epi64(po, half), TF_FB), 32);
+    __m256i tsum = _mm256_blend_epi32(pe, po, 0xAA);
+    return clamp8(_mm256_sub_epi32(r, tsum), lo, hi);
+}
+
+SRSW_NO_COVERAGE AVX2
+static void from_ortho_lanes_avx2(const tf_ldl *f, int32_t *v, size_t lanes, int32_t vmax) {
+    if (vmax > TF_VMAX32) { tf_from_ortho(f, v, lanes, (ptrdiff_t)lanes, vmax); return; }
+    const __m256i hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
+    uint32_t n = f->n;
+    for (uint32_t jj = n; jj-- > 0;) {
+        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
+        if (!l1 && !l2) continue;
+        int32_t *r = v + (size_t)jj * lanes;
+        const int32_t *r1 = r + lanes, *r2 = jj + 2 < n ? r + 2 * lanes : r1;
+        const __m256i L1 = _mm256_set1_epi32((int32_t)l1), L2 = _mm256_set1_epi32((int32_t)l2);
+        size_t k = 0;
+        for (; k + 8 <= lanes; k += 8) {
+            __m256i a = _mm256_loadu_si256((const __m256i *)(r + k));
+            __m256i a1 = _mm256_loadu_si256((const __m256i *)(r1 + k));
+            __m256i a2 = _mm256_loadu_si256((const __m256i *)(r2 + k));
+            _mm256_storeu_si256((__m256i *)(r + k), ortho8(a, a1, a2, L1, L2, lo, hi));
+        }
+        for (; k < lanes; k++)
+            r[k] = clamp_i32((int64_t)r[k] - fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB), -vmax, vmax);
+    }
+}
+
+AVX2 static inline void transpose8(__m256i r[8]) {
+    __m256i t[8], u[8];
+    for (int i = 0; i < 4; i++) {
+        t[2 * i] = _mm256_unpacklo_epi32(r[2 * i], r[2 * i + 1]);
+        t[2 * i + 1] = _mm256_unpackhi_epi32(r[2 * i], r[2 * i + 1]);
+    }
+    for (int i = 0; i < 2; i++) {
+        u[4 * i] = _mm256_unpacklo_epi64(t[4 * i], t[4 * i + 2]);
+        u[4 * i + 1] = _mm256_unpackhi_epi64(t[4 * i], t[4 * i + 2]);
+        u[4 * i + 2] = _mm256_unpacklo_epi64(t[4 * i + 1], t[4 * i + 3]);
+        u[4 * i + 3] = _mm256_unpackhi_epi64(t[4 * i + 1], t[4 * i + 3]);
+    }
+    for (int i = 0; i < 4; i++) {
+        r[i] = _mm256_permute2x128_si256(u[i], u[i + 4], 0x20);
+        r[i + 4] = _mm256_permute2x128_si256(u[i], u[i + 4], 0x31);
+    }
+}
+
+/* 8 rows of n values (stride apart) <-> n rows of 8 lanes in tmp. */
+SRSW_NO_COVERAGE AVX2
+static void rows_to_lanes(const int32_t *v, size_t stride, uint32_t n, int32_t *tmp) {
+    uint32_t k = 0;
+    for (; k + 8 <= n; k += 8) {
+        __m256i r[8];
+        for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_si256((const __m256i *)(v + (size_t)i * stride + k));
+        transpose8(r);
+        for (int i = 0; i < 8; i++) _mm256_storeu_si256((__m256i *)(tmp + (size_t)(k + i) * 8), r[i]);
+    }
+    for (; k < n; k++)
+        for (int i = 0; i < 8; i++) tmp[(size_t)k * 8 + i] = v[(size_t)i * stride + k];
+}
+
+SRSW_NO_COVERAGE AVX2
+static void lanes_to_rows(const int32_t *tmp, uint32_t n, int32_t *v, size_t stride) {
+    uint32_t k = 0;
+    for (; k + 8 <= n; k += 8) {
+        __m256i r[8];
+        for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_si256((const __m256i *)(tmp + (size_t)(k + i) * 8));
+        transpose8(r);
+        for (int i = 0; i < 8; i++) _mm256_storeu_si256((__m256i *)(v + (size_t)i * stride + k), r[i]);
+    }
+    for (; k < n; k++)
+        for (int i = 0; i < 8; i++) v[(size_t)i * stride + k] = tmp[(size_t)k * 8 + i];
+}
+
+SRSW_NO_COVERAGE AVX2
+static void from_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax,
+                                 int32_t *tmp) {
+    uint32_t y = 0;
+    if (vmax <= TF_VMAX32)
+        for (; y + 8 <= rows; y += 8) {
+            rows_to_lanes(v + (size_t)y * stride, stride, f->n, tmp);
+            from_ortho_lanes_avx2(f, tmp, 8, vmax);
+            lanes_to_rows(tmp, f->n, v + (size_t)y * stride, stride);
+        }
+    for (; y < rows; y++) tf_from_ortho(f, v + (size_t)y * stride, 1, 1, vmax);
+}
+
+/* ---- dequantization ------------------------------------------------------------- */
+
+/* |c| = ((64 |q| + rho) s + 2^13) >> 14, clamped to vmax, sign of q.  With
+ * |q| <= 2^20 the product fits in 64 bits and needs no saturation test
+ * (the reference's saturation at INT32_MAX / 4 lies above vmax); blocks
+ * with larger values (corrupt data only) take the reference formula. */
+SRSW_NO_COVERAGE AVX2
+static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int32_t vmax, int32_t *out) {
+    if (vmax > TF_VMAX32 || step >= ((uint64_t)1 << 32)) {
+        srsw_dsp_c.dequant(q, n, step, rho, vmax, out);
+        return;
+    }
+    const __m256i zero = _mm256_setzero_si256(), lim = _mm256_set1_epi32(1 << 20);
+    const __m256i RHO = _mm256_set1_epi32(rho), S = _mm256_set1_epi64x((int64_t)step);
+    const __m256i half = _mm256_set1_epi64x(1 << 13), VM = _mm256_set1_epi64x(vmax);
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        __m256i v = _mm256_loadu_si256((const __m256i *)(q + i));
+        if (_mm256_testz_si256(v, v)) { _mm256_storeu_si256((__m256i *)(out + i), v); continue; }
+        __m256i a = _mm256_abs_epi32(v);
+        __m256i big = _mm256_or_si256(_mm256_cmpgt_epi32(a, lim), _mm256_cmpgt_epi32(zero, a));
+        if (!_mm256_testz_si256(big, big)) {
+            for (size_t k = i; k < i + 8; k++) out[k] = clamp_i32(q_dequant(q[k], step, rho), -vmax, vmax);
+            continue;
+        }
+        __m256i m = _mm256_max_epi32(_mm256_add_epi32(_mm256_slli_epi32(a, 6), RHO), zero);
+        __m256i pe = _mm256_srli_epi64(_mm256_add_epi64(_mm256_mul_epu32(m, S), half), 14);
+        __m256i po = _mm256_srli_epi64(_mm256_add_epi64(_mm256_mul_epu32(_mm256_srli_epi64(m, 32), S), half), 14);
+        pe = _mm256_blendv_epi8(pe, VM, _mm256_cmpgt_epi64(pe, VM));
+        po = _mm256_blendv_epi8(po, VM, _mm256_cmpgt_epi64(po, VM));
+        __m256i mag = _mm256_blend_epi32(pe, _mm256_slli_epi64(po, 32), 0xAA);
+        _mm256_storeu_si256((__m256i *)(out + i), _mm256_sign_epi32(mag, v));
+    }
+    for (; i < n; i++) out[i] = clamp_i32(q_dequant(q[i], step, rho), -vmax, vmax);
+}
+
+static const srsw_dsp dsp_avx2 = {"avx2", synth_lanes_avx2, synth_row_avx2, from_ortho_lanes_avx2,
+                                  from_ortho_rows_avx2, dequant_avx2};
+
+const srsw_dsp *srsw_dsp_avx2(void) {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") ? &dsp_avx2 : NULL;
+}
+#endif

@@ -1,0 +1,250 @@
+/* test_checkasm.c - every DSP kernel variant against the C reference, bit
+ * for bit (after dav1d's checkasm).
+ *
+ * For every table this processor runs (srsw_dsp_all), every kernel is
+ * called on random inputs with the reference beside it: every odd line
+ * length 9..301 and some large ones, lane counts and row counts that are
+ * and are not multiples of the vector width, buffers at odd offsets (no
+ * alignment), values spread over the whole clamp range, the extremes
+ * +-vmax among them, for both clamps (TF_VMAX32 of format version 2 at
+ * depths up to 12, where the int32 kernels run, and TF_VMAX).
+ *
+ * `test_checkasm --bench` instead prints nanoseconds per output value for
+ * each kernel and variant (a 1024-sample tile level's worth of work). */
+#include <time.h>
+#include "test_util.h"
+#include "dsp/dsp.h"
+#include "quant.h"
+
+static srsw_mem g_mem;
+static tf_cache g_tc;
+static const srsw_dsp *g_v[8];
+static int g_nv;
+
+static int setup(void **state) {
+    (void)state;
+    mem_init(&g_mem, NULL, 0);
+    tf_cache_init(&g_tc, &g_mem);
+    g_nv = srsw_dsp_all(g_v, 8);
+    return 0;
+}
+
+static int teardown(void **state) {
+    (void)state;
+    tf_cache_free(&g_tc);
+    return 0;
+}
+
+/* Values over the whole range: mostly moderate, some huge, some extremes. */
+static void fill(tu_rng *r, int32_t *v, size_t n, int32_t vmax) {
+    for (size_t i = 0; i < n; i++) {
+        uint32_t k = tu_below(r, 16);
+        if (k == 0) v[i] = vmax;
+        else if (k == 1) v[i] = -vmax;
+        else if (k == 2) v[i] = 0;
+        else if (k < 6) v[i] = (int32_t)tu_range(r, -vmax, vmax);
+        else v[i] = (int32_t)tu_range(r, -(1 << 20), 1 << 20);
+    }
+}
+
+static void expect_same(const int32_t *a, const int32_t *b, size_t n, const char *what, const char *variant,
+                        uint32_t m, size_t lanes) {
+    for (size_t i = 0; i < n; i++)
+        if (a[i] != b[i])
+            fail_msg("%s %s, m %u lanes %zu: value %zu is %d, the C reference gives %d", variant, what, m, lanes, i,
+                     b[i], a[i]);
+}
+
+static const int32_t vmaxes[2] = {TF_VMAX32, TF_VMAX};
+
+static void lengths(uint32_t *ms, int *count) {
+    int n = 0;
+    for (uint32_t m = 9; m <= 301; m += 2) ms[n++] = m;
+    ms[n++] = 1025; ms[n++] = 2049; ms[n++] = 4097;
+    *count = n;
+}
+
+static void test_synth(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 1);
+    uint32_t ms[200];
+    int nm;
+    lengths(ms, &nm);
+    const size_t lane_counts[] = {1, 3, 8, 13, 40};
+    for (int mi = 0; mi < nm; mi++) {
+        const tf_line *t = tf_cache_get(&g_tc, ms[mi]);
+        assert_non_null(t);
+        for (int vi = 0; vi < 2; vi++)
+            for (size_t li = 0; li < sizeof lane_counts / sizeof lane_counts[0]; li++) {
+                size_t lanes = lane_counts[li];
+                if (ms[mi] > 400 && lanes > 8) continue;
+                size_t off = tu_below(&r, 4);
+                int32_t *c = malloc((t->n * lanes + 4) * 4), *e = malloc((t->e * lanes + 4) * 4);
+                int32_t *xr = malloc((t->m * lanes + 8) * 4), *xv = malloc((t->m * lanes + 8) * 4);
+                assert_true(c && e && xr && xv);
+                fill(&r, c + off, t->n * lanes, vmaxes[vi]);
+                fill(&r, e + off, t->e * lanes, vmaxes[vi]);
+                srsw_dsp_c.synth_lanes(t, c + off, e + off, xr, lanes, vmaxes[vi]);
+                for (int v = 1; v < g_nv; v++) {
+                    memset(xv, 0x55, (t->m * lanes + 8) * 4);
+                    g_v[v]->synth_lanes(t, c + off, e + off, xv + off, lanes, vmaxes[vi]);
+                    expect_same(xr, xv + off, t->m * lanes, "synth_lanes", g_v[v]->name, t->m, lanes);
+                }
+                if (lanes == 1) {
+                    srsw_dsp_c.synth_row(t, c + off, e + off, xr, vmaxes[vi]);
+                    for (int v = 1; v < g_nv; v++) {
+                        memset(xv, 0x55, (t->m + 8) * 4);
+                        g_v[v]->synth_row(t, c + off, e + off, xv + off, vmaxes[vi]);
+                        expect_same(xr, xv + off, t->m, "synth_row", g_v[v]->name, t->m, 1);
+                        /* exactly m values written */
+                        assert_int_equal(xv[off + t->m], 0x55555555);
+                    }
+                }
+                free(c); free(e); free(xr); free(xv);
+            }
+    }
+    print_message("synth: %d variant(s) beyond C checked over %d lengths\n", g_nv - 1, nm);
+}
+
+static void test_from_ortho(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 2);
+    uint32_t ms[200];
+    int nm;
+    lengths(ms, &nm);
+    for (int mi = 0; mi < nm; mi++) {
+        const tf_line *t = tf_cache_get(&g_tc, ms[mi]);
+        assert_non_null(t);
+        const tf_ldl *fs[2] = {&t->fp, &t->fq};
+        for (int fi = 0; fi < 2; fi++)
+            for (int vi = 0; vi < 2; vi++) {
+                const tf_ldl *f = fs[fi];
+                /* along lanes */
+                size_t lanes = 1 + tu_below(&r, 24), off = tu_below(&r, 4), n = f->n * lanes;
+                int32_t *a = malloc((n + 4) * 4), *b = malloc((n + 4) * 4);
+                assert_true(a && b);
+                fill(&r, a + off, n, vmaxes[vi]);
+                memcpy(b + off, a + off, n * 4);
+                srsw_dsp_c.from_ortho_lanes(f, a + off, lanes, vmaxes[vi]);
+                for (int v = 1; v < g_nv; v++) {
+                    int32_t *bb = malloc((n + 4) * 4);
+                    assert_non_null(bb);
+                    memcpy(bb + off, b + off, n * 4);
+                    g_v[v]->from_ortho_lanes(f, bb + off, lanes, vmaxes[vi]);
+                    expect_same(a + off, bb + off, n, "from_ortho_lanes", g_v[v]->name, f->n, lanes);
+                    free(bb);
+                }
+                free(a); free(b);
+                /* along rows, at a stride with padding */
+                uint32_t rows = 1 + tu_below(&r, 19);
+                size_t stride = f->n + tu_below(&r, 5), total = stride * rows + 4;
+                a = malloc(total * 4); b = malloc(total * 4);
+                int32_t *tmp = malloc(8 * (size_t)f->n * 4);
+                assert_true(a && b && tmp);
+                fill(&r, a, total, vmaxes[vi]);
+                memcpy(b, a, total * 4);
+                srsw_dsp_c.from_ortho_rows(f, a + off, stride, rows, vmaxes[vi], tmp);
+                for (int v = 1; v < g_nv; v++) {
+                    int32_t *bb = malloc(total * 4);
+                    assert_non_null(bb);
+                    memcpy(bb, b, total * 4);
+                    g_v[v]->from_ortho_rows(f, bb + off, stride, rows, vmaxes[vi], tmp);
+                    /* the padding between rows too: untouched */
+                    expect_same(a, bb, total, "from_ortho_rows", g_v[v]->name, f->n, rows);
+                    free(bb);
+                }
+                free(a); free(b); free(tmp);
+            }
+    }
+}
+
+static void test_dequant(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 3);
+    for (int it = 0; it < 400; it++) {
+        size_t n = 1 + tu_below(&r, 300), off = tu_below(&r, 4);
+        int32_t *q = malloc((n + 4) * 4), *a = malloc((n + 4) * 4), *b = malloc((n + 4) * 4);
+        assert_true(q && a && b);
+        for (size_t i = 0; i < n; i++) {
+            uint32_t k = tu_below(&r, 8);
+            /* runs of zeros, small values, the largest magnitudes */
+            q[off + i] = k < 4 ? 0 : k < 7 ? (int32_t)tu_range(&r, -40, 40) : (int32_t)tu_range(&r, -Q_MAX_MAG, Q_MAX_MAG);
+        }
+        uint16_t code = (uint16_t)(tu_below(&r, Q_MAX_EXP + 1) << 11 | tu_below(&r, 2048));
+        int rho = (int)tu_range(&r, -128, 127);   /* the header's int8 */
+        int32_t vmax = vmaxes[it & 1];
+        srsw_dsp_c.dequant(q + off, n, q_code_step(code), rho, vmax, a);
+        for (int v = 1; v < g_nv; v++) {
+            g_v[v]->dequant(q + off, n, q_code_step(code), rho, vmax, b + off);
+            expect_same(a, b + off, n, "dequant", g_v[v]->name, code, n);
+        }
+        free(q); free(a); free(b);
+    }
+}
+
+/* ---- --bench ---------------------------------------------------------------------- */
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* Best of 5 of `reps` calls, in ns per value produced. */
+#define BENCH(label, values, call)                                                      \
+    do {                                                                                \
+        double best = 1e30;                                                             \
+        for (int rep = 0; rep < 5; rep++) {                                             \
+            double t0 = now();                                                          \
+            for (int k = 0; k < reps; k++) { call; }                                    \
+            double dt = (now() - t0) / reps;                                            \
+            if (dt < best) best = dt;                                                   \
+        }                                                                               \
+        printf("| %-18s | %-6s | %8.3f |\n", label, g_v[v]->name, best * 1e9 / (values)); \
+    } while (0)
+
+static int bench(void) {
+    setup(NULL);
+    tu_rng r;
+    tu_seed(&r, 9);
+    const uint32_t m = 1025, lanes = 513;   /* level 1 of a 1024 tile */
+    const tf_line *t = tf_cache_get(&g_tc, m);
+    if (!t) return 1;
+    size_t big = (size_t)m * lanes;
+    int32_t *c = malloc(big * 4), *e = malloc(big * 4), *x = malloc((big + 8) * 4), *tmp = malloc(8 * (size_t)m * 4);
+    int32_t *q = malloc(big * 4);
+    if (!c || !e || !x || !tmp || !q) return 1;
+    for (size_t i = 0; i < big; i++) {
+        c[i] = (int32_t)tu_range(&r, -(1 << 16), 1 << 16);
+        e[i] = (int32_t)tu_range(&r, -(1 << 12), 1 << 12);
+        q[i] = tu_below(&r, 8) == 0 ? (int32_t)tu_range(&r, -5, 5) : 0;
+    }
+    const int reps = 3;
+    printf("| kernel             | cpu    | ns/value |\n|---|---|---|\n");
+    for (int v = 0; v < g_nv; v++) {
+        const srsw_dsp *d = g_v[v];
+        BENCH("synth_lanes", (double)m * lanes, d->synth_lanes(t, c, e, x, lanes, TF_VMAX32));
+        BENCH("synth_row", (double)m * lanes,
+              for (uint32_t y = 0; y < lanes; y++) d->synth_row(t, c + (size_t)y * t->n, e + (size_t)y * t->e, x + (size_t)y * m, TF_VMAX32));
+        BENCH("from_ortho_lanes", (double)t->n * lanes, d->from_ortho_lanes(&t->fp, c, lanes, TF_VMAX32));
+        BENCH("from_ortho_rows", (double)t->n * lanes, d->from_ortho_rows(&t->fp, c, t->n, lanes, TF_VMAX32, tmp));
+        BENCH("dequant", (double)big, d->dequant(q, big, 1 << 16, 4, TF_VMAX32, x));
+    }
+    free(c); free(e); free(x); free(tmp); free(q);
+    teardown(NULL);
+    return 0;
+}
+
+int main(int argc, char **argv) {
+    if (argc > 1 && strcmp(argv[1], "--bench") == 0) return bench();
+    tu_filter_from_env();
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_synth),
+        cmocka_unit_test(test_from_ortho),
+        cmocka_unit_test(test_dequant),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
