@@ -17,6 +17,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* SRSW_API marks the functions the shared library exports; libsrsw is built
+ * with -fvisibility=hidden, so nothing else in it is visible. */
+#ifndef SRSW_API
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define SRSW_API __attribute__((visibility("default")))
+#else
+#define SRSW_API
+#endif
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -29,7 +39,7 @@ extern "C" {
 #define SRSW_FORMAT_VERSION 1
 
 /* Library version at run time, as MAJOR*10000 + MINOR*100 + PATCH. */
-int srsw_version(void);
+SRSW_API int srsw_version(void);
 
 /* ---- error codes ------------------------------------------------------ */
 enum {
@@ -49,7 +59,7 @@ enum {
     SRSW_ESTATE = -13     /* call not valid in the current state */
 };
 
-const char *srsw_strerror(int code);
+SRSW_API const char *srsw_strerror(int code);
 
 /* ---- memory ----------------------------------------------------------- */
 typedef struct srsw_allocator {
@@ -72,7 +82,7 @@ typedef struct srsw_image {
 } srsw_image;
 
 /* Bytes per row of a packed image; 0 on overflow or bad parameters. */
-size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_depth);
+SRSW_API size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_depth);
 
 /* ---- metadata carried through the container --------------------------- */
 enum {
@@ -100,7 +110,7 @@ typedef struct srsw_encode_options {
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
 } srsw_encode_options;
 
-void srsw_encode_options_default(srsw_encode_options *opt);
+SRSW_API void srsw_encode_options_default(srsw_encode_options *opt);
 
 typedef struct srsw_encode_stats {
     double seconds;
@@ -111,19 +121,19 @@ typedef struct srsw_encode_stats {
 /* Encode img into a newly allocated buffer (*out, *out_size), freed with
  * srsw_free(alloc, *out).  meta may be NULL when meta_count is 0.  stats may
  * be NULL. */
-int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
+SRSW_API int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
                 const srsw_metadata *meta, size_t meta_count,
                 const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                 srsw_encode_stats *stats);
 
-void srsw_free(const srsw_allocator *alloc, void *ptr);
+SRSW_API void srsw_free(const srsw_allocator *alloc, void *ptr);
 
 /* Stream variant: the encoded file is handed to write(user, data, size) in
  * pieces, in order; a nonzero return from write stops with SRSW_EIO.  The
  * callback is called only once the whole file has been encoded (and, for
  * bounded files, verified), so a failing encode writes nothing. */
 typedef int (*srsw_write_fn)(void *user, const uint8_t *data, size_t size);
-int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
+SRSW_API int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
                       const srsw_metadata *meta, size_t meta_count,
                       const srsw_allocator *alloc, srsw_write_fn write,
                       void *user, srsw_encode_stats *stats);
@@ -137,7 +147,7 @@ typedef struct srsw_decode_options {
     int threads;          /* 0 = all cores (default) */
 } srsw_decode_options;
 
-void srsw_decode_options_default(srsw_decode_options *opt);
+SRSW_API void srsw_decode_options_default(srsw_decode_options *opt);
 
 /* What the header says, and how much of the file has been received. */
 typedef struct srsw_info {
@@ -166,22 +176,22 @@ typedef struct srsw_info {
 
 typedef struct srsw_decoder srsw_decoder;
 
-int srsw_decoder_create(const srsw_decode_options *opt,
+SRSW_API int srsw_decoder_create(const srsw_decode_options *opt,
                         const srsw_allocator *alloc, srsw_decoder **out);
-void srsw_decoder_destroy(srsw_decoder *dec);
+SRSW_API void srsw_decoder_destroy(srsw_decoder *dec);
 
 /* Feed the next bytes of the file, in pieces of any size.  Returns 0 when the
  * bytes were taken (more may be needed), or a negative error.  Once an error
  * was returned, the decoder keeps what it had decoded before it. */
-int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t size);
+SRSW_API int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t size);
 
 /* Header and progress; SRSW_ENEEDMORE while the header is not complete. */
-int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
+SRSW_API int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
 
 /* Dimensions of an image rendered at pyramid level `level` (0 = full size)
  * and region (x, y, w, h) in full-size coordinates (w = h = 0: whole image).
  * The region is clipped to the image; it covers at least one sample. */
-int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
+SRSW_API int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
                              uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                              uint32_t *out_w, uint32_t *out_h);
 
@@ -189,19 +199,19 @@ int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
  * height must be those given by srsw_decoder_render_size, out->channels and
  * out->bit_depth those of the file, out->pixels and out->stride the caller's.
  * Missing details count as zero. */
-int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
+SRSW_API int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
                         uint32_t y, uint32_t w, uint32_t h, srsw_image *out);
 
 /* Metadata chunks received so far; pointers stay valid until destroy. */
-size_t srsw_decoder_metadata_count(const srsw_decoder *dec);
-int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
+SRSW_API size_t srsw_decoder_metadata_count(const srsw_decoder *dec);
+SRSW_API int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
                           srsw_metadata *out);
 
 /* One-shot decode of a whole buffer into a newly allocated packed image
  * (free img->pixels with srsw_free).  Built on the incremental decoder.  A
  * truncated buffer gives the best image it holds and SRSW_ETRUNCATED when
  * `allow_truncated`, an error otherwise. */
-int srsw_decode(const uint8_t *data, size_t size,
+SRSW_API int srsw_decode(const uint8_t *data, size_t size,
                 const srsw_decode_options *opt, const srsw_allocator *alloc,
                 int allow_truncated, srsw_image *img);
 
@@ -209,7 +219,7 @@ int srsw_decode(const uint8_t *data, size_t size,
  * (type, offset, length, crc_ok).  Stops at the first error. */
 typedef void (*srsw_chunk_fn)(void *user, const char type[4], uint64_t offset,
                               uint32_t length, int crc_ok);
-int srsw_list_chunks(const uint8_t *data, size_t size, srsw_chunk_fn fn,
+SRSW_API int srsw_list_chunks(const uint8_t *data, size_t size, srsw_chunk_fn fn,
                      void *user);
 
 #ifdef __cplusplus
