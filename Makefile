@@ -1,55 +1,154 @@
-# rsw - build, test, demo.  CC, CFLAGS, LDFLAGS, PREFIX may be given on the
-# command line: `make CC=clang CFLAGS="-O1 -g -fsanitize=address,undefined"`.
+# rsw - build, test, demo, install.  See README.md.
+#
+# Command-line variables:
+#   CC CFLAGS CPPFLAGS LDFLAGS   compiler and flags, e.g.
+#                      make CC=clang CFLAGS="-O1 -g -fsanitize=address,undefined" \
+#                           LDFLAGS="-fsanitize=address,undefined"
+#   WERROR=1           warnings are errors (the default of `make check`;
+#                      `make check WERROR=0` turns it off); plain `make` does
+#                      not use -Werror, so a newer compiler's warnings still build
+#   PREFIX LIBDIR INCLUDEDIR BINDIR MANDIR PKGCONFIGDIR DESTDIR
+#                      where `make install` / `make uninstall` put things
+#   DEPS=install|check|no  what the dependency step of demo, check, bench,
+#                      fuzz does (mk/deps.sh): install missing Debian
+#                      packages when it can (default), only check, or skip
+# Changed flags are noticed (build/flags): objects are rebuilt with them.
+.DEFAULT_GOAL := all
 CC      ?= cc
 CFLAGS  ?= -O2 -g
 LDFLAGS ?=
-PREFIX  ?= /usr/local
-WARN    := -Wall -Wextra -Werror -std=c11
-CPPFLAGS_ALL := -Iinclude -Isrc/lib -D_POSIX_C_SOURCE=200809L $(CPPFLAGS)
-ALL_CFLAGS := $(WARN) $(CFLAGS) -fPIC -pthread
+
+PREFIX       ?= /usr/local
+LIBDIR       ?= $(PREFIX)/lib
+INCLUDEDIR   ?= $(PREFIX)/include
+BINDIR       ?= $(PREFIX)/bin
+MANDIR       ?= $(PREFIX)/share/man
+PKGCONFIGDIR ?= $(LIBDIR)/pkgconfig
+INSTALL      ?= install
+
+# ---- version, from the public header ------------------------------------
+hdr_define = $(shell sed -n 's/^\#define SRSW_VERSION_$(1)  *"*\([0-9A-Za-z.+~-]*\)"*.*/\1/p' include/srsw.h)
+VERSION_MAJOR := $(call hdr_define,MAJOR)
+VERSION_MINOR := $(call hdr_define,MINOR)
+VERSION_PATCH := $(call hdr_define,PATCH)
+VERSION       := $(call hdr_define,STRING)
+ifneq ($(VERSION),$(VERSION_MAJOR).$(VERSION_MINOR).$(VERSION_PATCH))
+$(warning include/srsw.h: SRSW_VERSION_STRING "$(VERSION)" is not MAJOR.MINOR.PATCH)
+endif
+
+# The SONAME carries the major version: it changes exactly when the ABI does.
+SO_LINK := libsrsw.so
+SO_NAME := libsrsw.so.$(VERSION_MAJOR)
+SO_REAL := libsrsw.so.$(VERSION_MAJOR).$(VERSION_MINOR).$(VERSION_PATCH)
+
+# ---- flags ----------------------------------------------------------------
+WERROR ?= $(if $(filter check,$(MAKECMDGOALS)),1,0)
+export WERROR
+WARN := -Wall -Wextra $(if $(filter 1,$(WERROR)),-Werror)
+CPPFLAGS_LIB := -Iinclude -Isrc/lib -D_POSIX_C_SOURCE=200809L $(CPPFLAGS)
+# The tools see the public header only.
+CPPFLAGS_CLI := -Iinclude -D_POSIX_C_SOURCE=200809L $(CPPFLAGS)
+ALL_CFLAGS := -std=c11 $(WARN) $(CFLAGS) -pthread
+LIB_CFLAGS := $(ALL_CFLAGS) -fPIC -fvisibility=hidden
+DEPFLAGS   := -MMD -MP
 LIBS_LIB := -lz -lm -pthread
 LIBS_CLI := -lpng -lz -lm -pthread
 
-LIB_SRC := $(sort $(wildcard src/lib/*.c))
+# ---- sources ------------------------------------------------------------
+LIB_SRC := $(sort $(wildcard src/lib/*.c src/lib/*/*.c))
 LIB_OBJ := $(LIB_SRC:%.c=build/%.o)
 CLI_COMMON := build/src/cli/image_io.o build/src/cli/cli_util.o
+CLI_OBJ := $(CLI_COMMON) build/src/cli/rswenc.o build/src/cli/rswdec.o
 
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=build/tests/%)
 
-all: libsrsw.a libsrsw.so rswenc rswdec
+# Stamps: build/flags holds the flags, build/lib-sources the library's
+# source list; each is rewritten (a new mtime) only when that changes, so
+# objects are rebuilt with new flags and the libraries lose a removed file.
+define write_stamp
+ifneq ($$(file <$(1)),$$($(2)))
+$$(file >$(1),$$($(2)))
+endif
+endef
+FLAGS_NOW := $(CC) | $(CPPFLAGS_LIB) | $(LIB_CFLAGS) | $(LDFLAGS)
+$(shell mkdir -p build)
+$(eval $(call write_stamp,build/flags,FLAGS_NOW))
+$(eval $(call write_stamp,build/lib-sources,LIB_SRC))
+build/flags build/lib-sources:
+	@mkdir -p build
+	@echo '$(subst ','\'',$(if $(filter build/flags,$@),$(FLAGS_NOW),$(LIB_SRC)))' > $@
 
-build/%.o: %.c $(wildcard include/*.h src/lib/*.h src/cli/*.h)
-	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) $(ALL_CFLAGS) -c $< -o $@
+# ---- dependency step: Debian packages before anything is compiled ---------
+DEPS ?= install
+DEPS_SETS := $(strip $(if $(filter demo bench,$(MAKECMDGOALS)),build) \
+                     $(if $(filter check,$(MAKECMDGOALS)),check) \
+                     $(if $(filter fuzz fuzz-run,$(MAKECMDGOALS)),fuzz))
+DEPS_STEP := $(if $(and $(DEPS_SETS),$(filter-out no,$(DEPS))),deps)
 
-# The tools see the public header only.
-build/src/cli/%.o: src/cli/%.c $(wildcard include/*.h src/cli/*.h)
-	@mkdir -p $(dir $@)
-	$(CC) -Iinclude -D_POSIX_C_SOURCE=200809L $(CPPFLAGS) $(ALL_CFLAGS) -c $< -o $@
+MAN1 := man/rswenc.1 man/rswdec.1
+MAN3 := man/libsrsw.3
 
-libsrsw.a: $(LIB_OBJ)
+all: libsrsw.a $(SO_REAL) $(SO_NAME) $(SO_LINK) rswenc rswdec
+
+build/src/lib/%.o: src/lib/%.c build/flags | $(DEPS_STEP)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS_LIB) $(LIB_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+build/src/cli/%.o: src/cli/%.c build/flags | $(DEPS_STEP)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS_CLI) $(ALL_CFLAGS) $(DEPFLAGS) -c $< -o $@
+
+libsrsw.a: $(LIB_OBJ) build/lib-sources
 	rm -f $@
-	ar rcs $@ $^
+	ar rcs $@ $(LIB_OBJ)
 
-libsrsw.so: $(LIB_OBJ)
-	$(CC) -shared $(ALL_CFLAGS) $(LDFLAGS) -o $@ $^ $(LIBS_LIB)
+# One set of objects (PIC, hidden visibility) for both libraries.
+$(SO_REAL): $(LIB_OBJ) build/lib-sources
+	$(CC) -shared $(LIB_CFLAGS) $(LDFLAGS) -Wl,-soname,$(SO_NAME) -o $@ $(LIB_OBJ) $(LIBS_LIB)
 
+$(SO_NAME): $(SO_REAL)
+	ln -sf $(SO_REAL) $@
+
+$(SO_LINK): $(SO_NAME)
+	ln -sf $(SO_NAME) $@
+
+# The tools link the static library: they run from the build tree as is.
 rswenc: build/src/cli/rswenc.o $(CLI_COMMON) libsrsw.a
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $^ $(LIBS_CLI)
 
 rswdec: build/src/cli/rswdec.o $(CLI_COMMON) libsrsw.a
 	$(CC) $(ALL_CFLAGS) $(LDFLAGS) -o $@ $^ $(LIBS_CLI)
 
-build/tests/%: tests/%.c libsrsw.a $(CLI_COMMON) $(wildcard tests/*.h)
-	@mkdir -p $(dir $@)
-	$(CC) $(CPPFLAGS_ALL) -Isrc/cli $(ALL_CFLAGS) $(LDFLAGS) -o $@ $< $(CLI_COMMON) libsrsw.a $(LIBS_CLI) -lcmocka
+# Unit tests link libsrsw.a: they call internal (hidden) functions too.
+build/tests/%: tests/%.c libsrsw.a $(CLI_COMMON) build/flags | $(DEPS_STEP)
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS_LIB) -Isrc/cli $(ALL_CFLAGS) $(DEPFLAGS) $(LDFLAGS) -o $@ $< $(CLI_COMMON) libsrsw.a $(LIBS_CLI) -lcmocka
 
-# The test command of the README and of CI.
+-include $(LIB_OBJ:.o=.d) $(CLI_OBJ:.o=.d) $(TEST_BIN:=.d)
+
+# pkg-config file; libdir and includedir relative to ${prefix} when inside it.
+pc_dir = $(patsubst $(PREFIX)/%,$${prefix}/%,$(1))
+build/srsw.pc: srsw.pc.in include/srsw.h FORCE
+	@sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@LIBDIR@|$(call pc_dir,$(LIBDIR))|g' \
+	     -e 's|@INCLUDEDIR@|$(call pc_dir,$(INCLUDEDIR))|g' -e 's|@VERSION@|$(VERSION)|g' \
+	     srsw.pc.in > $@.tmp
+	@if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv -f $@.tmp $@; echo "generated $@"; fi
+
+deps:
+	@sh mk/deps.sh $(if $(filter no,$(DEPS)),check,$(DEPS)) $(or $(DEPS_SETS),build)
+
+# The test command of the README and of CI.  WERROR defaults to 1 here.
+PKG_TESTS := tests/deps_test.sh tests/shared_lib_test.sh tests/header_test.sh \
+             tests/man_test.sh tests/install_test.sh
 check: all $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; ./$$t; done
 	@bash tests/cli_test.sh
 	@CC="$(CC)" FUZZ_LDFLAGS="$(LDFLAGS)" bash tests/fuzz_regressions.sh
+	@set -e; for t in $(PKG_TESTS); do \
+	  echo "== $$t"; \
+	  MAKE="$(MAKE)" CC="$(CC)" CFLAGS="$(CFLAGS)" LDFLAGS="$(LDFLAGS)" bash $$t; \
+	done
 
 demo: all
 	./rswenc samples/sample.png -o build/sample.rsw -q 75 -v --psnr
@@ -69,12 +168,12 @@ SECONDS ?= 60
 # fuzz_roundtrip's input is parameters and pixels, not a format to parse:
 # comparison tracing finds nothing there and made it 4x slower.
 # Binaries are built aside and renamed, so a running fuzzer is not disturbed.
-fuzz:
+fuzz: | $(DEPS_STEP)
 	@mkdir -p build/fuzz
 	@for h in $(FUZZ_HARNESS); do \
 	  echo "== $$h"; \
 	  extra=""; [ $$h = fuzz_roundtrip ] && extra="-fno-sanitize-coverage=trace-cmp"; \
-	  $(FUZZ_CC) $(CPPFLAGS_ALL) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) $$extra -o build/fuzz/$$h.tmp fuzz/$$h.c $(LIB_SRC) -lz -lm -pthread || exit 1; \
+	  $(FUZZ_CC) $(CPPFLAGS_LIB) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) $$extra -o build/fuzz/$$h.tmp fuzz/$$h.c $(LIB_SRC) -lz -lm -pthread || exit 1; \
 	  mv -f build/fuzz/$$h.tmp build/fuzz/$$h; \
 	done
 
@@ -87,13 +186,30 @@ fuzz-run: fuzz
 	      build/fuzz/corpus_$$h fuzz/corpus/$$h || exit 1; \
 	done
 
-install: all
-	install -d $(DESTDIR)$(PREFIX)/lib $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/bin
-	install -m 644 libsrsw.a libsrsw.so $(DESTDIR)$(PREFIX)/lib
-	install -m 644 include/srsw.h $(DESTDIR)$(PREFIX)/include
-	install -m 755 rswenc rswdec $(DESTDIR)$(PREFIX)/bin
+# ---- install ------------------------------------------------------------
+install: all build/srsw.pc
+	$(INSTALL) -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR) $(DESTDIR)$(BINDIR) \
+	    $(DESTDIR)$(PKGCONFIGDIR) $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man3
+	$(INSTALL) -m 644 libsrsw.a $(SO_REAL) $(DESTDIR)$(LIBDIR)
+	ln -sf $(SO_REAL) $(DESTDIR)$(LIBDIR)/$(SO_NAME)
+	ln -sf $(SO_NAME) $(DESTDIR)$(LIBDIR)/$(SO_LINK)
+	$(INSTALL) -m 644 include/srsw.h $(DESTDIR)$(INCLUDEDIR)
+	$(INSTALL) -m 644 build/srsw.pc $(DESTDIR)$(PKGCONFIGDIR)
+	$(INSTALL) -m 755 rswenc rswdec $(DESTDIR)$(BINDIR)
+	$(INSTALL) -m 644 $(MAN1) $(DESTDIR)$(MANDIR)/man1
+	$(INSTALL) -m 644 $(MAN3) $(DESTDIR)$(MANDIR)/man3
+
+uninstall:
+	rm -f $(DESTDIR)$(LIBDIR)/libsrsw.a $(DESTDIR)$(LIBDIR)/$(SO_REAL) \
+	    $(DESTDIR)$(LIBDIR)/$(SO_NAME) $(DESTDIR)$(LIBDIR)/$(SO_LINK) \
+	    $(DESTDIR)$(INCLUDEDIR)/srsw.h $(DESTDIR)$(PKGCONFIGDIR)/srsw.pc \
+	    $(DESTDIR)$(BINDIR)/rswenc $(DESTDIR)$(BINDIR)/rswdec \
+	    $(addprefix $(DESTDIR)$(MANDIR)/man1/,$(notdir $(MAN1))) \
+	    $(addprefix $(DESTDIR)$(MANDIR)/man3/,$(notdir $(MAN3)))
 
 clean:
-	rm -rf build libsrsw.a libsrsw.so rswenc rswdec
+	rm -rf build libsrsw.a libsrsw.so libsrsw.so.[0-9]* rswenc rswdec
 
-.PHONY: all check demo bench fuzz fuzz-run install clean
+FORCE:
+
+.PHONY: all check demo bench fuzz fuzz-run install uninstall clean deps FORCE

@@ -53,17 +53,20 @@ if [ -z "$SCC" ]; then
 fi
 SANF="-g -O1 -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 CPPF="-Iinclude -Isrc/lib -Isrc/cli -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE"
+# the library sources, as the Makefile's LIB_SRC: src/lib/*.c and src/lib/*/*.c
+LIBSRC=(src/lib/*.c)
+for f in src/lib/*/*.c; do [ -f "$f" ] && LIBSRC+=("$f"); done
 san_note=""
 SAN_DEC=""
 if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/cli_util.c \
-    src/lib/*.c -lpng -lz -lm -pthread >"$B/build.log" 2>&1; then
+    "${LIBSRC[@]}" -lpng -lz -lm -pthread >"$B/build.log" 2>&1; then
     SAN_DEC="$B/rswdec_asan"
 else
     san_note="rswdec could not be built with sanitizers ($SCC); "
 fi
 HARN=()
 for h in fuzz_decode fuzz_stream fuzz_info; do
-    if $SCC $SANF $CPPF -o "$B/${h}_asan" "fuzz/$h.c" tests/fuzz_driver.c src/lib/*.c -lz -lm -pthread \
+    if $SCC $SANF $CPPF -o "$B/${h}_asan" "fuzz/$h.c" tests/fuzz_driver.c "${LIBSRC[@]}" -lz -lm -pthread \
         >>"$B/build.log" 2>&1; then
         HARN+=("$h")
     else

@@ -9,7 +9,9 @@ cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
 ENC="$ROOT/rswenc"
 DEC="$ROOT/rswdec"
-CORPUS="$ROOT/../shared/corpus"
+CORPUS="${RSW_CORPUS:-$ROOT/../shared/corpus}"
+# the version the tools must print, from the public header
+VERSION=$(sed -n 's/^#define SRSW_VERSION_STRING "\(.*\)"/\1/p' include/srsw.h)
 HCC=${CC:-cc}
 
 mkdir -p build
@@ -70,7 +72,7 @@ for tool in "$ENC" "$DEC"; do
     if grep -q "Exit status" "$T/out" && grep -q "^  4 " "$T/out"; then ok; else bad "$n --help lists exit codes"; fi
     expect 0 "$n -h" "$tool" -h
     expect 0 "$n --version" "$tool" --version
-    if grep -q "1\.0\.0" "$T/out"; then ok; else bad "$n --version prints the version"; fi
+    if [ -n "$VERSION" ] && grep -qF "$VERSION" "$T/out"; then ok; else bad "$n --version prints the version ($VERSION)"; fi
     expect 1 "$n --bogus" "$tool" --bogus x -o y
     expect 1 "$n without input" "$tool" -o "$T/x"
     expect 1 "$n without -o" "$tool" "$T/nonexistent"

@@ -39,6 +39,7 @@ CFL="-O1 -g -std=c11 -D_DEFAULT_SOURCE -Iinclude -Isrc/lib"
 if [ "${FUZZ_SAN:-0}" = 1 ]; then
     CFL="$CFL -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
     LIBIN=(src/lib/*.c)
+    for f in src/lib/*/*.c; do [ -f "$f" ] && LIBIN+=("$f"); done
     export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1}
     export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
     mode="sanitizers"
