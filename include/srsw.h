@@ -17,6 +17,16 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* SRSW_API marks the functions the shared library exports; libsrsw is built
+ * with -fvisibility=hidden, so nothing else in it is visible. */
+#ifndef SRSW_API
+#if defined(__GNUC__) && __GNUC__ >= 4
+#define SRSW_API __attribute__((visibility("default")))
+#else
+#define SRSW_API
+#endif
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -31,7 +41,7 @@ extern "C" {
 #define SRSW_FORMAT_VERSION_STRING "2"
 
 /* Library version at run time, as MAJOR*10000 + MINOR*100 + PATCH. */
-int srsw_version(void);
+SRSW_API int srsw_version(void);
 
 /* ---- error codes ------------------------------------------------------ */
 enum {
@@ -51,7 +61,7 @@ enum {
     SRSW_ESTATE = -13     /* call not valid in the current state */
 };
 
-const char *srsw_strerror(int code);
+SRSW_API const char *srsw_strerror(int code);
 
 /* ---- memory ----------------------------------------------------------- */
 /* Both functions, or pass NULL for malloc/free (an allocator with only one
@@ -69,7 +79,7 @@ typedef struct srsw_allocator {
 enum { SRSW_CPU_AUTO = 0, SRSW_CPU_C = 1 };
 
 /* Name of the kernel set `cpu` selects on this processor ("c", "avx2"). */
-const char *srsw_cpu_name(int cpu);
+SRSW_API const char *srsw_cpu_name(int cpu);
 
 /* ---- images ----------------------------------------------------------- */
 /* Interleaved samples.  bit_depth 8: uint8_t samples; 1..16 (>8): uint16_t
@@ -85,7 +95,7 @@ typedef struct srsw_image {
 } srsw_image;
 
 /* Bytes per row of a packed image; 0 on overflow or bad parameters. */
-size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_depth);
+SRSW_API size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_depth);
 
 /* ---- metadata carried through the container --------------------------- */
 enum {
@@ -113,7 +123,7 @@ typedef struct srsw_encode_options {
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
 } srsw_encode_options;
 
-void srsw_encode_options_default(srsw_encode_options *opt);
+SRSW_API void srsw_encode_options_default(srsw_encode_options *opt);
 
 typedef struct srsw_encode_stats {
     double seconds;
@@ -125,19 +135,19 @@ typedef struct srsw_encode_stats {
  * srsw_free(alloc, *out).  meta may be NULL when meta_count is 0; an item's
  * data may be NULL only when its size is 0.  stats may be NULL.  Samples
  * above 2^bit_depth - 1 are an error (SRSW_EINVAL), not clipped. */
-int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
+SRSW_API int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
                 const srsw_metadata *meta, size_t meta_count,
                 const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                 srsw_encode_stats *stats);
 
-void srsw_free(const srsw_allocator *alloc, void *ptr);
+SRSW_API void srsw_free(const srsw_allocator *alloc, void *ptr);
 
 /* Stream variant: the encoded file is handed to write(user, data, size) in
  * pieces, in order; a nonzero return from write stops with SRSW_EIO.  The
  * callback is called only once the whole file has been encoded (and, for
  * bounded files, verified), so a failing encode writes nothing. */
 typedef int (*srsw_write_fn)(void *user, const uint8_t *data, size_t size);
-int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
+SRSW_API int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
                       const srsw_metadata *meta, size_t meta_count,
                       const srsw_allocator *alloc, srsw_write_fn write,
                       void *user, srsw_encode_stats *stats);
@@ -156,7 +166,7 @@ typedef struct srsw_decode_options {
     int cpu;              /* SRSW_CPU_AUTO (default) or SRSW_CPU_C */
 } srsw_decode_options;
 
-void srsw_decode_options_default(srsw_decode_options *opt);
+SRSW_API void srsw_decode_options_default(srsw_decode_options *opt);
 
 /* What the header says, and how much of the file has been received. */
 typedef struct srsw_info {
@@ -185,22 +195,22 @@ typedef struct srsw_info {
 
 typedef struct srsw_decoder srsw_decoder;
 
-int srsw_decoder_create(const srsw_decode_options *opt,
+SRSW_API int srsw_decoder_create(const srsw_decode_options *opt,
                         const srsw_allocator *alloc, srsw_decoder **out);
-void srsw_decoder_destroy(srsw_decoder *dec);
+SRSW_API void srsw_decoder_destroy(srsw_decoder *dec);
 
 /* Feed the next bytes of the file, in pieces of any size.  Returns 0 when the
  * bytes were taken (more may be needed), or a negative error.  Once an error
  * was returned, the decoder keeps what it had decoded before it. */
-int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t size);
+SRSW_API int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t size);
 
 /* Header and progress; SRSW_ENEEDMORE while the header is not complete. */
-int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
+SRSW_API int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
 
 /* Dimensions of an image rendered at pyramid level `level` (0 = full size)
  * and region (x, y, w, h) in full-size coordinates (w = h = 0: whole image).
  * The region is clipped to the image; it covers at least one sample. */
-int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
+SRSW_API int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
                              uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                              uint32_t *out_w, uint32_t *out_h);
 
@@ -218,7 +228,7 @@ int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
  * undecodable: the image is then complete, with the tiles concerned
  * rendered from the segments before the damaged one
  * (srsw_decoder_error() says which). */
-int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
+SRSW_API int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
                         uint32_t y, uint32_t w, uint32_t h, srsw_image *out);
 
 /* Render in strips of rows: fn(user, y, rows, pixels, stride) is called
@@ -231,7 +241,7 @@ int srsw_decoder_render(srsw_decoder *dec, uint32_t level, uint32_t x,
  * and same SRSW_ECORRUPT rule, as srsw_decoder_render. */
 typedef int (*srsw_rows_fn)(void *user, uint32_t y, uint32_t rows,
                             const uint8_t *pixels, size_t stride);
-int srsw_decoder_render_rows(srsw_decoder *dec, uint32_t level, uint32_t x,
+SRSW_API int srsw_decoder_render_rows(srsw_decoder *dec, uint32_t level, uint32_t x,
                              uint32_t y, uint32_t w, uint32_t h,
                              uint32_t max_rows, srsw_rows_fn fn, void *user);
 
@@ -246,11 +256,11 @@ typedef struct srsw_error_info {
     int32_t segment;       /* segment index, -1 if not about one segment */
     char message[160];     /* one line saying all of the above */
 } srsw_error_info;
-int srsw_decoder_error(const srsw_decoder *dec, srsw_error_info *info);
+SRSW_API int srsw_decoder_error(const srsw_decoder *dec, srsw_error_info *info);
 
 /* Metadata chunks received so far; pointers stay valid until destroy. */
-size_t srsw_decoder_metadata_count(const srsw_decoder *dec);
-int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
+SRSW_API size_t srsw_decoder_metadata_count(const srsw_decoder *dec);
+SRSW_API int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
                           srsw_metadata *out);
 
 /* One-shot decode of a whole buffer into a newly allocated packed image
@@ -261,7 +271,7 @@ int srsw_decoder_metadata(const srsw_decoder *dec, size_t index,
  * told by img->pixels != NULL alone (a buffer without a complete header
  * gives SRSW_ETRUNCATED and no image).  The output image counts towards
  * max_memory. */
-int srsw_decode(const uint8_t *data, size_t size,
+SRSW_API int srsw_decode(const uint8_t *data, size_t size,
                 const srsw_decode_options *opt, const srsw_allocator *alloc,
                 int allow_truncated, srsw_image *img);
 
@@ -269,7 +279,7 @@ int srsw_decode(const uint8_t *data, size_t size,
  * (type, offset, length, crc_ok).  Stops at the first error. */
 typedef void (*srsw_chunk_fn)(void *user, const char type[4], uint64_t offset,
                               uint32_t length, int crc_ok);
-int srsw_list_chunks(const uint8_t *data, size_t size, srsw_chunk_fn fn,
+SRSW_API int srsw_list_chunks(const uint8_t *data, size_t size, srsw_chunk_fn fn,
                      void *user);
 
 #ifdef __cplusplus
