@@ -12,7 +12,7 @@ LIBS_CLI := -lpng -lz -lm -pthread
 
 LIB_SRC := $(sort $(wildcard src/lib/*.c))
 LIB_OBJ := $(LIB_SRC:%.c=build/%.o)
-CLI_COMMON := build/src/cli/image_io.o build/src/cli/cli_util.o
+CLI_COMMON := build/src/cli/image_io.o build/src/cli/png_io.o build/src/cli/pnm_io.o build/src/cli/sample_layout.o build/src/cli/cli_util.o
 
 TEST_SRC := $(sort $(wildcard tests/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/%.c=build/tests/%)

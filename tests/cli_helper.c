@@ -434,6 +434,28 @@ static mbuf make_png(uint32_t w, uint32_t h, int depth, int ctype,
     return m;
 }
 
+static uint32_t be32(const uint8_t *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 |
+           p[3];
+}
+
+/* Offset of the length field of the first chunk of `type` in a PNG. */
+static size_t find_chunk(const uint8_t *png, size_t n, const char *type)
+{
+    size_t pos = 8;
+    while (pos + 12 <= n && memcmp(png + pos + 4, type, 4) != 0)
+        pos += 12 + be32(png + pos);
+    return pos;
+}
+
+static int st_warnings;
+static void count_warning(const char *msg)
+{
+    (void)msg;
+    st_warnings++;
+}
+
 #define S(x) x, sizeof(x) - 1
 static int selftest(void)
 {
@@ -442,6 +464,8 @@ static int selftest(void)
     int r;
     uint8_t rows[4096];
     uint32_t x, y;
+
+    io_set_warning_handler(count_warning);
 
     /* palette 2x2 with tRNS -> RGBA */
     {
@@ -476,17 +500,28 @@ static int selftest(void)
             io_read_image_mem(m.p, m.n - 20, "cut.png", &im, err, sizeof err);
             CHECK(strstr(err, "truncated") != NULL, "truncated message");
         }
-        /* a flipped bit in IDAT data: CRC error */
+        /* a bad CRC: in a critical chunk an error naming the chunk, in an
+           ancillary one (tRNS) a warning, and the image reads without it */
         {
             uint8_t *c = malloc(m.n);
             size_t k;
+            static const char *crit[2] = {"IDAT", "PLTE"};
+            for (k = 0; k < 2; k++) {
+                size_t at = find_chunk(m.p, m.n, crit[k]);
+                memcpy(c, m.p, m.n);
+                c[at + 8 + be32(c + at)] ^= 0x40; /* first byte of the CRC */
+                r = io_read_image_mem(c, m.n, "crc.png", &im, err, sizeof err);
+                CHECK(r != 0 && strstr(err, "CRC") && strstr(err, crit[k]),
+                      "bad CRC in a critical chunk: error naming it");
+                if (r == 0)
+                    io_image_free(&im);
+            }
             memcpy(c, m.p, m.n);
-            for (k = 8; k + 8 < m.n; k++)
-                if (memcmp(c + k, "IDAT", 4) == 0)
-                    break;
-            c[k + 6] ^= 0x40;
-            r = io_read_image_mem(c, m.n, "crc.png", &im, err, sizeof err);
-            CHECK(r != 0 && strstr(err, "CRC") != NULL, "bad CRC message");
+            c[find_chunk(c, m.n, "tRNS") + 8] ^= 0x01;
+            st_warnings = 0;
+            r = io_read_image_mem(c, m.n, "anc.png", &im, err, sizeof err);
+            CHECK(r == 0 && im.img.channels == 3 && st_warnings == 1,
+                  "bad CRC in ancillary tRNS: warning, image read without it");
             if (r == 0)
                 io_image_free(&im);
             /* random corruption never crashes */
@@ -519,7 +554,8 @@ static int selftest(void)
         }
         free(m.p);
     }
-    /* gray 1, 2, 4-bit -> 8-bit scaled */
+    /* gray 1, 2, 4-bit keeps its depth and values, and is written back as
+       the same depth */
     {
         int d;
         for (d = 1; d <= 4; d *= 2) {
@@ -530,12 +566,20 @@ static int selftest(void)
             {
                 mbuf m = make_png(5, 1, d, PNG_COLOR_TYPE_GRAY, 0, row, 2, NULL,
                                   0, NULL, 0, NULL, NULL, 0);
+                uint8_t *enc = NULL;
+                size_t encn = 0;
                 r = io_read_image_mem(m.p, m.n, "g.png", &im, err, sizeof err);
-                CHECK(r == 0 && im.img.channels == 1 && im.img.bit_depth == 8,
-                      "low-depth gray -> 8-bit");
+                CHECK(r == 0 && im.img.channels == 1 &&
+                          im.img.bit_depth == (uint32_t)d,
+                      "low-depth gray keeps its depth");
                 if (r == 0) {
                     const uint8_t *p = im.img.pixels;
-                    CHECK(p[0] == 255 && p[1] == 0, "low-depth gray samples");
+                    CHECK(p[0] == maxv && p[1] == 0, "low-depth gray samples");
+                    r = io_encode_image(&im.img, IO_FORMAT_PNG, NULL, 0, "g2.png",
+                                        &enc, &encn, err, sizeof err);
+                    CHECK(r == 0 && encn > 25 && enc[24] == d,
+                          "low-depth gray written at its depth");
+                    free(enc);
                     io_image_free(&im);
                 }
                 free(m.p);
@@ -709,7 +753,7 @@ static int selftest(void)
         } cases[] = {
             {S("P5\n# c\n2 1\n# c2\n255\n\x01\x02"), 1, 1, 8, NULL},
             {S("P5 2 1 100 \x01\x02"), 1, 1, 7, NULL},
-            {S("P5 2 1 100 \x01\x65"), 0, 0, 0, "exceeds maxval"},
+            {S("P5 2 1 100 \x01\x65"), 0, 0, 0, "is 101, above maxval 100"},
             {S("P6 1 1 1023 \x03\xff\x00\x00\x01\x00"), 1, 3, 10, NULL},
             {S("P6 1 1 256 \x01\x00\x00\x00\x00\x01"), 1, 3, 9, NULL},
             {S("P5 0 5 255 "), 0, 0, 0, "image is 0x5"},
@@ -773,7 +817,8 @@ static int selftest(void)
         buf[31] = (uint8_t)(crc >> 8);
         buf[32] = (uint8_t)crc;
         r = io_read_image_mem(buf, 33, "big.png", &im, err, sizeof err);
-        CHECK(r != 0 && strstr(err, "dimensions 70000x1 exceed 65535"),
+        CHECK(r != 0 && strstr(err, "width exceeds user limit") &&
+                  strstr(err, "limit is 65535"),
               "PNG dimension limit message");
     }
     /* PNM writing: .pgm refuses RGB, .pnm picks PAM for gray+alpha */

@@ -1,43 +1,49 @@
 /*
  * image_io.h - reading and writing PNG and PNM/PAM images for the rsw tools.
  *
- * This is the only part of the project that talks to libpng.  Images are
- * returned as srsw_image (packed, interleaved; bit_depth <= 8: uint8_t
- * samples, 9..16: uint16_t samples in native byte order) together with the
- * metadata the file carried, as srsw_metadata.
+ * image_io.c dispatches by format to png_io.c (the only part of the project
+ * that talks to libpng) and pnm_io.c.  Images are srsw_image (packed,
+ * interleaved; bit_depth <= 8: uint8_t samples, 9..16: uint16_t samples in
+ * native byte order) with the metadata the file carried, and the sample
+ * layout (sample_layout.h) that maps the samples to code back to the file's.
  *
  * Reading (format detected by the magic bytes, never by the name):
- *   PNG  every colour type and depth.  Palette images become RGB (RGBA with
- *        tRNS), tRNS becomes an alpha channel, gray 1/2/4-bit is expanded to
- *        8-bit, interlaced images are de-interlaced, 16-bit stays 16-bit.
- *        An sBIT chunk giving one depth s below the stored depth for every
- *        channel reduces bit_depth to s when that is exact (every sample is
- *        the bit-replicated or zero-padded form of an s-bit value), so the
- *        PNGs this module writes for depths 9..15 (and 1..7) read back as
- *        the same samples and depth.
+ *   PNG  every colour type and depth; libpng checks CRCs (a bad CRC in an
+ *        ancillary chunk drops that chunk with a warning), chunk order,
+ *        truncation and the dimension limit.  Palette images become RGB
+ *        (RGBA with tRNS), tRNS becomes an alpha channel (gray 1/2/4-bit
+ *        with tRNS is then expanded to 8-bit), 1/2/4-bit gray otherwise
+ *        keeps its depth, interlaced images are de-interlaced.  An sBIT
+ *        chunk giving one depth s below the stored depth for every channel
+ *        reduces the samples to s bits when every sample is exactly the
+ *        bit-replicated or zero-padded form of an s-bit value; the layout
+ *        records which (and the stored depth), so writing restores the very
+ *        samples read.  Otherwise samples are kept at the stored depth.
  *        Metadata: iCCP -> SRSW_META_ICC (decompressed, name = profile name),
  *        eXIf -> SRSW_META_EXIF, iTXt "XML:com.adobe.xmp" -> SRSW_META_XMP,
  *        other tEXt/zTXt/iTXt -> SRSW_META_TEXT (name = keyword, data = UTF-8
- *        text; tEXt/zTXt Latin-1 is converted to UTF-8).
+ *        text; tEXt/zTXt Latin-1 is converted to UTF-8).  A text chunk with
+ *        the layout's key is dropped with a warning.
  *   PNM  P5 (gray), P6 (RGB), P7/PAM with TUPLTYPE GRAYSCALE, GRAYSCALE_ALPHA,
  *        RGB, RGB_ALPHA (BLACKANDWHITE[_ALPHA] is read as gray); maxval
- *        1..65535.  maxval == 255 -> bit_depth 8; other maxval < 256 ->
- *        uint8_t samples, bit_depth = ceil(log2(maxval + 1)); maxval >= 256
- *        -> uint16_t samples, bit_depth = ceil(log2(maxval + 1)).  Samples
- *        are kept as stored (not rescaled); a sample above maxval is an error.
- *   Limits: width and height 1..65535; the pixel buffer size is checked for
- *   overflow before allocation.
+ *        1..65535, bit_depth = ceil(log2(maxval + 1)); samples are kept as
+ *        stored (not rescaled), a maxval other than 2^n - 1 goes into the
+ *        layout; a sample above maxval is an error.
+ *   Limits: width and height 1..IO_MAX_DIMENSION.
  *
  * Writing (format chosen by the output name: .pgm/.ppm/.pnm/.pam, case
- * insensitive, give PNM; anything else and "-" give PNG):
- *   PNG  8-bit when bit_depth <= 8, 16-bit otherwise; samples of other
- *        depths are scaled up by bit replication and an sBIT chunk records
- *        the true depth.  Metadata is written back: the first ICC as iCCP,
- *        the first EXIF as eXIf, the first XMP as iTXt "XML:com.adobe.xmp",
- *        TEXT as tEXt (ASCII), zTXt (long ASCII) or iTXt (other UTF-8).
+ * insensitive, give PNM; anything else and "-" give PNG).  The layout item
+ * in the metadata, if any, says how to restore the file's samples:
+ *   PNG  1/2/4-bit gray, 8-bit and 16-bit natively; other depths are
+ *        written bit-replicated into 8 or 16 bits with an sBIT chunk.
+ *        Samples with a PNM maxval other than 2^n - 1 are refused (a PNG
+ *        cannot hold them without rescaling).  Metadata is written back:
+ *        the first ICC as iCCP, the first EXIF as eXIf, the first XMP as iTXt
+ *        "XML:com.adobe.xmp", TEXT as tEXt (ASCII), zTXt (long ASCII) or
+ *        iTXt (other UTF-8); never the layout item.
  *   PNM  .pgm -> P5 (1 channel only), .ppm -> P6 (3 channels only),
  *        .pnm -> P5/P6 for 1/3 channels and PAM for 2/4, .pam -> P7 always.
- *        maxval = 2^bit_depth - 1, samples as they are.  No metadata.
+ *        maxval = the layout's (2^bit_depth - 1 by default).  No metadata.
  *
  * Every function that can fail returns 0 on success or -1 with a message
  * (prefixed by the file name given) in err[0..errlen-1].
@@ -49,6 +55,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "sample_layout.h"
 #include "srsw.h"
 
 #define IO_MAX_DIMENSION 65535u
@@ -57,7 +64,10 @@
  * memory (pixels, the meta array and each meta[i].data) is owned and is
  * released by io_image_free. */
 typedef struct io_image {
-    srsw_image img;       /* packed: img.stride == row bytes */
+    srsw_image img;       /* the samples to code; packed */
+    srsw_image file;      /* the samples as in the file, when they differ
+                             from img (sBIT reduction); else pixels NULL */
+    io_layout layout;     /* img -> the file's samples */
     srsw_metadata *meta;
     size_t meta_count;
     int format;           /* IO_FORMAT_* the image was read from */
@@ -74,16 +84,22 @@ enum {
 void io_image_init(io_image *im);
 void io_image_free(io_image *im);
 
+/* The samples as read from the file (img when nothing was reduced). */
+const srsw_image *io_image_file_samples(const io_image *im);
+
 /* Append a copy of (kind, name, data, size) to im's metadata. */
 int io_image_add_metadata(io_image *im, uint32_t kind, const char *name,
                           const uint8_t *data, size_t size);
 
-/* Read a PNG or PNM image from a memory buffer / a stream (read to its end) /
- * a path ("-" = stdin).  `name` is used in messages only. */
+/* Warnings (e.g. an ancillary PNG chunk dropped for a bad CRC) go to fn;
+ * by default (NULL) to stderr as "warning: MSG". */
+typedef void (*io_warn_fn)(const char *msg);
+void io_set_warning_handler(io_warn_fn fn);
+
+/* Read a PNG or PNM image from a memory buffer / a path ("-" = stdin).
+ * `name` is used in messages only. */
 int io_read_image_mem(const uint8_t *data, size_t size, const char *name,
                       io_image *out, char *err, size_t errlen);
-int io_read_image(FILE *f, const char *name, io_image *out, char *err,
-                  size_t errlen);
 int io_read_image_path(const char *path, io_image *out, char *err,
                        size_t errlen);
 
@@ -91,14 +107,15 @@ int io_read_image_path(const char *path, io_image *out, char *err,
 int io_format_for_path(const char *path);
 const char *io_format_name(int format);
 
-/* Encode img (any stride) in `format` into a new malloc'd buffer. */
+/* Encode img (any stride) in `format` into a new malloc'd buffer; the
+ * layout item among meta, if any, is applied and not written. */
 int io_encode_image(const srsw_image *img, int format,
                     const srsw_metadata *meta, size_t meta_count,
                     const char *name, uint8_t **out, size_t *out_size,
                     char *err, size_t errlen);
 
-/* Encode in the format given by the path and write it atomically (temp file
- * + fsync + rename; "-" = stdout).  On failure nothing is left at path. */
+/* Encode in the format given by the path and write it with
+ * cli_write_file_atomic ("-" = stdout).  On failure nothing is left at path. */
 int io_write_image(const char *path, const srsw_image *img,
                    const srsw_metadata *meta, size_t meta_count, char *err,
                    size_t errlen);

@@ -19,10 +19,50 @@ enum {
     EXIT_TRUNCATED = 5
 };
 
+/* cli_parse_args result: --help or --version was printed */
+#define DONE 1000
 /* Piece size for --frames: small enough to see every level boundary. */
 #define FRAME_PIECE 512
+/* Entries of srsw_info.level_bound: bounds after k = 1..18 segments. */
+#define MAX_BOUNDS ((int)(sizeof ((srsw_info *)0)->level_bound / sizeof(int32_t)) - 1)
 
 static const char *prog = "rswdec";
+
+enum {
+    O_OUTPUT, O_LEVEL, O_BYTES, O_REGION, O_FRAMES, O_STRICT, O_INFO,
+    O_THREADS, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
+};
+
+static const cli_option options[O_COUNT] = {
+    [O_OUTPUT] = {"output", 'o', "FILE", "write the decoded image to FILE"},
+    [O_LEVEL] = {"level", 0, "K",
+                 "render pyramid level K (0 = full size, default); each\n"
+                 "level keeps the coarse control points of one reverse\n"
+                 "subdivision step, (n+3)/2 of n samples per tile (n>=9);\n"
+                 "only the segments level K needs are decoded, the rest\n"
+                 "of the input is read and its chunk CRCs are checked"},
+    [O_BYTES] = {"bytes", 0, "N", "use only the first N bytes of the input"},
+    [O_REGION] = {"region", 0, "X,Y,W,H",
+                  "render only this rectangle, given in full-size\n"
+                  "coordinates (clipped to the image; combines with\n"
+                  "--level)"},
+    [O_FRAMES] = {"frames", 0, "DIR",
+                  "write DIR/frame_00.png, frame_01.png, ... : the image\n"
+                  "each time one more level boundary of the progressive\n"
+                  "file has arrived (the file is fed in small pieces);\n"
+                  "frames are full size unless --level/--region are\n"
+                  "given; -o is optional with --frames"},
+    [O_STRICT] = {"strict", 0, NULL,
+                  "treat truncated input as an error (exit 2, no output)"},
+    [O_INFO] = {"info", 0, NULL,
+                "print the header, certified bounds, metadata and the\n"
+                "chunk list to standard output; no -o needed"},
+    [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
+    [O_VERBOSE] = {"verbose", 'v', NULL,
+                   "report sizes and decode time on standard error"},
+    [O_HELP] = {"help", 'h', NULL, "show this help and exit"},
+    [O_VERSION] = {"version", 0, NULL, "show the version and exit"},
+};
 
 static void usage(FILE *f)
 {
@@ -34,46 +74,189 @@ static void usage(FILE *f)
 "'-' means standard input / standard output.  OUTPUT names ending in .pgm,\n"
 ".ppm, .pnm or .pam give PNM/PAM; anything else (and '-') gives PNG.\n"
 "\n"
-"Options:\n"
-"  -o, --output FILE   write the decoded image to FILE\n"
-"      --level K       render pyramid level K (0 = full size, default); each\n"
-"                      level keeps the coarse control points of one reverse\n"
-"                      subdivision step, (n+3)/2 of n samples per tile (n>=9)\n"
-"      --bytes N       use only the first N bytes of the input\n"
-"      --region X,Y,W,H  render only this rectangle, given in full-size\n"
-"                      coordinates (clipped to the image; combines with\n"
-"                      --level)\n"
-"      --frames DIR    write DIR/frame_00.png, frame_01.png, ... : the image\n"
-"                      each time one more level boundary of the progressive\n"
-"                      file has arrived (the file is fed in small pieces);\n"
-"                      frames are full size unless --level/--region are\n"
-"                      given; -o is optional with --frames\n"
-"      --strict        treat truncated input as an error (exit 2, no output)\n"
-"      --info          print the header, certified bounds, metadata and the\n"
-"                      chunk list to standard output; no -o needed\n"
-"      --threads N     worker threads, 0 = all cores (default)\n"
-"  -v, --verbose       report sizes and decode time on standard error\n"
-"  -h, --help          show this help and exit\n"
-"      --version       show the version and exit\n"
+"Options:\n");
+    cli_print_options(f, options, O_COUNT);
+    fprintf(f,
 "\n"
 "Metadata stored in the file (ICC profile, EXIF, XMP, text) is written to PNG\n"
-"output.  A truncated file still decodes to the best image it holds; rswdec\n"
-"then warns which levels were complete and exits with status 5.\n"
+"output, and the samples are restored as the encoder's input had them (PNG\n"
+"sBIT and container depth, PNM maxval; a maxval other than 2^n-1 needs PNM\n"
+"output).  A truncated file still decodes to the best image it holds;\n"
+"rswdec then warns which segments were complete and exits with status 5,\n"
+"also when the level asked for was complete.\n"
+"\n"
+"OUTPUT is replaced only once the whole new file has been written; it must\n"
+"be a regular file or missing (a symbolic link is followed to the regular\n"
+"file it names, which is replaced; the mode, and for root the owner, are\n"
+"kept).  Refused: directories, devices, FIFOs, files with other hard links,\n"
+"and the input itself.\n"
 "\n"
 "Exit status:\n"
-"  0  success\n"
+"  0  success (for --info alone: the file was readable, even if truncated)\n"
 "  1  usage error (bad option or value, level or region out of range)\n"
-"  2  input unreadable or corrupt (or truncated, with --strict)\n"
-"  4  cannot write the output\n"
+"  2  input unreadable or corrupt (or truncated, with --strict); nothing\n"
+"     is written\n"
+"  4  cannot write the output (or standard output, for --info/--help)\n"
 "  5  input was truncated; the image was decoded from what was there\n");
 }
 
-static int usage_error(const char *fmt, const char *arg)
+typedef struct render_req {
+    uint32_t level;
+    uint32_t rx, ry, rw, rh; /* rw = rh = 0: whole image */
+} render_req;
+
+typedef struct dec_args {
+    const char *input, *output, *frames_dir;
+    int verbose, strict, want_info, threads;
+    long bytes_limit;
+    render_req rq;
+} dec_args;
+
+static int set_operand(const char **slot, const char *what, const char *v)
 {
-    fprintf(stderr, "%s: ", prog);
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, "\nTry '%s --help' for more information.\n", prog);
-    return EXIT_USAGE;
+    if (*slot)
+        return cli_usage_error(prog, "more than one %s given ('%s')", what, v);
+    if (!*v)
+        return cli_usage_error(prog, "empty %s name", what);
+    *slot = v;
+    return 0;
+}
+
+static int set_region(render_req *rq, const char *v)
+{
+    uint32_t vals[4];
+    if (cli_parse_u32_list(v, vals, 4, 0xffffffffu) || vals[2] == 0 ||
+        vals[3] == 0)
+        return cli_usage_error(prog, "region must be X,Y,W,H with W, H >= 1, "
+                               "not '%s'", v);
+    rq->rx = vals[0];
+    rq->ry = vals[1];
+    rq->rw = vals[2];
+    rq->rh = vals[3];
+    return 0;
+}
+
+static int on_option(void *user, int opt, const char *v)
+{
+    dec_args *a = user;
+    long n;
+    switch (opt) {
+    case CLI_OPERAND: return set_operand(&a->input, "input", v);
+    case O_OUTPUT: return set_operand(&a->output, "output file", v);
+    case O_FRAMES: return set_operand(&a->frames_dir, "frames directory", v);
+    case O_REGION: return set_region(&a->rq, v);
+    case O_STRICT: a->strict = 1; return 0;
+    case O_INFO: a->want_info = 1; return 0;
+    case O_VERBOSE: a->verbose = 1; return 0;
+    case O_LEVEL:
+        if (cli_parse_long(v, 0, 64, &n))
+            return cli_usage_error(prog, "level must be an integer 0..64, not "
+                                   "'%s'", v);
+        a->rq.level = (uint32_t)n;
+        return 0;
+    case O_BYTES:
+        if (cli_parse_long(v, 0, LONG_MAX, &n))
+            return cli_usage_error(prog, "bytes must be an integer >= 0, not "
+                                   "'%s'", v);
+        a->bytes_limit = n;
+        return 0;
+    case O_THREADS:
+        if (cli_parse_long(v, 0, 1024, &n))
+            return cli_usage_error(prog, "threads must be an integer 0..1024, "
+                                   "not '%s'", v);
+        a->threads = (int)n;
+        return 0;
+    case O_HELP: usage(stdout); return DONE;
+    default:
+        printf("rswdec %s (library %d.%d.%d, reads rsw format up to version "
+               "%d)\n", SRSW_VERSION_STRING, srsw_version() / 10000,
+               srsw_version() / 100 % 100, srsw_version() % 100,
+               SRSW_FORMAT_VERSION);
+        return DONE;
+    }
+}
+
+static int parse_args(int argc, char **argv, dec_args *a)
+{
+    int r;
+    memset(a, 0, sizeof *a);
+    a->threads = -1;
+    a->bytes_limit = -1;
+    r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
+    if (r == DONE)
+        return cli_finish_stdout(prog) ? EXIT_OUTPUT : DONE;
+    if (r)
+        return r;
+    if (!a->input)
+        return cli_usage_error(prog, "no input file given");
+    if (!a->output && !a->want_info && !a->frames_dir)
+        return cli_usage_error(prog, "no output file given (use -o FILE, '-' "
+                               "for standard output)");
+    return 0;
+}
+
+static void print_warning(const char *msg)
+{
+    fprintf(stderr, "%s: warning: %s\n", prog, msg);
+}
+
+/* ---- the run -------------------------------------------------------------- */
+
+typedef struct dec_run {
+    dec_args a;
+    const char *in_name;
+    srsw_decoder *dec;
+    srsw_info info;
+    uint8_t *data;       /* the input bytes read */
+    size_t size, cap;
+    int stopped_early;   /* --level K: its segments were in, the rest not fed */
+    int complete;        /* the file was there up to its end chunk */
+    unsigned frames;
+} dec_run;
+
+/* ---- chunk walks ------------------------------------------------------------ */
+
+typedef struct chunk_walk {
+    int seen_end;          /* an IEND chunk with a good CRC */
+    int bad;               /* a critical chunk with a bad CRC */
+    char bad_type[5];
+    uint64_t bad_offset;
+} chunk_walk;
+
+static void walk_chunk(void *user, const char type[4], uint64_t offset,
+                       uint32_t length, int crc_ok)
+{
+    chunk_walk *w = user;
+    (void)length;
+    /* ancillary chunks (lower-case first letter) may be dropped, as the
+       decoder does */
+    if (crc_ok == 0 && !w->bad && !(type[0] >= 'a' && type[0] <= 'z')) {
+        w->bad = 1;
+        memcpy(w->bad_type, type, 4);
+        w->bad_type[4] = '\0';
+        w->bad_offset = offset;
+    }
+    if (crc_ok == 1 && memcmp(type, "IEND", 4) == 0)
+        w->seen_end = 1;
+}
+
+static int walk_chunks(const dec_run *run, chunk_walk *w)
+{
+    memset(w, 0, sizeof *w);
+    return srsw_list_chunks(run->data, run->size, walk_chunk, w);
+}
+
+/* "corrupt input" with the chunk that has a bad CRC, when there is one. */
+static void report_corrupt(const dec_run *run, int r)
+{
+    chunk_walk w;
+    if (r == SRSW_ECRC && walk_chunks(run, &w) >= 0 && w.bad)
+        fprintf(stderr, "%s: %s: corrupt input: chunk %s at offset %llu: %s\n",
+                prog, run->in_name, w.bad_type,
+                (unsigned long long)w.bad_offset, srsw_strerror(r));
+    else
+        fprintf(stderr, "%s: %s: corrupt input: %s\n", prog, run->in_name,
+                srsw_strerror(r));
 }
 
 /* ---- --info ------------------------------------------------------------- */
@@ -125,20 +308,17 @@ static void print_chunk(void *user, const char type[4], uint64_t offset,
         c->bad++;
 }
 
-static void print_info(const char *name, const uint8_t *data, size_t size,
-                       const srsw_decoder *dec, const srsw_info *info)
+static const char *channel_name(uint32_t c)
 {
-    size_t nmeta = srsw_decoder_metadata_count(dec), i;
-    chunk_list_ctx cl = {0, 0};
-    int r;
-    uint32_t k;
+    static const char *names[5] = {"?", "gray", "gray+alpha", "RGB", "RGBA"};
+    return c <= 4 ? names[c] : "?";
+}
 
-    printf("file: %s (%zu bytes)\n", name, size);
+static void print_header(const srsw_info *info)
+{
     printf("format version: %u\n", info->format_version);
     printf("size: %ux%u\n", info->width, info->height);
-    printf("channels: %u (%s)\n", info->channels,
-           info->channels == 1 ? "gray" : info->channels == 2 ? "gray+alpha"
-           : info->channels == 3 ? "RGB" : info->channels == 4 ? "RGBA" : "?");
+    printf("channels: %u (%s)\n", info->channels, channel_name(info->channels));
     printf("bit depth: %u\n", info->bit_depth);
     printf("colour transform: %u (%s)\n", info->colour_transform,
            info->colour_transform == 0 ? "none"
@@ -156,36 +336,50 @@ static void print_info(const char *name, const uint8_t *data, size_t size,
         printf("quality: %d\n", info->quality);
     else
         printf("quality: unknown\n");
+}
+
+/* Bounds are certified on the coded samples; with a sample layout that
+ * widens them (sBIT), they are shown in the original file's units too. */
+static void print_bound(const io_layout *l, int32_t b)
+{
+    uint32_t f = io_layout_file_error(l, (uint32_t)b);
+    if (f != (uint32_t)b)
+        printf("%d (file units: %u)", b, f);
+    else
+        printf("%d", b);
+}
+
+static void print_bounds(const srsw_info *info, const io_layout *l)
+{
+    int k, last = 0, n = (int)info->segments;
+    if (n > MAX_BOUNDS)
+        n = MAX_BOUNDS;
+    printf("certified max error: ");
     if (info->max_error >= 0)
-        printf("certified max error: %d\n", info->max_error);
+        print_bound(l, info->max_error);
     else
-        printf("certified max error: none (not error-bounded)\n");
-    {
-        /* level_bound[k]: bound once k level boundaries are complete; print
-           up to the last known one. */
-        int last = -1;
-        for (k = 0; k < 18; k++)
-            if (info->level_bound[k] >= 0)
-                last = (int)k;
-        if (last >= 0) {
-            printf("certified bound after k complete segments:");
-            for (k = 0; (int)k <= last; k++) {
-                if (info->level_bound[k] >= 0)
-                    printf(" %u:%d", k, info->level_bound[k]);
-                else
-                    printf(" %u:-", k);
-            }
-            printf("\n");
-        }
+        printf("none (not error-bounded)");
+    printf("\n");
+    /* level_bound[k]: bound once k segments are complete, k = 1..segments */
+    for (k = 1; k <= n; k++)
+        if (info->level_bound[k] >= 0)
+            last = k;
+    if (last == 0)
+        return;
+    printf("certified bound after k complete segments:");
+    for (k = 1; k <= last; k++) {
+        printf(" %d:", k);
+        if (info->level_bound[k] >= 0)
+            print_bound(l, info->level_bound[k]);
+        else
+            printf("-");
     }
-    if (info->complete)
-        printf("progress: complete (%u of %u segments)\n",
-               info->levels_complete, info->segments);
-    else
-        printf("progress: TRUNCATED: %u of %u segments complete, %u tiles "
-               "complete in the next segment\n",
-               info->levels_complete, info->segments,
-               info->tiles_complete_next);
+    printf("\n");
+}
+
+static void print_metadata(const srsw_decoder *dec)
+{
+    size_t nmeta = srsw_decoder_metadata_count(dec), i;
     printf("metadata: %zu item%s\n", nmeta, nmeta == 1 ? "" : "s");
     for (i = 0; i < nmeta; i++) {
         srsw_metadata m;
@@ -198,15 +392,40 @@ static void print_info(const char *name, const uint8_t *data, size_t size,
             printf("\"");
         }
         printf(", %zu bytes", m.size);
-        if ((m.kind == SRSW_META_TEXT) && m.data) {
+        if (m.kind == SRSW_META_TEXT && m.data) {
             printf(": \"");
             print_escaped(stdout, m.data, m.size, 60);
             printf("\"");
         }
         printf("\n");
     }
+}
+
+static void print_info(const dec_run *run, const srsw_metadata *meta,
+                       size_t meta_count)
+{
+    const srsw_info *info = &run->info;
+    chunk_list_ctx cl = {0, 0};
+    io_layout l;
+    char text[96];
+    int r;
+
+    printf("file: %s (%zu bytes)\n", run->in_name, run->size);
+    print_header(info);
+    if (io_layout_from_meta(meta, meta_count, info->bit_depth, &l) > 0 &&
+        io_layout_format(&l, text, sizeof text) == 0)
+        printf("sample layout: %s\n", text);
+    print_bounds(info, &l);
+    if (info->complete)
+        printf("progress: complete (%u of %u segments)\n",
+               info->levels_complete, info->segments);
+    else
+        printf("progress: TRUNCATED: %u of %u segments complete, %u tiles "
+               "complete in the next segment\n", info->levels_complete,
+               info->segments, info->tiles_complete_next);
+    print_metadata(run->dec);
     printf("chunks:\n");
-    r = srsw_list_chunks(data, size, print_chunk, &cl);
+    r = srsw_list_chunks(run->data, run->size, print_chunk, &cl);
     if (r != SRSW_OK)
         printf("  (listing stopped: %s)\n", srsw_strerror(r));
     printf("chunk count: %zu%s\n", cl.count,
@@ -215,61 +434,57 @@ static void print_info(const char *name, const uint8_t *data, size_t size,
 
 /* ---- rendering ---------------------------------------------------------- */
 
-typedef struct render_req {
-    uint32_t level;
-    uint32_t rx, ry, rw, rh; /* rw = rh = 0: whole image */
-} render_req;
-
-/* Render into a new buffer: 0 ok, else an exit status (message printed). */
-static int render(srsw_decoder *dec, const srsw_info *info,
-                  const render_req *rq, srsw_image *img)
+static int check_request(const dec_run *run, const render_req *rq)
 {
-    uint32_t w = 0, h = 0;
-    size_t row;
-    int r;
-    memset(img, 0, sizeof *img);
+    const srsw_info *info = &run->info;
     if (rq->level > info->levels) {
-        fprintf(stderr, "%s: level %u out of range: the file has levels 0..%u\n",
-                prog, rq->level, info->levels);
+        fprintf(stderr, "%s: %s: level %u out of range: the file has levels "
+                "0..%u\n", prog, run->in_name, rq->level, info->levels);
         return EXIT_USAGE;
     }
     if (rq->rw && (rq->rx >= info->width || rq->ry >= info->height)) {
-        fprintf(stderr, "%s: region %u,%u,%u,%u lies outside the %ux%u image\n",
-                prog, rq->rx, rq->ry, rq->rw, rq->rh, info->width,
-                info->height);
+        fprintf(stderr, "%s: %s: region %u,%u,%u,%u lies outside the %ux%u "
+                "image\n", prog, run->in_name, rq->rx, rq->ry, rq->rw, rq->rh,
+                info->width, info->height);
         return EXIT_USAGE;
     }
-    r = srsw_decoder_render_size(dec, rq->level, rq->rx, rq->ry, rq->rw,
+    return 0;
+}
+
+/* Render into a new buffer: 0 ok, else an exit status (message printed). */
+static int render(dec_run *run, const render_req *rq, srsw_image *img)
+{
+    const srsw_info *info = &run->info;
+    uint32_t w = 0, h = 0;
+    int r, st = check_request(run, rq);
+    memset(img, 0, sizeof *img);
+    if (st)
+        return st;
+    r = srsw_decoder_render_size(run->dec, rq->level, rq->rx, rq->ry, rq->rw,
                                  rq->rh, &w, &h);
-    if (r == SRSW_EINVAL) {
-        fprintf(stderr, "%s: level %u / region not valid for this %ux%u "
-                "image: %s\n", prog, rq->level, info->width, info->height,
-                srsw_strerror(r));
-        return EXIT_USAGE;
-    }
     if (r != SRSW_OK) {
-        fprintf(stderr, "%s: cannot render: %s\n", prog, srsw_strerror(r));
-        return EXIT_INPUT;
-    }
-    row = srsw_image_row_bytes(w, info->channels, info->bit_depth);
-    if (row == 0 || h == 0 || (size_t)h > SIZE_MAX / row) {
-        fprintf(stderr, "%s: output %ux%u is too large\n", prog, w, h);
-        return EXIT_INPUT;
-    }
-    img->pixels = malloc(row * h);
-    if (!img->pixels) {
-        fprintf(stderr, "%s: out of memory for a %ux%u image\n", prog, w, h);
-        return EXIT_INPUT;
+        fprintf(stderr, "%s: %s: cannot render level %u / region of this "
+                "%ux%u image: %s\n", prog, run->in_name, rq->level,
+                info->width, info->height, srsw_strerror(r));
+        return r == SRSW_EINVAL ? EXIT_USAGE : EXIT_INPUT;
     }
     img->width = w;
     img->height = h;
     img->channels = info->channels;
     img->bit_depth = info->bit_depth;
-    img->stride = row;
-    r = srsw_decoder_render(dec, rq->level, rq->rx, rq->ry, rq->rw, rq->rh,
-                            img);
+    img->stride = srsw_image_row_bytes(w, info->channels, info->bit_depth);
+    img->pixels = img->stride && h <= SIZE_MAX / img->stride
+                      ? malloc(img->stride * h) : NULL;
+    if (!img->pixels) {
+        fprintf(stderr, "%s: %s: out of memory for a %ux%u image\n", prog,
+                run->in_name, w, h);
+        return EXIT_INPUT;
+    }
+    r = srsw_decoder_render(run->dec, rq->level, rq->rx, rq->ry, rq->rw,
+                            rq->rh, img);
     if (r != SRSW_OK) {
-        fprintf(stderr, "%s: decoding failed: %s\n", prog, srsw_strerror(r));
+        fprintf(stderr, "%s: %s: decoding failed: %s\n", prog, run->in_name,
+                srsw_strerror(r));
         free(img->pixels);
         img->pixels = NULL;
         return EXIT_INPUT;
@@ -277,23 +492,36 @@ static int render(srsw_decoder *dec, const srsw_info *info,
     return 0;
 }
 
-/* Collect the decoder's metadata into an array (pointers stay the
- * decoder's). */
+/* The decoder's metadata as an array (pointers stay the decoder's). */
 static srsw_metadata *get_metadata(const srsw_decoder *dec, size_t *count)
 {
     size_t n = srsw_decoder_metadata_count(dec), i, k = 0;
-    srsw_metadata *m;
-    *count = 0;
-    if (n == 0)
-        return NULL;
-    m = calloc(n, sizeof *m);
-    if (!m)
-        return NULL;
-    for (i = 0; i < n; i++)
+    srsw_metadata *m = n ? calloc(n, sizeof *m) : NULL;
+    for (i = 0; m && i < n; i++)
         if (srsw_decoder_metadata(dec, i, &m[k]) == SRSW_OK)
             k++;
     *count = k;
     return m;
+}
+
+/* Render and write one image: 0 ok, else an exit status. */
+static int write_image(dec_run *run, const render_req *rq, const char *path)
+{
+    char err[512];
+    srsw_image img;
+    srsw_metadata *meta;
+    size_t count;
+    int st = render(run, rq, &img);
+    if (st)
+        return st;
+    meta = get_metadata(run->dec, &count);
+    if (io_write_image(path, &img, meta, count, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        st = EXIT_OUTPUT;
+    }
+    free(meta);
+    free(img.pixels);
+    return st;
 }
 
 static int make_dir(const char *dir)
@@ -313,347 +541,300 @@ static int make_dir(const char *dir)
     return 0;
 }
 
-static void print_truncation_warning(const srsw_info *info)
+/* One frame of --frames: the image after info.levels_complete segments. */
+static int write_frame(dec_run *run, size_t bytes)
 {
-    fprintf(stderr,
-            "%s: warning: decoded from truncated input: %u of %u "
-            "segments complete, %u tile%s complete in the next segment; "
-            "missing details are zero\n",
-            prog, info->levels_complete, info->segments,
-            info->tiles_complete_next,
-            info->tiles_complete_next == 1 ? "" : "s");
-}
-
-/* Grow *data to hold len + n bytes and append. */
-static int append(uint8_t **data, size_t *cap, size_t len, const uint8_t *p, size_t n)
-{
-    if (len + n > *cap) {
-        size_t nc = *cap ? *cap : 65536;
-        uint8_t *nd;
-        while (nc < len + n)
-            nc *= 2;
-        nd = realloc(*data, nc);
-        if (!nd)
-            return -1;
-        *data = nd;
-        *cap = nc;
-    }
-    memcpy(*data + len, p, n);
-    return 0;
-}
-
-/* One frame of --frames: the image after `info.levels_complete` segments. */
-static int write_frame(srsw_decoder *dec, const srsw_info *info, const render_req *rq,
-                       const char *dir, unsigned frame, size_t bytes, int verbose)
-{
-    char err[512], *path;
+    const char *dir = run->a.frames_dir;
     size_t plen = strlen(dir) + 32;
-    srsw_image fimg;
-    int st = render(dec, info, rq, &fimg);
-    if (st)
-        return st;
-    path = malloc(plen);
+    char *path = malloc(plen);
+    int st;
     if (!path) {
-        free(fimg.pixels);
         fprintf(stderr, "%s: out of memory\n", prog);
         return EXIT_OUTPUT;
     }
-    snprintf(path, plen, "%s%sframe_%02u.png", dir, dir[strlen(dir) - 1] == '/' ? "" : "/", frame);
-    st = io_write_image(path, &fimg, NULL, 0, err, sizeof err);
-    free(fimg.pixels);
-    if (st) {
+    snprintf(path, plen, "%s%sframe_%02u.png", dir,
+             dir[strlen(dir) - 1] == '/' ? "" : "/", run->frames++);
+    st = write_image(run, &run->a.rq, path);
+    if (!st && run->a.verbose)
+        fprintf(stderr, "%s: %s: %u segments complete, after %zu bytes\n",
+                prog, path, run->info.levels_complete, bytes);
+    free(path);
+    return st;
+}
+
+/* ---- feeding ---------------------------------------------------------------- */
+
+static int append(dec_run *run, const uint8_t *p, size_t n)
+{
+    if (n > run->cap - run->size) {
+        size_t nc = run->cap ? run->cap : 65536;
+        uint8_t *nd;
+        while (nc - run->size < n)
+            nc *= 2;
+        nd = realloc(run->data, nc);
+        if (!nd) {
+            fprintf(stderr, "%s: %s: out of memory\n", prog, run->in_name);
+            return -1;
+        }
+        run->data = nd;
+        run->cap = nc;
+    }
+    memcpy(run->data + run->size, p, n);
+    run->size += n;
+    return 0;
+}
+
+/* Feed n bytes (in small pieces for --frames, writing a frame at each new
+ * segment boundary).  0, an exit status, or -1 with *r the library error. */
+static int feed(dec_run *run, const uint8_t *p, size_t n, size_t at, int *r)
+{
+    size_t pos = 0, piece = run->a.frames_dir ? FRAME_PIECE : n;
+    while (pos < n) {
+        size_t k = n - pos < piece ? n - pos : piece;
+        uint32_t before = run->info.levels_complete;
+        *r = srsw_decoder_feed(run->dec, p + pos, k);
+        pos += k;
+        if (*r != SRSW_OK)
+            return -1;
+        if (run->a.frames_dir &&
+            srsw_decoder_info(run->dec, &run->info) == SRSW_OK &&
+            run->info.levels_complete > before) {
+            int st = write_frame(run, at + pos);
+            if (st)
+                return st;
+        }
+    }
+    return 0;
+}
+
+/* Has everything level K needs arrived? */
+static int level_complete(dec_run *run)
+{
+    uint32_t k = run->a.rq.level;
+    return k > 0 && !run->a.frames_dir &&
+           srsw_decoder_info(run->dec, &run->info) == SRSW_OK &&
+           run->info.levels_complete >= run->info.levels - k + 1;
+}
+
+/* Read the input in pieces, keeping every byte; feed the decoder until it
+ * fails or, for --level K, until K's segments are in.  0 or exit status. */
+static int feed_pieces(dec_run *run)
+{
+    cli_reader rd;
+    uint8_t buf[65536];
+    char err[512];
+    size_t limit = run->a.bytes_limit >= 0 ? (size_t)run->a.bytes_limit : SIZE_MAX;
+    int st = 0, r = SRSW_OK;
+    if (cli_reader_open(&rd, run->a.input, err, sizeof err)) {
         fprintf(stderr, "%s: %s\n", prog, err);
-        free(path);
+        return EXIT_INPUT;
+    }
+    while (st == 0 && run->size < limit) {
+        size_t want = limit - run->size < sizeof buf ? limit - run->size : sizeof buf;
+        size_t n = cli_reader_read(&rd, buf, want, err, sizeof err);
+        if (n == (size_t)-1)
+            fprintf(stderr, "%s: %s\n", prog, err);
+        if (n == (size_t)-1 || (n && append(run, buf, n)))
+            st = EXIT_INPUT;
+        else if (n == 0)
+            break;
+        else if (!run->stopped_early)
+            st = feed(run, buf, n, run->size - n, &r);
+        if (st == 0 && !run->stopped_early)
+            run->stopped_early = level_complete(run);
+    }
+    cli_reader_close(&rd);
+    if (st < 0) {
+        report_corrupt(run, r);
+        st = EXIT_INPUT;
+    }
+    return st;
+}
+
+/* The whole input at once: the decoder then entropy-decodes each level's
+ * tiles in parallel. */
+static int feed_whole(dec_run *run)
+{
+    char err[512];
+    size_t limit = run->a.bytes_limit >= 0 ? (size_t)run->a.bytes_limit : SIZE_MAX;
+    int r;
+    if (cli_read_file(run->a.input, limit, &run->data, &run->size, err,
+                      sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return EXIT_INPUT;
+    }
+    run->cap = run->size;
+    r = srsw_decoder_feed(run->dec, run->data, run->size);
+    if (r != SRSW_OK) {
+        report_corrupt(run, r);
+        return EXIT_INPUT;
+    }
+    return 0;
+}
+
+/* After --level K stopped feeding: is the rest of the file there, with good
+ * CRCs?  0 or an exit status. */
+static int check_rest(dec_run *run)
+{
+    chunk_walk w;
+    int r = walk_chunks(run, &w);
+    if (w.bad) {
+        fprintf(stderr, "%s: %s: corrupt input: chunk %s at offset %llu "
+                "(after the part level %u needs): %s\n", prog, run->in_name,
+                w.bad_type, (unsigned long long)w.bad_offset, run->a.rq.level,
+                srsw_strerror(SRSW_ECRC));
+        return EXIT_INPUT;
+    }
+    if (r != SRSW_OK && r != SRSW_ETRUNCATED) {
+        fprintf(stderr, "%s: %s: corrupt input after the part level %u "
+                "needs: %s\n", prog, run->in_name, run->a.rq.level,
+                srsw_strerror(r));
+        return EXIT_INPUT;
+    }
+    run->complete = w.seen_end;
+    return 0;
+}
+
+static int read_and_decode(dec_run *run)
+{
+    int st, r;
+    if (run->a.frames_dir || run->a.rq.level > 0)
+        st = feed_pieces(run);
+    else
+        st = feed_whole(run);
+    if (st)
+        return st;
+    r = srsw_decoder_info(run->dec, &run->info);
+    if (r == SRSW_ENEEDMORE) {
+        if (run->size == 0)
+            fprintf(stderr, "%s: %s: empty input\n", prog, run->in_name);
+        else
+            fprintf(stderr, "%s: %s: input ends before the header is complete "
+                    "(%zu bytes)\n", prog, run->in_name, run->size);
+        return EXIT_INPUT;
+    }
+    if (r != SRSW_OK) {
+        fprintf(stderr, "%s: %s: %s\n", prog, run->in_name, srsw_strerror(r));
+        return EXIT_INPUT;
+    }
+    run->complete = run->info.complete;
+    return run->stopped_early ? check_rest(run) : 0;
+}
+
+/* ---- main ------------------------------------------------------------------ */
+
+static void print_truncation_warning(const dec_run *run)
+{
+    const srsw_info *info = &run->info;
+    if (run->stopped_early)
+        fprintf(stderr, "%s: warning: %s: input is truncated after the %u "
+                "segments level %u needs (the level %u image is complete)\n",
+                prog, run->in_name, info->levels_complete, run->a.rq.level,
+                run->a.rq.level);
+    else
+        fprintf(stderr, "%s: warning: decoded from truncated input: %u of %u "
+                "segments complete, %u tile%s complete in the next segment; "
+                "missing details are zero\n", prog, info->levels_complete,
+                info->segments, info->tiles_complete_next,
+                info->tiles_complete_next == 1 ? "" : "s");
+}
+
+static int do_info(dec_run *run)
+{
+    size_t count;
+    srsw_metadata *meta = get_metadata(run->dec, &count);
+    print_info(run, meta, count);
+    free(meta);
+    if (cli_finish_stdout(prog))
+        return EXIT_OUTPUT;
+    if (!run->a.output && run->a.strict && !run->complete) {
+        fprintf(stderr, "%s: %s: input is truncated (--strict)\n", prog,
+                run->in_name);
+        return EXIT_INPUT;
+    }
+    return 0;
+}
+
+static void report_output(const dec_run *run, double seconds)
+{
+    const srsw_info *info = &run->info;
+    const char *out = run->a.output;
+    fprintf(stderr, "%s: input %s: %zu bytes, %ux%u, %u channel%s, %u-bit, "
+            "%u levels\n", prog, run->in_name, run->size, info->width,
+            info->height, info->channels, info->channels == 1 ? "" : "s",
+            info->bit_depth, info->levels);
+    fprintf(stderr, "%s: output %s: level %u%s, %s\n", prog,
+            strcmp(out, "-") == 0 ? "(stdout)" : out, run->a.rq.level,
+            run->a.rq.rw ? ", region" : "",
+            io_format_name(io_format_for_path(out)));
+    if (io_format_for_path(out) != IO_FORMAT_PNG &&
+        srsw_decoder_metadata_count(run->dec))
+        fprintf(stderr, "%s: note: metadata is not written to PNM output\n",
+                prog);
+    fprintf(stderr, "%s: decode time %.3f s\n", prog, seconds);
+}
+
+/* Everything after parsing: an exit status. */
+static int run_decode(dec_run *run)
+{
+    double t0 = cli_now();
+    char err[512];
+    int st;
+    if (run->a.frames_dir && make_dir(run->a.frames_dir))
+        return EXIT_OUTPUT;
+    if ((st = read_and_decode(run)) != 0)
+        return st;
+    if (run->a.output && cli_check_output(run->a.output, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
         return EXIT_OUTPUT;
     }
-    if (verbose)
-        fprintf(stderr, "%s: %s: %u segments complete, after %zu bytes\n", prog, path,
-                info->levels_complete, bytes);
-    free(path);
-    return 0;
+    if (run->a.want_info && ((st = do_info(run)) != 0 || !run->a.output))
+        return st;
+    if (run->a.strict && !run->complete) {
+        fprintf(stderr, "%s: %s: input is truncated: %u of %u segments "
+                "complete, %u tiles complete in the next segment (--strict: "
+                "nothing written)\n", prog, run->in_name,
+                run->info.levels_complete, run->info.segments,
+                run->info.tiles_complete_next);
+        return EXIT_INPUT;
+    }
+    if (run->a.output && (st = write_image(run, &run->a.rq, run->a.output)))
+        return st;
+    if (run->a.output && run->a.verbose)
+        report_output(run, cli_now() - t0);
+    if (run->a.frames_dir && run->a.verbose)
+        fprintf(stderr, "%s: wrote %u frame%s to %s\n", prog, run->frames,
+                run->frames == 1 ? "" : "s", run->a.frames_dir);
+    if (!run->complete) {
+        print_truncation_warning(run);
+        return EXIT_TRUNCATED;
+    }
+    return EXIT_OK;
 }
 
 int main(int argc, char **argv)
 {
-    const char *input = NULL, *output = NULL, *frames_dir = NULL;
-    int verbose = 0, strict = 0, want_info = 0, threads = -1;
-    long bytes_limit = -1;
-    render_req rq;
-    int i, only_positional = 0, r, status = EXIT_OK;
-    char err[512];
-    uint8_t *data = NULL;
-    size_t size = 0, size_cap = 0;
-    int stopped_early = 0;
+    dec_run run;
     srsw_decode_options dopt;
-    srsw_decoder *dec = NULL;
-    srsw_info info;
-    srsw_image img;
-    srsw_metadata *meta = NULL;
-    size_t meta_count = 0;
-    double t0, t1;
-    const char *in_name;
+    int r, st;
 
-    memset(&rq, 0, sizeof rq);
-    memset(&img, 0, sizeof img);
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = NULL;
-        long n;
-        int m;
-        if (only_positional || a[0] != '-' || strcmp(a, "-") == 0) {
-            if (input)
-                return usage_error("more than one input given ('%s')", a);
-            input = a;
-            continue;
-        }
-        if (strcmp(a, "--") == 0) {
-            only_positional = 1;
-            continue;
-        }
-        if ((m = cli_match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
-            usage(stdout);
-            return EXIT_OK;
-        }
-        if (m == -2)
-            return usage_error("option '%s' takes no value", a);
-        if ((m = cli_match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
-            printf("rswdec %s (library %d.%d.%d, reads rsw format up to "
-                   "version %d)\n", SRSW_VERSION_STRING,
-                   srsw_version() / 10000, srsw_version() / 100 % 100,
-                   srsw_version() % 100, SRSW_FORMAT_VERSION);
-            return EXIT_OK;
-        }
-        if (m == -2)
-            return usage_error("option '%s' takes no value", a);
-        if ((m = cli_match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a file name", a);
-            if (output)
-                return usage_error("more than one output given ('%s')", v);
-            if (!*v)
-                return usage_error("empty output file name%s", "");
-            output = v;
-        } else if ((m = cli_match_opt(argc, argv, &i, "level", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, 64, &n))
-                return usage_error("level must be an integer >= 0, not '%s'", v);
-            rq.level = (uint32_t)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "bytes", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, LONG_MAX, &n))
-                return usage_error("bytes must be an integer >= 0, not '%s'", v);
-            bytes_limit = n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "region", 0, 1, &v)) != 0) {
-            uint32_t vals[4];
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_u32_list(v, vals, 4, 0xffffffffu) || vals[2] == 0 ||
-                vals[3] == 0)
-                return usage_error("region must be X,Y,W,H with W, H >= 1, "
-                                   "not '%s'", v);
-            rq.rx = vals[0];
-            rq.ry = vals[1];
-            rq.rw = vals[2];
-            rq.rh = vals[3];
-        } else if ((m = cli_match_opt(argc, argv, &i, "frames", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a directory", a);
-            if (!*v)
-                return usage_error("empty frames directory name%s", "");
-            frames_dir = v;
-        } else if ((m = cli_match_opt(argc, argv, &i, "strict", 0, 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            strict = 1;
-        } else if ((m = cli_match_opt(argc, argv, &i, "info", 0, 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            want_info = 1;
-        } else if ((m = cli_match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, 1024, &n))
-                return usage_error("threads must be an integer 0..1024, not '%s'", v);
-            threads = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            verbose = 1;
-        } else {
-            return usage_error("unknown option '%s'", a);
-        }
-    }
-    if (!input)
-        return usage_error("no input file given%s", "");
-    if (!output && !want_info && !frames_dir)
-        return usage_error("no output file given (use -o FILE, '-' for "
-                           "standard output)%s", "");
-    in_name = strcmp(input, "-") == 0 ? "standard input" : input;
-
-    /* Read and feed the input in pieces: frames appear as soon as their
-     * bytes are in (a pipe shows the first image early), and a reduced
-     * level stops reading once the segments it needs are complete. */
-    if (frames_dir && make_dir(frames_dir))
-        return EXIT_OUTPUT;
+    memset(&run, 0, sizeof run);
+    st = parse_args(argc, argv, &run.a);
+    if (st)
+        return st == DONE ? EXIT_OK : st;
+    run.in_name = cli_input_name(run.a.input);
+    io_set_warning_handler(print_warning);
     srsw_decode_options_default(&dopt);
-    if (threads >= 0)
-        dopt.threads = threads;
-    r = srsw_decoder_create(&dopt, NULL, &dec);
+    if (run.a.threads >= 0)
+        dopt.threads = run.a.threads;
+    r = srsw_decoder_create(&dopt, NULL, &run.dec);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,
                 srsw_strerror(r));
         return EXIT_INPUT;
     }
-    t0 = cli_now();
-    if (!frames_dir && rq.level == 0) {
-        /* Whole input at once: the decoder then entropy-decodes each level's
-         * tiles in parallel. */
-        if (cli_read_file(input, bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX, &data, &size,
-                          err, sizeof err)) {
-            fprintf(stderr, "%s: %s\n", prog, err);
-            srsw_decoder_destroy(dec);
-            return EXIT_INPUT;
-        }
-        r = srsw_decoder_feed(dec, data, size);
-    } else {
-        cli_reader rd;
-        uint8_t buf[65536];
-        size_t limit = bytes_limit >= 0 ? (size_t)bytes_limit : SIZE_MAX;
-        uint32_t last_levels = 0;
-        unsigned frame = 0;
-        if (cli_reader_open(&rd, input, err, sizeof err)) {
-            fprintf(stderr, "%s: %s\n", prog, err);
-            srsw_decoder_destroy(dec);
-            return EXIT_INPUT;
-        }
-        r = SRSW_OK;
-        while (size < limit) {
-            size_t want = limit - size < sizeof buf ? limit - size : sizeof buf;
-            size_t n = cli_reader_read(&rd, buf, want, err, sizeof err);
-            if (n == (size_t)-1) {
-                fprintf(stderr, "%s: %s\n", prog, err);
-                status = EXIT_INPUT;
-                cli_reader_close(&rd);
-                goto out;
-            }
-            if (n == 0)
-                break;
-            if (want_info && append(&data, &size_cap, size, buf, n)) {
-                fprintf(stderr, "%s: out of memory\n", prog);
-                status = EXIT_INPUT;
-                cli_reader_close(&rd);
-                goto out;
-            }
-            for (size_t pos = 0; pos < n && r == SRSW_OK;) {
-                size_t piece = frames_dir ? (n - pos < FRAME_PIECE ? n - pos : FRAME_PIECE) : n - pos;
-                r = srsw_decoder_feed(dec, buf + pos, piece);
-                pos += piece;
-                if (frames_dir && r == SRSW_OK && srsw_decoder_info(dec, &info) == SRSW_OK &&
-                    info.levels_complete > last_levels) {
-                    last_levels = info.levels_complete;
-                    status = write_frame(dec, &info, &rq, frames_dir, frame++, size + pos,
-                                         verbose);
-                    if (status) {
-                        cli_reader_close(&rd);
-                        goto out;
-                    }
-                }
-            }
-            size += n;
-            if (r != SRSW_OK)
-                break;
-            if (!frames_dir && !want_info && rq.level > 0 &&
-                srsw_decoder_info(dec, &info) == SRSW_OK &&
-                info.levels_complete >= info.levels - rq.level + 1) {
-                stopped_early = 1;   /* everything level K needs is in */
-                break;
-            }
-        }
-        cli_reader_close(&rd);
-        if (frames_dir && verbose)
-            fprintf(stderr, "%s: wrote %u frame%s to %s\n", prog, frame,
-                    frame == 1 ? "" : "s", frames_dir);
-    }
-    if (r != SRSW_OK) {
-        fprintf(stderr, "%s: %s: corrupt input: %s\n", prog, in_name,
-                srsw_strerror(r));
-        status = EXIT_INPUT;
-        goto out;
-    }
-    r = srsw_decoder_info(dec, &info);
-    if (r == SRSW_ENEEDMORE) {
-        if (size == 0)
-            fprintf(stderr, "%s: %s: empty input\n", prog, in_name);
-        else
-            fprintf(stderr, "%s: %s: input ends before the header is complete "
-                    "(%zu bytes)\n", prog, in_name, size);
-        status = EXIT_INPUT;
-        goto out;
-    }
-    if (r != SRSW_OK) {
-        fprintf(stderr, "%s: %s: %s\n", prog, in_name, srsw_strerror(r));
-        status = EXIT_INPUT;
-        goto out;
-    }
-
-    if (want_info) {
-        print_info(in_name, data, size, dec, &info);
-        fflush(stdout);
-        if (!output) {
-            if (strict && !info.complete) {
-                fprintf(stderr, "%s: %s: input is truncated (--strict)\n", prog,
-                        in_name);
-                status = EXIT_INPUT;
-            }
-            goto out;
-        }
-    }
-    if (strict && !info.complete && !stopped_early) {
-        fprintf(stderr, "%s: %s: input is truncated: %u of %u segments "
-                "complete, %u tiles complete in the next segment (--strict: "
-                "nothing written)\n", prog, in_name,
-                info.levels_complete, info.segments, info.tiles_complete_next);
-        status = EXIT_INPUT;
-        goto out;
-    }
-
-    if (output) {
-        status = render(dec, &info, &rq, &img);
-        t1 = cli_now();
-        if (status)
-            goto out;
-        meta = get_metadata(dec, &meta_count);
-        if (io_format_for_path(output) != IO_FORMAT_PNG && meta_count &&
-            verbose)
-            fprintf(stderr, "%s: note: %zu metadata item%s not written to "
-                    "PNM output\n", prog, meta_count,
-                    meta_count == 1 ? "" : "s");
-        if (io_write_image(output, &img, meta, meta_count, err, sizeof err)) {
-            fprintf(stderr, "%s: %s\n", prog, err);
-            status = EXIT_OUTPUT;
-            goto out;
-        }
-        if (verbose) {
-            fprintf(stderr, "%s: input %s: %zu bytes, %ux%u, %u channel%s, "
-                    "%u-bit, %u levels\n", prog, in_name, size, info.width,
-                    info.height, info.channels, info.channels == 1 ? "" : "s",
-                    info.bit_depth, info.levels);
-            fprintf(stderr, "%s: output %s: %ux%u (level %u%s), %s\n", prog,
-                    strcmp(output, "-") == 0 ? "(stdout)" : output, img.width,
-                    img.height, rq.level, rq.rw ? ", region" : "",
-                    io_format_name(io_format_for_path(output)));
-            fprintf(stderr, "%s: decode time %.3f s\n", prog, t1 - t0);
-        }
-    }
-    if (!info.complete && !stopped_early) {
-        print_truncation_warning(&info);
-        status = EXIT_TRUNCATED;
-    }
-out:
-    free(meta);
-    free(img.pixels);
-    srsw_decoder_destroy(dec);
-    free(data);
-    return status;
+    st = run_decode(&run);
+    srsw_decoder_destroy(run.dec);
+    free(run.data);
+    return st;
 }

@@ -16,7 +16,49 @@ enum {
     EXIT_OUTPUT = 4
 };
 
+/* cli_parse_args result: --help or --version was printed */
+#define DONE 1000
+
 static const char *prog = "rswenc";
+
+enum {
+    O_OUTPUT, O_QUALITY, O_MAX_ERROR, O_LOSSLESS, O_LEVELS, O_TILE,
+    O_THREADS, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
+    O_COUNT
+};
+
+static const cli_option options[O_COUNT] = {
+    [O_OUTPUT] = {"output", 'o', "FILE",
+                  "write the .rsw file to FILE (required unless --psnr)"},
+    [O_QUALITY] = {"quality", 'q', "N",
+                   "lossy quality 1..100 (default 75); ignored with\n"
+                   "--max-error or --lossless"},
+    [O_MAX_ERROR] = {"max-error", 0, "D",
+                     "error-bounded coding: every decoded sample is within\n"
+                     "D (integer >= 0) of the source, in the units of the\n"
+                     "input file's samples"},
+    [O_LOSSLESS] = {"lossless", 0, NULL,
+                    "bit-exact coding (same as --max-error 0)"},
+    [O_LEVELS] = {"levels", 0, "N",
+                  "pyramid levels, 0 = automatic (default), up to 16"},
+    [O_TILE] = {"tile", 0, "N",
+                "tile edge in samples, 16..65535 (default: library's)"},
+    [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
+    [O_COORDS] = {"coords", 0, "C",
+                  "'ortho' (orthonormal, default) or 'paper' coordinates"},
+    [O_VERBOSE] = {"verbose", 'v', NULL,
+                   "report input size, output bytes, bits per pixel,\n"
+                   "encode time and certified bound on standard error"},
+    [O_STRIP] = {"strip", 0, NULL,
+                 "do not store the input's metadata (the sample layout\n"
+                 "that exact decoding needs is stored all the same)"},
+    [O_PSNR] = {"psnr", 0, NULL,
+                "decode the result and report the PSNR over all\n"
+                "channels and the maximum absolute error against the\n"
+                "samples of the input file (stderr)"},
+    [O_HELP] = {"help", 'h', NULL, "show this help and exit"},
+    [O_VERSION] = {"version", 0, NULL, "show the version and exit"},
+};
 
 static void usage(FILE *f)
 {
@@ -25,274 +67,339 @@ static void usage(FILE *f)
 "Encode a PNG or PNM/PAM image (format detected from its contents) into an\n"
 ".rsw file.  INPUT or OUTPUT '-' means standard input / standard output.\n"
 "\n"
-"Options:\n"
-"  -o, --output FILE   write the .rsw file to FILE (required unless --psnr)\n"
-"  -q, --quality N     lossy quality 1..100 (default 75); ignored with\n"
-"                      --max-error or --lossless\n"
-"      --max-error D   error-bounded coding: every decoded sample is within\n"
-"                      D (integer >= 0) of the source\n"
-"      --lossless      bit-exact coding (same as --max-error 0)\n"
-"      --levels N      pyramid levels, 0 = automatic (default), up to 16\n"
-"      --tile N        tile edge in samples, 16..65535 (default: library's)\n"
-"      --threads N     worker threads, 0 = all cores (default)\n"
-"      --coords C      'ortho' (orthonormal, default) or 'paper' coordinates\n"
-"  -v, --verbose       report input size, output bytes, bits per pixel,\n"
-"                      encode time and certified bound on standard error\n"
-"      --strip         do not store the input's metadata\n"
-"      --psnr          decode the result and report the PSNR over all\n"
-"                      channels and the maximum absolute error (stderr)\n"
-"  -h, --help          show this help and exit\n"
-"      --version       show the version and exit\n"
+"Options:\n");
+    cli_print_options(f, options, O_COUNT);
+    fprintf(f,
 "\n"
 "Metadata of a PNG input (ICC profile, EXIF, XMP, text) is stored in the\n"
-".rsw file.  An existing OUTPUT is replaced only once the whole new file\n"
-"has been written.\n"
+".rsw file.  So is how the samples map to the input's (PNG sBIT, 16-bit\n"
+"containers, PNM maxval), so that rswdec writes them back exactly.\n"
+"\n"
+"OUTPUT is replaced only once the whole new file has been written; it must\n"
+"be a regular file or missing (a symbolic link is followed to the regular\n"
+"file it names, which is replaced; the mode, and for root the owner, are\n"
+"kept).  Refused: directories, devices, FIFOs, files with other hard links,\n"
+"and the input itself.\n"
 "\n"
 "Exit status:\n"
 "  0  success\n"
 "  1  usage error (bad option or value)\n"
 "  2  cannot read or parse the input image\n"
 "  3  encoding failed\n"
-"  4  cannot write the output\n");
+"  4  cannot write the output (or standard output, for --help/--version)\n");
 }
 
-static int usage_error(const char *fmt, const char *arg)
+typedef struct enc_args {
+    const char *input, *output;
+    int verbose, want_psnr, strip;
+    int quality, max_error, levels, tile, threads, coords;
+} enc_args;
+
+static int set_number(const char *what, const char *v, long min, long max,
+                      int *out)
 {
-    fprintf(stderr, "%s: ", prog);
-    fprintf(stderr, fmt, arg);
-    fprintf(stderr, "\nTry '%s --help' for more information.\n", prog);
-    return EXIT_USAGE;
+    long n;
+    if (cli_parse_long(v, min, max, &n))
+        return cli_usage_error(prog, "%s must be an integer %ld..%ld, not '%s'",
+                               what, min, max, v);
+    *out = (int)n;
+    return 0;
+}
+
+static int set_max_error(enc_args *a, const char *v, int lossless)
+{
+    int d = 0;
+    if (!lossless && set_number("max-error", v, 0, 65535, &d))
+        return EXIT_USAGE;
+    if (a->max_error >= 0 && a->max_error != d)
+        return cli_usage_error(prog, "conflicting --max-error/--lossless "
+                               "(%d and %d)", a->max_error, d);
+    a->max_error = d;
+    return 0;
+}
+
+static int set_operand(const char **slot, const char *what, const char *v)
+{
+    if (*slot)
+        return cli_usage_error(prog, "more than one %s given ('%s')", what, v);
+    if (!*v)
+        return cli_usage_error(prog, "empty %s file name", what);
+    *slot = v;
+    return 0;
+}
+
+static int on_option(void *user, int opt, const char *v)
+{
+    enc_args *a = user;
+    switch (opt) {
+    case CLI_OPERAND: return set_operand(&a->input, "input", v);
+    case O_OUTPUT: return set_operand(&a->output, "output", v);
+    case O_QUALITY: return set_number("quality", v, 1, 100, &a->quality);
+    case O_MAX_ERROR: return set_max_error(a, v, 0);
+    case O_LOSSLESS: return set_max_error(a, v, 1);
+    case O_LEVELS: return set_number("levels", v, 0, 16, &a->levels);
+    case O_TILE: return set_number("tile", v, 16, 65535, &a->tile);
+    case O_THREADS: return set_number("threads", v, 0, 1024, &a->threads);
+    case O_VERBOSE: a->verbose = 1; return 0;
+    case O_STRIP: a->strip = 1; return 0;
+    case O_PSNR: a->want_psnr = 1; return 0;
+    case O_COORDS:
+        if (strcmp(v, "paper") == 0 || strcmp(v, "ortho") == 0 ||
+            strcmp(v, "orthonormal") == 0) {
+            a->coords = strcmp(v, "paper") != 0;
+            return 0;
+        }
+        return cli_usage_error(prog, "coords must be 'paper' or 'ortho', not "
+                               "'%s'", v);
+    case O_HELP: usage(stdout); return DONE;
+    default:
+        printf("rswenc %s (library %d.%d.%d, rsw format version %d)\n",
+               SRSW_VERSION_STRING, srsw_version() / 10000,
+               srsw_version() / 100 % 100, srsw_version() % 100,
+               SRSW_FORMAT_VERSION);
+        return DONE;
+    }
+}
+
+static int parse_args(int argc, char **argv, enc_args *a)
+{
+    int r;
+    memset(a, 0, sizeof *a);
+    a->quality = a->max_error = a->levels = a->tile = -1;
+    a->threads = a->coords = -1;
+    r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
+    if (r == DONE)
+        return cli_finish_stdout(prog) ? EXIT_OUTPUT : DONE;
+    if (r)
+        return r;
+    if (!a->input)
+        return cli_usage_error(prog, "no input file given");
+    if (!a->output && !a->want_psnr)
+        return cli_usage_error(prog, "no output file given (use -o FILE, '-' "
+                               "for standard output)");
+    return 0;
+}
+
+static void print_warning(const char *msg)
+{
+    fprintf(stderr, "%s: warning: %s\n", prog, msg);
+}
+
+/* ---- encoding ------------------------------------------------------------ */
+
+/* The metadata to store: the input's (none with --strip) and the sample
+ * layout item when the samples need one.  *out is malloc'd; its items point
+ * into in and into text. */
+static int meta_to_store(const io_image *in, int strip, char *text,
+                         size_t cap, srsw_metadata **out, size_t *count)
+{
+    size_t n = strip ? 0 : in->meta_count;
+    srsw_metadata *m = calloc(n + 1, sizeof *m);
+    *out = m;
+    *count = n;
+    if (!m)
+        return -1;
+    if (n)
+        memcpy(m, in->meta, n * sizeof *m);
+    if (io_layout_needs_item(&in->layout)) {
+        if (io_layout_format(&in->layout, text, cap))
+            return -1;
+        m[n].kind = SRSW_META_TEXT;
+        strcpy(m[n].name, IO_LAYOUT_KEY);
+        m[n].data = (const uint8_t *)text;
+        m[n].size = strlen(text);
+        *count = n + 1;
+    }
+    return 0;
+}
+
+static void set_encode_options(const enc_args *a, const io_image *in,
+                               srsw_encode_options *opt)
+{
+    srsw_encode_options_default(opt);
+    if (a->quality >= 0)
+        opt->quality = a->quality;
+    if (a->max_error >= 0) /* the bound is in file units: the coded one */
+        opt->max_error = (int)io_layout_coded_bound(&in->layout,
+                                                    (uint32_t)a->max_error);
+    if (a->levels >= 0)
+        opt->levels = a->levels;
+    if (a->tile >= 0)
+        opt->tile_size = a->tile;
+    if (a->threads >= 0)
+        opt->threads = a->threads;
+    if (a->coords >= 0)
+        opt->coords = a->coords;
+}
+
+static int encode(const enc_args *a, const io_image *in, uint8_t **rsw,
+                  size_t *rsw_size, srsw_encode_stats *stats)
+{
+    srsw_encode_options opt;
+    srsw_metadata *meta;
+    size_t count;
+    char text[96];
+    int r;
+    set_encode_options(a, in, &opt);
+    if (a->verbose && a->max_error > 0 && opt.max_error != a->max_error)
+        fprintf(stderr, "%s: --max-error %d in the input's units is %d in "
+                "the coded %u-bit samples\n", prog, a->max_error,
+                opt.max_error, in->img.bit_depth);
+    if (meta_to_store(in, a->strip, text, sizeof text, &meta, &count)) {
+        free(meta);
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return EXIT_ENCODE;
+    }
+    memset(stats, 0, sizeof *stats);
+    stats->certified_bound = -1;
+    r = srsw_encode(&in->img, &opt, meta, count, NULL, rsw, rsw_size, stats);
+    free(meta);
+    if (r != SRSW_OK) {
+        fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
+                cli_input_name(a->input), srsw_strerror(r));
+        return EXIT_ENCODE;
+    }
+    return 0;
+}
+
+/* ---- --psnr ---------------------------------------------------------------- */
+
+/* Decode rsw and restore the file's samples: what rswdec would write. */
+static int decode_to_file_samples(const enc_args *a, const io_image *in,
+                                  const uint8_t *rsw, size_t rsw_size,
+                                  srsw_image *out)
+{
+    srsw_decode_options dopt;
+    srsw_image dec;
+    int r;
+    srsw_decode_options_default(&dopt);
+    if (a->threads >= 0)
+        dopt.threads = a->threads;
+    memset(&dec, 0, sizeof dec);
+    r = srsw_decode(rsw, rsw_size, &dopt, NULL, 0, &dec);
+    if (r != SRSW_OK) {
+        fprintf(stderr, "%s: decoding the result for --psnr failed: %s\n",
+                prog, srsw_strerror(r));
+        return -1;
+    }
+    r = io_layout_restore(&in->layout, &dec, out);
+    srsw_free(NULL, dec.pixels);
+    if (r)
+        fprintf(stderr, "%s: out of memory for --psnr\n", prog);
+    return r;
+}
+
+static int report_psnr(const enc_args *a, const io_image *in,
+                       const uint8_t *rsw, size_t rsw_size)
+{
+    const srsw_image *src = io_image_file_samples(in);
+    srsw_image dec;
+    double psnr = 0;
+    uint32_t maxe = 0;
+    int r;
+    if (decode_to_file_samples(a, in, rsw, rsw_size, &dec))
+        return EXIT_ENCODE;
+    r = cli_psnr(src, &dec, in->layout.maxval, &psnr, &maxe);
+    free(dec.pixels);
+    if (r) {
+        fprintf(stderr, "%s: the decoded image does not have the shape of "
+                "the source\n", prog);
+        return EXIT_ENCODE;
+    }
+    if (isinf(psnr))
+        fprintf(stderr, "%s: PSNR inf dB (identical), max abs error 0\n", prog);
+    else
+        fprintf(stderr, "%s: PSNR %.2f dB over all channels (peak %u), max "
+                "abs error %u\n", prog, psnr, in->layout.maxval, maxe);
+    if (a->max_error >= 0 && maxe > (uint32_t)a->max_error) {
+        fprintf(stderr, "%s: error bound violated: max abs error %u > %d\n",
+                prog, maxe, a->max_error);
+        return EXIT_ENCODE;
+    }
+    return 0;
+}
+
+/* ---- main ------------------------------------------------------------------ */
+
+static int read_input(const enc_args *a, io_image *in)
+{
+    char err[512];
+    io_set_warning_handler(print_warning);
+    if (io_read_image_path(a->input, in, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return EXIT_INPUT;
+    }
+    /* fail before encoding when the output cannot be written */
+    if (a->output && cli_check_output(a->output, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        io_image_free(in);
+        return EXIT_OUTPUT;
+    }
+    return 0;
+}
+
+static void report_input(const enc_args *a, const io_image *in)
+{
+    char text[96] = "";
+    if (io_layout_needs_item(&in->layout))
+        io_layout_format(&in->layout, text, sizeof text);
+    fprintf(stderr, "%s: input %s: %ux%u, %u channel%s, %u-bit, %s, %zu "
+            "metadata item%s%s%s\n", prog, strcmp(a->input, "-") == 0 ?
+            "(stdin)" : a->input, in->img.width, in->img.height,
+            in->img.channels, in->img.channels == 1 ? "" : "s",
+            in->img.bit_depth, io_format_name(in->format), in->meta_count,
+            in->meta_count == 1 ? "" : "s", text[0] ? ", samples " : "", text);
+}
+
+static void report_output(const enc_args *a, const io_image *in,
+                          size_t rsw_size, const srsw_encode_stats *stats,
+                          double seconds)
+{
+    double pixels = (double)in->img.width * (double)in->img.height;
+    fprintf(stderr, "%s: output %s: %zu bytes, %.4f bpp\n", prog,
+            !a->output ? "(none)" : strcmp(a->output, "-") == 0 ? "(stdout)"
+                                                                : a->output,
+            rsw_size, pixels > 0 ? (double)rsw_size * 8.0 / pixels : 0.0);
+    fprintf(stderr, "%s: encode time %.3f s\n", prog,
+            stats->seconds > 0 ? stats->seconds : seconds);
+    if (stats->certified_bound >= 0)
+        fprintf(stderr, "%s: certified bound: every sample within %u of the "
+                "source (in the input's units; %g in the coded samples)\n",
+                prog, io_layout_file_error(&in->layout,
+                                           (uint32_t)ceil(stats->certified_bound)),
+                stats->certified_bound);
 }
 
 int main(int argc, char **argv)
 {
-    const char *input = NULL, *output = NULL;
-    int verbose = 0, want_psnr = 0, strip = 0;
-    int quality = -1, max_error = -1, levels = -1, tile = -1;
-    int threads = -1, coords = -1;
-    int i, only_positional = 0;
-    char err[512];
+    enc_args a;
     io_image in;
-    srsw_encode_options opt;
     srsw_encode_stats stats;
     uint8_t *rsw = NULL;
     size_t rsw_size = 0;
-    double t0, t1;
-    int r;
+    char err[512];
+    double t0;
+    int status = parse_args(argc, argv, &a);
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = NULL;
-        long n;
-        int m;
-        if (only_positional || a[0] != '-' || strcmp(a, "-") == 0) {
-            if (input)
-                return usage_error("more than one input given ('%s')", a);
-            input = a;
-            continue;
-        }
-        if (strcmp(a, "--") == 0) {
-            only_positional = 1;
-            continue;
-        }
-        if ((m = cli_match_opt(argc, argv, &i, "help", 'h', 0, &v)) == 1) {
-            usage(stdout);
-            return EXIT_OK;
-        }
-        if (m == -2)
-            return usage_error("option '%s' takes no value", a);
-        if ((m = cli_match_opt(argc, argv, &i, "version", 0, 0, &v)) == 1) {
-            printf("rswenc %s (library %d.%d.%d, rsw format version %d)\n",
-                   SRSW_VERSION_STRING, srsw_version() / 10000,
-                   srsw_version() / 100 % 100, srsw_version() % 100,
-                   SRSW_FORMAT_VERSION);
-            return EXIT_OK;
-        }
-        if (m == -2)
-            return usage_error("option '%s' takes no value", a);
-        if ((m = cli_match_opt(argc, argv, &i, "output", 'o', 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a file name", a);
-            if (output)
-                return usage_error("more than one output given ('%s')", v);
-            if (!*v)
-                return usage_error("empty output file name%s", "");
-            output = v;
-        } else if ((m = cli_match_opt(argc, argv, &i, "quality", 'q', 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 1, 100, &n))
-                return usage_error("quality must be an integer 1..100, not '%s'", v);
-            quality = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "max-error", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, 65535, &n))
-                return usage_error("max-error must be an integer 0..65535, not '%s'", v);
-            if (max_error >= 0 && max_error != (int)n)
-                return usage_error("conflicting --max-error/--lossless ('%s')", v);
-            max_error = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "lossless", 0, 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            if (max_error > 0)
-                return usage_error("--lossless conflicts with --max-error%s", "");
-            max_error = 0;
-        } else if ((m = cli_match_opt(argc, argv, &i, "levels", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, 16, &n))
-                return usage_error("levels must be an integer 0..16, not '%s'", v);
-            levels = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "tile", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 16, 65535, &n))
-                return usage_error("tile must be an integer 16..65535, not '%s'", v);
-            tile = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "threads", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (cli_parse_long(v, 0, 1024, &n))
-                return usage_error("threads must be an integer 0..1024, not '%s'", v);
-            threads = (int)n;
-        } else if ((m = cli_match_opt(argc, argv, &i, "coords", 0, 1, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' needs a value", a);
-            if (strcmp(v, "paper") == 0)
-                coords = 0;
-            else if (strcmp(v, "ortho") == 0 || strcmp(v, "orthonormal") == 0)
-                coords = 1;
-            else
-                return usage_error("coords must be 'paper' or 'ortho', not '%s'", v);
-        } else if ((m = cli_match_opt(argc, argv, &i, "verbose", 'v', 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            verbose = 1;
-        } else if ((m = cli_match_opt(argc, argv, &i, "psnr", 0, 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            want_psnr = 1;
-        } else if ((m = cli_match_opt(argc, argv, &i, "strip", 0, 0, &v)) != 0) {
-            if (m < 0)
-                return usage_error("option '%s' takes no value", a);
-            strip = 1;
-        } else {
-            return usage_error("unknown option '%s'", a);
-        }
-    }
-    if (!input)
-        return usage_error("no input file given%s", "");
-    if (!output && !want_psnr)
-        return usage_error("no output file given (use -o FILE, '-' for "
-                           "standard output)%s", "");
-
-    /* read */
-    if (io_read_image_path(input, &in, err, sizeof err)) {
-        fprintf(stderr, "%s: %s\n", prog, err);
-        return EXIT_INPUT;
-    }
-    if (verbose)
-        fprintf(stderr, "%s: input %s: %ux%u, %u channel%s, %u-bit, %s, "
-                "%zu metadata item%s\n", prog,
-                strcmp(input, "-") == 0 ? "(stdin)" : input, in.img.width,
-                in.img.height, in.img.channels, in.img.channels == 1 ? "" : "s",
-                in.img.bit_depth, io_format_name(in.format), in.meta_count,
-                in.meta_count == 1 ? "" : "s");
-
-    /* encode */
-    srsw_encode_options_default(&opt);
-    if (quality >= 0)
-        opt.quality = quality;
-    if (max_error >= 0)
-        opt.max_error = max_error;
-    if (levels >= 0)
-        opt.levels = levels;
-    if (tile >= 0)
-        opt.tile_size = tile;
-    if (threads >= 0)
-        opt.threads = threads;
-    if (coords >= 0)
-        opt.coords = coords;
-    memset(&stats, 0, sizeof stats);
-    stats.certified_bound = -1;
+    if (status)
+        return status == DONE ? EXIT_OK : status;
+    if ((status = read_input(&a, &in)) != 0)
+        return status;
+    if (a.verbose)
+        report_input(&a, &in);
     t0 = cli_now();
-    r = srsw_encode(&in.img, &opt, strip ? NULL : in.meta, strip ? 0 : in.meta_count, NULL, &rsw,
-                    &rsw_size, &stats);
-    t1 = cli_now();
-    if (r != SRSW_OK) {
-        fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
-                strcmp(input, "-") == 0 ? "standard input" : input,
-                srsw_strerror(r));
-        io_image_free(&in);
-        return EXIT_ENCODE;
+    status = encode(&a, &in, &rsw, &rsw_size, &stats);
+    t0 = cli_now() - t0;
+    if (!status && a.want_psnr)
+        status = report_psnr(&a, &in, rsw, rsw_size);
+    if (!status && a.output &&
+        cli_write_file_atomic(a.output, rsw, rsw_size, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        status = EXIT_OUTPUT;
     }
-
-    /* verify */
-    if (want_psnr) {
-        srsw_decode_options dopt;
-        srsw_image dec;
-        double psnr = 0;
-        uint32_t maxe = 0;
-        srsw_decode_options_default(&dopt);
-        if (threads >= 0)
-            dopt.threads = threads;
-        memset(&dec, 0, sizeof dec);
-        r = srsw_decode(rsw, rsw_size, &dopt, NULL, 0, &dec);
-        if (r != SRSW_OK) {
-            fprintf(stderr, "%s: decoding the result for --psnr failed: %s\n",
-                    prog, srsw_strerror(r));
-            srsw_free(NULL, rsw);
-            io_image_free(&in);
-            return EXIT_ENCODE;
-        }
-        if (cli_psnr(&in.img, &dec, &psnr, &maxe)) {
-            fprintf(stderr, "%s: decoded image is %ux%u, %u channels, %u-bit; "
-                    "source is %ux%u, %u channels, %u-bit\n", prog, dec.width,
-                    dec.height, dec.channels, dec.bit_depth, in.img.width,
-                    in.img.height, in.img.channels, in.img.bit_depth);
-            srsw_free(NULL, dec.pixels);
-            srsw_free(NULL, rsw);
-            io_image_free(&in);
-            return EXIT_ENCODE;
-        }
-        srsw_free(NULL, dec.pixels);
-        if (isinf(psnr))
-            fprintf(stderr, "%s: PSNR inf dB (identical), max abs error 0\n",
-                    prog);
-        else
-            fprintf(stderr, "%s: PSNR %.2f dB over all channels, max abs "
-                    "error %u\n", prog, psnr, maxe);
-        if (max_error >= 0 && maxe > (uint32_t)max_error) {
-            fprintf(stderr, "%s: error bound violated: max abs error %u > %d\n",
-                    prog, maxe, max_error);
-            srsw_free(NULL, rsw);
-            io_image_free(&in);
-            return EXIT_ENCODE;
-        }
-    }
-
-    /* write */
-    if (output) {
-        if (cli_write_file_atomic(output, rsw, rsw_size, err, sizeof err)) {
-            fprintf(stderr, "%s: %s\n", prog, err);
-            srsw_free(NULL, rsw);
-            io_image_free(&in);
-            return EXIT_OUTPUT;
-        }
-    }
-    if (verbose) {
-        double pixels = (double)in.img.width * (double)in.img.height;
-        fprintf(stderr, "%s: output %s: %zu bytes, %.4f bpp\n", prog,
-                !output ? "(none)" : strcmp(output, "-") == 0 ? "(stdout)"
-                                                              : output,
-                rsw_size, pixels > 0 ? (double)rsw_size * 8.0 / pixels : 0.0);
-        fprintf(stderr, "%s: encode time %.3f s\n", prog,
-                stats.seconds > 0 ? stats.seconds : t1 - t0);
-        if (stats.certified_bound >= 0)
-            fprintf(stderr, "%s: certified bound: every sample within %g of "
-                    "the source\n", prog, stats.certified_bound);
-    }
+    if (!status && a.verbose)
+        report_output(&a, &in, rsw_size, &stats, t0);
     srsw_free(NULL, rsw);
     io_image_free(&in);
-    return EXIT_OK;
+    return status;
 }

@@ -1,0 +1,636 @@
+/* png_io.c - PNG reading and writing with libpng; see image_io.h. */
+#include <png.h>
+#include <setjmp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli_util.h"
+#include "image_io_int.h"
+
+#define XMP_KEYWORD "XML:com.adobe.xmp"
+/* Largest ancillary chunk (decompressed) accepted from a PNG. */
+#define IO_MAX_CHUNK_BYTES (64u << 20)
+#define IO_MAX_DIMENSION_TEXT "65535" /* IO_MAX_DIMENSION */
+
+static int host_is_little_endian(void)
+{
+    const uint16_t one = 1;
+    uint8_t b;
+    memcpy(&b, &one, 1);
+    return b == 1;
+}
+
+/* ---- Latin-1 / UTF-8 ---------------------------------------------------- */
+
+/* Latin-1 -> UTF-8 into a new buffer (NUL-terminated). */
+static char *latin1_to_utf8(const char *s, size_t n, size_t *out_len)
+{
+    size_t i, k = 0;
+    char *o;
+    if (n > (SIZE_MAX - 1) / 2)
+        return NULL;
+    o = malloc(2 * n + 1);
+    if (!o)
+        return NULL;
+    for (i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)s[i];
+        if (c < 0x80) {
+            o[k++] = (char)c;
+        } else {
+            o[k++] = (char)(0xC0 | (c >> 6));
+            o[k++] = (char)(0x80 | (c & 0x3F));
+        }
+    }
+    o[k] = '\0';
+    *out_len = k;
+    return o;
+}
+
+/* Copy a Latin-1 keyword into a UTF-8 name[80], not splitting characters. */
+static void keyword_to_name(const char *key, char name[80])
+{
+    size_t k = 0;
+    for (; *key; key++) {
+        unsigned char c = (unsigned char)*key;
+        if (k + (c < 0x80 ? 1 : 2) >= 80)
+            break;
+        if (c < 0x80) {
+            name[k++] = (char)c;
+        } else {
+            name[k++] = (char)(0xC0 | (c >> 6));
+            name[k++] = (char)(0x80 | (c & 0x3F));
+        }
+    }
+    name[k] = '\0';
+}
+
+/* UTF-8 name -> a valid PNG keyword (Latin-1, 1..79 bytes, printable, no
+ * leading/trailing/double spaces).  Characters that do not fit become '_'. */
+static void name_to_keyword(const char *name, const char *fallback,
+                            char key[80])
+{
+    const unsigned char *p = (const unsigned char *)name;
+    size_t k = 0;
+    while (*p && k < 79) {
+        unsigned c;
+        if (*p < 0x80) {
+            c = *p++;
+        } else if ((*p & 0xE0) == 0xC0 && (p[1] & 0xC0) == 0x80) {
+            c = ((unsigned)(p[0] & 0x1F) << 6) | (p[1] & 0x3F);
+            p += 2;
+        } else {
+            /* longer or malformed sequence: skip it whole */
+            p++;
+            while ((*p & 0xC0) == 0x80)
+                p++;
+            c = '_';
+        }
+        if (c == ' ') {
+            if (k == 0 || key[k - 1] == ' ')
+                continue;
+        } else if (!((c >= 33 && c <= 126) || (c >= 161 && c <= 255))) {
+            c = '_';
+        }
+        key[k++] = (char)c;
+    }
+    while (k > 0 && key[k - 1] == ' ')
+        k--;
+    key[k] = '\0';
+    if (k == 0) {
+        strncpy(key, fallback, 79);
+        key[79] = '\0';
+    }
+}
+
+static int is_ascii(const uint8_t *p, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (p[i] >= 0x80)
+            return 0;
+    return 1;
+}
+
+/* ---- reading ------------------------------------------------------------ */
+
+typedef struct png_read_ctx {
+    jmp_buf jmp;
+    const uint8_t *data;
+    size_t size, pos;
+    int truncated;
+    const char *name;
+    char msg[200];
+    char ihdr_reason[200]; /* libpng warns why IHDR is bad, then fails */
+    png_bytep *rows;
+} png_read_ctx;
+
+static void png_read_error_fn(png_structp png, png_const_charp msg)
+{
+    png_read_ctx *ctx = png_get_error_ptr(png);
+    if (!ctx->msg[0])
+        snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "PNG error");
+    longjmp(ctx->jmp, 1);
+}
+
+static void png_read_warning_fn(png_structp png, png_const_charp msg)
+{
+    png_read_ctx *ctx = png_get_error_ptr(png);
+    if (msg && strstr(msg, "in IHDR") && !ctx->ihdr_reason[0])
+        snprintf(ctx->ihdr_reason, sizeof ctx->ihdr_reason, "%s", msg);
+    else
+        io_warn("%s: %s (ignored)", ctx->name, msg ? msg : "PNG warning");
+}
+
+static void png_mem_read_fn(png_structp png, png_bytep out, size_t n)
+{
+    png_read_ctx *ctx = png_get_io_ptr(png);
+    if (n > ctx->size - ctx->pos) {
+        ctx->truncated = 1;
+        png_error(png, "truncated");
+    }
+    memcpy(out, ctx->data + ctx->pos, n);
+    ctx->pos += n;
+}
+
+static void png_read_failure(const png_read_ctx *ctx, char *err, size_t errlen)
+{
+    if (ctx->truncated)
+        cli_set_err(err, errlen, "%s: truncated PNG data (the file ends at "
+                    "byte %zu)", ctx->name, ctx->size);
+    else if (strstr(ctx->msg, "CRC"))
+        cli_set_err(err, errlen, "%s: bad CRC in PNG data (%s, before byte "
+                    "%zu)", ctx->name, ctx->msg, ctx->pos);
+    else if (ctx->ihdr_reason[0])
+        cli_set_err(err, errlen, "%s: invalid PNG: %s%s", ctx->name,
+                    ctx->ihdr_reason, strstr(ctx->ihdr_reason, "user limit")
+                    ? " (the limit is " IO_MAX_DIMENSION_TEXT ")" : "");
+    else
+        cli_set_err(err, errlen, "%s: invalid PNG: %s (before byte %zu)",
+                    ctx->name, ctx->msg, ctx->pos);
+}
+
+static int add_text(io_image *out, const png_text *t)
+{
+    const char *key = t->key ? t->key : "";
+    const char *s = t->text ? t->text : "";
+    int utf8 = t->compression == PNG_ITXT_COMPRESSION_NONE ||
+               t->compression == PNG_ITXT_COMPRESSION_zTXt;
+    char name[80];
+    size_t len = strlen(s);
+    char *u;
+    int r;
+    if (utf8 && strcmp(key, XMP_KEYWORD) == 0)
+        return io_image_add_metadata(out, SRSW_META_XMP, "",
+                                     (const uint8_t *)s, len);
+    keyword_to_name(key, name);
+    if (strcmp(name, IO_LAYOUT_KEY) == 0) {
+        io_warn("text chunk '%s' dropped (the key is reserved for rsw's "
+                "own use)", name);
+        return 0;
+    }
+    if (utf8)
+        return io_image_add_metadata(out, SRSW_META_TEXT, name,
+                                     (const uint8_t *)s, len);
+    u = latin1_to_utf8(s, len, &len);
+    if (!u)
+        return -1;
+    r = io_image_add_metadata(out, SRSW_META_TEXT, name, (const uint8_t *)u,
+                              len);
+    free(u);
+    return r;
+}
+
+static int png_collect_metadata(png_structp png, png_infop info,
+                                io_image *out)
+{
+    png_textp text = NULL;
+    int ntext = 0, i;
+    png_charp pname = NULL;
+    int comp = 0;
+    png_bytep prof = NULL, exif = NULL;
+    png_uint_32 plen = 0, exif_len = 0;
+    if (png_get_iCCP(png, info, &pname, &comp, &prof, &plen) && prof &&
+        plen > 0) {
+        char name[80];
+        keyword_to_name(pname ? pname : "", name);
+        if (io_image_add_metadata(out, SRSW_META_ICC, name, prof, plen))
+            return -1;
+    }
+    if (png_get_eXIf_1(png, info, &exif_len, &exif) && exif && exif_len > 0 &&
+        io_image_add_metadata(out, SRSW_META_EXIF, "", exif, exif_len))
+        return -1;
+    if (png_get_text(png, info, &text, &ntext) > 0 && text)
+        for (i = 0; i < ntext; i++)
+            if (add_text(out, &text[i]))
+                return -1;
+    return 0;
+}
+
+/* The sBIT depth shared by every channel; 0 when absent or not shared. */
+static uint32_t png_uniform_sbit(png_structp png, png_infop info, int ctype)
+{
+    png_color_8p sb = NULL;
+    uint32_t v[4], n = 0, k;
+    if (!png_get_sBIT(png, info, &sb) || !sb)
+        return 0;
+    if (ctype & PNG_COLOR_MASK_COLOR) {
+        v[n++] = sb->red;
+        v[n++] = sb->green;
+        v[n++] = sb->blue;
+    } else {
+        v[n++] = sb->gray;
+    }
+    if (ctype & PNG_COLOR_MASK_ALPHA)
+        v[n++] = sb->alpha;
+    for (k = 1; k < n; k++)
+        if (v[k] != v[0])
+            return 0;
+    return v[0];
+}
+
+/* Transformations to 1..4 channels of 8 or 16 bits, or of the stored 1, 2
+ * or 4 bits for gray without tRNS; returns the depth of the samples. */
+static uint32_t png_setup_transforms(png_structp png, png_infop info,
+                                     int depth, int ctype, int interlace)
+{
+    int trns = png_get_valid(png, info, PNG_INFO_tRNS) != 0;
+    png_set_crc_action(png, PNG_CRC_DEFAULT, PNG_CRC_WARN_DISCARD);
+    if (ctype == PNG_COLOR_TYPE_PALETTE)
+        png_set_palette_to_rgb(png);
+    if (ctype == PNG_COLOR_TYPE_GRAY && depth < 8) {
+        if (!trns) {
+            png_set_packing(png); /* one sample a byte, values unscaled */
+            return (uint32_t)depth;
+        }
+        png_set_expand_gray_1_2_4_to_8(png);
+    }
+    if (trns)
+        png_set_tRNS_to_alpha(png);
+    if (depth == 16 && host_is_little_endian())
+        png_set_swap(png);
+    if (interlace != PNG_INTERLACE_NONE)
+        (void)png_set_interlace_handling(png);
+    return depth == 16 ? 16 : 8;
+}
+
+/* sBIT below the sample depth: code s-bit samples when that is exact, and
+ * keep the samples read as im->file.  Otherwise keep the sBIT to write it
+ * back. */
+static int png_apply_sbit(io_image *im, uint32_t s, const char *name,
+                          char *err, size_t errlen)
+{
+    srsw_image coded;
+    int r;
+    if (s == 0 || s >= im->img.bit_depth)
+        return 0;
+    r = io_layout_reduce(&im->img, s, &coded, &im->layout);
+    if (r < 0) {
+        cli_set_err(err, errlen, "%s: out of memory", name);
+        return -1;
+    }
+    if (r == 0) {
+        im->layout.sbit = s;
+        return 0;
+    }
+    im->file = im->img;
+    im->img = coded;
+    return 0;
+}
+
+/* Everything that may longjmp; returns 0 or -1 with err set. */
+static int read_png_body(png_structp png, png_infop info, png_read_ctx *ctx,
+                         io_image *out, char *err, size_t errlen)
+{
+    png_uint_32 w, h, y;
+    int depth, ctype, interlace;
+    uint32_t sample_depth, channels;
+
+    png_set_read_fn(png, ctx, png_mem_read_fn);
+    png_set_user_limits(png, IO_MAX_DIMENSION, IO_MAX_DIMENSION);
+    png_set_chunk_malloc_max(png, IO_MAX_CHUNK_BYTES);
+    png_set_benign_errors(png, 1);
+    png_read_info(png, info);
+    png_get_IHDR(png, info, &w, &h, &depth, &ctype, &interlace, NULL, NULL);
+    sample_depth = png_setup_transforms(png, info, depth, ctype, interlace);
+    png_read_update_info(png, info);
+    channels = png_get_channels(png, info);
+    if (io_alloc_pixels(&out->img, w, h, channels, sample_depth, ctx->name,
+                        err, errlen))
+        return -1;
+    if (png_get_rowbytes(png, info) != out->img.stride) {
+        cli_set_err(err, errlen, "%s: unexpected PNG row size", ctx->name);
+        return -1;
+    }
+    ctx->rows = malloc(sizeof(png_bytep) * h);
+    if (!ctx->rows) {
+        cli_set_err(err, errlen, "%s: out of memory", ctx->name);
+        return -1;
+    }
+    for (y = 0; y < h; y++)
+        ctx->rows[y] = (png_bytep)out->img.pixels + (size_t)y * out->img.stride;
+    png_read_image(png, ctx->rows);
+    png_read_end(png, info);
+    if (png_collect_metadata(png, info, out)) {
+        cli_set_err(err, errlen, "%s: out of memory reading metadata",
+                    ctx->name);
+        return -1;
+    }
+    io_layout_plain(&out->layout, sample_depth);
+    /* palette sBIT refers to the expanded 8-bit samples, so it applies */
+    if (png_apply_sbit(out, png_uniform_sbit(png, info, ctype), ctx->name,
+                       err, errlen))
+        return -1;
+    out->format = IO_FORMAT_PNG;
+    return 0;
+}
+
+int io_read_png(const uint8_t *data, size_t size, const char *name,
+                io_image *out, char *err, size_t errlen)
+{
+    png_structp png;
+    png_infop info = NULL;
+    png_read_ctx *ctx;
+    volatile int ret = -1;
+
+    ctx = calloc(1, sizeof *ctx);
+    if (!ctx) {
+        cli_set_err(err, errlen, "%s: out of memory", name);
+        return -1;
+    }
+    ctx->data = data;
+    ctx->size = size;
+    ctx->name = name;
+    png = png_create_read_struct(PNG_LIBPNG_VER_STRING, ctx,
+                                 png_read_error_fn, png_read_warning_fn);
+    if (png)
+        info = png_create_info_struct(png);
+    if (!info)
+        cli_set_err(err, errlen, "%s: cannot initialise libpng", name);
+    else if (setjmp(ctx->jmp))
+        png_read_failure(ctx, err, errlen);
+    else
+        ret = read_png_body(png, info, ctx, out, err, errlen);
+    png_destroy_read_struct(&png, info ? &info : NULL, NULL);
+    free(ctx->rows);
+    free(ctx);
+    return ret;
+}
+
+/* ---- writing ------------------------------------------------------------ */
+
+typedef struct membuf {
+    uint8_t *p;
+    size_t len, cap;
+    int failed;
+} membuf;
+
+static int membuf_put(membuf *m, const void *d, size_t n)
+{
+    if (m->failed)
+        return -1;
+    if (n > m->cap - m->len) {
+        size_t ncap = m->cap ? m->cap : 4096;
+        uint8_t *np;
+        while (ncap - m->len < n) {
+            if (ncap > SIZE_MAX / 2) {
+                m->failed = 1;
+                return -1;
+            }
+            ncap *= 2;
+        }
+        np = realloc(m->p, ncap);
+        if (!np) {
+            m->failed = 1;
+            return -1;
+        }
+        m->p = np;
+        m->cap = ncap;
+    }
+    memcpy(m->p + m->len, d, n);
+    m->len += n;
+    return 0;
+}
+
+typedef struct png_write_ctx {
+    jmp_buf jmp;
+    membuf out;
+    char msg[200];
+    uint8_t *row;
+    png_textp texts;     /* texts[k].text: our NUL-terminated copies */
+    int ntext;
+    char (*keys)[80];
+} png_write_ctx;
+
+static void png_write_error_fn(png_structp png, png_const_charp msg)
+{
+    png_write_ctx *ctx = png_get_error_ptr(png);
+    if (!ctx->msg[0])
+        snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "PNG error");
+    longjmp(ctx->jmp, 1);
+}
+
+static void png_write_warning_fn(png_structp png, png_const_charp msg)
+{
+    (void)png;
+    io_warn("PNG writer: %s", msg ? msg : "warning");
+}
+
+static void png_mem_write_fn(png_structp png, png_bytep d, size_t n)
+{
+    png_write_ctx *ctx = png_get_io_ptr(png);
+    if (membuf_put(&ctx->out, d, n))
+        png_error(png, "out of memory");
+}
+
+static void png_mem_flush_fn(png_structp png)
+{
+    (void)png;
+}
+
+int io_png_depth_ok(uint32_t depth, uint32_t channels)
+{
+    return depth == 8 || depth == 16 ||
+           (channels == 1 && (depth == 1 || depth == 2 || depth == 4));
+}
+
+/* A png_text for a TEXT or XMP item, with a NUL-terminated copy of the
+ * text (png_set_text wants one). */
+static int make_text(png_textp t, const srsw_metadata *m, char key[80])
+{
+    int big = m->size > 1024, ascii = is_ascii(m->data, m->size);
+    char *copy = malloc(m->size + 1);
+    if (!copy)
+        return -1;
+    memcpy(copy, m->data, m->size);
+    copy[m->size] = '\0';
+    memset(t, 0, sizeof *t);
+    if (m->kind == SRSW_META_XMP) {
+        strcpy(key, XMP_KEYWORD);
+        t->compression = PNG_ITXT_COMPRESSION_NONE;
+    } else {
+        name_to_keyword(m->name, "Comment", key);
+        if (ascii)
+            t->compression = big ? PNG_TEXT_COMPRESSION_zTXt
+                                 : PNG_TEXT_COMPRESSION_NONE;
+        else
+            t->compression = big ? PNG_ITXT_COMPRESSION_zTXt
+                                 : PNG_ITXT_COMPRESSION_NONE;
+    }
+    t->key = key;
+    t->text = copy;
+    if (t->compression >= PNG_ITXT_COMPRESSION_NONE)
+        t->itxt_length = m->size;
+    else
+        t->text_length = m->size;
+    return 0;
+}
+
+/* The first ICC, EXIF and XMP, and every TEXT but the layout item. */
+static int png_set_metadata(png_structp png, png_infop info,
+                            png_write_ctx *ctx, const srsw_metadata *meta,
+                            size_t meta_count)
+{
+    int have_icc = 0, have_exif = 0, have_xmp = 0;
+    size_t i;
+    for (i = 0; i < meta_count; i++) {
+        const srsw_metadata *m = &meta[i];
+        if ((!m->data && m->size) || m->size > 0x7fffffffu)
+            continue;
+        if (m->kind == SRSW_META_ICC && !have_icc && m->size > 0) {
+            name_to_keyword(m->name, "ICC profile", ctx->keys[i]);
+            png_set_iCCP(png, info, ctx->keys[i], 0, m->data,
+                         (png_uint_32)m->size);
+            have_icc = 1;
+        } else if (m->kind == SRSW_META_EXIF && !have_exif && m->size > 0) {
+            png_set_eXIf_1(png, info, (png_uint_32)m->size, (png_bytep)m->data);
+            have_exif = 1;
+        } else if ((m->kind == SRSW_META_XMP && !have_xmp) ||
+                   (m->kind == SRSW_META_TEXT && !io_layout_is_item(m))) {
+            if (make_text(&ctx->texts[ctx->ntext], m, ctx->keys[i]))
+                return -1;
+            ctx->ntext++;
+            have_xmp |= m->kind == SRSW_META_XMP;
+        }
+    }
+    if (ctx->ntext > 0)
+        png_set_text(png, info, ctx->texts, ctx->ntext);
+    return 0;
+}
+
+/* One row of file samples into PNG's byte layout (16-bit big-endian;
+ * 1/2/4-bit rows stay one sample a byte: png_set_packing packs them). */
+static void png_fill_row(uint8_t *dst, const uint8_t *src, size_t nsamp,
+                         uint32_t depth)
+{
+    size_t x;
+    if (depth <= 8) {
+        memcpy(dst, src, nsamp);
+        return;
+    }
+    for (x = 0; x < nsamp; x++) {
+        uint16_t v;
+        memcpy(&v, src + 2 * x, 2);
+        dst[2 * x] = (uint8_t)(v >> 8);
+        dst[2 * x + 1] = (uint8_t)(v & 0xff);
+    }
+}
+
+/* Everything that may longjmp. */
+static int encode_png_body(png_structp png, png_infop info,
+                           png_write_ctx *ctx, const srsw_image *img,
+                           uint32_t sbit, const srsw_metadata *meta,
+                           size_t meta_count)
+{
+    static const int ctypes[5] = {0, PNG_COLOR_TYPE_GRAY,
+                                  PNG_COLOR_TYPE_GRAY_ALPHA,
+                                  PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
+    uint32_t y, d = img->bit_depth;
+    size_t nsamp = (size_t)img->width * img->channels;
+    size_t stride = img->stride ? img->stride
+                                : srsw_image_row_bytes(img->width, img->channels, d);
+
+    png_set_benign_errors(png, 1);
+    png_set_write_fn(png, ctx, png_mem_write_fn, png_mem_flush_fn);
+    png_set_IHDR(png, info, img->width, img->height, (int)d,
+                 ctypes[img->channels], PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (sbit > 0 && sbit < d) {
+        png_color_8 sb;
+        memset(&sb, 0, sizeof sb);
+        sb.red = sb.green = sb.blue = sb.gray = sb.alpha = (png_byte)sbit;
+        png_set_sBIT(png, info, &sb);
+    }
+    if (png_set_metadata(png, info, ctx, meta, meta_count))
+        return -1;
+    png_write_info(png, info);
+    if (d < 8)
+        png_set_packing(png);
+    for (y = 0; y < img->height; y++) {
+        png_fill_row(ctx->row, (const uint8_t *)img->pixels + (size_t)y * stride,
+                     nsamp, d);
+        png_write_row(png, ctx->row);
+    }
+    png_write_end(png, info);
+    return ctx->out.failed ? -1 : 0;
+}
+
+static void free_write_ctx(png_write_ctx *ctx)
+{
+    int k;
+    for (k = 0; k < ctx->ntext; k++)
+        free(ctx->texts[k].text);
+    free(ctx->out.p);
+    free(ctx->row);
+    free(ctx->texts);
+    free(ctx->keys);
+    free(ctx);
+}
+
+static png_write_ctx *new_write_ctx(const srsw_image *img, size_t meta_count)
+{
+    png_write_ctx *ctx = calloc(1, sizeof *ctx);
+    size_t nmeta = meta_count ? meta_count : 1;
+    if (!ctx)
+        return NULL;
+    ctx->row = malloc((size_t)img->width * img->channels * 2);
+    ctx->texts = calloc(nmeta, sizeof *ctx->texts);
+    ctx->keys = calloc(nmeta, sizeof *ctx->keys);
+    if (!ctx->row || !ctx->texts || !ctx->keys) {
+        free_write_ctx(ctx);
+        return NULL;
+    }
+    return ctx;
+}
+
+int io_encode_png(const srsw_image *file, uint32_t sbit,
+                  const srsw_metadata *meta, size_t meta_count,
+                  const char *name, uint8_t **out, size_t *out_size,
+                  char *err, size_t errlen)
+{
+    png_structp png = NULL;
+    png_infop info = NULL;
+    png_write_ctx *volatile ctx = new_write_ctx(file, meta_count);
+    volatile int ret = -1;
+
+    if (ctx)
+        png = png_create_write_struct(PNG_LIBPNG_VER_STRING, ctx,
+                                      png_write_error_fn, png_write_warning_fn);
+    if (png)
+        info = png_create_info_struct(png);
+    if (!info)
+        cli_set_err(err, errlen, "%s: out of memory", name);
+    else if (setjmp(ctx->jmp))
+        cli_set_err(err, errlen, "%s: cannot encode PNG: %s", name, ctx->msg);
+    else if ((ret = encode_png_body(png, info, ctx, file, sbit, meta,
+                                    meta_count)) != 0)
+        cli_set_err(err, errlen, "%s: out of memory", name);
+    png_destroy_write_struct(&png, info ? &info : NULL);
+    if (ret == 0) {
+        *out = ctx->out.p;
+        *out_size = ctx->out.len;
+        ctx->out.p = NULL;
+    }
+    if (ctx)
+        free_write_ctx(ctx);
+    return ret;
+}

@@ -1,0 +1,372 @@
+/* pnm_io.c - PNM (P5, P6) and PAM (P7) reading and writing; see image_io.h. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli_util.h"
+#include "image_io_int.h"
+
+/* ---- reading ------------------------------------------------------------ */
+
+typedef struct pnm_reader {
+    const uint8_t *p;
+    size_t size, pos;
+} pnm_reader;
+
+static int is_space(uint8_t c)
+{
+    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' ||
+           c == '\f';
+}
+
+/* Skip whitespace and '#' comments. */
+static void pnm_skip_space(pnm_reader *r)
+{
+    while (r->pos < r->size) {
+        uint8_t c = r->p[r->pos];
+        if (c == '#') {
+            while (r->pos < r->size && r->p[r->pos] != '\n' &&
+                   r->p[r->pos] != '\r')
+                r->pos++;
+        } else if (is_space(c)) {
+            r->pos++;
+        } else {
+            break;
+        }
+    }
+}
+
+/* Unsigned decimal header field; -1 when missing, -2 when too large. */
+static long pnm_read_uint(pnm_reader *r)
+{
+    long v = 0;
+    int digits = 0;
+    pnm_skip_space(r);
+    while (r->pos < r->size && r->p[r->pos] >= '0' && r->p[r->pos] <= '9') {
+        v = v * 10 + (r->p[r->pos] - '0');
+        if (v > 100000000L)
+            return -2;
+        r->pos++;
+        digits++;
+    }
+    return digits ? v : -1;
+}
+
+static uint32_t depth_for_maxval(long maxval)
+{
+    uint32_t d = 1;
+    while (d < 16 && ((1L << d) - 1) < maxval)
+        d++;
+    return d;
+}
+
+static int check_maxval(long maxval, const char *name, char *err,
+                        size_t errlen)
+{
+    if (maxval == -2 || maxval > 65535)
+        cli_set_err(err, errlen, "%s: PNM maxval too large (at most 65535)",
+                    name);
+    else if (maxval < 0)
+        cli_set_err(err, errlen, "%s: PNM header has no valid maxval", name);
+    else if (maxval == 0)
+        cli_set_err(err, errlen, "%s: PNM with maxval 0 (must be 1..65535)",
+                    name);
+    else
+        return 0;
+    return -1;
+}
+
+static int check_dims(long w, long h, const char *name, char *err,
+                      size_t errlen)
+{
+    if (w == -1 || h == -1)
+        cli_set_err(err, errlen, "%s: PNM header has no valid width/height",
+                    name);
+    else if (w == -2 || h == -2)
+        cli_set_err(err, errlen, "%s: dimensions exceed %u", name,
+                    IO_MAX_DIMENSION);
+    else if (w > (long)IO_MAX_DIMENSION || h > (long)IO_MAX_DIMENSION)
+        cli_set_err(err, errlen, "%s: dimensions %ldx%ld exceed %u", name, w,
+                    h, IO_MAX_DIMENSION);
+    else if (w == 0 || h == 0)
+        cli_set_err(err, errlen, "%s: image is %ldx%ld", name, w, h);
+    else
+        return 0;
+    return -1;
+}
+
+/* Samples from data[pos..]: big-endian 16-bit when maxval > 255.  The
+ * maxval goes into the layout (coded as they are, written back as it is). */
+static int pnm_read_samples(const uint8_t *data, size_t size, size_t pos,
+                            long w, long h, uint32_t ch, long maxval,
+                            io_image *out, const char *name, char *err,
+                            size_t errlen)
+{
+    uint32_t depth = depth_for_maxval(maxval);
+    size_t count, need, i;
+    int wide = maxval >= 256;
+    if (io_alloc_pixels(&out->img, (uint32_t)w, (uint32_t)h, ch, depth, name,
+                        err, errlen))
+        return -1;
+    count = (size_t)w * (size_t)h * ch;
+    need = count * (wide ? 2u : 1u); /* fits: io_alloc_pixels checked it */
+    if (size - pos < need) {
+        cli_set_err(err, errlen, "%s: truncated PNM data (%zu of %zu bytes of "
+                    "samples)", name, size - pos, need);
+        return -1;
+    }
+    for (i = 0; i < count; i++) {
+        const uint8_t *s = data + pos + (wide ? 2 * i : i);
+        uint32_t v = wide ? (uint32_t)(s[0] << 8 | s[1]) : s[0];
+        if (v > (uint32_t)maxval) {
+            cli_set_err(err, errlen, "%s: sample %zu (at byte %zu) is %u, "
+                        "above maxval %ld", name, i, (size_t)(s - data), v,
+                        maxval);
+            return -1;
+        }
+        if (wide)
+            ((uint16_t *)out->img.pixels)[i] = (uint16_t)v;
+        else
+            ((uint8_t *)out->img.pixels)[i] = (uint8_t)v;
+    }
+    io_layout_plain(&out->layout, depth);
+    out->layout.maxval = (uint32_t)maxval;
+    return 0;
+}
+
+static int read_pnm_p56(const uint8_t *data, size_t size, const char *name,
+                        io_image *out, char *err, size_t errlen)
+{
+    pnm_reader r = {data, size, 2};
+    uint32_t ch = data[1] == '5' ? 1 : 3;
+    long w, h, maxval;
+    w = pnm_read_uint(&r);
+    h = pnm_read_uint(&r);
+    if (check_dims(w, h, name, err, errlen))
+        return -1;
+    maxval = pnm_read_uint(&r);
+    if (check_maxval(maxval, name, err, errlen))
+        return -1;
+    if (r.pos >= size) {
+        cli_set_err(err, errlen, "%s: truncated PNM data (no samples)", name);
+        return -1;
+    }
+    if (!is_space(data[r.pos])) {
+        cli_set_err(err, errlen, "%s: malformed PNM header (byte %zu after "
+                    "maxval is not a space)", name, r.pos);
+        return -1;
+    }
+    r.pos++; /* the single whitespace after maxval */
+    out->format = ch == 1 ? IO_FORMAT_PGM : IO_FORMAT_PPM;
+    return pnm_read_samples(data, size, r.pos, w, h, ch, maxval, out, name,
+                            err, errlen);
+}
+
+/* Read one header line of a PAM into buf (without newline); 0 at the end of
+ * data, -1 when too long. */
+static int pam_line(pnm_reader *r, char *buf, size_t cap)
+{
+    size_t k = 0;
+    while (r->pos < r->size && r->p[r->pos] != '\n') {
+        if (k + 1 >= cap)
+            return -1;
+        buf[k++] = (char)r->p[r->pos++];
+    }
+    if (r->pos >= r->size)
+        return 0; /* header cut before the newline */
+    r->pos++;
+    if (k > 0 && buf[k - 1] == '\r')
+        k--;
+    buf[k] = '\0';
+    return 1;
+}
+
+typedef struct pam_header {
+    long w, h, depth, maxval;
+    char tupl[512];
+} pam_header;
+
+/* One "KEY value" line into hd; 1 at ENDHDR. */
+static int pam_field(char *line, pam_header *hd, const char *name, char *err,
+                     size_t errlen)
+{
+    char *p = line + strspn(line, " \t"), *key, *val;
+    size_t n;
+    long v, *field = NULL;
+    if (*p == '#' || *p == '\0')
+        return 0;
+    key = p;
+    p += strcspn(p, " \t");
+    if (*p)
+        *p++ = '\0';
+    val = p + strspn(p, " \t");
+    for (n = strlen(val); n > 0 && (val[n - 1] == ' ' || val[n - 1] == '\t');)
+        val[--n] = '\0';
+    if (strcmp(key, "ENDHDR") == 0)
+        return 1;
+    if (strcmp(key, "TUPLTYPE") == 0) {
+        if (strlen(hd->tupl) + strlen(val) + 2 < sizeof hd->tupl) {
+            if (hd->tupl[0])
+                strcat(hd->tupl, " ");
+            strcat(hd->tupl, val);
+        }
+        return 0;
+    }
+    field = strcmp(key, "WIDTH") == 0 ? &hd->w : strcmp(key, "HEIGHT") == 0 ? &hd->h
+          : strcmp(key, "DEPTH") == 0 ? &hd->depth
+          : strcmp(key, "MAXVAL") == 0 ? &hd->maxval : NULL;
+    if (!field) {
+        cli_set_err(err, errlen, "%s: unknown PAM header field '%s'", name, key);
+        return -1;
+    }
+    if (cli_parse_long(val, 0, 100000000L, &v)) {
+        cli_set_err(err, errlen, "%s: malformed PAM header field %s '%s'",
+                    name, key, val);
+        return -1;
+    }
+    *field = v;
+    return 0;
+}
+
+/* Channels the TUPLTYPE names (0 when none is given), -1 when unknown. */
+static int pam_tuple_channels(const char *t)
+{
+    if (!t[0])
+        return 0;
+    if (strcmp(t, "GRAYSCALE") == 0 || strcmp(t, "BLACKANDWHITE") == 0)
+        return 1;
+    if (strcmp(t, "GRAYSCALE_ALPHA") == 0 ||
+        strcmp(t, "BLACKANDWHITE_ALPHA") == 0)
+        return 2;
+    if (strcmp(t, "RGB") == 0)
+        return 3;
+    if (strcmp(t, "RGB_ALPHA") == 0)
+        return 4;
+    return -1;
+}
+
+static int check_pam(const pam_header *hd, const char *name, char *err,
+                     size_t errlen)
+{
+    int tc = pam_tuple_channels(hd->tupl);
+    if (check_dims(hd->w, hd->h, name, err, errlen) ||
+        check_maxval(hd->maxval, name, err, errlen))
+        return -1;
+    if (hd->depth < 1 || hd->depth > 4)
+        cli_set_err(err, errlen, "%s: PAM DEPTH %ld not supported (1..4)",
+                    name, hd->depth);
+    else if (tc < 0)
+        cli_set_err(err, errlen, "%s: PAM TUPLTYPE '%s' not supported", name,
+                    hd->tupl);
+    else if (tc > 0 && tc != hd->depth)
+        cli_set_err(err, errlen, "%s: PAM TUPLTYPE %s does not match DEPTH "
+                    "%ld", name, hd->tupl, hd->depth);
+    else
+        return 0;
+    return -1;
+}
+
+static int read_pam(const uint8_t *data, size_t size, const char *name,
+                    io_image *out, char *err, size_t errlen)
+{
+    pnm_reader r = {data, size, 3};
+    pam_header hd = {-1, -1, -1, -1, ""};
+    char line[512];
+    int f = 0;
+    while (f == 0) {
+        int lr = pam_line(&r, line, sizeof line);
+        if (lr <= 0) {
+            cli_set_err(err, errlen, lr == 0 ? "%s: truncated PAM header (no "
+                        "ENDHDR)" : "%s: malformed PAM header (line too long)",
+                        name);
+            return -1;
+        }
+        f = pam_field(line, &hd, name, err, errlen);
+    }
+    if (f < 0 || check_pam(&hd, name, err, errlen))
+        return -1;
+    out->format = IO_FORMAT_PAM;
+    return pnm_read_samples(data, size, r.pos, hd.w, hd.h, (uint32_t)hd.depth,
+                            hd.maxval, out, name, err, errlen);
+}
+
+int io_read_pnm(const uint8_t *data, size_t size, const char *name,
+                io_image *out, char *err, size_t errlen)
+{
+    if (size >= 2 && (data[1] == '5' || data[1] == '6'))
+        return read_pnm_p56(data, size, name, out, err, errlen);
+    return read_pam(data, size, name, out, err, errlen);
+}
+
+/* ---- writing ------------------------------------------------------------ */
+
+/* The PNM/PAM header for format (PNM resolved by channels); -1 when the
+ * format cannot hold the channels. */
+static int pnm_header(const srsw_image *img, int format, uint32_t maxval,
+                      const char *name, char *hdr, size_t cap, char *err,
+                      size_t errlen)
+{
+    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
+                                    "RGB_ALPHA"};
+    uint32_t ch = img->channels;
+    if ((format == IO_FORMAT_PGM && ch != 1) ||
+        (format == IO_FORMAT_PPM && ch != 3)) {
+        cli_set_err(err, errlen, "%s: a .%s file holds %d channel%s but the "
+                    "image has %u (use .pam, .pnm or .png)", name,
+                    format == IO_FORMAT_PGM ? "pgm" : "ppm",
+                    format == IO_FORMAT_PGM ? 1 : 3,
+                    format == IO_FORMAT_PGM ? "" : "s", ch);
+        return -1;
+    }
+    if (format == IO_FORMAT_PNM)
+        format = ch == 1 ? IO_FORMAT_PGM : ch == 3 ? IO_FORMAT_PPM
+                                                   : IO_FORMAT_PAM;
+    if (format == IO_FORMAT_PAM)
+        return snprintf(hdr, cap, "P7\nWIDTH %u\nHEIGHT %u\nDEPTH %u\nMAXVAL "
+                        "%u\nTUPLTYPE %s\nENDHDR\n", img->width, img->height,
+                        ch, maxval, tuples[ch]);
+    return snprintf(hdr, cap, "P%c\n%u %u\n%u\n",
+                    format == IO_FORMAT_PGM ? '5' : '6', img->width,
+                    img->height, maxval);
+}
+
+int io_encode_pnm(const srsw_image *file, int format, uint32_t maxval,
+                  const char *name, uint8_t **out, size_t *out_size,
+                  char *err, size_t errlen)
+{
+    int wide = maxval > 255, hl;
+    size_t nsamp = (size_t)file->width * file->channels, x;
+    size_t stride = file->stride ? file->stride
+                                 : srsw_image_row_bytes(file->width,
+                                                        file->channels,
+                                                        file->bit_depth);
+    size_t row_out = nsamp * (wide ? 2u : 1u), total;
+    char hdr[256];
+    uint8_t *buf, *o;
+    uint32_t y;
+
+    hl = pnm_header(file, format, maxval, name, hdr, sizeof hdr, err, errlen);
+    if (hl < 0)
+        return -1;
+    if ((size_t)file->height > (SIZE_MAX - (size_t)hl) / row_out ||
+        !(buf = malloc((size_t)hl + row_out * file->height))) {
+        cli_set_err(err, errlen, "%s: out of memory for a %ux%u image", name,
+                    file->width, file->height);
+        return -1;
+    }
+    total = (size_t)hl + row_out * file->height;
+    memcpy(buf, hdr, (size_t)hl);
+    o = buf + hl;
+    for (y = 0; y < file->height; y++) {
+        const uint8_t *src = (const uint8_t *)file->pixels + (size_t)y * stride;
+        for (x = 0; x < nsamp; x++) {
+            uint32_t v = file->bit_depth > 8 ? ((const uint16_t *)src)[x]
+                                             : src[x];
+            if (wide)
+                *o++ = (uint8_t)(v >> 8);
+            *o++ = (uint8_t)(v & 0xff);
+        }
+    }
+    *out = buf;
+    *out_size = total;
+    return 0;
+}
