@@ -32,31 +32,14 @@ static uint32_t rnd(void)
     return rng_state >> 8;
 }
 
-static int cmd_gen(int argc, char **argv)
+/* smooth gradients + a disc + mild noise, samples 0..maxval: something like
+ * a picture */
+static uint16_t *synth(long w, long h, long c, uint32_t maxval, long seed)
 {
-    long w, h, c, d, seed;
-    uint32_t maxval, x, y, k;
-    FILE *f;
-    const char *out;
-    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
-                                    "RGB_ALPHA"};
-    uint16_t *buf;
-    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
-        cli_parse_long(argv[3], 1, 65535, &h) ||
-        cli_parse_long(argv[4], 1, 4, &c) ||
-        cli_parse_long(argv[5], 1, 16, &d) ||
-        cli_parse_long(argv[6], 0, 1000000, &seed)) {
-        fprintf(stderr, "usage: gen W H C DEPTH SEED OUT\n");
-        return 2;
-    }
-    out = argv[7];
+    uint16_t *buf = malloc(sizeof *buf * (size_t)w * (size_t)h * (size_t)c);
+    uint32_t x, y, k;
     rng_state = (uint32_t)seed;
-    maxval = (1u << d) - 1u;
-    buf = malloc(sizeof *buf * (size_t)w * (size_t)h * (size_t)c);
-    if (!buf)
-        return 2;
-    /* smooth gradients + a disc + mild noise: something like a picture */
-    for (y = 0; y < (uint32_t)h; y++)
+    for (y = 0; buf && y < (uint32_t)h; y++)
         for (x = 0; x < (uint32_t)w; x++)
             for (k = 0; k < (uint32_t)c; k++) {
                 double fx = (double)x / (double)w, fy = (double)y / (double)h;
@@ -76,55 +59,117 @@ static int cmd_gen(int argc, char **argv)
                 buf[((size_t)y * (size_t)w + x) * (size_t)c + k] =
                     (uint16_t)(v * maxval + 0.5);
             }
-    if (cli_ends_with(out, ".pgm") || cli_ends_with(out, ".ppm") ||
-        cli_ends_with(out, ".pam")) {
-        size_t i, n = (size_t)w * (size_t)h * (size_t)c;
-        int pam = cli_ends_with(out, ".pam");
-        if (!pam && c != (cli_ends_with(out, ".pgm") ? 1 : 3)) {
-            fprintf(stderr, "gen: channels do not fit %s\n", out);
-            return 2;
-        }
-        f = fopen(out, "wb");
-        if (!f)
-            return 2;
-        if (pam)
-            fprintf(f, "P7\nWIDTH %ld\nHEIGHT %ld\nDEPTH %ld\nMAXVAL %u\n"
-                    "TUPLTYPE %s\nENDHDR\n", w, h, c, maxval, tuples[c]);
-        else
-            fprintf(f, "P%c\n%ld %ld\n%u\n", c == 1 ? '5' : '6', w, h, maxval);
-        for (i = 0; i < n; i++) {
-            if (d > 8)
-                fputc(buf[i] >> 8, f);
-            fputc(buf[i] & 0xff, f);
-        }
-        if (fclose(f))
-            return 2;
-    } else {
-        srsw_image img;
-        char err[512];
-        size_t i, n = (size_t)w * (size_t)h * (size_t)c;
-        img.width = (uint32_t)w;
-        img.height = (uint32_t)h;
-        img.channels = (uint32_t)c;
-        img.bit_depth = (uint32_t)d;
-        img.stride = 0;
-        if (d <= 8) {
-            uint8_t *p = malloc(n);
-            for (i = 0; i < n; i++)
-                p[i] = (uint8_t)buf[i];
-            img.pixels = p;
-        } else {
-            img.pixels = buf;
-        }
-        if (io_write_image(out, &img, NULL, 0, err, sizeof err)) {
-            fprintf(stderr, "gen: %s\n", err);
-            return 2;
-        }
-        if (img.pixels != buf)
-            free(img.pixels);
+    return buf;
+}
+
+/* PNM/PAM written by hand, independently of image_io. */
+static int write_pnm_raw(const char *out, long w, long h, long c,
+                         uint32_t maxval, const uint16_t *buf)
+{
+    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
+                                    "RGB_ALPHA"};
+    size_t i, n = (size_t)w * (size_t)h * (size_t)c;
+    int pam = cli_ends_with(out, ".pam");
+    FILE *f;
+    if (!pam && c != (cli_ends_with(out, ".pgm") ? 1 : 3)) {
+        fprintf(stderr, "gen: channels do not fit %s\n", out);
+        return 2;
     }
+    f = fopen(out, "wb");
+    if (!f)
+        return 2;
+    if (pam)
+        fprintf(f, "P7\nWIDTH %ld\nHEIGHT %ld\nDEPTH %ld\nMAXVAL %u\n"
+                "TUPLTYPE %s\nENDHDR\n", w, h, c, maxval, tuples[c]);
+    else
+        fprintf(f, "P%c\n%ld %ld\n%u\n", c == 1 ? '5' : '6', w, h, maxval);
+    for (i = 0; i < n; i++) {
+        if (maxval > 255)
+            fputc(buf[i] >> 8, f);
+        fputc(buf[i] & 0xff, f);
+    }
+    return fclose(f) ? 2 : 0;
+}
+
+static int write_png_io(const char *out, long w, long h, long c, long d,
+                        uint16_t *buf)
+{
+    srsw_image img;
+    char err[512];
+    size_t i, n = (size_t)w * (size_t)h * (size_t)c;
+    uint8_t *p = NULL;
+    int r;
+    img.width = (uint32_t)w;
+    img.height = (uint32_t)h;
+    img.channels = (uint32_t)c;
+    img.bit_depth = (uint32_t)d;
+    img.stride = 0;
+    img.pixels = buf;
+    if (d <= 8) {
+        p = malloc(n);
+        for (i = 0; p && i < n; i++)
+            p[i] = (uint8_t)buf[i];
+        img.pixels = p;
+    }
+    r = io_write_image(out, &img, NULL, 0, err, sizeof err);
+    if (r)
+        fprintf(stderr, "gen: %s\n", err);
+    free(p);
+    return r ? 2 : 0;
+}
+
+static int is_pnm_name(const char *out)
+{
+    return cli_ends_with(out, ".pgm") || cli_ends_with(out, ".ppm") ||
+           cli_ends_with(out, ".pam");
+}
+
+static int cmd_gen(int argc, char **argv)
+{
+    long w, h, c, d, seed;
+    uint16_t *buf;
+    int r;
+    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
+        cli_parse_long(argv[3], 1, 65535, &h) ||
+        cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 16, &d) ||
+        cli_parse_long(argv[6], 0, 1000000, &seed)) {
+        fprintf(stderr, "usage: gen W H C DEPTH SEED OUT\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (1u << d) - 1u, seed);
+    if (!buf)
+        return 2;
+    if (is_pnm_name(argv[7]))
+        r = write_pnm_raw(argv[7], w, h, c, (1u << d) - 1u, buf);
+    else
+        r = write_png_io(argv[7], w, h, c, d, buf);
     free(buf);
-    return 0;
+    return r;
+}
+
+/* PNM with any maxval; the first pixel is white (maxval). */
+static int cmd_genmax(int argc, char **argv)
+{
+    long w, h, c, maxval, seed, k;
+    uint16_t *buf;
+    int r;
+    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
+        cli_parse_long(argv[3], 1, 65535, &h) ||
+        cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 65535, &maxval) ||
+        cli_parse_long(argv[6], 0, 1000000, &seed) || !is_pnm_name(argv[7])) {
+        fprintf(stderr, "usage: genmax W H C MAXVAL SEED OUT.{pgm,ppm,pam}\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (uint32_t)maxval, seed);
+    if (!buf)
+        return 2;
+    for (k = 0; k < c; k++)
+        buf[k] = (uint16_t)maxval;
+    r = write_pnm_raw(argv[7], w, h, c, (uint32_t)maxval, buf);
+    free(buf);
+    return r;
 }
 
 static uint32_t sample(const srsw_image *im, size_t i)
@@ -134,36 +179,41 @@ static uint32_t sample(const srsw_image *im, size_t i)
     return ((const uint8_t *)im->pixels)[i];
 }
 
+/* cmp: the samples as in the files (so 0x10 and 0x11 of two 8-bit PNGs
+ * with sBIT 4 differ); cmpcoded: the samples as coded (both 1 there). */
 static int cmd_cmp(int argc, char **argv)
 {
     io_image a, b;
+    const srsw_image *x, *y;
     char err[512];
     long maxerr;
     size_t n, i;
     uint32_t worst = 0;
+    int coded = strcmp(argv[1], "cmpcoded") == 0;
     if (argc != 5 || cli_parse_long(argv[4], 0, 65535, &maxerr)) {
-        fprintf(stderr, "usage: cmp A B MAXERR\n");
+        fprintf(stderr, "usage: %s A B MAXERR\n", argv[1]);
         return 2;
     }
-    if (io_read_image_path(argv[2], &a, err, sizeof err)) {
+    if (io_read_image_path(argv[2], &a, err, sizeof err) ||
+        io_read_image_path(argv[3], &b, err, sizeof err)) {
         fprintf(stderr, "cmp: %s\n", err);
         return 2;
     }
-    if (io_read_image_path(argv[3], &b, err, sizeof err)) {
-        fprintf(stderr, "cmp: %s\n", err);
-        return 2;
-    }
-    if (a.img.width != b.img.width || a.img.height != b.img.height ||
-        a.img.channels != b.img.channels || a.img.bit_depth != b.img.bit_depth) {
-        fprintf(stderr, "cmp: shapes differ: %ux%u c%u d%u vs %ux%u c%u d%u\n",
-                a.img.width, a.img.height, a.img.channels, a.img.bit_depth,
-                b.img.width, b.img.height, b.img.channels, b.img.bit_depth);
+    x = coded ? &a.img : io_image_file_samples(&a);
+    y = coded ? &b.img : io_image_file_samples(&b);
+    if (x->width != y->width || x->height != y->height ||
+        x->channels != y->channels || x->bit_depth != y->bit_depth ||
+        (!coded && a.layout.maxval != b.layout.maxval)) {
+        fprintf(stderr, "cmp: shapes differ: %ux%u c%u d%u max%u vs %ux%u c%u "
+                "d%u max%u\n", x->width, x->height, x->channels, x->bit_depth,
+                a.layout.maxval, y->width, y->height, y->channels, y->bit_depth,
+                b.layout.maxval);
         return 1;
     }
-    n = (size_t)a.img.width * a.img.height * a.img.channels;
+    n = (size_t)x->width * x->height * x->channels;
     for (i = 0; i < n; i++) {
-        uint32_t x = sample(&a.img, i), y = sample(&b.img, i);
-        uint32_t e = x > y ? x - y : y - x;
+        uint32_t u = sample(x, i), v = sample(y, i);
+        uint32_t e = u > v ? u - v : v - u;
         if (e > worst)
             worst = e;
     }
@@ -172,6 +222,24 @@ static int cmd_cmp(int argc, char **argv)
     io_image_free(&b);
     return worst <= (uint32_t)maxerr ? 0 : 1;
 }
+
+/* The sample layout image_io reads from FILE, as the .rsw item would say. */
+static int cmd_layout(int argc, char **argv)
+{
+    io_image a;
+    char err[512], text[96];
+    if (argc != 3 || io_read_image_path(argv[2], &a, err, sizeof err)) {
+        fprintf(stderr, "layout: %s\n", argc == 3 ? err : "usage: layout FILE");
+        return 2;
+    }
+    io_layout_format(&a.layout, text, sizeof text);
+    printf("%s\n", text);
+    io_image_free(&a);
+    return 0;
+}
+
+static int cmd_badcrc(int argc, char **argv);
+static int cmd_sbitpng(int argc, char **argv);
 
 static int cmd_dims(int argc, char **argv)
 {
@@ -848,17 +916,113 @@ static int selftest(void)
     return st_fail ? 1 : 0;
 }
 
+/* An s-bit picture in a DEPTH-bit PNG (1, 2, 4 gray; 8, 16) with sBIT s:
+ * MODE padded (value << (DEPTH - s)), replicated, or raw (DEPTH-bit values,
+ * so the sBIT does not describe them). */
+static int cmd_sbitpng(int argc, char **argv)
+{
+    static const int ctypes[5] = {0, PNG_COLOR_TYPE_GRAY,
+                                  PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+                                  PNG_COLOR_TYPE_RGB_ALPHA};
+    long w, h, c, d, sb, seed;
+    const char *mode = argc > 7 ? argv[7] : "";
+    int raw = strcmp(mode, "raw") == 0, pad = strcmp(mode, "padded") == 0;
+    uint16_t *buf;
+    uint8_t *rows;
+    size_t rowbytes, x, y, n;
+    png_color_8 sbit;
+    mbuf m;
+    FILE *f;
+    if (argc != 10 || cli_parse_long(argv[2], 1, 4096, &w) ||
+        cli_parse_long(argv[3], 1, 4096, &h) || cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 16, &d) || cli_parse_long(argv[6], 1, 16, &sb) ||
+        (!raw && !pad && strcmp(mode, "replicated") != 0) ||
+        cli_parse_long(argv[8], 0, 1000000, &seed) || sb > d) {
+        fprintf(stderr, "usage: sbitpng W H C DEPTH SBIT padded|replicated|raw "
+                "SEED OUT\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (1u << (raw ? d : sb)) - 1u, seed);
+    n = (size_t)w * (size_t)c;
+    rowbytes = d == 16 ? 2 * n : d == 8 ? n : (n * (size_t)d + 7) / 8;
+    rows = calloc(rowbytes, (size_t)h);
+    for (y = 0; buf && rows && y < (size_t)h; y++)
+        for (x = 0; x < n; x++) {
+            uint32_t v = buf[y * n + x], s = (uint32_t)sb, k;
+            if (!raw) {
+                uint32_t r = 0;
+                for (k = 0; k < (uint32_t)d; k += s) /* replicate downwards */
+                    r |= (v << (d - s)) >> k;
+                v = pad ? v << (d - s) : r & ((1u << d) - 1u);
+            }
+            if (d == 16) {
+                rows[y * rowbytes + 2 * x] = (uint8_t)(v >> 8);
+                rows[y * rowbytes + 2 * x + 1] = (uint8_t)v;
+            } else if (d == 8) {
+                rows[y * rowbytes + x] = (uint8_t)v;
+            } else {
+                rows[y * rowbytes + x * (size_t)d / 8] |=
+                    (uint8_t)(v << (8 - d - (x * (size_t)d) % 8));
+            }
+        }
+    memset(&sbit, 0, sizeof sbit);
+    sbit.red = sbit.green = sbit.blue = sbit.gray = sbit.alpha = (png_byte)sb;
+    m = make_png((uint32_t)w, (uint32_t)h, (int)d, ctypes[c], 0, rows, rowbytes,
+                 NULL, 0, NULL, 0, NULL, &sbit, 0);
+    free(buf);
+    free(rows);
+    f = m.p ? fopen(argv[9], "wb") : NULL;
+    if (!f || fwrite(m.p, 1, m.n, f) != m.n || fclose(f)) {
+        fprintf(stderr, "sbitpng: cannot make %s\n", argv[9]);
+        return 2;
+    }
+    free(m.p);
+    return 0;
+}
+
+/* Copy IN (a PNG or an .rsw file: both are signature + length/type/data/CRC
+ * chunks) to OUT with one bit of the CRC of its first TYPE chunk flipped. */
+static int cmd_badcrc(int argc, char **argv)
+{
+    uint8_t *d;
+    size_t n, at;
+    char err[512];
+    if (argc != 5 || cli_read_file(argv[2], SIZE_MAX, &d, &n, err, sizeof err))
+        return 2;
+    at = find_chunk(d, n, argv[4]);
+    if (at + 12 > n || at + 12 + be32(d + at) > n) {
+        fprintf(stderr, "badcrc: no %s chunk in %s\n", argv[4], argv[2]);
+        return 2;
+    }
+    d[at + 8 + be32(d + at)] ^= 0x01;
+    if (cli_write_file_atomic(argv[3], d, n, err, sizeof err)) {
+        fprintf(stderr, "badcrc: %s\n", err);
+        return 2;
+    }
+    free(d);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: cli_helper gen|cmp|dims|convert|meta|box|crop|"
-                        "selftest ...\n");
+        fprintf(stderr, "usage: cli_helper gen|genmax|sbitpng|cmp|cmpcoded|"
+                        "dims|layout|convert|meta|badcrc|box|crop|selftest "
+                        "...\n");
         return 2;
     }
     if (strcmp(argv[1], "gen") == 0)
         return cmd_gen(argc, argv);
-    if (strcmp(argv[1], "cmp") == 0)
+    if (strcmp(argv[1], "cmp") == 0 || strcmp(argv[1], "cmpcoded") == 0)
         return cmd_cmp(argc, argv);
+    if (strcmp(argv[1], "genmax") == 0)
+        return cmd_genmax(argc, argv);
+    if (strcmp(argv[1], "layout") == 0)
+        return cmd_layout(argc, argv);
+    if (strcmp(argv[1], "sbitpng") == 0)
+        return cmd_sbitpng(argc, argv);
+    if (strcmp(argv[1], "badcrc") == 0)
+        return cmd_badcrc(argc, argv);
     if (strcmp(argv[1], "dims") == 0)
         return cmd_dims(argc, argv);
     if (strcmp(argv[1], "convert") == 0)

@@ -7,8 +7,10 @@ set -u
 
 cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
-ENC="$ROOT/rswenc"
-DEC="$ROOT/rswdec"
+# CLI_TEST_RSWENC / CLI_TEST_RSWDEC: other builds to test (e.g. an older
+# one, to see that a new check fails there)
+ENC=${CLI_TEST_RSWENC:-$ROOT/rswenc}
+DEC=${CLI_TEST_RSWDEC:-$ROOT/rswdec}
 CORPUS="$ROOT/../shared/corpus"
 HCC=${CC:-cc}
 
@@ -129,7 +131,7 @@ for sd in 3_12.ppm 1_5.pgm; do
     expect 0 "lossless decode $sd" "$DEC" "$T/odd.rsw" -o "$T/odd_$sd"
     if cmp -s "$T/src_$sd" "$T/odd_$sd"; then ok; else bad "lossless $sd: PNM bytes differ"; fi
     expect 0 "decode $sd to PNG" "$DEC" "$T/odd.rsw" -o "$T/odd.png"
-    expect 0 "$sd via PNG (sBIT) keeps depth and samples" "$H" cmp "$T/src_$sd" "$T/odd.png" 0
+    expect 0 "$sd via PNG (sBIT) keeps depth and samples" "$H" cmpcoded "$T/src_$sd" "$T/odd.png" 0
 done
 
 # ---- error-bounded and lossy -------------------------------------------------
@@ -310,6 +312,190 @@ expect 0 "decode big for frame check" "$DEC" "$T/big.rsw" -o "$T/big_full.png"
 expect 0 "last frame equals the full decode" "$H" cmp "$T/frames/$last" "$T/big_full.png" 0
 if [ "$(dims "$T/frames/frame_00.png")" = "160 120 3 8" ]; then ok; else bad "frames are full size"; fi
 expect 5 "--frames on truncated input" "$DEC" --frames "$T/frames_t" "$T/trunc.rsw"
+
+# ---- exact samples through sBIT, containers and PNM maxval -------------------
+# sbitpng W H C DEPTH SBIT MODE: s-bit values zero-padded or bit-replicated
+# into DEPTH bits, or DEPTH-bit values the sBIT does not describe (raw).
+# cmp compares the samples as in the files, depth and maxval included.
+sbit_cases="1 8 4 padded
+1 8 4 replicated
+1 8 5 raw
+3 8 3 padded
+2 16 8 padded
+3 16 8 replicated
+4 16 12 padded
+1 16 12 replicated
+3 16 5 raw
+1 16 1 replicated
+1 4 2 padded
+1 1 1 raw
+1 2 2 raw
+1 4 4 raw"
+while read -r c d sb mode; do
+    n="c${c}_${d}_s${sb}_$mode"
+    "$H" sbitpng 37 29 "$c" "$d" "$sb" "$mode" 11 "$T/$n.png" || bad "sbitpng $n"
+    expect 0 "sBIT $n: lossless encode" "$ENC" --lossless --psnr "$T/$n.png" -o "$T/$n.rsw"
+    if grep -q "identical" "$T/err"; then ok; else bad "sBIT $n: --psnr lossless says identical"; fi
+    expect 0 "sBIT $n: decode to PNG" "$DEC" "$T/$n.rsw" -o "$T/${n}_out.png"
+    expect 0 "sBIT $n: PNG samples and depth exactly the input's" "$H" cmp "$T/$n.png" "$T/${n}_out.png" 0
+    lin=$("$H" layout "$T/$n.png")
+    lout=$("$H" layout "$T/${n}_out.png")
+    if [ "$lin" = "$lout" ]; then ok; else bad "sBIT $n: layout (sBIT, depth) not kept: $lin -> $lout"; fi
+    expect 0 "sBIT $n: decode to PAM" "$DEC" "$T/$n.rsw" -o "$T/${n}_out.pam"
+    expect 0 "sBIT $n: PAM samples are the PNG's" "$H" cmp "$T/$n.png" "$T/${n}_out.pam" 0
+done <<<"$sbit_cases"
+# --max-error D holds in the units of the file: 17 on 4 bits padded in 8
+# (one coded step is 16), 20 on 4 bits replicated (one step is 17), 300 on
+# 8 bits in 16 (one step is 257)
+bound_cases="1 8 4 padded 17
+1 8 4 replicated 20
+3 16 8 replicated 300
+4 16 12 padded 40"
+while read -r c d sb mode D; do
+    n="c${c}_${d}_s${sb}_$mode"
+    expect 0 "sBIT $n: --max-error $D encode" "$ENC" --max-error "$D" --psnr "$T/$n.png" -o "$T/${n}_me.rsw"
+    reported=$(sed -n 's/.*max abs error \([0-9]*\).*/\1/p' "$T/err")
+    expect 0 "sBIT $n: --max-error $D decode" "$DEC" "$T/${n}_me.rsw" -o "$T/${n}_me.png"
+    expect 0 "sBIT $n: every sample within $D of the file's" "$H" cmp "$T/$n.png" "$T/${n}_me.png" "$D"
+    measured=$(sed -n 's/^maxerr //p' "$T/out")
+    if [ -n "$reported" ] && [ "$reported" = "$measured" ]; then ok; else
+        bad "sBIT $n: --psnr max abs error '$reported' is not the decoded file's ($measured)"; fi
+done <<<"$bound_cases"
+# PNM maxval that is not 2^n - 1: kept, samples unchanged
+for mv in 200 1000 1 100; do
+    for c in 1 3; do
+        e=$(ext_for $c)
+        s="$T/max${mv}_$c.$e"
+        "$H" genmax 37 29 $c $mv 3 "$s" || bad "genmax $mv"
+        expect 0 "maxval $mv c$c: lossless encode" "$ENC" --lossless "$s" -o "$T/mx.rsw"
+        expect 0 "maxval $mv c$c: decode" "$DEC" "$T/mx.rsw" -o "$T/mx.$e"
+        if cmp -s "$s" "$T/mx.$e"; then ok; else bad "maxval $mv c$c: PNM bytes differ"; fi
+        expect 0 "maxval $mv c$c: --max-error 3" "$ENC" --max-error 3 "$s" -o "$T/mx3.rsw"
+        expect 0 "maxval $mv c$c: decode bounded" "$DEC" "$T/mx3.rsw" -o "$T/mx3.$e"
+        expect 0 "maxval $mv c$c: within 3, same maxval" "$H" cmp "$s" "$T/mx3.$e" 3
+    done
+done
+expect 4 "maxval 100 to PNG refused" "$DEC" "$T/mx3.rsw" -o "$T/mx3.png"
+if grep -q "maxval 100" "$T/err" && [ ! -e "$T/mx3.png" ]; then ok; else bad "maxval to PNG: message names the maxval, nothing written"; fi
+printf 'P5 2 1 200 \001\311' >"$T/over.pgm"
+expect 2 "sample above maxval" "$ENC" "$T/over.pgm" -o "$T/over.rsw"
+if grep -q "over.pgm: sample 1 (at byte 12) is 201, above maxval 200" "$T/err"; then ok; else bad "sample above maxval: message"; fi
+# a bad CRC in an ancillary PNG chunk: warned about and dropped
+check "PNG with text" "$H" convert "$T/srcpng_3_8.png" "$T/t.png" "Title=x"
+check "bad tEXt CRC" "$H" badcrc "$T/t.png" "$T/tbad.png" tEXt
+expect 0 "bad CRC in ancillary tEXt: encodes" "$ENC" --lossless "$T/tbad.png" -o "$T/tbad.rsw"
+if grep -q "warning: .*tbad.png: tEXt: CRC error" "$T/err"; then ok; else bad "bad tEXt CRC: warning"; fi
+check "bad IDAT CRC" "$H" badcrc "$T/t.png" "$T/ibad.png" IDAT
+expect 2 "bad CRC in IDAT: refused" "$ENC" "$T/ibad.png" -o "$T/ibad.rsw"
+if grep -q "ibad.png: bad CRC in PNG data (IDAT" "$T/err"; then ok; else bad "bad IDAT CRC: message names the chunk"; fi
+
+# ---- what an output may replace ---------------------------------------------
+s="$T/src_1_8.pgm"
+cp "$s" "$T/in_copy.pgm"
+expect 4 "rswenc output = input refused" "$ENC" --lossless "$T/in_copy.pgm" -o "$T/in_copy.pgm"
+if cmp -s "$s" "$T/in_copy.pgm" && grep -q "is the input" "$T/err"; then ok; else bad "output = input: input kept, message"; fi
+ln -s in_copy.pgm "$T/alias.rsw"
+expect 4 "rswenc output = input through a symlink refused" "$ENC" --lossless "$T/in_copy.pgm" -o "$T/alias.rsw"
+cp "$T/l_1_8.rsw" "$T/self.rsw"
+expect 4 "rswdec output = input refused" "$DEC" "$T/self.rsw" -o "$T/self.rsw"
+if cmp -s "$T/l_1_8.rsw" "$T/self.rsw"; then ok; else bad "rswdec output = input: input kept"; fi
+mkfifo "$T/fifo.rsw"
+expect 4 "FIFO output refused" timeout 20 "$ENC" --lossless "$s" -o "$T/fifo.rsw"
+if [ -p "$T/fifo.rsw" ] && grep -q "FIFO" "$T/err"; then ok; else bad "FIFO output: still a FIFO, message"; fi
+if mknod "$T/null.png" c 1 3 2>/dev/null; then
+    expect 4 "device output refused" "$DEC" "$T/l_1_8.rsw" -o "$T/null.png"
+    if [ -c "$T/null.png" ]; then ok; else bad "device output replaced"; fi
+fi
+printf 'old\n' >"$T/hl1.png"
+ln "$T/hl1.png" "$T/hl2.png"
+expect 4 "hard-linked output refused" "$DEC" "$T/l_1_8.rsw" -o "$T/hl1.png"
+if [ "$(cat "$T/hl2.png")" = old ] && grep -q "hard links" "$T/err"; then ok; else bad "hard link: kept, message"; fi
+printf 'old\n' >"$T/target.png"
+ln -s target.png "$T/link.png"
+expect 0 "symlinked output: written through" "$DEC" "$T/l_1_8.rsw" -o "$T/link.png"
+if [ -L "$T/link.png" ] && [ "$(head -c 4 "$T/target.png" | od -An -c | tr -d ' ')" = "211PNG" ]; then ok; else bad "symlink: link kept, target replaced"; fi
+ln -s nowhere.png "$T/dangling.png"
+expect 4 "symlink to a missing file refused" "$DEC" "$T/l_1_8.rsw" -o "$T/dangling.png"
+printf 'old\n' >"$T/mode.rsw"
+chmod 640 "$T/mode.rsw"
+expect 0 "replace a mode-640 output" "$ENC" --lossless "$s" -o "$T/mode.rsw"
+if [ "$(stat -c %a "$T/mode.rsw")" = 640 ]; then ok; else bad "mode not kept: $(stat -c %a "$T/mode.rsw")"; fi
+if [ "$(id -u)" = 0 ]; then
+    chown 1234:5678 "$T/mode.rsw"
+    expect 0 "replace an output owned by another user (root)" "$ENC" --lossless "$s" -o "$T/mode.rsw"
+    if [ "$(stat -c %u:%g "$T/mode.rsw")" = 1234:5678 ]; then ok; else bad "owner not kept: $(stat -c %u:%g "$T/mode.rsw")"; fi
+fi
+if ls -a "$T" | grep -q '^\..*\.[A-Za-z0-9]\{6\}$'; then bad "temporary files left behind"; else ok; fi
+if [ -w /dev/full ]; then
+    for cmd in "$ENC --help" "$ENC --version" "$DEC --help" "$DEC --version" "$DEC --info $T/l_1_8.rsw"; do
+        expect 4 "'$cmd' > /dev/full" sh -c "$cmd >/dev/full"
+        if grep -q "cannot write to standard output" "$T/err"; then ok; else bad "'$cmd' > /dev/full: message"; fi
+    done
+fi
+
+# ---- options: one table for parsing and --help ----------------------------------
+for o in output quality max-error lossless levels tile threads coords verbose strip psnr help version; do
+    if "$ENC" --help | grep -q -- "--$o\b"; then ok; else bad "rswenc --help lacks --$o"; fi
+done
+for o in output level bytes region frames strict info threads verbose help version; do
+    if "$DEC" --help | grep -q -- "--$o\b"; then ok; else bad "rswdec --help lacks --$o"; fi
+done
+expect 1 "--lossless=1 takes no value" "$ENC" --lossless=1 "$s" -o "$T/x.rsw"
+expect 0 "-q50 attached value" "$ENC" -q50 "$s" -o "$T/x.rsw"
+expect 0 "POSIXLY_CORRECT: options after the operand" env POSIXLY_CORRECT=1 "$ENC" "$s" -o "$T/x.rsw" -q 50
+cp "$s" "$T/-dash.pgm"
+expect 0 "operand after --" "$ENC" --lossless -o "$T/x.rsw" -- "$T/-dash.pgm"
+
+# ---- rswdec exit status 5 whenever the file was incomplete -----------------------
+big="$T/big.rsw"
+sz=$(wc -c <"$big")
+head -c $((sz - 10)) "$big" >"$T/cut10.rsw"
+expect 5 "--level 1 of a truncated file exits 5" "$DEC" --level 1 "$T/cut10.rsw" -o "$T/cut10.png"
+if grep -q "truncated" "$T/err" && [ "$(dims "$T/cut10.png")" = "$(dims "$T/blv1.png")" ]; then ok; else bad "--level 1 truncated: warning and the level-1 image"; fi
+expect 0 "the level-1 image equals the one from the whole file" "$H" cmp "$T/cut10.png" "$T/blv1.png" 0
+expect 5 "--level 1 of truncated stdin exits 5" sh -c "\"$DEC\" --level 1 - -o \"$T/cut10p.png\" <\"$T/cut10.rsw\""
+expect 2 "--level 1 --strict of a truncated file exits 2" "$DEC" --level 1 --strict "$T/cut10.rsw" -o "$T/cut10s.png"
+if [ ! -e "$T/cut10s.png" ]; then ok; else bad "--strict wrote output"; fi
+expect 0 "--level 1 of the whole file exits 0" "$DEC" --level 1 "$big" -o "$T/blv1b.png"
+"$H" badcrc "$big" "$T/badend.rsw" IEND || bad "badcrc IEND"
+expect 2 "--level 1 with a bad CRC after its part exits 2" "$DEC" --level 1 "$T/badend.rsw" -o "$T/badend.png"
+if grep -q "chunk IEND at offset" "$T/err" && [ ! -e "$T/badend.png" ]; then ok; else bad "bad CRC after level 1's part: message, nothing written"; fi
+"$H" badcrc "$big" "$T/badlevl.rsw" LEVL || bad "badcrc LEVL"
+expect 2 "bad LEVL CRC" "$DEC" "$T/badlevl.rsw" -o "$T/badlevl.png"
+if grep -q "badlevl.rsw: corrupt input: chunk LEVL at offset [0-9]*: " "$T/err"; then ok; else bad "bad LEVL CRC: message names the chunk and offset"; fi
+# --info prints every certified bound: 16 levels + coarse band + residual
+# make 18 bounds.  No image this encoder takes has 16 useful levels, so the
+# HEAD chunk of a bounded file is rewritten for 16 levels (steps of its
+# level 1 repeated, bounds 118 down to 101) and given alone: a valid prefix.
+if command -v python3 >/dev/null; then
+    python3 - "$T/big.rsw" "$T/l16.rsw" <<'PYEOF'
+import struct, sys, zlib
+d = open(sys.argv[1], 'rb').read()
+n = struct.unpack('>I', d[8:12])[0]
+assert d[12:16] == b'HEAD'
+h = bytearray(d[16:16 + n])
+ch, lv = h[9], h[18]
+steps, p = [], 28
+for c in range(ch):
+    det = h[p:p + 6]            # level 1's three detail steps
+    p += 6 * lv
+    steps.append(det * 16 + h[p:p + 2])
+    p += 2
+h[18] = 16
+body = bytes(h[:28]) + b''.join(steps) + bytes([18]) + b''.join(struct.pack('>I', 118 - k) for k in range(18))
+open(sys.argv[2], 'wb').write(d[:8] + struct.pack('>I', len(body)) + b'HEAD' + body +
+                              struct.pack('>I', zlib.crc32(b'HEAD' + body) & 0xffffffff))
+PYEOF
+    expect 0 "--info of a 16-level header" "$DEC" --info "$T/l16.rsw"
+    if grep -q "certified bound after k complete segments: 1:118 .* 17:102 18:101$" "$T/out"; then ok; else
+        bad "--info of 16 levels: bounds '$(grep 'certified bound after' "$T/out")'"; fi
+else
+    echo "cli_test: python3 not found, 16-level --info check skipped"
+fi
+# the layout is shown, with bounds in the file's units
+expect 0 "--info of an sBIT file" "$DEC" --info "$T/c1_8_s4_padded_me.rsw"
+if grep -q "^sample layout: zero-padded 4 in 8" "$T/out" && grep -q "certified max error: 1 (file units: 16)" "$T/out"; then ok; else
+    bad "--info: sample layout and bounds in file units"; fi
 
 # ---- the shared corpus, when present --------------------------------------------
 if [ -d "$CORPUS" ]; then
