@@ -11,7 +11,9 @@
 # said so in the table, when none builds).
 #
 # Exit status: non-zero when any case crashed (killed by a signal), hung
-# (timeout) or made a sanitizer report.
+# (timeout) or made a sanitizer report, or when a case of
+# tests/bad_inputs_cli.sh (run last, for the "CLI cases" section) did not
+# end as expected.
 set -u
 cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
@@ -55,7 +57,8 @@ SANF="-g -O1 -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-o
 CPPF="-Iinclude -Isrc/lib -Isrc/cli -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE"
 san_note=""
 SAN_DEC=""
-if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/cli_util.c \
+if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/png_io.c \
+    src/cli/pnm_io.c src/cli/sample_layout.c src/cli/cli_util.c \
     src/lib/*.c -lpng -lz -lm -pthread >"$B/build.log" 2>&1; then
     SAN_DEC="$B/rswdec_asan"
 else
@@ -254,4 +257,6 @@ open(md, 'w').write('\n'.join(out) + '\n')
 EOF
 
 echo "bad-inputs: $ncases cases, $bad with a crash, hang or sanitizer report; table in ${MD#$ROOT/}"
+# the tools' own cases, as the last section of the same file
+BAD_INPUTS_MD="$MD" bash tests/bad_inputs_cli.sh || bad=$((bad + 1))
 [ "$bad" -eq 0 ]

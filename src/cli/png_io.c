@@ -169,7 +169,7 @@ static void png_read_failure(const png_read_ctx *ctx, char *err, size_t errlen)
                     ctx->name, ctx->msg, ctx->pos);
 }
 
-static int add_text(io_image *out, const png_text *t)
+static int add_text(io_image *out, const png_text *t, const char *file)
 {
     const char *key = t->key ? t->key : "";
     const char *s = t->text ? t->text : "";
@@ -184,8 +184,8 @@ static int add_text(io_image *out, const png_text *t)
                                      (const uint8_t *)s, len);
     keyword_to_name(key, name);
     if (strcmp(name, IO_LAYOUT_KEY) == 0) {
-        io_warn("text chunk '%s' dropped (the key is reserved for rsw's "
-                "own use)", name);
+        io_warn("%s: text chunk '%s' dropped (the key is reserved for rsw's "
+                "own use)", file, name);
         return 0;
     }
     if (utf8)
@@ -201,7 +201,7 @@ static int add_text(io_image *out, const png_text *t)
 }
 
 static int png_collect_metadata(png_structp png, png_infop info,
-                                io_image *out)
+                                io_image *out, const char *file)
 {
     png_textp text = NULL;
     int ntext = 0, i;
@@ -221,7 +221,7 @@ static int png_collect_metadata(png_structp png, png_infop info,
         return -1;
     if (png_get_text(png, info, &text, &ntext) > 0 && text)
         for (i = 0; i < ntext; i++)
-            if (add_text(out, &text[i]))
+            if (add_text(out, &text[i], file))
                 return -1;
     return 0;
 }
@@ -330,7 +330,7 @@ static int read_png_body(png_structp png, png_infop info, png_read_ctx *ctx,
         ctx->rows[y] = (png_bytep)out->img.pixels + (size_t)y * out->img.stride;
     png_read_image(png, ctx->rows);
     png_read_end(png, info);
-    if (png_collect_metadata(png, info, out)) {
+    if (png_collect_metadata(png, info, out, ctx->name)) {
         cli_set_err(err, errlen, "%s: out of memory reading metadata",
                     ctx->name);
         return -1;

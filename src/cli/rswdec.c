@@ -723,20 +723,29 @@ static int read_and_decode(dec_run *run)
 
 /* ---- main ------------------------------------------------------------------ */
 
-static void print_truncation_warning(const dec_run *run)
+/* What was there of a truncated input, for the warning and for --strict. */
+static void describe_truncation(const dec_run *run, char *buf, size_t cap)
 {
     const srsw_info *info = &run->info;
     if (run->stopped_early)
-        fprintf(stderr, "%s: warning: %s: input is truncated after the %u "
-                "segments level %u needs (the level %u image is complete)\n",
-                prog, run->in_name, info->levels_complete, run->a.rq.level,
-                run->a.rq.level);
+        snprintf(buf, cap, "the input is truncated after the %u segments "
+                 "level %u needs (those are complete)", info->levels_complete,
+                 run->a.rq.level);
     else
-        fprintf(stderr, "%s: warning: decoded from truncated input: %u of %u "
-                "segments complete, %u tile%s complete in the next segment; "
-                "missing details are zero\n", prog, info->levels_complete,
-                info->segments, info->tiles_complete_next,
-                info->tiles_complete_next == 1 ? "" : "s");
+        snprintf(buf, cap, "the input is truncated: %u of %u segments "
+                 "complete, %u tile%s complete in the next segment",
+                 info->levels_complete, info->segments,
+                 info->tiles_complete_next,
+                 info->tiles_complete_next == 1 ? "" : "s");
+}
+
+static void print_truncation_warning(const dec_run *run)
+{
+    char what[256];
+    describe_truncation(run, what, sizeof what);
+    fprintf(stderr, "%s: warning: %s: %s%s\n", prog, run->in_name, what,
+            run->stopped_early ? "" : "; decoded with the missing details "
+            "zero");
 }
 
 static int do_info(dec_run *run)
@@ -791,11 +800,9 @@ static int run_decode(dec_run *run)
     if (run->a.want_info && ((st = do_info(run)) != 0 || !run->a.output))
         return st;
     if (run->a.strict && !run->complete) {
-        fprintf(stderr, "%s: %s: input is truncated: %u of %u segments "
-                "complete, %u tiles complete in the next segment (--strict: "
-                "nothing written)\n", prog, run->in_name,
-                run->info.levels_complete, run->info.segments,
-                run->info.tiles_complete_next);
+        describe_truncation(run, err, sizeof err);
+        fprintf(stderr, "%s: %s: %s (--strict: nothing written)\n", prog,
+                run->in_name, err);
         return EXIT_INPUT;
     }
     if (run->a.output && (st = write_image(run, &run->a.rq, run->a.output)))
