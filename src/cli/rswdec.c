@@ -764,6 +764,17 @@ static int do_info(dec_run *run)
     return 0;
 }
 
+/* Metadata other than the sample layout (which is applied, not written)? */
+static int has_plain_metadata(const srsw_decoder *dec)
+{
+    size_t i, n = srsw_decoder_metadata_count(dec);
+    srsw_metadata m;
+    for (i = 0; i < n; i++)
+        if (srsw_decoder_metadata(dec, i, &m) == SRSW_OK && !io_layout_is_item(&m))
+            return 1;
+    return 0;
+}
+
 static void report_output(const dec_run *run, double seconds)
 {
     const srsw_info *info = &run->info;
@@ -776,8 +787,7 @@ static void report_output(const dec_run *run, double seconds)
             strcmp(out, "-") == 0 ? "(stdout)" : out, run->a.rq.level,
             run->a.rq.rw ? ", region" : "",
             io_format_name(io_format_for_path(out)));
-    if (io_format_for_path(out) != IO_FORMAT_PNG &&
-        srsw_decoder_metadata_count(run->dec))
+    if (io_format_for_path(out) != IO_FORMAT_PNG && has_plain_metadata(run->dec))
         fprintf(stderr, "%s: note: metadata is not written to PNM output\n",
                 prog);
     fprintf(stderr, "%s: decode time %.3f s\n", prog, seconds);
