@@ -622,27 +622,32 @@ static int selftest(void)
         }
         free(m.p);
     }
-    /* gray 1, 2, 4-bit keeps its depth and values, and is written back as
-       the same depth */
+    /* gray 1, 2, 4-bit keeps its depth and values, interlaced or not, and
+       is written back as the same depth */
     {
-        int d;
-        for (d = 1; d <= 4; d *= 2) {
-            uint8_t row[4] = {0, 0, 0, 0};
-            uint32_t maxv = (1u << d) - 1u;
-            /* pixel 0 = max, pixel 1 = 0, others 0 */
-            row[0] = (uint8_t)(maxv << (8 - d));
-            {
-                mbuf m = make_png(5, 1, d, PNG_COLOR_TYPE_GRAY, 0, row, 2, NULL,
-                                  0, NULL, 0, NULL, NULL, 0);
+        int d, il;
+        for (d = 1; d <= 4; d *= 2)
+            for (il = 0; il < 2; il++) {
+                /* 5x3: pixel 0 of each row = max, the others 0 */
+                uint32_t maxv = (1u << d) - 1u;
+                uint8_t row[6] = {0};
+                mbuf m;
                 uint8_t *enc = NULL;
                 size_t encn = 0;
+                row[0] = row[2] = row[4] = (uint8_t)(maxv << (8 - d));
+                st_warnings = 0;
+                m = make_png(5, 3, d, PNG_COLOR_TYPE_GRAY,
+                             il ? PNG_INTERLACE_ADAM7 : 0, row, 2, NULL, 0,
+                             NULL, 0, NULL, NULL, 0);
                 r = io_read_image_mem(m.p, m.n, "g.png", &im, err, sizeof err);
                 CHECK(r == 0 && im.img.channels == 1 &&
-                          im.img.bit_depth == (uint32_t)d,
-                      "low-depth gray keeps its depth");
+                          im.img.bit_depth == (uint32_t)d && st_warnings == 0,
+                      "low-depth gray keeps its depth, without warnings");
                 if (r == 0) {
                     const uint8_t *p = im.img.pixels;
-                    CHECK(p[0] == maxv && p[1] == 0, "low-depth gray samples");
+                    CHECK(p[0] == maxv && p[1] == 0 && p[5] == maxv &&
+                              p[10] == maxv && p[14] == 0,
+                          "low-depth gray samples");
                     r = io_encode_image(&im.img, IO_FORMAT_PNG, NULL, 0, "g2.png",
                                         &enc, &encn, err, sizeof err);
                     CHECK(r == 0 && encn > 25 && enc[24] == d,
@@ -652,7 +657,6 @@ static int selftest(void)
                 }
                 free(m.p);
             }
-        }
     }
     /* gray with tRNS -> gray+alpha */
     {

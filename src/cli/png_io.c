@@ -254,14 +254,14 @@ static uint32_t png_setup_transforms(png_structp png, png_infop info,
                                      int depth, int ctype, int interlace)
 {
     int trns = png_get_valid(png, info, PNG_INFO_tRNS) != 0;
+    uint32_t out = depth == 16 ? 16 : 8;
     png_set_crc_action(png, PNG_CRC_DEFAULT, PNG_CRC_WARN_DISCARD);
     if (ctype == PNG_COLOR_TYPE_PALETTE)
         png_set_palette_to_rgb(png);
-    if (ctype == PNG_COLOR_TYPE_GRAY && depth < 8) {
-        if (!trns) {
-            png_set_packing(png); /* one sample a byte, values unscaled */
-            return (uint32_t)depth;
-        }
+    if (ctype == PNG_COLOR_TYPE_GRAY && depth < 8 && !trns) {
+        png_set_packing(png); /* one sample a byte, values unscaled */
+        out = (uint32_t)depth;
+    } else if (ctype == PNG_COLOR_TYPE_GRAY && depth < 8) {
         png_set_expand_gray_1_2_4_to_8(png);
     }
     if (trns)
@@ -270,7 +270,7 @@ static uint32_t png_setup_transforms(png_structp png, png_infop info,
         png_set_swap(png);
     if (interlace != PNG_INTERLACE_NONE)
         (void)png_set_interlace_handling(png);
-    return depth == 16 ? 16 : 8;
+    return out;
 }
 
 /* sBIT below the sample depth: code s-bit samples when that is exact, and
