@@ -361,6 +361,10 @@ while read -r c d sb mode D; do
     if [ -n "$reported" ] && [ "$reported" = "$measured" ]; then ok; else
         bad "sBIT $n: --psnr max abs error '$reported' is not the decoded file's ($measured)"; fi
 done <<<"$bound_cases"
+n=c1_8_s4_padded
+expect 0 "sBIT $n: --strip keeps the sample layout" "$ENC" --lossless --strip "$T/$n.png" -o "$T/${n}_strip.rsw"
+expect 0 "sBIT $n: decode stripped" "$DEC" "$T/${n}_strip.rsw" -o "$T/${n}_strip.png"
+expect 0 "sBIT $n: stripped file still exact" "$H" cmp "$T/$n.png" "$T/${n}_strip.png" 0
 # PNM maxval that is not 2^n - 1: kept, samples unchanged
 for mv in 200 1000 1 100; do
     for c in 1 3; do
@@ -425,6 +429,11 @@ if [ "$(id -u)" = 0 ]; then
     expect 0 "replace an output owned by another user (root)" "$ENC" --lossless "$s" -o "$T/mode.rsw"
     if [ "$(stat -c %u:%g "$T/mode.rsw")" = 1234:5678 ]; then ok; else bad "owner not kept: $(stat -c %u:%g "$T/mode.rsw")"; fi
 fi
+# a write that fails half-way (file size limit; SIGXFSZ ignored, so write()
+# fails with EFBIG): exit 4, the old file kept, no temporary file left
+printf 'keep me\n' >"$T/fsize.rsw"
+expect 4 "write failing half-way" sh -c "ulimit -f 1; trap '' XFSZ; \"$ENC\" --lossless \"$big\" -o \"$T/fsize.rsw\"" 2>/dev/null
+if [ "$(cat "$T/fsize.rsw")" = "keep me" ] && grep -q "cannot write .*fsize.rsw: File too large" "$T/err"; then ok; else bad "failed write: old file kept, message"; fi
 if ls -a "$T" | grep -q '^\..*\.[A-Za-z0-9]\{6\}$'; then bad "temporary files left behind"; else ok; fi
 if [ -w /dev/full ]; then
     for cmd in "$ENC --help" "$ENC --version" "$DEC --help" "$DEC --version" "$DEC --info $T/l_1_8.rsw"; do
