@@ -466,6 +466,8 @@ expect 5 "--level 1 of truncated stdin exits 5" sh -c "\"$DEC\" --level 1 - -o \
 expect 2 "--level 1 --strict of a truncated file exits 2" "$DEC" --level 1 --strict "$T/cut10.rsw" -o "$T/cut10s.png"
 if [ ! -e "$T/cut10s.png" ]; then ok; else bad "--strict wrote output"; fi
 expect 0 "--level 1 of the whole file exits 0" "$DEC" --level 1 "$big" -o "$T/blv1b.png"
+expect 0 "--info --level 1: the whole file is decoded" "$DEC" --info --level 1 "$big" -o "$T/blv1i.png"
+if grep -q "^progress: complete" "$T/out"; then ok; else bad "--info --level 1 reports the file complete"; fi
 "$H" badcrc "$big" "$T/badend.rsw" IEND || bad "badcrc IEND"
 expect 2 "--level 1 with a bad CRC after its part exits 2" "$DEC" --level 1 "$T/badend.rsw" -o "$T/badend.png"
 if grep -q "chunk IEND at offset" "$T/err" && [ ! -e "$T/badend.png" ]; then ok; else bad "bad CRC after level 1's part: message, nothing written"; fi

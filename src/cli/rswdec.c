@@ -607,11 +607,12 @@ static int feed(dec_run *run, const uint8_t *p, size_t n, size_t at, int *r)
     return 0;
 }
 
-/* Has everything level K needs arrived? */
+/* Has everything level K needs arrived?  (Never with --frames or --info,
+ * which want every segment decoded.) */
 static int level_complete(dec_run *run)
 {
     uint32_t k = run->a.rq.level;
-    return k > 0 && !run->a.frames_dir &&
+    return k > 0 && !run->a.frames_dir && !run->a.want_info &&
            srsw_decoder_info(run->dec, &run->info) == SRSW_OK &&
            run->info.levels_complete >= run->info.levels - k + 1;
 }
