@@ -466,8 +466,24 @@ expect 5 "--level 1 of truncated stdin exits 5" sh -c "\"$DEC\" --level 1 - -o \
 expect 2 "--level 1 --strict of a truncated file exits 2" "$DEC" --level 1 --strict "$T/cut10.rsw" -o "$T/cut10s.png"
 if [ ! -e "$T/cut10s.png" ]; then ok; else bad "--strict wrote output"; fi
 expect 0 "--level 1 of the whole file exits 0" "$DEC" --level 1 "$big" -o "$T/blv1b.png"
-expect 0 "--info --level 1: the whole file is decoded" "$DEC" --info --level 1 "$big" -o "$T/blv1i.png"
-if grep -q "^progress: complete" "$T/out"; then ok; else bad "--info --level 1 reports the file complete"; fi
+# a file larger than rswdec's 64 KiB read piece, so that --level 2 stops
+# decoding early and only reads and CRC-checks the rest
+"$H" gen 512 384 3 8 7 "$T/p.ppm" || bad "gen 512x384"
+expect 0 "encode 512x384 lossless" "$ENC" --lossless "$T/p.ppm" -o "$T/p.rsw"
+expect 0 "--level 2 of the whole file" "$DEC" -v --level 2 "$T/p.rsw" -o "$T/p2.png"
+if grep -q "level 2 needed the first [0-9]* bytes; the other [0-9]* were read and CRC-checked" "$T/err"; then ok; else
+    bad "--level 2 stops decoding early"; fi
+last=$("$DEC" --info "$T/p.rsw" | awk '$1 == "LEVL" {o = $3; l = $5} END {print o + 8 + int(l / 2)}')
+head -c "$last" "$T/p.rsw" >"$T/pcut.rsw"
+expect 5 "--level 2, file cut in its last chunk: exit 5" "$DEC" --level 2 "$T/pcut.rsw" -o "$T/pcut.png"
+if grep -q "truncated after the [0-9]* segments level 2 needs" "$T/err"; then ok; else bad "--level 2 cut: warning"; fi
+expect 0 "--level 2 image of the cut file is the whole file's" "$H" cmp "$T/pcut.png" "$T/p2.png" 0
+"$H" badcrc "$T/p.rsw" "$T/pbad.rsw" IEND || bad "badcrc IEND"
+expect 2 "--level 2, bad IEND CRC after its part: exit 2" "$DEC" --level 2 "$T/pbad.rsw" -o "$T/pbad.png"
+if grep -q "chunk IEND at offset [0-9]* (after the part level 2 needs)" "$T/err" && [ ! -e "$T/pbad.png" ]; then ok; else
+    bad "--level 2 bad IEND CRC: message, nothing written"; fi
+expect 0 "--info --level 2: the whole file is decoded" "$DEC" --info --level 2 "$T/p.rsw" -o "$T/p2i.png"
+if grep -q "^progress: complete" "$T/out"; then ok; else bad "--info --level 2 reports the file complete"; fi
 "$H" badcrc "$big" "$T/badend.rsw" IEND || bad "badcrc IEND"
 expect 2 "--level 1 with a bad CRC after its part exits 2" "$DEC" --level 1 "$T/badend.rsw" -o "$T/badend.png"
 if grep -q "chunk IEND at offset" "$T/err" && [ ! -e "$T/badend.png" ]; then ok; else bad "bad CRC after level 1's part: message, nothing written"; fi

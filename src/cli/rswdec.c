@@ -210,6 +210,7 @@ typedef struct dec_run {
     uint8_t *data;       /* the input bytes read */
     size_t size, cap;
     int stopped_early;   /* --level K: its segments were in, the rest not fed */
+    size_t fed;          /* bytes fed to the decoder */
     int complete;        /* the file was there up to its end chunk */
     unsigned frames;
 } dec_run;
@@ -639,8 +640,8 @@ static int feed_pieces(dec_run *run)
             st = EXIT_INPUT;
         else if (n == 0)
             break;
-        else if (!run->stopped_early)
-            st = feed(run, buf, n, run->size - n, &r);
+        else if (!run->stopped_early && (st = feed(run, buf, n, run->size - n, &r)) == 0)
+            run->fed = run->size;
         if (st == 0 && !run->stopped_early)
             run->stopped_early = level_complete(run);
     }
@@ -791,6 +792,10 @@ static void report_output(const dec_run *run, double seconds)
     if (io_format_for_path(out) != IO_FORMAT_PNG && has_plain_metadata(run->dec))
         fprintf(stderr, "%s: note: metadata is not written to PNM output\n",
                 prog);
+    if (run->stopped_early)
+        fprintf(stderr, "%s: level %u needed the first %zu bytes; the other "
+                "%zu were read and CRC-checked, not decoded\n", prog,
+                run->a.rq.level, run->fed, run->size - run->fed);
     fprintf(stderr, "%s: decode time %.3f s\n", prog, seconds);
 }
 
