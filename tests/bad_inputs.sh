@@ -11,7 +11,9 @@
 # said so in the table, when none builds).
 #
 # Exit status: non-zero when any case crashed (killed by a signal), hung
-# (timeout) or made a sanitizer report.
+# (timeout) or made a sanitizer report, or when a case of
+# tests/bad_inputs_cli.sh (run last, for the "CLI cases" section) did not
+# end as expected.
 set -u
 cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
@@ -58,7 +60,8 @@ LIBSRC=(src/lib/*.c)
 for f in src/lib/*/*.c; do [ -f "$f" ] && LIBSRC+=("$f"); done
 san_note=""
 SAN_DEC=""
-if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/cli_util.c \
+if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/png_io.c \
+    src/cli/pnm_io.c src/cli/sample_layout.c src/cli/cli_util.c \
     "${LIBSRC[@]}" -lpng -lz -lm -pthread >"$B/build.log" 2>&1; then
     SAN_DEC="$B/rswdec_asan"
 else
@@ -257,4 +260,6 @@ open(md, 'w').write('\n'.join(out) + '\n')
 EOF
 
 echo "bad-inputs: $ncases cases, $bad with a crash, hang or sanitizer report; table in ${MD#$ROOT/}"
+# the tools' own cases, as the last section of the same file
+BAD_INPUTS_MD="$MD" bash tests/bad_inputs_cli.sh || bad=$((bad + 1))
 [ "$bad" -eq 0 ]

@@ -32,31 +32,14 @@ static uint32_t rnd(void)
     return rng_state >> 8;
 }
 
-static int cmd_gen(int argc, char **argv)
+/* smooth gradients + a disc + mild noise, samples 0..maxval: something like
+ * a picture */
+static uint16_t *synth(long w, long h, long c, uint32_t maxval, long seed)
 {
-    long w, h, c, d, seed;
-    uint32_t maxval, x, y, k;
-    FILE *f;
-    const char *out;
-    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
-                                    "RGB_ALPHA"};
-    uint16_t *buf;
-    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
-        cli_parse_long(argv[3], 1, 65535, &h) ||
-        cli_parse_long(argv[4], 1, 4, &c) ||
-        cli_parse_long(argv[5], 1, 16, &d) ||
-        cli_parse_long(argv[6], 0, 1000000, &seed)) {
-        fprintf(stderr, "usage: gen W H C DEPTH SEED OUT\n");
-        return 2;
-    }
-    out = argv[7];
+    uint16_t *buf = malloc(sizeof *buf * (size_t)w * (size_t)h * (size_t)c);
+    uint32_t x, y, k;
     rng_state = (uint32_t)seed;
-    maxval = (1u << d) - 1u;
-    buf = malloc(sizeof *buf * (size_t)w * (size_t)h * (size_t)c);
-    if (!buf)
-        return 2;
-    /* smooth gradients + a disc + mild noise: something like a picture */
-    for (y = 0; y < (uint32_t)h; y++)
+    for (y = 0; buf && y < (uint32_t)h; y++)
         for (x = 0; x < (uint32_t)w; x++)
             for (k = 0; k < (uint32_t)c; k++) {
                 double fx = (double)x / (double)w, fy = (double)y / (double)h;
@@ -76,55 +59,117 @@ static int cmd_gen(int argc, char **argv)
                 buf[((size_t)y * (size_t)w + x) * (size_t)c + k] =
                     (uint16_t)(v * maxval + 0.5);
             }
-    if (cli_ends_with(out, ".pgm") || cli_ends_with(out, ".ppm") ||
-        cli_ends_with(out, ".pam")) {
-        size_t i, n = (size_t)w * (size_t)h * (size_t)c;
-        int pam = cli_ends_with(out, ".pam");
-        if (!pam && c != (cli_ends_with(out, ".pgm") ? 1 : 3)) {
-            fprintf(stderr, "gen: channels do not fit %s\n", out);
-            return 2;
-        }
-        f = fopen(out, "wb");
-        if (!f)
-            return 2;
-        if (pam)
-            fprintf(f, "P7\nWIDTH %ld\nHEIGHT %ld\nDEPTH %ld\nMAXVAL %u\n"
-                    "TUPLTYPE %s\nENDHDR\n", w, h, c, maxval, tuples[c]);
-        else
-            fprintf(f, "P%c\n%ld %ld\n%u\n", c == 1 ? '5' : '6', w, h, maxval);
-        for (i = 0; i < n; i++) {
-            if (d > 8)
-                fputc(buf[i] >> 8, f);
-            fputc(buf[i] & 0xff, f);
-        }
-        if (fclose(f))
-            return 2;
-    } else {
-        srsw_image img;
-        char err[512];
-        size_t i, n = (size_t)w * (size_t)h * (size_t)c;
-        img.width = (uint32_t)w;
-        img.height = (uint32_t)h;
-        img.channels = (uint32_t)c;
-        img.bit_depth = (uint32_t)d;
-        img.stride = 0;
-        if (d <= 8) {
-            uint8_t *p = malloc(n);
-            for (i = 0; i < n; i++)
-                p[i] = (uint8_t)buf[i];
-            img.pixels = p;
-        } else {
-            img.pixels = buf;
-        }
-        if (io_write_image(out, &img, NULL, 0, err, sizeof err)) {
-            fprintf(stderr, "gen: %s\n", err);
-            return 2;
-        }
-        if (img.pixels != buf)
-            free(img.pixels);
+    return buf;
+}
+
+/* PNM/PAM written by hand, independently of image_io. */
+static int write_pnm_raw(const char *out, long w, long h, long c,
+                         uint32_t maxval, const uint16_t *buf)
+{
+    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
+                                    "RGB_ALPHA"};
+    size_t i, n = (size_t)w * (size_t)h * (size_t)c;
+    int pam = cli_ends_with(out, ".pam");
+    FILE *f;
+    if (!pam && c != (cli_ends_with(out, ".pgm") ? 1 : 3)) {
+        fprintf(stderr, "gen: channels do not fit %s\n", out);
+        return 2;
     }
+    f = fopen(out, "wb");
+    if (!f)
+        return 2;
+    if (pam)
+        fprintf(f, "P7\nWIDTH %ld\nHEIGHT %ld\nDEPTH %ld\nMAXVAL %u\n"
+                "TUPLTYPE %s\nENDHDR\n", w, h, c, maxval, tuples[c]);
+    else
+        fprintf(f, "P%c\n%ld %ld\n%u\n", c == 1 ? '5' : '6', w, h, maxval);
+    for (i = 0; i < n; i++) {
+        if (maxval > 255)
+            fputc(buf[i] >> 8, f);
+        fputc(buf[i] & 0xff, f);
+    }
+    return fclose(f) ? 2 : 0;
+}
+
+static int write_png_io(const char *out, long w, long h, long c, long d,
+                        uint16_t *buf)
+{
+    srsw_image img;
+    char err[512];
+    size_t i, n = (size_t)w * (size_t)h * (size_t)c;
+    uint8_t *p = NULL;
+    int r;
+    img.width = (uint32_t)w;
+    img.height = (uint32_t)h;
+    img.channels = (uint32_t)c;
+    img.bit_depth = (uint32_t)d;
+    img.stride = 0;
+    img.pixels = buf;
+    if (d <= 8) {
+        p = malloc(n);
+        for (i = 0; p && i < n; i++)
+            p[i] = (uint8_t)buf[i];
+        img.pixels = p;
+    }
+    r = io_write_image(out, &img, NULL, 0, err, sizeof err);
+    if (r)
+        fprintf(stderr, "gen: %s\n", err);
+    free(p);
+    return r ? 2 : 0;
+}
+
+static int is_pnm_name(const char *out)
+{
+    return cli_ends_with(out, ".pgm") || cli_ends_with(out, ".ppm") ||
+           cli_ends_with(out, ".pam");
+}
+
+static int cmd_gen(int argc, char **argv)
+{
+    long w, h, c, d, seed;
+    uint16_t *buf;
+    int r;
+    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
+        cli_parse_long(argv[3], 1, 65535, &h) ||
+        cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 16, &d) ||
+        cli_parse_long(argv[6], 0, 1000000, &seed)) {
+        fprintf(stderr, "usage: gen W H C DEPTH SEED OUT\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (1u << d) - 1u, seed);
+    if (!buf)
+        return 2;
+    if (is_pnm_name(argv[7]))
+        r = write_pnm_raw(argv[7], w, h, c, (1u << d) - 1u, buf);
+    else
+        r = write_png_io(argv[7], w, h, c, d, buf);
     free(buf);
-    return 0;
+    return r;
+}
+
+/* PNM with any maxval; the first pixel is white (maxval). */
+static int cmd_genmax(int argc, char **argv)
+{
+    long w, h, c, maxval, seed, k;
+    uint16_t *buf;
+    int r;
+    if (argc != 8 || cli_parse_long(argv[2], 1, 65535, &w) ||
+        cli_parse_long(argv[3], 1, 65535, &h) ||
+        cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 65535, &maxval) ||
+        cli_parse_long(argv[6], 0, 1000000, &seed) || !is_pnm_name(argv[7])) {
+        fprintf(stderr, "usage: genmax W H C MAXVAL SEED OUT.{pgm,ppm,pam}\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (uint32_t)maxval, seed);
+    if (!buf)
+        return 2;
+    for (k = 0; k < c; k++)
+        buf[k] = (uint16_t)maxval;
+    r = write_pnm_raw(argv[7], w, h, c, (uint32_t)maxval, buf);
+    free(buf);
+    return r;
 }
 
 static uint32_t sample(const srsw_image *im, size_t i)
@@ -134,36 +179,41 @@ static uint32_t sample(const srsw_image *im, size_t i)
     return ((const uint8_t *)im->pixels)[i];
 }
 
+/* cmp: the samples as in the files (so 0x10 and 0x11 of two 8-bit PNGs
+ * with sBIT 4 differ); cmpcoded: the samples as coded (both 1 there). */
 static int cmd_cmp(int argc, char **argv)
 {
     io_image a, b;
+    const srsw_image *x, *y;
     char err[512];
     long maxerr;
     size_t n, i;
     uint32_t worst = 0;
+    int coded = strcmp(argv[1], "cmpcoded") == 0;
     if (argc != 5 || cli_parse_long(argv[4], 0, 65535, &maxerr)) {
-        fprintf(stderr, "usage: cmp A B MAXERR\n");
+        fprintf(stderr, "usage: %s A B MAXERR\n", argv[1]);
         return 2;
     }
-    if (io_read_image_path(argv[2], &a, err, sizeof err)) {
+    if (io_read_image_path(argv[2], &a, err, sizeof err) ||
+        io_read_image_path(argv[3], &b, err, sizeof err)) {
         fprintf(stderr, "cmp: %s\n", err);
         return 2;
     }
-    if (io_read_image_path(argv[3], &b, err, sizeof err)) {
-        fprintf(stderr, "cmp: %s\n", err);
-        return 2;
-    }
-    if (a.img.width != b.img.width || a.img.height != b.img.height ||
-        a.img.channels != b.img.channels || a.img.bit_depth != b.img.bit_depth) {
-        fprintf(stderr, "cmp: shapes differ: %ux%u c%u d%u vs %ux%u c%u d%u\n",
-                a.img.width, a.img.height, a.img.channels, a.img.bit_depth,
-                b.img.width, b.img.height, b.img.channels, b.img.bit_depth);
+    x = coded ? &a.img : io_image_file_samples(&a);
+    y = coded ? &b.img : io_image_file_samples(&b);
+    if (x->width != y->width || x->height != y->height ||
+        x->channels != y->channels || x->bit_depth != y->bit_depth ||
+        (!coded && a.layout.maxval != b.layout.maxval)) {
+        fprintf(stderr, "cmp: shapes differ: %ux%u c%u d%u max%u vs %ux%u c%u "
+                "d%u max%u\n", x->width, x->height, x->channels, x->bit_depth,
+                a.layout.maxval, y->width, y->height, y->channels, y->bit_depth,
+                b.layout.maxval);
         return 1;
     }
-    n = (size_t)a.img.width * a.img.height * a.img.channels;
+    n = (size_t)x->width * x->height * x->channels;
     for (i = 0; i < n; i++) {
-        uint32_t x = sample(&a.img, i), y = sample(&b.img, i);
-        uint32_t e = x > y ? x - y : y - x;
+        uint32_t u = sample(x, i), v = sample(y, i);
+        uint32_t e = u > v ? u - v : v - u;
         if (e > worst)
             worst = e;
     }
@@ -172,6 +222,24 @@ static int cmd_cmp(int argc, char **argv)
     io_image_free(&b);
     return worst <= (uint32_t)maxerr ? 0 : 1;
 }
+
+/* The sample layout image_io reads from FILE, as the .rsw item would say. */
+static int cmd_layout(int argc, char **argv)
+{
+    io_image a;
+    char err[512], text[96];
+    if (argc != 3 || io_read_image_path(argv[2], &a, err, sizeof err)) {
+        fprintf(stderr, "layout: %s\n", argc == 3 ? err : "usage: layout FILE");
+        return 2;
+    }
+    io_layout_format(&a.layout, text, sizeof text);
+    printf("%s\n", text);
+    io_image_free(&a);
+    return 0;
+}
+
+static int cmd_badcrc(int argc, char **argv);
+static int cmd_sbitpng(int argc, char **argv);
 
 static int cmd_dims(int argc, char **argv)
 {
@@ -434,6 +502,28 @@ static mbuf make_png(uint32_t w, uint32_t h, int depth, int ctype,
     return m;
 }
 
+static uint32_t be32(const uint8_t *p)
+{
+    return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 |
+           p[3];
+}
+
+/* Offset of the length field of the first chunk of `type` in a PNG. */
+static size_t find_chunk(const uint8_t *png, size_t n, const char *type)
+{
+    size_t pos = 8;
+    while (pos + 12 <= n && memcmp(png + pos + 4, type, 4) != 0)
+        pos += 12 + be32(png + pos);
+    return pos;
+}
+
+static int st_warnings;
+static void count_warning(const char *msg)
+{
+    (void)msg;
+    st_warnings++;
+}
+
 #define S(x) x, sizeof(x) - 1
 static int selftest(void)
 {
@@ -442,6 +532,8 @@ static int selftest(void)
     int r;
     uint8_t rows[4096];
     uint32_t x, y;
+
+    io_set_warning_handler(count_warning);
 
     /* palette 2x2 with tRNS -> RGBA */
     {
@@ -476,17 +568,28 @@ static int selftest(void)
             io_read_image_mem(m.p, m.n - 20, "cut.png", &im, err, sizeof err);
             CHECK(strstr(err, "truncated") != NULL, "truncated message");
         }
-        /* a flipped bit in IDAT data: CRC error */
+        /* a bad CRC: in a critical chunk an error naming the chunk, in an
+           ancillary one (tRNS) a warning, and the image reads without it */
         {
             uint8_t *c = malloc(m.n);
             size_t k;
+            static const char *crit[2] = {"IDAT", "PLTE"};
+            for (k = 0; k < 2; k++) {
+                size_t at = find_chunk(m.p, m.n, crit[k]);
+                memcpy(c, m.p, m.n);
+                c[at + 8 + be32(c + at)] ^= 0x40; /* first byte of the CRC */
+                r = io_read_image_mem(c, m.n, "crc.png", &im, err, sizeof err);
+                CHECK(r != 0 && strstr(err, "CRC") && strstr(err, crit[k]),
+                      "bad CRC in a critical chunk: error naming it");
+                if (r == 0)
+                    io_image_free(&im);
+            }
             memcpy(c, m.p, m.n);
-            for (k = 8; k + 8 < m.n; k++)
-                if (memcmp(c + k, "IDAT", 4) == 0)
-                    break;
-            c[k + 6] ^= 0x40;
-            r = io_read_image_mem(c, m.n, "crc.png", &im, err, sizeof err);
-            CHECK(r != 0 && strstr(err, "CRC") != NULL, "bad CRC message");
+            c[find_chunk(c, m.n, "tRNS") + 8] ^= 0x01;
+            st_warnings = 0;
+            r = io_read_image_mem(c, m.n, "anc.png", &im, err, sizeof err);
+            CHECK(r == 0 && im.img.channels == 3 && st_warnings == 1,
+                  "bad CRC in ancillary tRNS: warning, image read without it");
             if (r == 0)
                 io_image_free(&im);
             /* random corruption never crashes */
@@ -519,28 +622,41 @@ static int selftest(void)
         }
         free(m.p);
     }
-    /* gray 1, 2, 4-bit -> 8-bit scaled */
+    /* gray 1, 2, 4-bit keeps its depth and values, interlaced or not, and
+       is written back as the same depth */
     {
-        int d;
-        for (d = 1; d <= 4; d *= 2) {
-            uint8_t row[4] = {0, 0, 0, 0};
-            uint32_t maxv = (1u << d) - 1u;
-            /* pixel 0 = max, pixel 1 = 0, others 0 */
-            row[0] = (uint8_t)(maxv << (8 - d));
-            {
-                mbuf m = make_png(5, 1, d, PNG_COLOR_TYPE_GRAY, 0, row, 2, NULL,
-                                  0, NULL, 0, NULL, NULL, 0);
+        int d, il;
+        for (d = 1; d <= 4; d *= 2)
+            for (il = 0; il < 2; il++) {
+                /* 5x3: pixel 0 of each row = max, the others 0 */
+                uint32_t maxv = (1u << d) - 1u;
+                uint8_t row[6] = {0};
+                mbuf m;
+                uint8_t *enc = NULL;
+                size_t encn = 0;
+                row[0] = row[2] = row[4] = (uint8_t)(maxv << (8 - d));
+                st_warnings = 0;
+                m = make_png(5, 3, d, PNG_COLOR_TYPE_GRAY,
+                             il ? PNG_INTERLACE_ADAM7 : 0, row, 2, NULL, 0,
+                             NULL, 0, NULL, NULL, 0);
                 r = io_read_image_mem(m.p, m.n, "g.png", &im, err, sizeof err);
-                CHECK(r == 0 && im.img.channels == 1 && im.img.bit_depth == 8,
-                      "low-depth gray -> 8-bit");
+                CHECK(r == 0 && im.img.channels == 1 &&
+                          im.img.bit_depth == (uint32_t)d && st_warnings == 0,
+                      "low-depth gray keeps its depth, without warnings");
                 if (r == 0) {
                     const uint8_t *p = im.img.pixels;
-                    CHECK(p[0] == 255 && p[1] == 0, "low-depth gray samples");
+                    CHECK(p[0] == maxv && p[1] == 0 && p[5] == maxv &&
+                              p[10] == maxv && p[14] == 0,
+                          "low-depth gray samples");
+                    r = io_encode_image(&im.img, IO_FORMAT_PNG, NULL, 0, "g2.png",
+                                        &enc, &encn, err, sizeof err);
+                    CHECK(r == 0 && encn > 25 && enc[24] == d,
+                          "low-depth gray written at its depth");
+                    free(enc);
                     io_image_free(&im);
                 }
                 free(m.p);
             }
-        }
     }
     /* gray with tRNS -> gray+alpha */
     {
@@ -709,7 +825,7 @@ static int selftest(void)
         } cases[] = {
             {S("P5\n# c\n2 1\n# c2\n255\n\x01\x02"), 1, 1, 8, NULL},
             {S("P5 2 1 100 \x01\x02"), 1, 1, 7, NULL},
-            {S("P5 2 1 100 \x01\x65"), 0, 0, 0, "exceeds maxval"},
+            {S("P5 2 1 100 \x01\x65"), 0, 0, 0, "is 101, above maxval 100"},
             {S("P6 1 1 1023 \x03\xff\x00\x00\x01\x00"), 1, 3, 10, NULL},
             {S("P6 1 1 256 \x01\x00\x00\x00\x00\x01"), 1, 3, 9, NULL},
             {S("P5 0 5 255 "), 0, 0, 0, "image is 0x5"},
@@ -773,7 +889,8 @@ static int selftest(void)
         buf[31] = (uint8_t)(crc >> 8);
         buf[32] = (uint8_t)crc;
         r = io_read_image_mem(buf, 33, "big.png", &im, err, sizeof err);
-        CHECK(r != 0 && strstr(err, "dimensions 70000x1 exceed 65535"),
+        CHECK(r != 0 && strstr(err, "width exceeds user limit") &&
+                  strstr(err, "limit is 65535"),
               "PNG dimension limit message");
     }
     /* PNM writing: .pgm refuses RGB, .pnm picks PAM for gray+alpha */
@@ -803,17 +920,113 @@ static int selftest(void)
     return st_fail ? 1 : 0;
 }
 
+/* An s-bit picture in a DEPTH-bit PNG (1, 2, 4 gray; 8, 16) with sBIT s:
+ * MODE padded (value << (DEPTH - s)), replicated, or raw (DEPTH-bit values,
+ * so the sBIT does not describe them). */
+static int cmd_sbitpng(int argc, char **argv)
+{
+    static const int ctypes[5] = {0, PNG_COLOR_TYPE_GRAY,
+                                  PNG_COLOR_TYPE_GRAY_ALPHA, PNG_COLOR_TYPE_RGB,
+                                  PNG_COLOR_TYPE_RGB_ALPHA};
+    long w, h, c, d, sb, seed;
+    const char *mode = argc > 7 ? argv[7] : "";
+    int raw = strcmp(mode, "raw") == 0, pad = strcmp(mode, "padded") == 0;
+    uint16_t *buf;
+    uint8_t *rows;
+    size_t rowbytes, x, y, n;
+    png_color_8 sbit;
+    mbuf m;
+    FILE *f;
+    if (argc != 10 || cli_parse_long(argv[2], 1, 4096, &w) ||
+        cli_parse_long(argv[3], 1, 4096, &h) || cli_parse_long(argv[4], 1, 4, &c) ||
+        cli_parse_long(argv[5], 1, 16, &d) || cli_parse_long(argv[6], 1, 16, &sb) ||
+        (!raw && !pad && strcmp(mode, "replicated") != 0) ||
+        cli_parse_long(argv[8], 0, 1000000, &seed) || sb > d) {
+        fprintf(stderr, "usage: sbitpng W H C DEPTH SBIT padded|replicated|raw "
+                "SEED OUT\n");
+        return 2;
+    }
+    buf = synth(w, h, c, (1u << (raw ? d : sb)) - 1u, seed);
+    n = (size_t)w * (size_t)c;
+    rowbytes = d == 16 ? 2 * n : d == 8 ? n : (n * (size_t)d + 7) / 8;
+    rows = calloc(rowbytes, (size_t)h);
+    for (y = 0; buf && rows && y < (size_t)h; y++)
+        for (x = 0; x < n; x++) {
+            uint32_t v = buf[y * n + x], s = (uint32_t)sb, k;
+            if (!raw) {
+                uint32_t r = 0;
+                for (k = 0; k < (uint32_t)d; k += s) /* replicate downwards */
+                    r |= (v << (d - s)) >> k;
+                v = pad ? v << (d - s) : r & ((1u << d) - 1u);
+            }
+            if (d == 16) {
+                rows[y * rowbytes + 2 * x] = (uint8_t)(v >> 8);
+                rows[y * rowbytes + 2 * x + 1] = (uint8_t)v;
+            } else if (d == 8) {
+                rows[y * rowbytes + x] = (uint8_t)v;
+            } else {
+                rows[y * rowbytes + x * (size_t)d / 8] |=
+                    (uint8_t)(v << (8 - d - (x * (size_t)d) % 8));
+            }
+        }
+    memset(&sbit, 0, sizeof sbit);
+    sbit.red = sbit.green = sbit.blue = sbit.gray = sbit.alpha = (png_byte)sb;
+    m = make_png((uint32_t)w, (uint32_t)h, (int)d, ctypes[c], 0, rows, rowbytes,
+                 NULL, 0, NULL, 0, NULL, &sbit, 0);
+    free(buf);
+    free(rows);
+    f = m.p ? fopen(argv[9], "wb") : NULL;
+    if (!f || fwrite(m.p, 1, m.n, f) != m.n || fclose(f)) {
+        fprintf(stderr, "sbitpng: cannot make %s\n", argv[9]);
+        return 2;
+    }
+    free(m.p);
+    return 0;
+}
+
+/* Copy IN (a PNG or an .rsw file: both are signature + length/type/data/CRC
+ * chunks) to OUT with one bit of the CRC of its first TYPE chunk flipped. */
+static int cmd_badcrc(int argc, char **argv)
+{
+    uint8_t *d;
+    size_t n, at;
+    char err[512];
+    if (argc != 5 || cli_read_file(argv[2], SIZE_MAX, &d, &n, err, sizeof err))
+        return 2;
+    at = find_chunk(d, n, argv[4]);
+    if (at + 12 > n || at + 12 + be32(d + at) > n) {
+        fprintf(stderr, "badcrc: no %s chunk in %s\n", argv[4], argv[2]);
+        return 2;
+    }
+    d[at + 8 + be32(d + at)] ^= 0x01;
+    if (cli_write_file_atomic(argv[3], d, n, err, sizeof err)) {
+        fprintf(stderr, "badcrc: %s\n", err);
+        return 2;
+    }
+    free(d);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 2) {
-        fprintf(stderr, "usage: cli_helper gen|cmp|dims|convert|meta|box|crop|"
-                        "selftest ...\n");
+        fprintf(stderr, "usage: cli_helper gen|genmax|sbitpng|cmp|cmpcoded|"
+                        "dims|layout|convert|meta|badcrc|box|crop|selftest "
+                        "...\n");
         return 2;
     }
     if (strcmp(argv[1], "gen") == 0)
         return cmd_gen(argc, argv);
-    if (strcmp(argv[1], "cmp") == 0)
+    if (strcmp(argv[1], "cmp") == 0 || strcmp(argv[1], "cmpcoded") == 0)
         return cmd_cmp(argc, argv);
+    if (strcmp(argv[1], "genmax") == 0)
+        return cmd_genmax(argc, argv);
+    if (strcmp(argv[1], "layout") == 0)
+        return cmd_layout(argc, argv);
+    if (strcmp(argv[1], "sbitpng") == 0)
+        return cmd_sbitpng(argc, argv);
+    if (strcmp(argv[1], "badcrc") == 0)
+        return cmd_badcrc(argc, argv);
     if (strcmp(argv[1], "dims") == 0)
         return cmd_dims(argc, argv);
     if (strcmp(argv[1], "convert") == 0)
