@@ -121,6 +121,7 @@ typedef struct srsw_encode_options {
     int tile_size;      /* tile edge in samples, 16..65535; 0 = default */
     int threads;        /* worker threads, 0 = all cores (default) */
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
+    int cpu;            /* SRSW_CPU_AUTO (default) or SRSW_CPU_C (same bytes) */
 } srsw_encode_options;
 
 SRSW_API void srsw_encode_options_default(srsw_encode_options *opt);

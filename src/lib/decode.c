@@ -96,6 +96,7 @@ int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *al
     d->mem = m;
     d->opt = o;
     if (d->opt.max_levels > MAX_LEVELS) d->opt.max_levels = MAX_LEVELS;
+    if (d->opt.cpu != SRSW_CPU_AUTO && d->opt.cpu != SRSW_CPU_C) { mem_free(&m, d); return SRSW_EINVAL; }
     d->state = ST_SIG;
     d->errinfo.tile = d->errinfo.segment = -1;
     *out = d;

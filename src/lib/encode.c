@@ -59,6 +59,7 @@ static int check_options(const srsw_encode_options *o) {
     if (o->levels < 0 || o->levels > MAX_LEVELS) return SRSW_EINVAL;
     if (o->tile_size != 0 && (o->tile_size < 16 || o->tile_size > 65535)) return SRSW_EINVAL;
     if (o->coords < 0 || o->coords > 1 || o->threads < 0) return SRSW_EINVAL;
+    if (o->cpu != SRSW_CPU_AUTO && o->cpu != SRSW_CPU_C) return SRSW_EINVAL;
     return SRSW_OK;
 }
 
@@ -363,7 +364,11 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     mem_init(&mem, alloc, 0);
     tf_cache tcs[SRSW_MAX_THREADS];
     tile_scratch scrs[SRSW_MAX_THREADS];
-    for (int i = 0; i < nw; i++) { tf_cache_init(&tcs[i], &mem); tile_scratch_init(&scrs[i], &mem); }
+    for (int i = 0; i < nw; i++) {
+        tf_cache_init(&tcs[i], &mem);
+        tile_scratch_init(&scrs[i], &mem);
+        scrs[i].dsp = srsw_dsp_get(opt->cpu);
+    }
     j.mem = &mem; j.tcs = tcs; j.scrs = scrs;
     srsw_mem *m0 = &mem;
     /* Quality steps are in 8-bit units and follow the depth; a bound's
