@@ -112,7 +112,7 @@ static void ref_advance(reference *R, size_t p) {
         while (R->ts[t].segs_done < want) {
             uint32_t s = R->ts[t].segs_done;
             const tseg *g = &L->seg[s][t];
-            assert_int_equal(seg_decode(&L->h, &R->ts[t], s, L->f + g->start, g->end - g->start, &R->mem), SRSW_OK);
+            assert_int_equal(seg_decode(&L->h, &R->ts[t], s, L->f + g->start, g->end - g->start, &R->mem, NULL), SRSW_OK);
         }
     }
 }

@@ -171,20 +171,42 @@ static inline int32_t med(const int32_t *q, uint32_t w, uint32_t x, uint32_t y) 
     return W + N - NW;
 }
 
+static void ll_predict(const int32_t *q, uint32_t w, uint32_t h, int32_t *res);
+
 void bc_encode_ll(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w, uint32_t h,
                   int32_t *res) {
-    for (uint32_t y = 0; y < h; y++)
-        for (uint32_t x = 0; x < w; x++)
-            res[(size_t)y * w + x] = q[(size_t)y * w + x] - med(q, w, x, y);
+    ll_predict(q, w, h, res);
     bc_encode_band(e, c, cls, res, w, h, NULL);
 }
 
 /* All residuals are decoded first (their contexts are other residuals),
  * then turned into values in raster order, where MED only reads positions
  * that are already values. */
+static int ll_unpredict(int32_t *q, uint32_t w, uint32_t h);
+
 int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h) {
     int rc = bc_decode_band(d, c, cls, q, w, h, NULL);
-    if (rc) return rc;
+    return rc ? rc : ll_unpredict(q, w, h);
+}
+
+int bc2_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h, bc_work *wk) {
+    int rc = bc2_decode_band(d, c, cls, q, w, h, NULL, wk);
+    return rc ? rc : ll_unpredict(q, w, h);
+}
+
+static void ll_predict(const int32_t *q, uint32_t w, uint32_t h, int32_t *res) {
+    for (uint32_t y = 0; y < h; y++)
+        for (uint32_t x = 0; x < w; x++)
+            res[(size_t)y * w + x] = q[(size_t)y * w + x] - med(q, w, x, y);
+}
+
+int bc2_encode_ll(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w, uint32_t h, int32_t *res,
+                  bc_work *wk) {
+    ll_predict(q, w, h, res);
+    return bc2_encode_band(e, c, cls, res, w, h, NULL, NULL, wk);
+}
+
+static int ll_unpredict(int32_t *q, uint32_t w, uint32_t h) {
     for (uint32_t y = 0; y < h; y++)
         for (uint32_t x = 0; x < w; x++) {
             int64_t v = (int64_t)q[(size_t)y * w + x] + med(q, w, x, y);
@@ -192,4 +214,238 @@ int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t
             q[(size_t)y * w + x] = (int32_t)v;
         }
     return SRSW_OK;
+}
+
+/* ---- format version 2: padded planes and zero groups ----------------------
+ *
+ * The same values, binarization and contexts as above, with one addition:
+ * at a position x = 0 mod BC_GROUP of a row, where the group x .. x+7 lies
+ * in the band and every causal neighbour that the eight positions' contexts
+ * would read is zero ("quiet": W, WW, and the rows above over x-1 .. x+8
+ * and x .. x+7), one decision says whether the whole group is zero (its
+ * context: the OR of the eight positions' parent buckets, 0..3).  If it
+ * is, the eight values are zero and cost nothing more; if not, they are
+ * coded one by one as usual.  At about 1 bit per sample most of a fine
+ * band is such groups: one decision instead of eight, and no context to
+ * form.  The contexts are read from a padded plane of values clipped to
+ * +-15, so that neighbours need no bounds tests. */
+
+/* The clipped plane: rows of w + 4 (2 zero columns each side), 2 zero rows
+ * on top; (x, y) of the band is at plane[(y + 2) * S + x + 2]. */
+typedef struct bc2_plane { int8_t *p; size_t S; } bc2_plane;
+
+static int bc2_plane_make(bc_work *wk, uint32_t w, uint32_t h, bc2_plane *pl) {
+    pl->S = (size_t)w + 4;
+    size_t n = pl->S * ((size_t)h + 2);
+    pl->p = mem_reuse_get(wk->mem, &wk->plane, n);
+    if (!pl->p) return SRSW_ENOMEM;
+    memset(pl->p, 0, 2 * pl->S);
+    return SRSW_OK;
+}
+
+/* Row y of the plane, its pads cleared; returns the position of x = 0. */
+static inline int8_t *bc2_row(bc2_plane *pl, uint32_t y, uint32_t w) {
+    int8_t *r = pl->p + ((size_t)y + 2) * pl->S;
+    r[0] = r[1] = 0;
+    r[w + 2] = r[w + 3] = 0;
+    return r + 2;
+}
+
+static inline int8_t clip15(int32_t v) { return (int8_t)(v > 15 ? 15 : v < -15 ? -15 : v); }
+static inline uint32_t abs8(int8_t v) { return (uint32_t)(v < 0 ? -v : v); }
+static inline int sgn8(int8_t v) { return (v > 0) - (v < 0); }
+
+/* Parent buckets at the child's resolution, rows of (w >> 1) + 2, so that
+ * the bucket of child (x, y) is pmap[min(y >> 1, ph - 1)][x >> 1]. */
+typedef struct bc2_parent { const uint8_t *p; size_t S; uint32_t ph; } bc2_parent;
+
+SRSW_NO_COVERAGE
+static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_parent *pp) {
+    pp->p = NULL;
+    if (!par || !par->data) return SRSW_OK;
+    pp->S = ((size_t)w >> 1) + 2 + BC_GROUP;
+    pp->ph = par->h;
+    uint8_t *m = mem_reuse_get(wk->mem, &wk->pmap, pp->S * par->h);
+    if (!m) return SRSW_ENOMEM;
+    for (uint32_t py = 0; py < par->h; py++) {
+        const int32_t *r = par->data + (size_t)py * par->w;
+        for (size_t px = 0; px < pp->S; px++) {
+            uint32_t x = px < par->w ? (uint32_t)px : par->w - 1;
+            uint32_t p = 2 * mag_clip(r[x]);
+            if (x > 0) p += mag_clip(r[x - 1]);
+            if (x + 1 < par->w) p += mag_clip(r[x + 1]);
+            if (py > 0) p += mag_clip(r[(ptrdiff_t)x - (ptrdiff_t)par->w]);
+            if (py + 1 < par->h) p += mag_clip(r[x + par->w]);
+            m[(size_t)py * pp->S + px] = (uint8_t)(p == 0 ? 0 : p <= 3 ? 1 : 2);
+        }
+    }
+    pp->p = m;
+    return SRSW_OK;
+}
+
+static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
+    if (!pp->p) return NULL;
+    uint32_t py = y >> 1;
+    return pp->p + (size_t)(py < pp->ph ? py : pp->ph - 1) * pp->S;
+}
+
+/* Context of the value at c (its plane position), parent bucket pb. */
+static inline nbhd bc2_context(const int8_t *c, size_t S, int pb) {
+    uint32_t s = 2 * abs8(c[-1]) + 2 * abs8(c[-(ptrdiff_t)S]) + abs8(c[-(ptrdiff_t)S - 1]) +
+                 abs8(c[-(ptrdiff_t)S + 1]) + abs8(c[-2]) + abs8(c[-2 * (ptrdiff_t)S]);
+    int zb = zbucket(s);
+    nbhd r;
+    r.zctx = zb * 3 + pb;
+    r.egctx = (zb + pb) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
+    r.sctx = 3 * (sgn8(c[-1]) + 1) + (sgn8(c[-(ptrdiff_t)S]) + 1);
+    return r;
+}
+
+static inline uint64_t ld64(const int8_t *p) { uint64_t v; memcpy(&v, p, 8); return v; }
+static inline uint16_t ld16(const int8_t *p) { uint16_t v; memcpy(&v, p, 2); return v; }
+
+/* May the group at c (x = 0 mod 8, x + 8 <= w) take the group decision? */
+static inline int bc2_quiet(const int8_t *c, size_t S) {
+    const int8_t *n = c - S, *nn = c - 2 * S;
+    return (ld16(c - 2) | ld64(n - 1) | ld16(n + 7) | ld64(nn)) == 0;
+}
+
+/* Context of a group decision: OR of the parent buckets of its positions. */
+static inline int bc2_group_ctx(const uint8_t *prow, uint32_t x) {
+    if (!prow) return 0;
+    const uint8_t *p = prow + (x >> 1);
+    return p[0] | p[1] | p[2] | p[3];
+}
+
+static inline int bc2_pb(const uint8_t *prow, uint32_t x) { return prow ? prow[x >> 1] : 0; }
+
+int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, bc_work *wk) {
+    bc2_plane pl;
+    bc2_parent pp;
+    int rc = bc2_plane_make(wk, w, h, &pl);
+    if (!rc) rc = bc2_parent_make(wk, parent, w, &pp);
+    if (rc) return rc;
+    for (uint32_t y = 0; y < h; y++) {
+        int8_t *row = bc2_row(&pl, y, w);
+        const uint8_t *prow = bc2_parent_row(&pp, y);
+        int32_t *out = q + (size_t)y * w;
+        for (uint32_t x = 0; x < w;) {
+            if ((x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, pl.S)) {
+                if (!rc_dec_bit(d, &c->group[cls][bc2_group_ctx(prow, x)])) {
+                    memset(out + x, 0, BC_GROUP * sizeof *out);
+                    memset(row + x, 0, BC_GROUP);
+                    x += BC_GROUP;
+                    continue;
+                }
+                for (uint32_t e = x + BC_GROUP; x < e; x++) {
+                    dec_value(d, c, cls, bc2_context(row + x, pl.S, bc2_pb(prow, x)), &out[x]);
+                    row[x] = clip15(out[x]);
+                }
+                continue;
+            }
+            dec_value(d, c, cls, bc2_context(row + x, pl.S, bc2_pb(prow, x)), &out[x]);
+            row[x] = clip15(out[x]);
+            x++;
+        }
+        if (rc_dec_overrun(d)) return SRSW_ECORRUPT;
+    }
+    return SRSW_OK;
+}
+
+/* Encoder.  rdo NULL: q holds the values.  Otherwise q holds coefficients,
+ * quantized here as in bc_encode_band_rdo, and a quiet group is zero when
+ * every one of its dead-zone indices is. */
+static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rdo *rdo) {
+    const double unit = (double)rdo->step / 256.0;
+    const double off = rdo->rho / 64.0, theta = rdo->theta64 / 64.0;
+    double a = fabs((double)v) / unit;
+    int32_t k = (int32_t)(a + theta);
+    if (k > Q_MAX_MAG) k = Q_MAX_MAG;
+    int32_t best = k;
+    if (k > 0) {
+        double best_j = 1e300;
+        for (int32_t cand = k; cand >= k - 1 && cand >= 0; cand--) {
+            double r = cand ? cand + off : 0.0, dd = (a - r) * (a - r);
+            double j = dd + rdo->lambda * value_cost(c, cls, n, cand);
+            if (j < best_j) { best_j = j; best = cand; }
+        }
+    }
+    return v < 0 ? -best : best;
+}
+
+static int32_t rdo_deadzone(int32_t v, const bc_rdo *rdo) {
+    double a = fabs((double)v) / ((double)rdo->step / 256.0);
+    return (int32_t)(a + rdo->theta64 / 64.0);
+}
+
+/* Rate-distortion cost (squared steps + lambda bits) of coding a quiet
+ * group value by value as bc2_enc_one would, with the probabilities as
+ * they are now, against zeroing it: is coding it worth it?  The plane row
+ * is restored afterwards. */
+static int rdo_group_worth(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S,
+                           const uint8_t *prow, uint32_t x, int gctx, const bc_rdo *rdo) {
+    const double unit = (double)rdo->step / 256.0, off = rdo->rho / 64.0;
+    double j_zero = rdo->lambda * bit_cost(&c->group[cls][gctx], 0);
+    double j_code = rdo->lambda * bit_cost(&c->group[cls][gctx], 1);
+    int8_t saved[BC_GROUP];
+    memcpy(saved, pos, BC_GROUP);
+    for (int k = 0; k < BC_GROUP; k++) {
+        double a = fabs((double)in[k]) / unit;
+        j_zero += a * a;
+        nbhd n = bc2_context(pos + k, S, bc2_pb(prow, x + (uint32_t)k));
+        int32_t v = rdo_pick(c, cls, n, in[k], rdo);
+        double r = v ? (double)iabs32(v) + off : 0.0;
+        j_code += (a - r) * (a - r) + rdo->lambda * value_cost(c, cls, n, v);
+        pos[k] = clip15(v);
+    }
+    memcpy(pos, saved, BC_GROUP);
+    return j_code < j_zero;
+}
+
+static void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, int8_t *pos, size_t S, int pb,
+                        const bc_rdo *rdo) {
+    nbhd n = bc2_context(pos, S, pb);
+    if (rdo) *v = rdo_pick(c, cls, n, *v, rdo);
+    enc_value(e, c, cls, n, *v);
+    *pos = clip15(*v);
+}
+
+int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, const bc_rdo *rdo, bc_work *wk) {
+    bc2_plane pl;
+    bc2_parent pp;
+    int rc = bc2_plane_make(wk, w, h, &pl);
+    if (!rc) rc = bc2_parent_make(wk, parent, w, &pp);
+    if (rc) return rc;
+    for (uint32_t y = 0; y < h; y++) {
+        int8_t *row = bc2_row(&pl, y, w);
+        const uint8_t *prow = bc2_parent_row(&pp, y);
+        int32_t *in = q + (size_t)y * w;
+        for (uint32_t x = 0; x < w;) {
+            if ((x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, pl.S)) {
+                int any = 0, gctx = bc2_group_ctx(prow, x);
+                for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
+                if (any && rdo) any = rdo_group_worth(c, cls, in + x, row + x, pl.S, prow, x, gctx, rdo);
+                rc_enc_bit(e, &c->group[cls][gctx], any);
+                if (!any) {
+                    memset(in + x, 0, BC_GROUP * sizeof *in);
+                    memset(row + x, 0, BC_GROUP);
+                    x += BC_GROUP;
+                    continue;
+                }
+                for (uint32_t end = x + BC_GROUP; x < end; x++)
+                    bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_pb(prow, x), rdo);
+                continue;
+            }
+            bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_pb(prow, x), rdo);
+            x++;
+        }
+    }
+    return SRSW_OK;
+}
+
+void bc_work_free(bc_work *wk) {
+    mem_reuse_free(wk->mem, &wk->plane);
+    mem_reuse_free(wk->mem, &wk->pmap);
 }

@@ -9,7 +9,7 @@
 
 #include "entropy.h"
 
-enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26 };
+enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26, BC_GROUP = 8 };
 
 /* Context classes: detail orientation 0..2 (+3 for the Co and Cg planes;
  * alpha shares the classes of Y), LL of Y/alpha 6, of Co/Cg 7, residual of
@@ -21,6 +21,7 @@ typedef struct bc_ctx {
     rc_prob sign[BC_CLASSES][9];
     rc_prob eg[BC_CLASSES][BC_EGCTX][BC_EGLEN];
     rc_prob mant[BC_CLASSES][BC_MAXK + 1];
+    rc_prob group[BC_CLASSES][4];   /* version 2: "this group of 8 is not all zero" */
 } bc_ctx;
 
 void bc_ctx_init(bc_ctx *c);
@@ -52,5 +53,23 @@ int bc_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w,
 void bc_encode_ll(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w,
                   uint32_t h, int32_t *scratch /* w*h */);
 int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h);
+
+/* ---- format version 2 ---------------------------------------------------- */
+
+/* Buffers of the version-2 coder, reused from band to band. */
+typedef struct bc_work { srsw_mem *mem; mem_reuse plane, pmap; } bc_work;
+static inline void bc_work_init(bc_work *wk, srsw_mem *mem) { memset(wk, 0, sizeof *wk); wk->mem = mem; }
+void bc_work_free(bc_work *wk);
+
+/* Version 2 of bc_encode_band / bc_encode_band_rdo (rdo NULL: q holds the
+ * values) and bc_decode_band: the same values with zero groups (see
+ * bandcode.c).  0, SRSW_ENOMEM, or (decoder) SRSW_ECORRUPT. */
+int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, const bc_rdo *rdo, bc_work *wk);
+int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, bc_work *wk);
+int bc2_encode_ll(rc_enc *e, bc_ctx *c, int cls, const int32_t *q, uint32_t w, uint32_t h, int32_t *scratch,
+                  bc_work *wk);
+int bc2_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h, bc_work *wk);
 
 #endif

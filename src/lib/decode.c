@@ -38,6 +38,7 @@ typedef struct render_worker {
     tf_cache tc;
     tile_scratch scr;
     mem_reuse coef, resid, samples;
+    bc_work bcw;
     /* first undecodable segment this worker met in the current render */
     int fail_rc;
     uint32_t fail_tile, fail_seg;
@@ -109,6 +110,7 @@ static void worker_free(srsw_decoder *d, render_worker *w) {
     mem_reuse_free(&d->mem, &w->coef);
     mem_reuse_free(&d->mem, &w->resid);
     mem_reuse_free(&d->mem, &w->samples);
+    bc_work_free(&w->bcw);
     mem_free(&d->mem, w);
 }
 
@@ -612,7 +614,7 @@ static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, ui
     for (; s < nsegs; s++) {
         const levl_store *lv = &d->levl[s];
         uint64_t start = t ? lv->end[t - 1] : 0;
-        int rc = seg_decode(&d->h, ts, s, lv->data + start, (size_t)(lv->end[t] - start), &d->mem);
+        int rc = seg_decode(&d->h, ts, s, lv->data + start, (size_t)(lv->end[t] - start), &d->mem, &w->bcw);
         if (rc == SRSW_ENOMEM) return rc;
         if (rc) {
             if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }
@@ -664,6 +666,7 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
         tf_cache_init(&w->tc, &d->mem);
         tile_scratch_init(&w->scr, &d->mem);
         w->scr.dsp = srsw_dsp_get(d->opt.cpu);
+        bc_work_init(&w->bcw, &d->mem);
         d->workers[i] = w;
     }
     render_worker *w = d->workers[i];

@@ -55,63 +55,52 @@ static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par)
     par->data = tp->band[l + 1][o]; par->w = pw; par->h = ph; par->shift = 1;
 }
 
+/* One segment's coder: fresh contexts, and the version's band coder. */
+typedef struct seg_coder { bc_ctx *ctx; bc_work *wk, own; int v2; srsw_mem *mem; } seg_coder;
+
+static int coder_open(seg_coder *sc, const rsw_header *h, bc_work *wk, srsw_mem *mem) {
+    sc->mem = mem;
+    sc->v2 = h->version >= 2;
+    bc_work_init(&sc->own, mem);
+    sc->wk = wk ? wk : &sc->own;
+    sc->ctx = mem_alloc_scratch(mem, sizeof *sc->ctx);
+    if (!sc->ctx) return SRSW_ENOMEM;
+    bc_ctx_init(sc->ctx);
+    return SRSW_OK;
+}
+
+static void coder_close(seg_coder *sc) {
+    mem_free(sc->mem, sc->ctx);
+    bc_work_free(&sc->own);
+}
+
+static int enc_band(seg_coder *sc, rc_enc *e, int cls, int32_t *q, uint32_t w, uint32_t h, const bc_parent *par,
+                    const bc_rdo *rdo) {
+    if (sc->v2) return bc2_encode_band(e, sc->ctx, cls, q, w, h, par, rdo, sc->wk);
+    if (rdo) bc_encode_band_rdo(e, sc->ctx, cls, q, w, h, par, rdo);
+    else bc_encode_band(e, sc->ctx, cls, q, w, h, par);
+    return SRSW_OK;
+}
+
+static int dec_band(seg_coder *sc, rc_dec *d, int cls, int32_t *q, uint32_t w, uint32_t h, const bc_parent *par) {
+    return sc->v2 ? bc2_decode_band(d, sc->ctx, cls, q, w, h, par, sc->wk) : bc_decode_band(d, sc->ctx, cls, q, w, h, par);
+}
+
 int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
                srsw_mem *mem) {
-    bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
-    if (!ctx) return SRSW_ENOMEM;
-    bc_ctx_init(ctx);
-    int rc = SRSW_OK;
-    if (s == 0) {
+    seg_coder sc;
+    int rc = coder_open(&sc, h, NULL, mem);
+    if (!rc && s == 0) {
         uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
         int32_t *scr = mem_alloc_array(mem, (size_t)w * ht, sizeof *scr);
         if (!scr) rc = SRSW_ENOMEM;
-        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-            bc_encode_ll(e, ctx, 6 + plane_chroma(h, p), ts->plane[p].ll, w, ht, scr);
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
+            int cls = 6 + plane_chroma(h, p);
+            if (sc.v2) rc = bc2_encode_ll(e, sc.ctx, cls, ts->plane[p].ll, w, ht, scr, sc.wk);
+            else bc_encode_ll(e, sc.ctx, cls, ts->plane[p].ll, w, ht, scr);
+        }
         mem_free(mem, scr);
-    } else if (s <= h->levels) {
-        uint32_t l = (uint32_t)seg_level(h, s);
-        for (uint32_t p = 0; p < h->nplanes; p++)
-            for (int o = 0; o < 3; o++) {
-                uint32_t bw, bh;
-                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
-                if (!bw) continue;
-                bc_parent par;
-                band_parent(&ts->plane[p], l, o, &par);
-                int cls = o + 3 * plane_chroma(h, p);
-                if (rdo) {
-                    bc_rdo q = {q_code_step(h->steps[p].detail[l][o]), rdo->theta64, h->rho, rdo->lambda};
-                    bc_encode_band_rdo(e, ctx, cls, ts->plane[p].band[l][o], bw, bh, &par, &q);
-                } else {
-                    bc_encode_band(e, ctx, cls, ts->plane[p].band[l][o], bw, bh, &par);
-                }
-            }
-    } else {
-        size_t area = (size_t)ts->w * ts->h;
-        for (uint32_t c = 0; c < h->channels; c++)
-            bc_encode_band(e, ctx, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
-    }
-    mem_free(mem, ctx);
-    return rc;
-}
-
-int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
-               size_t n, srsw_mem *mem) {
-    if (s != ts->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
-    if (!ts->plane[0].ll) {
-        int arc = tile_state_alloc(ts, h, mem);
-        if (arc) return arc;
-    }
-    bc_ctx *ctx = mem_alloc(mem, sizeof *ctx);
-    if (!ctx) return SRSW_ENOMEM;
-    bc_ctx_init(ctx);
-    rc_dec d;
-    rc_dec_init(&d, data, n);
-    int rc = SRSW_OK;
-    if (s == 0) {
-        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
-        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-            rc = bc_decode_ll(&d, ctx, 6 + plane_chroma(h, p), ts->plane[p].ll, w, ht);
-    } else if (s <= h->levels) {
+    } else if (!rc && s <= h->levels) {
         uint32_t l = (uint32_t)seg_level(h, s);
         for (uint32_t p = 0; p < h->nplanes && !rc; p++)
             for (int o = 0; o < 3 && !rc; o++) {
@@ -120,19 +109,58 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
                 if (!bw) continue;
                 bc_parent par;
                 band_parent(&ts->plane[p], l, o, &par);
-                rc = bc_decode_band(&d, ctx, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
+                bc_rdo q = {q_code_step(h->steps[p].detail[l][o]), rdo ? rdo->theta64 : 0, h->rho, rdo ? rdo->lambda : 0};
+                rc = enc_band(&sc, e, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par, rdo ? &q : NULL);
             }
-    } else {
+    } else if (!rc) {
         size_t area = (size_t)ts->w * ts->h;
-        /* the parallel decoder allocates it beforehand */
+        for (uint32_t c = 0; c < h->channels && !rc; c++)
+            rc = enc_band(&sc, e, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL, NULL);
+    }
+    coder_close(&sc);
+    return rc;
+}
+
+int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
+               size_t n, srsw_mem *mem, bc_work *wk) {
+    if (s != ts->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
+    if (!ts->plane[0].ll) {
+        int arc = tile_state_alloc(ts, h, mem);
+        if (arc) return arc;
+    }
+    seg_coder sc;
+    int rc = coder_open(&sc, h, wk, mem);
+    rc_dec d;
+    rc_dec_init(&d, data, n);
+    if (!rc && s == 0) {
+        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
+            int cls = 6 + plane_chroma(h, p);
+            rc = sc.v2 ? bc2_decode_ll(&d, sc.ctx, cls, ts->plane[p].ll, w, ht, sc.wk)
+                       : bc_decode_ll(&d, sc.ctx, cls, ts->plane[p].ll, w, ht);
+        }
+    } else if (!rc && s <= h->levels) {
+        uint32_t l = (uint32_t)seg_level(h, s);
+        for (uint32_t p = 0; p < h->nplanes && !rc; p++)
+            for (int o = 0; o < 3 && !rc; o++) {
+                uint32_t bw, bh;
+                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
+                if (!bw) continue;
+                bc_parent par;
+                band_parent(&ts->plane[p], l, o, &par);
+                rc = dec_band(&sc, &d, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
+            }
+    } else if (!rc) {
+        size_t area = (size_t)ts->w * ts->h;
+        /* the decoder's workers bring their own */
         if (!ts->resid) ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
         if (!ts->resid) rc = SRSW_ENOMEM;
         for (uint32_t c = 0; c < h->channels && !rc; c++)
-            rc = bc_decode_band(&d, ctx, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
+            rc = dec_band(&sc, &d, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
         /* on failure the residual stays allocated (it is not used: segs_done
          * stays below) and is freed with the tile */
     }
-    mem_free(mem, ctx);
+    coder_close(&sc);
     if (rc == SRSW_OK) ts->segs_done = s + 1;
     return rc;
 }

@@ -41,9 +41,10 @@ typedef struct seg_rdo { int theta64; double lambda; } seg_rdo;
  * rate-distortion optimised; the chosen values replace them in ts. */
 int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
                srsw_mem *mem);
-/* Decode segment s from its bytes; on success ts->segs_done = s + 1. */
+/* Decode segment s from its bytes; on success ts->segs_done = s + 1.  wk:
+ * the band coder's buffers to reuse, or NULL. */
 int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *data,
-               size_t n, srsw_mem *mem);
+               size_t n, srsw_mem *mem, bc_work *wk);
 
 /* Reconstruct the tile at pyramid level `level` from its first `nsegs`
  * segments (nsegs <= ts->segs_done) into out: channels interleaved, final
