@@ -10,6 +10,12 @@
  *   imgtool crop IN OUT X Y W H
  *   imgtool mosaic OUT W H B IN...  W x H RGB image of B x B blocks, each a
  *                                   mirror-extended crop of one input
+ *   imgtool mosaic-ppm OUT W H B IN...  the same pixels streamed row by row
+ *                                   as a binary PPM (OUT '-' = stdout):
+ *                                   memory is the inputs and one row, so
+ *                                   any size (32768x32768 = 3 GiB) works;
+ *                                   a W x H mosaic is the top-left crop of
+ *                                   every larger one with the same B and IN
  *   imgtool time-read IN            decode only (PNG decode speed)
  */
 #include "pngio.h"
@@ -63,9 +69,56 @@ static long mirror(long v, long n) {
     return v < n ? v : p - 1 - v;
 }
 
+/* Source pixel of mosaic pixel (x, y): input index and coordinates. */
+static void mosaic_src(long x, long y, long B, int n, const bimg *src, int *k, long *sx, long *sy) {
+    long by = y / B, bx = x / B;
+    *k = (int)((bx * 3 + by * 5 + bx * by) % n);
+    const bimg *s = &src[*k];
+    long ox = (bx * 131 + by * 71) % (long)s->w, oy = (bx * 37 + by * 97) % (long)s->h;
+    /* every other block is mirrored so neighbours differ */
+    long lx = x % B, ly = y % B;
+    if ((bx + by) & 1) lx = B - 1 - lx;
+    *sx = mirror(ox + lx, s->w);
+    *sy = mirror(oy + ly, s->h);
+}
+
+/* mosaic-ppm: row-streamed writer (inputs converted to 8-bit RGB bytes). */
+static int mosaic_ppm(const char *out, long W, long H, long B, int n, char **in) {
+    bimg *src = calloc((size_t)n, sizeof(bimg));
+    unsigned char **px8 = calloc((size_t)n, sizeof(unsigned char *));
+    unsigned char *row = malloc((size_t)W * 3);
+    if (!src || !px8 || !row) return 1;
+    for (int i = 0; i < n; i++) {
+        if (img_read(in[i], &src[i]) || to_rgb8(&src[i])) return 1;
+        size_t np = (size_t)src[i].w * src[i].h * 3;
+        if (!(px8[i] = malloc(np))) return 1;
+        for (size_t j = 0; j < np; j++) px8[i][j] = (unsigned char)src[i].px[j];
+        free(src[i].px);
+        src[i].px = NULL;
+    }
+    FILE *f = strcmp(out, "-") ? fopen(out, "wb") : stdout;
+    if (!f) { fprintf(stderr, "cannot create %s\n", out); return 1; }
+    if (fprintf(f, "P6\n%ld %ld\n255\n", W, H) < 0) return 1;
+    for (long y = 0; y < H; y++) {
+        for (long x0 = 0; x0 < W; x0 += B) { /* one block's span of the row */
+            long x1 = x0 + B < W ? x0 + B : W;
+            int k; long sx, sy;
+            mosaic_src(x0, y, B, n, src, &k, &sx, &sy); /* k and sy are the span's */
+            const unsigned char *srow = px8[k] + (size_t)sy * src[k].w * 3;
+            for (long x = x0; x < x1; x++) {
+                mosaic_src(x, y, B, n, src, &k, &sx, &sy);
+                memcpy(row + x * 3, srow + sx * 3, 3);
+            }
+        }
+        if (fwrite(row, 3, (size_t)W, f) != (size_t)W) { fprintf(stderr, "%s: write error\n", out); return 1; }
+    }
+    if ((f != stdout && fclose(f)) || (f == stdout && fflush(f))) { fprintf(stderr, "%s: write error\n", out); return 1; }
+    return 0;
+}
+
 int main(int argc, char **argv) {
     if (argc < 3) {
-        fprintf(stderr, "usage: imgtool info|conv|prep|crop|mosaic|time-read ...\n");
+        fprintf(stderr, "usage: imgtool info|conv|prep|crop|mosaic|mosaic-ppm|time-read ...\n");
         return 2;
     }
     const char *cmd = argv[1];
@@ -110,21 +163,19 @@ int main(int argc, char **argv) {
             if (img_read(argv[6 + i], &src[i]) || to_rgb8(&src[i])) return 1;
         bimg t;
         if (bimg_alloc(&t, (uint32_t)W, (uint32_t)H, 3, 8)) return 1;
-        for (long y = 0; y < H; y++) {
-            long by = y / B;
+        for (long y = 0; y < H; y++)
             for (long x = 0; x < W; x++) {
-                long bx = x / B;
-                int k = (int)((bx * 3 + by * 5 + bx * by) % n);
+                int k; long sx, sy;
+                mosaic_src(x, y, B, n, src, &k, &sx, &sy);
                 const bimg *s = &src[k];
-                long ox = (bx * 131 + by * 71) % (long)s->w, oy = (bx * 37 + by * 97) % (long)s->h;
-                /* every other block is mirrored so neighbours differ */
-                long lx = x % B, ly = y % B;
-                if ((bx + by) & 1) lx = B - 1 - lx;
-                long sx = mirror(ox + lx, s->w), sy = mirror(oy + ly, s->h);
                 memcpy(t.px + ((size_t)y * W + x) * 3, s->px + ((size_t)sy * s->w + sx) * 3, 3 * sizeof(uint16_t));
             }
-        }
         return img_write(argv[2], &t) ? 1 : 0;
+    }
+    if (!strcmp(cmd, "mosaic-ppm") && argc >= 7) {
+        long W = atol(argv[3]), H = atol(argv[4]), B = atol(argv[5]);
+        if (W <= 0 || H <= 0 || B <= 0) return 2;
+        return mosaic_ppm(argv[2], W, H, B, argc - 6, argv + 6);
     }
     fprintf(stderr, "imgtool: bad command or arguments\n");
     return 2;

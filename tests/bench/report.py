@@ -394,6 +394,43 @@ def ll_section(path):
     return lines
 
 
+def targets_13(sp):
+    """Issue 13's speed targets from the speed.tsv rows (median wall times)."""
+    def t(c, mode, thr, col):
+        for r in sp:
+            if len(r) >= 12 and r[0] == c and r[1] == mode and r[3] == thr:
+                return fnum(r[col])
+        return None
+    out = ["### Speed targets (issue 13)\n",
+           "From the table above (OpenJPEG `-threads 1`; rsw lossy at its ~1 bpp quality, OpenJPEG at 1 bpp).\n",
+           "| target | measured | |", "|---|---|---|"]
+    for mode in ("lossy", "lossless"):
+        for col, what in ((10, "decode"), (8, "encode")):
+            a, b = t("opj", mode, "1", col), t("rsw", mode, "1", col)
+            name = "rsw %s %s >= 4x faster than OpenJPEG" % (mode, what)
+            if a and b:
+                out.append("| %s | %.2fx | %s |" % (name, a / b, "PASS" if a / b >= 4 else "MISS"))
+            else:
+                out.append("| %s | not measured | – |" % name)
+        for col, what in ((8, "encode"), (10, "decode")):
+            a, b = t("rsw", mode, "1", col), t("rsw", mode, "2", col)
+            name = "rsw %s %s, 2 threads >= 1.8x 1 thread" % (mode, what)
+            if a and b:
+                out.append("| %s | %.2fx | %s |" % (name, a / b, "PASS" if a / b >= 1.8 else "MISS"))
+            else:
+                out.append("| %s | not measured | – |" % name)
+    out.append("")
+    return out
+
+
+def include_md(path):
+    """A Markdown fragment written by speed.sh / memory.sh, if present."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return [f.read().rstrip("\n"), ""]
+
+
 # ---------------------------------------------------------------------------
 def main():
     res, md, plot_dir, faillog, notes, plot_out = sys.argv[1:7]
@@ -410,9 +447,10 @@ def main():
            "| mode | %s |" % ("QUICK (BENCH_QUICK=1: few images and points)" if meta.get("quick") == "1" else "full"),
            "| corpus | %s |" % meta.get("corpus", "?"),
            "| compiler (helpers) | %s |" % meta.get("cc", "?"),
-           "| run time | %s s total (rd sweep %s s, lossless %s s, speed %s s, progressive %s s, seams %s s) |" % (
+           "| run time | %s s total (rd sweep %s s, lossless %s s, speed %s s, memory %s s, progressive %s s, seams %s s) |" % (
                meta.get("time_total", "?"), meta.get("time_rd", "–"), meta.get("time_ll", "–"),
-               meta.get("time_speed", "–"), meta.get("time_prog", "–"), meta.get("time_seam", "–"))]
+               meta.get("time_speed", "–"), meta.get("time_memory", "–"), meta.get("time_prog", "–"),
+               meta.get("time_seam", "–"))]
     for k in sorted(meta):
         if k.startswith("ver_"):
             out.append("| %s | %s |" % (k[4:], meta[k]))
@@ -458,7 +496,7 @@ def main():
             mp = None
         out.append("Large image: %s (%.1f MP) mosaic of 500x500 mirror-extended crops of the photos (500: block edges never meet the 256 or 1024 tile grid). "
                    "Lossy rows at about 1 bpp (parameter found by bisection on the top-left quarter). "
-                   "Wall time best of 3 (one run when a run takes over 20 s); threads = 1 runs are "
+                   "Wall time median of 3 runs (one run when a run takes over 20 s); threads = 1 runs are "
                    "pinned to one core with taskset. Peak RSS from /usr/bin/time. Encoders read PNM "
                    "(avifenc: PNG), decoders write PNM (avifdec: uncompressed PNG); outputs in tmpfs. "
                    "The libpng-read row is the cost of decoding the input PNG, for reference.\n" % (size, mp or 0))
@@ -479,6 +517,9 @@ def main():
             out.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 NAMES.get(c, c), mode, p, thr, bpp, psy, mx, mps(te), mib(re_), mps(td), mib(rd_)))
         out.append("")
+        out += targets_13(sp)
+    out += include_md(os.path.join(res, "kernels.md"))
+    out += include_md(os.path.join(res, "memory.md"))
 
     # progressive
     pr = read_tsv(os.path.join(res, "prog.tsv"))

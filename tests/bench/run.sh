@@ -11,6 +11,10 @@
 #   BENCH_DIR=DIR        corpus (default ../shared/corpus): DIR/<class>/*.png
 #   BENCH_QUICK=1        few images and sweep points, 2048x2048 large image
 #   BENCH_SKIP_SPEED=1   no speed/memory and no progressive timing section
+#   BENCH_SKIP_MEMORY=1  no memory.sh section (big-image peak RSS)
+#   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
+#   CHECKASM=PATH        checkasm binary for the per-kernel table
+#                        (default build/tests/checkasm, if built)
 #   BENCH_JOBS=N         parallel jobs in the sweeps (default: nproc)
 #   BENCH_FRESH=1        ignore cached results (peers' and rsw's results are
 #                        cached by tool version + image; rsw's by binary hash)
@@ -32,6 +36,7 @@ export BENCH_OUT=$(cd "$BENCH_OUT" && pwd)
 export BENCH_BIN=$BENCH_OUT/bin
 export RSWENC=${RSWENC:-$ROOT/rswenc}
 export RSWDEC=${RSWDEC:-$ROOT/rswdec}
+RSW_TREE=$(cd "$(dirname "$RSWDEC")" 2> /dev/null && pwd || echo "$ROOT") # for build/tests/checkasm
 export CODECS_SH=$HERE/codecs.sh
 export FAILLOG=$BENCH_OUT/failures.log
 export NOTES=$BENCH_OUT/notes.txt
@@ -406,12 +411,13 @@ mkscratch() {
 cleanup() { [ -n "$SCRATCH" ] && rm -rf "$SCRATCH"; }
 trap cleanup EXIT
 
-# timed NAME THREADS REPS cmd... : best-of wall time (s) and max RSS (KiB)
-# into T_BEST / T_RSS; returns non-zero if the command failed.
+# timed NAME THREADS REPS cmd... : median wall time (s) of REPS runs and max
+# RSS (KiB) into T_BEST / T_RSS; returns non-zero if the command failed.
+# (The machine is shared: the median is steadier than the best run.)
 timed() {
     local name=$1 thr=$2 reps=$3; shift 3
     local pin=(); [ "$thr" = 1 ] && pin=("${PIN1[@]}")
-    local i t0 t1 dt best=0 rss=0 r
+    local i t0 t1 dt best=0 rss=0 r all=()
     for ((i = 0; i < reps; i++)); do
         t0=$EPOCHREALTIME
         if [ $HAVE_TIME = 1 ]; then
@@ -425,13 +431,14 @@ timed() {
             return 1
         fi
         dt=$(( $(usec "$t1") - $(usec "$t0") ))
-        { [ $best = 0 ] || [ $dt -lt $best ]; } && best=$dt
+        all+=($dt)
         if [ $HAVE_TIME = 1 ]; then
             local m; m=$(tail -1 "$SCRATCH/rss")
             [ "${m:-0}" -gt $rss ] 2> /dev/null && rss=$m
         fi
         [ $dt -gt 20000000 ] && break # slow: one run is enough
     done
+    best=$(printf '%s\n' "${all[@]}" | sort -n | awk '{v[NR] = $1} END{print (NR % 2) ? v[(NR + 1) / 2] : int((v[NR / 2] + v[NR / 2 + 1]) / 2)}')
     T_BEST=$(awk -v u=$best 'BEGIN{printf "%.3f", u / 1e6}')
     T_RSS=$rss
     return 0
@@ -560,11 +567,34 @@ else
                 speed_row $c lossless "$p" 1
                 [ $c = rsw ] && speed_row rsw lossless "$p" 2
             done
+            # per-kernel figures (checkasm --bench) and the -v time breakdown
+            if is_avail rsw; then
+                log "speed: checkasm --bench and the rswenc/rswdec -v breakdown (speed.sh hooks)"
+                SPEED_PARTS=hooks SPEED_IMAGE=$LARGE.ppm SPEED_RSW_Q=${LPARAM[rsw]:-q75} SPEED_HLEVEL=3 \
+                    SPEED_MD=$BENCH_OUT/results/kernels.md BENCH_NO_INSTALL=1 \
+                    CHECKASM=${CHECKASM:-$RSW_TREE/build/tests/checkasm} \
+                    bash "$HERE/speed.sh" > /dev/null 2> "$BENCH_OUT/tmp/speed-hooks.log" ||
+                    fail "speed.sh hooks: $(tail -c 300 "$BENCH_OUT/tmp/speed-hooks.log" | tr '\n' ' ')"
+            fi
         else
             fail "building the large image"
         fi
     fi
     section_time speed "$T_SP"
+fi
+
+# ======================================================================
+# Memory on big images (issue 14): memory.sh, BENCH_HUGE=1 for 32768x32768
+# ======================================================================
+rm -f "$BENCH_OUT/results/memory.md"
+if [ "${BENCH_SKIP_SPEED:-0}" != 1 ] && [ "${BENCH_SKIP_MEMORY:-0}" != 1 ] && is_avail rsw && [ $HAVE_TIME = 1 ]; then
+    T_ME=$EPOCHREALTIME
+    ms=8192; [ $QUICK = 1 ] && ms=4096
+    log "memory: ${ms}x$ms decode, --level 3, --region$([ "${BENCH_HUGE:-0}" = 1 ] && echo '; 16384 and 32768 encode + decode')"
+    MEM_SIZE=${MEM_SIZE:-$ms} MEM_MD=$BENCH_OUT/results/memory.md BENCH_NO_INSTALL=1 \
+        bash "$HERE/memory.sh" > /dev/null 2> "$BENCH_OUT/tmp/memory.log" ||
+        fail "memory.sh: $(tail -c 300 "$BENCH_OUT/tmp/memory.log" | tr '\n' ' ')"
+    section_time memory "$T_ME"
 fi
 
 # ======================================================================
