@@ -224,6 +224,7 @@ if [[ ,$PARTS, == *,hooks,* ]]; then
     if [ -n "${CHECKASM:-}" ]; then cands=("$CHECKASM")
     else cands=("$(dirname "$RSWDEC_ORIG")/build/tests/checkasm" "$BL_ROOT/build/tests/checkasm"); fi
     for c in "${cands[@]}"; do
+        [[ ", $CA_LOOKED, " == *", $c, "* ]] && continue
         CA_LOOKED="${CA_LOOKED:+$CA_LOOKED, }$c"
         [ -x "$c" ] && [ -f "$c" ] && { CA=$c; break; }
     done

@@ -106,25 +106,30 @@ def table(path):
             if d["codec"] == codec and d["mode"] == mode and d["thr"] == thr and d["status"] == "ok":
                 return d
         return None
-    tg = [h("Targets (issue 13)"), "| target | measured | |", "|---|---|---|"]
+    tg = [h("Targets (issue 13)"),
+          "PASS/MISS on the median wall times; for the one-thread comparisons the ratio of CPU seconds "
+          "(user + sys, less sensitive to other load on the machine) is given as well.\n",
+          "| target | measured | CPU-time ratio | |", "|---|---|---|---|"]
     for mode in ("lossy", "lossless"):
         r1, o = get("rsw", mode, "1"), get("opj", mode, "1")
         for k, tool in (("dec", "opj_decompress -threads 1"), ("enc", "opj_compress")):
             what = "rsw %s %s >= 4x faster than %s" % (mode, "decode" if k == "dec" else "encode", tool)
             if r1 and o and r1[k] and o[k]:
                 x = o[k] / r1[k]
-                tg.append("| %s | %.2fx | %s |" % (what, x, "PASS" if x >= 4 else "MISS"))
+                c1, c0 = r1.get(k + "_cpu"), o.get(k + "_cpu")
+                cx = "%.2fx" % (c0 / c1) if c1 and c0 else "–"
+                tg.append("| %s | %.2fx | %s | %s |" % (what, x, cx, "PASS" if x >= 4 else "MISS"))
             else:
-                tg.append("| %s | not measured | – |" % what)
+                tg.append("| %s | not measured | – | – |" % what)
     for mode in ("lossy", "maxerr2", "lossless"):
         r1, r2 = get("rsw", mode, "1"), get("rsw", mode, "2")
         for k in ("enc", "dec"):
             what = "rsw %s %s, 2 threads >= 1.8x 1 thread" % (MODES[mode], "encode" if k == "enc" else "decode")
             if r1 and r2 and r1[k] and r2[k]:
                 x = r1[k] / r2[k]
-                tg.append("| %s | %.2fx | %s |" % (what, x, "PASS" if x >= 1.8 else "MISS"))
+                tg.append("| %s | %.2fx | | %s |" % (what, x, "PASS" if x >= 1.8 else "MISS"))
             else:
-                tg.append("| %s | not measured | – |" % what)
+                tg.append("| %s | not measured | | – |" % what)
     out += tg
     out.append("")
     print("\n".join(out))
