@@ -1,4 +1,6 @@
-/* test_bandcode.c - the coefficient context coder (bandcode.c): round trips
+/* test_bandcode.c - the coefficient context coder (bandcode.c), in both
+ * format versions (every test runs twice: version 1, then version 2 with
+ * its zero groups): round trips
  * of bc_encode_band / bc_decode_band and bc_encode_ll / bc_decode_ll on
  * random, Laplacian-like and sparse bands, with and without parents, with
  * magnitudes up to Q_MAX_MAG, on 1x1, 1xN and Nx1 bands, several bands in
@@ -9,7 +11,11 @@
 #include "quant.h"
 
 static srsw_mem g_mem;
-static int setup(void **state) { (void)state; mem_init(&g_mem, NULL, 0); return 0; }
+static int g_v2;          /* the version-2 coder */
+static bc_work g_wk;
+static int setup(void **state) { (void)state; mem_init(&g_mem, NULL, 0); bc_work_init(&g_wk, &g_mem); return 0; }
+static int setup_v2(void **state) { g_v2 = 1; return setup(state); }
+static int teardown(void **state) { (void)state; bc_work_free(&g_wk); return 0; }
 
 /* A band to code: values, size, class, optional parent. */
 typedef struct band {
@@ -57,8 +63,19 @@ static uint8_t *encode_bands(band *b, size_t nb, size_t *len) {
         if (b[i].ll) {
             int32_t *scr = malloc(((size_t)b[i].w * b[i].h + 1) * sizeof *scr);
             assert_non_null(scr);
-            bc_encode_ll(&e, ctx, b[i].cls, b[i].q, b[i].w, b[i].h, scr);
+            if (g_v2) assert_int_equal(bc2_encode_ll(&e, ctx, b[i].cls, b[i].q, b[i].w, b[i].h, scr, &g_wk), SRSW_OK);
+            else bc_encode_ll(&e, ctx, b[i].cls, b[i].q, b[i].w, b[i].h, scr);
             free(scr);
+        } else if (g_v2) {
+            /* the encoder may rewrite q (rdo): code a copy */
+            size_t n = (size_t)b[i].w * b[i].h;
+            int32_t *cp = malloc((n ? n : 1) * sizeof *cp);
+            assert_non_null(cp);
+            memcpy(cp, b[i].q, n * sizeof *cp);
+            assert_int_equal(bc2_encode_band(&e, ctx, b[i].cls, cp, b[i].w, b[i].h, b[i].has_par ? &b[i].par : NULL,
+                                             NULL, &g_wk), SRSW_OK);
+            assert_memory_equal(cp, b[i].q, n * sizeof *cp);
+            free(cp);
         } else {
             bc_encode_band(&e, ctx, b[i].cls, b[i].q, b[i].w, b[i].h, b[i].has_par ? &b[i].par : NULL);
         }
@@ -90,8 +107,11 @@ static int decode_bands(const band *b, size_t nb, const uint8_t *buf, size_t len
         int32_t *q = malloc((n ? n : 1) * sizeof *q);
         assert_non_null(q);
         for (size_t k = 0; k < n; k++) q[k] = 0x5A5A5A5A;
-        if (b[i].ll) rc = bc_decode_ll(&d, ctx, b[i].cls, q, b[i].w, b[i].h);
-        else rc = bc_decode_band(&d, ctx, b[i].cls, q, b[i].w, b[i].h, b[i].has_par ? &b[i].par : NULL);
+        const bc_parent *par = b[i].has_par ? &b[i].par : NULL;
+        if (g_v2) rc = b[i].ll ? bc2_decode_ll(&d, ctx, b[i].cls, q, b[i].w, b[i].h, &g_wk)
+                               : bc2_decode_band(&d, ctx, b[i].cls, q, b[i].w, b[i].h, par, &g_wk);
+        else if (b[i].ll) rc = bc_decode_ll(&d, ctx, b[i].cls, q, b[i].w, b[i].h);
+        else rc = bc_decode_band(&d, ctx, b[i].cls, q, b[i].w, b[i].h, par);
         if (!rc && memcmp(q, b[i].q, n * sizeof *q) != 0) *match = 0;
         if (rc) *match = 0;
         free(q);
@@ -300,12 +320,49 @@ static void test_truncated_and_corrupt(void **state) {
     assert_true(rc == 0 || rc == SRSW_ECORRUPT);
     for (int i = 0; i < 3; i++) free(b[i].q);
     free(full);
+    bc_work_free(&g_wk);   /* the coder's reused buffers are all that may remain */
     assert_int_equal(g_mem.in_use, 0);
+}
+
+/* Version 2's quantizing encoder: the decoder gets exactly the values it
+ * chose, on sparse bands where zero groups abound and on dense ones, for
+ * widths around the group size. */
+static void test_v2_rdo(void **state) {
+    (void)state;
+    if (!g_v2) return;
+    tu_rng r;
+    tu_seed(&r, 77);
+    const uint32_t ws[] = {1, 7, 8, 9, 15, 16, 17, 33, 64, 100};
+    for (size_t wi = 0; wi < sizeof ws / sizeof ws[0]; wi++)
+        for (int dense = 0; dense < 2; dense++) {
+            uint32_t w = ws[wi], h = 1 + tu_below(&r, 40);
+            size_t n = (size_t)w * h;
+            int32_t *coef = malloc(n * sizeof *coef), *back = malloc(n * sizeof *back);
+            assert_true(coef && back);
+            for (size_t i = 0; i < n; i++)
+                coef[i] = (dense || tu_below(&r, 12) == 0) ? (int32_t)llround(tu_laplace(&r, 3000.0)) : (int32_t)tu_range(&r, -300, 300);
+            bc_rdo q = {q_code_step(12 << 11), 32, 4, 0.13};
+            rc_enc e;
+            rc_enc_init(&e, &g_mem);
+            bc_ctx *ctx = malloc(sizeof *ctx);
+            assert_non_null(ctx);
+            bc_ctx_init(ctx);
+            assert_int_equal(bc2_encode_band(&e, ctx, 0, coef, w, h, NULL, &q, &g_wk), SRSW_OK);
+            rc_enc_finish(&e);
+            rc_dec d;
+            rc_dec_init(&d, e.buf, e.len);
+            bc_ctx_init(ctx);
+            assert_int_equal(bc2_decode_band(&d, ctx, 0, back, w, h, NULL, &g_wk), SRSW_OK);
+            assert_memory_equal(coef, back, n * sizeof *coef);
+            rc_enc_free(&e);
+            free(ctx); free(coef); free(back);
+        }
 }
 
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_v2_rdo),
         cmocka_unit_test(test_band_kinds),
         cmocka_unit_test(test_magnitude_boundaries),
         cmocka_unit_test(test_parents),
@@ -313,5 +370,6 @@ int main(void) {
         cmocka_unit_test(test_multi_band_stream),
         cmocka_unit_test(test_truncated_and_corrupt),
     };
-    return cmocka_run_group_tests(tests, setup, NULL);
+    int failed = cmocka_run_group_tests_name("bandcode version 1", tests, setup, teardown);
+    return failed + cmocka_run_group_tests_name("bandcode version 2", tests, setup_v2, teardown);
 }
