@@ -185,6 +185,72 @@ static void test_dequant(void **state) {
     }
 }
 
+/* Encoder analysis: lanes and rows, inputs in the sample ranges the encoder
+ * gives it (8- and 16-bit samples times 2^TF_FRAC, signed chroma). */
+static void test_analyze(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 4);
+    uint32_t ms[200];
+    int nm;
+    lengths(ms, &nm);
+    const size_t lane_counts[] = {1, 3, 4, 7, 8, 13, 40};
+    for (int mi = 0; mi < nm; mi++) {
+        const tf_line *t = tf_cache_get(&g_tc, ms[mi]);
+        assert_non_null(t);
+        for (size_t li = 0; li < sizeof lane_counts / sizeof lane_counts[0]; li++) {
+            size_t lanes = lane_counts[li];
+            if (ms[mi] > 400 && lanes > 8) continue;
+            int32_t range = tu_below(&r, 2) ? 255 << TF_FRAC : 65535 << TF_FRAC;
+            int32_t *x = malloc(t->m * lanes * 4), *c0 = malloc(t->n * lanes * 4), *e0 = malloc(t->e * lanes * 4);
+            int32_t *c1 = malloc(t->n * lanes * 4), *e1 = malloc(t->e * lanes * 4);
+            double *work = malloc(((size_t)t->n + t->e) * (lanes < 8 ? 8 : lanes) * sizeof *work);
+            int32_t *tmp = malloc(8 * ((size_t)t->m + t->n + t->e) * 4);
+            assert_true(x && c0 && e0 && c1 && e1 && work && tmp);
+            for (size_t i = 0; i < t->m * lanes; i++) x[i] = (int32_t)tu_range(&r, -range, range);
+            srsw_dsp_c.analyze_lanes(t, x, (ptrdiff_t)lanes, c0, (ptrdiff_t)lanes, e0, (ptrdiff_t)lanes, lanes, work);
+            for (int v = 1; v < g_nv; v++) {
+                g_v[v]->analyze_lanes(t, x, (ptrdiff_t)lanes, c1, (ptrdiff_t)lanes, e1, (ptrdiff_t)lanes, lanes, work);
+                expect_same(c0, c1, t->n * lanes, "analyze_lanes (C)", g_v[v]->name, t->m, lanes);
+                expect_same(e0, e1, t->e * lanes, "analyze_lanes (E)", g_v[v]->name, t->m, lanes);
+            }
+            /* the same numbers as rows: `lanes` rows of m values */
+            int32_t *xr = malloc(t->m * lanes * 4);
+            assert_non_null(xr);
+            for (size_t j = 0; j < lanes; j++)
+                for (uint32_t i = 0; i < t->m; i++) xr[j * t->m + i] = x[i * lanes + j];
+            srsw_dsp_c.analyze_rows(t, xr, t->m, (uint32_t)lanes, c0, t->n, e0, t->e, work, tmp);
+            for (int v = 1; v < g_nv; v++) {
+                g_v[v]->analyze_rows(t, xr, t->m, (uint32_t)lanes, c1, t->n, e1, t->e, work, tmp);
+                expect_same(c0, c1, t->n * lanes, "analyze_rows (C)", g_v[v]->name, t->m, lanes);
+                expect_same(e0, e1, t->e * lanes, "analyze_rows (E)", g_v[v]->name, t->m, lanes);
+            }
+            free(x); free(xr); free(c0); free(e0); free(c1); free(e1); free(work); free(tmp);
+        }
+    }
+}
+
+/* The encoder's bytes do not depend on the kernels it ran. */
+static void test_encoder_bytes(void **state) {
+    (void)state;
+    const struct { uint32_t w, h, c, d; int q, me, tile; } cases[] = {
+        {300, 200, 3, 8, 75, -1, 0}, {97, 131, 1, 12, 90, 2, 32}, {64, 80, 4, 16, 50, 0, 0}, {129, 33, 2, 8, 30, -1, 16}};
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        srsw_image im = tu_image_make(cases[k].w, cases[k].h, cases[k].c, cases[k].d, 40 + k, TU_MIXED);
+        srsw_encode_options o = tu_opts(cases[k].q, cases[k].me, -2, cases[k].tile, 1);
+        uint8_t *a, *b;
+        size_t na, nb;
+        o.cpu = SRSW_CPU_C;
+        assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &a, &na, NULL), SRSW_OK);
+        o.cpu = SRSW_CPU_AUTO;
+        assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &b, &nb, NULL), SRSW_OK);
+        assert_int_equal(na, nb);
+        assert_memory_equal(a, b, na);
+        srsw_free(NULL, a); srsw_free(NULL, b);
+        tu_image_free(&im);
+    }
+}
+
 /* ---- --bench ---------------------------------------------------------------------- */
 
 static double now(void) {
@@ -216,7 +282,9 @@ static int bench(void) {
     size_t big = (size_t)m * lanes;
     int32_t *c = malloc(big * 4), *e = malloc(big * 4), *x = malloc((big + 8) * 4), *tmp = malloc(8 * (size_t)m * 4);
     int32_t *q = malloc(big * 4);
-    if (!c || !e || !x || !tmp || !q) return 1;
+    double *work = malloc((size_t)m * 64 * sizeof *work);
+    tmp = realloc(tmp, 8 * 3 * (size_t)m * 4);
+    if (!c || !e || !x || !tmp || !q || !work) return 1;
     for (size_t i = 0; i < big; i++) {
         c[i] = (int32_t)tu_range(&r, -(1 << 16), 1 << 16);
         e[i] = (int32_t)tu_range(&r, -(1 << 12), 1 << 12);
@@ -232,8 +300,10 @@ static int bench(void) {
         BENCH("from_ortho_lanes", (double)t->n * lanes, d->from_ortho_lanes(&t->fp, c, lanes, TF_VMAX32));
         BENCH("from_ortho_rows", (double)t->n * lanes, d->from_ortho_rows(&t->fp, c, t->n, lanes, TF_VMAX32, tmp));
         BENCH("dequant", (double)big, d->dequant(q, big, 1 << 16, 4, TF_VMAX32, x));
+        BENCH("analyze_lanes", (double)m * 64, d->analyze_lanes(t, c, lanes, e, lanes, x, lanes, 64, work));
+        BENCH("analyze_rows", (double)m * 64, d->analyze_rows(t, c, m, 64, e, t->n, x, t->e, work, tmp));
     }
-    free(c); free(e); free(x); free(tmp); free(q);
+    free(c); free(e); free(x); free(tmp); free(q); free(work);
     teardown(NULL);
     return 0;
 }
@@ -245,6 +315,8 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_synth),
         cmocka_unit_test(test_from_ortho),
         cmocka_unit_test(test_dequant),
+        cmocka_unit_test(test_analyze),
+        cmocka_unit_test(test_encoder_bytes),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -276,7 +276,7 @@ static void test_least_squares(void **state) {
         tf_line t;
         assert_int_equal(tf_line_build(&t, m, &g_mem), SRSW_OK);
         int32_t *x = malloc(m * sizeof *x), *c = malloc(t.n * sizeof *c), *e = malloc(t.e * sizeof *e);
-        int64_t *scr = malloc(2 * (size_t)m * sizeof *scr);
+        double *scr = malloc(2 * (size_t)m * sizeof *scr);
         double *xd = malloc(m * sizeof *xd), *z = malloc(m * sizeof *z);
         double *g0 = malloc(m * sizeof *g0), *g1 = malloc(m * sizeof *g1), *g2 = malloc(m * sizeof *g2);
         double *h0 = malloc(m * sizeof *h0), *h1 = malloc(m * sizeof *h1), *h2 = malloc(m * sizeof *h2);
@@ -331,7 +331,7 @@ static void test_reconstruction_1d(void **state) {
         assert_int_equal(tf_line_build(&t, m, &g_mem), SRSW_OK);
         int32_t *x = malloc(m * sizeof *x), *y = malloc(m * sizeof *y);
         int32_t *c = malloc(t.n * sizeof *c), *e = malloc(t.e * sizeof *e);
-        int64_t *scr = malloc(2 * (size_t)m * sizeof *scr);
+        double *scr = malloc(2 * (size_t)m * sizeof *scr);
         assert_true(x && y && c && e && scr);
         for (int kind = 0; kind < 4; kind++)
             for (int coords = 0; coords < 2; coords++) {
@@ -528,7 +528,7 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
     tq.coords = coords; tq.rho = 0; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
     assert_int_equal(tile_plane_alloc(&tp, w, h, levels, &g_mem), SRSW_OK);
-    assert_int_equal(tile_forward(tc, s, &st, &tq, &tp, &g_mem), SRSW_OK);
+    assert_int_equal(tile_forward(tc, srsw_dsp_get(SRSW_CPU_AUTO), s, &st, &tq, &tp, &g_mem), SRSW_OK);
     /* nothing saturated: the test's premise */
     uint64_t n = tile_coef_count(w, h, levels);
     for (uint64_t i = 0; i < n; i++)
@@ -607,7 +607,7 @@ static void test_tile_levels_constant(void **state) {
     tq.coords = 1; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
     assert_int_equal(tile_plane_alloc(&tp, w, h, L, &g_mem), SRSW_OK);
-    assert_int_equal(tile_forward(&tc, s, &st, &tq, &tp, &g_mem), SRSW_OK);
+    assert_int_equal(tile_forward(&tc, srsw_dsp_get(SRSW_CPU_AUTO), s, &st, &tq, &tp, &g_mem), SRSW_OK);
     uint8_t have[MAX_LEVELS + 1];
     for (int with = 0; with < 2; with++) {
         memset(have, with, sizeof have);

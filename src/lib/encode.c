@@ -185,7 +185,7 @@ static int encode_tile(void *arg, uint32_t t, int worker) {
     tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);
+        rc = tile_forward(&j->tcs[worker], j->scrs[worker].dsp, planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);
     mem_free(mem, planes);
     for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, t, s, mem);
     ts->segs_done = h->levels + 1;

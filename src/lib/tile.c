@@ -103,45 +103,49 @@ static void band_factors(const tf_line *lx, const tf_line *ly, int o, int coords
 
 /* ---- encoder ------------------------------------------------------------ */
 
-/* Analysis of every line of a w x h array along x (rows) into c (h x nw)
- * and e (h x ew). */
-SRSW_NO_COVERAGE
-static void analyze_rows(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
-                         int32_t *c, int32_t *e, int32_t *x, int64_t *scr) {
-    for (uint32_t y = 0; y < h; y++) {
-        memcpy(x, a + (size_t)y * w, w * sizeof *x);
-        if (t->m > w) x[w] = x[w - 1];
-        tf_analyze(t, x, c + (size_t)y * t->n, e + (size_t)y * t->e, scr);
+/* Columns analysed together: a strip of them stays in cache. */
+#define AN_STRIP 64
+
+/* Analysis along y of the w columns of an h-row array a (stride w; row h
+ * is overwritten for the extension of an even h) into c (n rows) and e. */
+static void analyze_cols(const srsw_dsp *dsp, const tf_line *t, int32_t *a, uint32_t w, uint32_t h, int32_t *c,
+                         int32_t *e, double *work) {
+    if (t->m > h) memcpy(a + (size_t)h * w, a + (size_t)(h - 1) * w, w * sizeof *a);
+    for (uint32_t j = 0; j < w; j += AN_STRIP) {
+        uint32_t lanes = w - j < AN_STRIP ? w - j : AN_STRIP;
+        dsp->analyze_lanes(t, a + j, (ptrdiff_t)w, c + j, (ptrdiff_t)w, e + j, (ptrdiff_t)w, lanes, work);
     }
 }
 
-/* Same along y: columns of a (h x w) into c (nh x w) and e (eh x w). */
-SRSW_NO_COVERAGE
-static void analyze_cols(const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
-                         int32_t *c, int32_t *e, int32_t *x, int32_t *oc, int32_t *oe,
-                         int64_t *scr) {
-    for (uint32_t j = 0; j < w; j++) {
-        for (uint32_t y = 0; y < h; y++) x[y] = a[(size_t)y * w + j];
-        if (t->m > h) x[h] = x[h - 1];
-        tf_analyze(t, x, oc, oe, scr);
-        for (uint32_t i = 0; i < t->n; i++) c[(size_t)i * w + j] = oc[i];
-        for (uint32_t i = 0; i < t->e; i++) e[(size_t)i * w + j] = oe[i];
+/* Analysis along x of the h rows of a (w wide) into c (h x n) and e (h x
+ * e); an even w is extended through xb (rows of t->m). */
+static void analyze_rows(const srsw_dsp *dsp, const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
+                         int32_t *c, int32_t *e, int32_t *xb, double *work, int32_t *tmp) {
+    const int32_t *src = a;
+    if (t->m > w) {
+        for (uint32_t y = 0; y < h; y++) {
+            memcpy(xb + (size_t)y * t->m, a + (size_t)y * w, w * sizeof *a);
+            xb[(size_t)y * t->m + w] = a[(size_t)y * w + w - 1];
+        }
+        src = xb;
     }
+    dsp->analyze_rows(t, src, (ptrdiff_t)t->m, h, c, (ptrdiff_t)t->n, e, (ptrdiff_t)t->e, work, tmp);
 }
 
-int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
+int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, const plane_steps *st,
                  const tile_quant *tq, tile_plane *tp, srsw_mem *mem) {
     uint32_t w = tp->w, h = tp->h, maxlen = (w > h ? w : h) + 2;
     size_t area = (size_t)w * h;
     int rc = SRSW_ENOMEM;
     /* every intermediate array of a level fits in (h + 3) x (w + 3) */
     size_t room = ((size_t)h + 3) * ((size_t)w + 3);
-    int32_t *a = mem_alloc_array(mem, room, sizeof *a);
-    int32_t *lo = mem_alloc_array(mem, room, sizeof *lo);
-    int32_t *hi = mem_alloc_array(mem, room, sizeof *hi);
-    int32_t *x = mem_alloc_array(mem, 3 * (size_t)maxlen, sizeof *x);
-    int64_t *scr = mem_alloc_array(mem, 2 * (size_t)maxlen, sizeof *scr);
-    if (!a || !lo || !hi || !x || !scr) goto out;
+    int32_t *a = mem_alloc_scratch(mem, room * sizeof *a);
+    int32_t *lo = mem_alloc_scratch(mem, room * sizeof *lo);
+    int32_t *hi = mem_alloc_scratch(mem, room * sizeof *hi);
+    int32_t *xb = mem_alloc_scratch(mem, room * sizeof *xb);
+    int32_t *tmp = mem_alloc_scratch(mem, 8 * 3 * (size_t)maxlen * sizeof *tmp);
+    double *work = mem_alloc_scratch(mem, 2 * (size_t)maxlen * AN_STRIP * sizeof *work);
+    if (!a || !lo || !hi || !xb || !tmp || !work) goto out;
     for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);  /* multiply: samples may be negative */
     uint32_t cw = w, ch = h;
     for (uint32_t l = 1; l <= tp->levels; l++) {
@@ -150,13 +154,12 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
         if ((tf_splits(cw) && !lx) || (tf_splits(ch) && !ly)) goto out;
         uint32_t nw = tf_coarse_len(cw), ew = tf_detail_len(cw);
         uint32_t nh = tf_coarse_len(ch);
-        if (lx) analyze_rows(lx, a, cw, ch, lo, hi, x, scr);
+        if (lx) analyze_rows(dsp, lx, a, cw, ch, lo, hi, xb, work, tmp);
         else memcpy(lo, a, (size_t)cw * ch * sizeof *a);
         int32_t *band[3] = {tp->band[l][BAND_HL], tp->band[l][BAND_LH], tp->band[l][BAND_HH]};
         if (ly) {
-            analyze_cols(ly, lo, nw, ch, a, band[BAND_LH], x, x + maxlen, x + 2 * maxlen, scr);
-            if (ew) analyze_cols(ly, hi, ew, ch, band[BAND_HL], band[BAND_HH], x, x + maxlen,
-                                 x + 2 * maxlen, scr);
+            analyze_cols(dsp, ly, lo, nw, ch, a, band[BAND_LH], work);
+            if (ew) analyze_cols(dsp, ly, hi, ew, ch, band[BAND_HL], band[BAND_HH], work);
         } else {
             memcpy(a, lo, (size_t)nw * ch * sizeof *a);
             if (ew) memcpy(band[BAND_HL], hi, (size_t)ew * ch * sizeof *a);
@@ -179,7 +182,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
     rc = SRSW_OK;
 out:
     mem_free(mem, a); mem_free(mem, lo); mem_free(mem, hi);
-    mem_free(mem, x); mem_free(mem, scr);
+    mem_free(mem, xb); mem_free(mem, tmp); mem_free(mem, work);
     return rc;
 }
 

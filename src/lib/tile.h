@@ -70,7 +70,7 @@ typedef struct tile_quant { int coords; int rho; int theta64; int defer; int32_t
 
 /* Encoder: forward transform of `samples` (w x h integers) and quantization
  * into tp.  Returns 0 or SRSW_ENOMEM. */
-int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st,
+int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, const plane_steps *st,
                  const tile_quant *tq, tile_plane *tp, srsw_mem *mem);
 
 /* Decoder (normative): reconstruct the level-`level` signal of the tile

@@ -1,5 +1,6 @@
 /* transform.c - fixed-point reverse cubic B-spline subdivision: matrix
  * tables, LDL^T factors in integer arithmetic, analysis and synthesis. */
+#include <math.h>
 #include "transform.h"
 
 /* ---- matrix tables ---------------------------------------------------- */
@@ -80,8 +81,33 @@ static void ldl(tf_ldl *f, const int64_t *g0, const int64_t *g1, const int64_t *
     }
 }
 
+/* The same factorization in double precision, of G / 2304. */
+static void ldl_double(tf_ldl *f, const int64_t *g0, const int64_t *g1, const int64_t *g2) {
+    double *l1 = f->l1f, *l2 = f->l2f;
+    double dm1 = 0, dm2 = 0;
+    for (uint32_t i = 0; i < f->n; i++) {
+        double d = g0[i] / 2304.0;
+        if (i >= 1) d -= l1[i - 1] * l1[i - 1] * dm1;
+        if (i >= 2) d -= l2[i - 2] * l2[i - 2] * dm2;
+        if (i + 1 < f->n) {
+            double a1 = g1[i] / 2304.0;
+            if (i >= 1) a1 -= l2[i - 1] * l1[i - 1] * dm1;
+            l1[i] = a1 / d;
+        } else {
+            l1[i] = 0;
+        }
+        l2[i] = i + 2 < f->n ? (g2[i] / 2304.0) / d : 0;
+        f->invdf[i] = 1.0 / d;
+        dm2 = dm1; dm1 = d;
+    }
+}
+
 static int ldl_alloc(tf_ldl *f, uint32_t n, srsw_mem *mem) {
     f->n = n;
+    f->l1f = mem_alloc_array(mem, n, sizeof(double));
+    f->l2f = mem_alloc_array(mem, n, sizeof(double));
+    f->invdf = mem_alloc_array(mem, n, sizeof(double));
+    if (!f->l1f || !f->l2f || !f->invdf) return 0;
     f->l1 = mem_alloc_array(mem, n, sizeof(int64_t));
     f->l2 = mem_alloc_array(mem, n, sizeof(int64_t));
     f->d = mem_alloc_array(mem, n, sizeof(int64_t));
@@ -91,7 +117,9 @@ static int ldl_alloc(tf_ldl *f, uint32_t n, srsw_mem *mem) {
 
 static void ldl_free(tf_ldl *f, srsw_mem *mem) {
     mem_free(mem, f->l1); mem_free(mem, f->l2); mem_free(mem, f->d); mem_free(mem, f->inv);
+    mem_free(mem, f->l1f); mem_free(mem, f->l2f); mem_free(mem, f->invdf);
     f->l1 = f->l2 = f->d = f->inv = NULL;
+    f->l1f = f->l2f = f->invdf = NULL;
 }
 
 static int row_is(const tf_row *r, int32_t col, int32_t w0, int32_t w1, int32_t w2) {
@@ -128,9 +156,11 @@ int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
         build_q(t->q48, m, t->e);
         gram(t->p48, m, g, g + t->n, g + 2 * t->n);
         ldl(&t->fp, g, g + t->n, g + 2 * t->n);
+        ldl_double(&t->fp, g, g + t->n, g + 2 * t->n);
         memset(g, 0, 3 * (size_t)t->n * sizeof(int64_t));
         gram(t->q48, m, g, g + t->n, g + 2 * t->n);
         ldl(&t->fq, g, g + t->n, g + 2 * t->n);
+        ldl_double(&t->fq, g, g + t->n, g + 2 * t->n);
         find_interior(t);
     }
     mem_free(mem, g);
@@ -235,46 +265,74 @@ void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step) {
 
 /* ---- analysis (encoder only; any close approximation would do) ------- */
 
-/* Solve (L D L^T) z = g in place, values in any common fixed-point scale. */
+void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, double *scratch) {
+    tf_analyze_lanes(t, x, 1, c, 1, e, 1, 1, scratch);
+}
+
+/* ---- analysis in double precision (encoder; reference of the kernels) ---- */
+
+/* Solve (L D L^T) z = g in place for `lanes` parallel right-hand sides
+ * (element j of lane k at g[j * lanes + k]). */
 SRSW_NO_COVERAGE
-static void ldl_solve(const tf_ldl *f, int64_t *g) {
+static void ldl_solve_lanes(const tf_ldl *f, double *g, size_t lanes) {
     uint32_t n = f->n;
     for (uint32_t j = 1; j < n; j++) {
-        g[j] -= fmul(f->l1[j - 1], g[j - 1]);
-        if (j >= 2) g[j] -= fmul(f->l2[j - 2], g[j - 2]);
+        double *r = g + (size_t)j * lanes;
+        const double *r1 = r - lanes, *r2 = r - 2 * lanes;
+        double a = f->l1f[j - 1], b = j >= 2 ? f->l2f[j - 2] : 0;
+        for (size_t k = 0; k < lanes; k++) {
+            r[k] = r[k] - a * r1[k];
+            if (j >= 2) r[k] = r[k] - b * r2[k];
+        }
     }
-    /* z = y / d by the reciprocal (2^46 / d, d ~ 2^24): exact enough for
-     * the encoder, which only needs a close least-squares solution */
-    for (uint32_t j = 0; j < n; j++) g[j] = fx_floor_shift(g[j] * f->inv[j], 22);
+    for (uint32_t j = 0; j < n; j++)
+        for (size_t k = 0; k < lanes; k++) g[(size_t)j * lanes + k] *= f->invdf[j];
     for (uint32_t j = n - 1; j-- > 0;) {
-        g[j] -= fmul(f->l1[j], g[j + 1]);
-        if (j + 2 < n) g[j] -= fmul(f->l2[j], g[j + 2]);
+        double *r = g + (size_t)j * lanes;
+        const double *r1 = r + lanes, *r2 = r + 2 * lanes;
+        double a = f->l1f[j], b = j + 2 < n ? f->l2f[j] : 0;
+        for (size_t k = 0; k < lanes; k++) {
+            r[k] = r[k] - a * r1[k];
+            if (j + 2 < n) r[k] = r[k] - b * r2[k];
+        }
     }
 }
 
-#define AN_GUARD 4
+static inline int32_t round_half_up(double v) { return (int32_t)floor(v + 0.5); }
 
 SRSW_NO_COVERAGE
-void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, int64_t *scratch) {
-    int64_t *g = scratch, *h = scratch + t->m;
-    memset(g, 0, t->n * sizeof *g);
-    memset(h, 0, t->e * sizeof *h);
-    /* g = 16 P^T x << guard  (48 P / 3 is 16 P, exact) */
+void tf_analyze_lanes(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                      ptrdiff_t es, size_t lanes, double *work) {
+    double *g = work, *h = work + (size_t)t->n * lanes;
+    memset(work, 0, ((size_t)t->n + t->e) * lanes * sizeof *work);
+    /* g = (48 P)^T x, exact in doubles */
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i];
-        for (int k = 0; k < 3; k++)
-            if (p->w[k]) g[p->col + k] += (int64_t)(p->w[k] / 3) * ((int64_t)x[i] * (1 << AN_GUARD));
+        for (int k = 0; k < 3; k++) {
+            if (!p->w[k]) continue;
+            double w = p->w[k], *gr = g + (size_t)(p->col + k) * lanes;
+            for (size_t j = 0; j < lanes; j++) gr[j] += w * (double)x[i * xs + (ptrdiff_t)j];
+        }
     }
-    ldl_solve(&t->fp, g);
-    for (uint32_t j = 0; j < t->n; j++) c[j] = (int32_t)fx_round_shift(g[j], AN_GUARD + 4);
-    /* residual r = x - P C in units of 1/48, then h = Q^T r in the same */
+    ldl_solve_lanes(&t->fp, g, lanes);   /* g = 48 C */
+    for (uint32_t i = 0; i < t->n; i++)
+        for (size_t j = 0; j < lanes; j++) {
+            int32_t v = round_half_up(g[(size_t)i * lanes + j] * (1.0 / 48.0));
+            c[i * cs + (ptrdiff_t)j] = v;
+            g[(size_t)i * lanes + j] = v;
+        }
+    /* h = (48 Q)^T (48 x - (48 P) C), exact in doubles */
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i], *q = &t->q48[i];
-        int64_t r = 48 * (int64_t)x[i];
-        for (int k = 0; k < 3; k++) if (p->w[k]) r -= (int64_t)p->w[k] * c[p->col + k];
-        for (int k = 0; k < 3; k++) if (q->w[k]) h[q->col + k] += (int64_t)q->w[k] * r;
+        for (size_t j = 0; j < lanes; j++) {
+            double r = 48.0 * (double)x[i * xs + (ptrdiff_t)j];
+            for (int k = 0; k < 3; k++)
+                if (p->w[k]) r -= (double)p->w[k] * g[(size_t)(p->col + k) * lanes + j];
+            for (int k = 0; k < 3; k++)
+                if (q->w[k]) h[(size_t)(q->col + k) * lanes + j] += (double)q->w[k] * r;
+        }
     }
-    for (uint32_t k = 0; k < t->e; k++) h[k] = fx_floor_div(h[k] + 24, 48);
-    ldl_solve(&t->fq, h);
-    for (uint32_t k = 0; k < t->e; k++) e[k] = (int32_t)fx_floor_div(h[k] + 24, 48);
+    ldl_solve_lanes(&t->fq, h, lanes);   /* h = 2304 E */
+    for (uint32_t i = 0; i < t->e; i++)
+        for (size_t j = 0; j < lanes; j++) e[i * es + (ptrdiff_t)j] = round_half_up(h[(size_t)i * lanes + j] * (1.0 / 2304.0));
 }

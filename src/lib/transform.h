@@ -44,7 +44,9 @@ typedef struct tf_row { int32_t col; int32_t w[3]; } tf_row;
 /* Banded unit lower factor L (sub-diagonals l1[j] = L[j+1][j],
  * l2[j] = L[j+2][j]) and diagonal d, all with TF_FB fractional bits. */
 /* inv[j] = round(2^46 / d[j]) serves the encoder's solve only. */
-typedef struct tf_ldl { int64_t *l1, *l2, *d, *inv; uint32_t n; } tf_ldl;
+/* l1f, l2f, invdf: the same factorization in double precision, computed
+ * from the Gram matrix directly, for the encoder's analysis. */
+typedef struct tf_ldl { int64_t *l1, *l2, *d, *inv; double *l1f, *l2f, *invdf; uint32_t n; } tf_ldl;
 
 /* Everything one odd length needs.  Built once per length and shared. */
 typedef struct tf_line {
@@ -77,9 +79,15 @@ void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e,
 /* The same for output rows i0 .. i1-1 only (x still points at row 0). */
 void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
                    size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax);
-/* Analysis of one contiguous line of t->m values (encoder). */
-void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e,
-                int64_t *scratch /* 2*m */);
+/* Analysis of one contiguous line of t->m values (encoder): the one-lane
+ * case of tf_analyze_lanes. */
+void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, double *scratch /* m */);
+/* Analysis of `lanes` parallel lines, element i of lane j at x[i*xs + j]
+ * (c, e likewise), in double precision: C rounds the least-squares
+ * solution of P C = x, E that of Q E = x - P C (with the rounded C).
+ * work: (t->n + t->e) * lanes doubles.  The reference of the dsp kernels. */
+void tf_analyze_lanes(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                      ptrdiff_t es, size_t lanes, double *work);
 /* Coordinate change for lanes: to_ortho multiplies by L^T (encoder),
  * from_ortho back-substitutes (decoder); exact inverses of each other. */
 void tf_to_ortho(const tf_ldl *f, int32_t *v, size_t lanes, ptrdiff_t step);

@@ -26,7 +26,14 @@ static void dequant_c(const int32_t *q, size_t n, uint64_t step, int rho, int32_
     for (size_t i = 0; i < n; i++) out[i] = clamp_i32(q_dequant(q[i], step, rho), -vmax, vmax);
 }
 
-const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c};
+static void analyze_rows_c(const tf_line *t, const int32_t *x, ptrdiff_t xs, uint32_t rows, int32_t *c,
+                           ptrdiff_t cs, int32_t *e, ptrdiff_t es, double *work, int32_t *tmp) {
+    (void)tmp;
+    for (uint32_t y = 0; y < rows; y++) tf_analyze_lanes(t, x + y * xs, 1, c + y * cs, 1, e + y * es, 1, 1, work);
+}
+
+const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c,
+                             tf_analyze_lanes, analyze_rows_c};
 
 #if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))
 const srsw_dsp *srsw_dsp_avx2(void) { return NULL; }

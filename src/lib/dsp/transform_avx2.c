@@ -207,6 +207,130 @@ static void from_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uin
     for (; y < rows; y++) tf_from_ortho(f, v + (size_t)y * stride, 1, 1, vmax);
 }
 
+/* ---- analysis (encoder), double precision, 4 lanes -------------------------- */
+
+/* The analysis of tf_analyze_lanes for nv groups of 4 lanes (nv = 1 or 2:
+ * two independent groups hide the latency of the solves' recurrences),
+ * work g[j * 4 nv + k]: the same operations in the same order. */
+#define INLINE_AVX2 __attribute__((target("avx2"), always_inline)) static inline
+
+INLINE_AVX2 void ldl_solve_nv(const tf_ldl *f, double *g, const int nv) {
+    const size_t W = 4 * (size_t)nv;
+    uint32_t n = f->n;
+    for (uint32_t j = 1; j < n; j++) {
+        __m256d a = _mm256_set1_pd(f->l1f[j - 1]), b = _mm256_set1_pd(j >= 2 ? f->l2f[j - 2] : 0);
+        for (int v = 0; v < nv; v++) {
+            double *r = g + W * j + 4 * v;
+            __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, _mm256_loadu_pd(r - W)));
+            if (j >= 2) x = _mm256_sub_pd(x, _mm256_mul_pd(b, _mm256_loadu_pd(r - 2 * W)));
+            _mm256_storeu_pd(r, x);
+        }
+    }
+    for (uint32_t j = 0; j < n; j++) {
+        __m256d d = _mm256_set1_pd(f->invdf[j]);
+        for (int v = 0; v < nv; v++) _mm256_storeu_pd(g + W * j + 4 * v, _mm256_mul_pd(_mm256_loadu_pd(g + W * j + 4 * v), d));
+    }
+    for (uint32_t j = n - 1; j-- > 0;) {
+        __m256d a = _mm256_set1_pd(f->l1f[j]), b = _mm256_set1_pd(j + 2 < n ? f->l2f[j] : 0);
+        for (int v = 0; v < nv; v++) {
+            double *r = g + W * j + 4 * v;
+            __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, _mm256_loadu_pd(r + W)));
+            if (j + 2 < n) x = _mm256_sub_pd(x, _mm256_mul_pd(b, _mm256_loadu_pd(r + 2 * W)));
+            _mm256_storeu_pd(r, x);
+        }
+    }
+}
+
+INLINE_AVX2 __m256d load4(const int32_t *p) { return _mm256_cvtepi32_pd(_mm_loadu_si128((const __m128i *)p)); }
+
+/* floor(v * k + 0.5), as in the reference */
+INLINE_AVX2 __m256d round4(__m256d v, double k) {
+    return _mm256_floor_pd(_mm256_add_pd(_mm256_mul_pd(v, _mm256_set1_pd(k)), _mm256_set1_pd(0.5)));
+}
+
+INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                            ptrdiff_t es, double *g, const int nv) {
+    const size_t W = 4 * (size_t)nv;
+    double *h = g + W * t->n;
+    memset(g, 0, W * ((size_t)t->n + t->e) * sizeof *g);
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i];
+        for (int v = 0; v < nv; v++) {
+            __m256d xv = load4(x + i * xs + 4 * v);
+            for (int k = 0; k < 3; k++) {
+                if (!p->w[k]) continue;
+                double *gr = g + W * (size_t)(p->col + k) + 4 * v;
+                _mm256_storeu_pd(gr, _mm256_add_pd(_mm256_loadu_pd(gr), _mm256_mul_pd(_mm256_set1_pd(p->w[k]), xv)));
+            }
+        }
+    }
+    ldl_solve_nv(&t->fp, g, nv);
+    for (uint32_t i = 0; i < t->n; i++)
+        for (int v = 0; v < nv; v++) {
+            __m256d r = round4(_mm256_loadu_pd(g + W * i + 4 * v), 1.0 / 48.0);
+            _mm_storeu_si128((__m128i *)(c + i * cs + 4 * v), _mm256_cvttpd_epi32(r));
+            _mm256_storeu_pd(g + W * i + 4 * v, r);
+        }
+    const __m256d k48 = _mm256_set1_pd(48.0);
+    for (uint32_t i = 0; i < t->m; i++) {
+        const tf_row *p = &t->p48[i], *q = &t->q48[i];
+        for (int v = 0; v < nv; v++) {
+            __m256d r = _mm256_mul_pd(k48, load4(x + i * xs + 4 * v));
+            for (int k = 0; k < 3; k++)
+                if (p->w[k])
+                    r = _mm256_sub_pd(r, _mm256_mul_pd(_mm256_set1_pd(p->w[k]), _mm256_loadu_pd(g + W * (size_t)(p->col + k) + 4 * v)));
+            for (int k = 0; k < 3; k++) {
+                if (!q->w[k]) continue;
+                double *hr = h + W * (size_t)(q->col + k) + 4 * v;
+                _mm256_storeu_pd(hr, _mm256_add_pd(_mm256_loadu_pd(hr), _mm256_mul_pd(_mm256_set1_pd(q->w[k]), r)));
+            }
+        }
+    }
+    ldl_solve_nv(&t->fq, h, nv);
+    for (uint32_t i = 0; i < t->e; i++)
+        for (int v = 0; v < nv; v++)
+            _mm_storeu_si128((__m128i *)(e + i * es + 4 * v),
+                             _mm256_cvttpd_epi32(round4(_mm256_loadu_pd(h + W * i + 4 * v), 1.0 / 2304.0)));
+}
+
+SRSW_NO_COVERAGE AVX2
+static void analyze8(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                     ptrdiff_t es, double *g) {
+    analyze_nv(t, x, xs, c, cs, e, es, g, 2);
+}
+
+SRSW_NO_COVERAGE AVX2
+static void analyze4(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                     ptrdiff_t es, double *g) {
+    analyze_nv(t, x, xs, c, cs, e, es, g, 1);
+}
+
+/* Groups of 8 and 4 lanes, the rest through the reference (lanes are
+ * independent, so the results are the same). */
+SRSW_NO_COVERAGE AVX2
+static void analyze_lanes_avx2(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs,
+                               int32_t *e, ptrdiff_t es, size_t lanes, double *work) {
+    size_t j = 0;
+    for (; j + 8 <= lanes; j += 8) analyze8(t, x + j, xs, c + j, cs, e + j, es, work);
+    for (; j + 4 <= lanes; j += 4) analyze4(t, x + j, xs, c + j, cs, e + j, es, work);
+    if (j < lanes) tf_analyze_lanes(t, x + j, xs, c + j, cs, e + j, es, lanes - j, work);
+}
+
+/* Rows: blocks of 8 transposed into lanes (tmp: (m + n + e) * 8 values). */
+SRSW_NO_COVERAGE AVX2
+static void analyze_rows_avx2(const tf_line *t, const int32_t *x, ptrdiff_t xs, uint32_t rows, int32_t *c,
+                              ptrdiff_t cs, int32_t *e, ptrdiff_t es, double *work, int32_t *tmp) {
+    int32_t *tx = tmp, *tc = tmp + 8 * (size_t)t->m, *te = tc + 8 * (size_t)t->n;
+    uint32_t y = 0;
+    for (; y + 8 <= rows; y += 8) {
+        rows_to_lanes(x + y * xs, (size_t)xs, t->m, tx);
+        analyze_lanes_avx2(t, tx, 8, tc, 8, te, 8, 8, work);
+        lanes_to_rows(tc, t->n, c + y * cs, (size_t)cs);
+        lanes_to_rows(te, t->e, e + y * es, (size_t)es);
+    }
+    for (; y < rows; y++) tf_analyze_lanes(t, x + y * xs, 1, c + y * cs, 1, e + y * es, 1, 1, work);
+}
+
 /* ---- dequantization ------------------------------------------------------------- */
 
 /* |c| = ((64 |q| + rho) s + 2^13) >> 14, clamped to vmax, sign of q.  With
@@ -244,7 +368,7 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
 }
 
 static const srsw_dsp dsp_avx2 = {"avx2", synth_lanes_avx2, synth_row_avx2, from_ortho_lanes_avx2,
-                                  from_ortho_rows_avx2, dequant_avx2};
+                                  from_ortho_rows_avx2, dequant_avx2, analyze_lanes_avx2, analyze_rows_avx2};
 
 const srsw_dsp *srsw_dsp_avx2(void) {
     __builtin_cpu_init();
