@@ -341,7 +341,9 @@ static void test_v2_rdo(void **state) {
             assert_true(coef && back);
             for (size_t i = 0; i < n; i++)
                 coef[i] = (dense || tu_below(&r, 12) == 0) ? (int32_t)llround(tu_laplace(&r, 3000.0)) : (int32_t)tu_range(&r, -300, 300);
-            bc_rdo q = {q_code_step(12 << 11), 32, 4, 0.13};
+            static float cost[BC_COST_TAB];
+            bc_cost_table(cost);
+            bc_rdo q = {q_code_step(12 << 11), 32, 4, 0.13, cost};
             rc_enc e;
             rc_enc_init(&e, &g_mem);
             bc_ctx *ctx = malloc(sizeof *ctx);

@@ -185,6 +185,49 @@ static void test_dequant(void **state) {
     }
 }
 
+/* Encoder: into orthonormal coordinates, lanes and rows (values in the
+ * ranges the analysis gives). */
+static void test_to_ortho(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 5);
+    uint32_t ms[200];
+    int nm;
+    lengths(ms, &nm);
+    for (int mi = 0; mi < nm; mi++) {
+        const tf_line *t = tf_cache_get(&g_tc, ms[mi]);
+        assert_non_null(t);
+        const tf_ldl *fs[2] = {&t->fp, &t->fq};
+        for (int fi = 0; fi < 2; fi++) {
+            const tf_ldl *f = fs[fi];
+            uint32_t rows = 1 + tu_below(&r, 19);
+            size_t stride = f->n + tu_below(&r, 5), total = stride * rows;
+            int32_t *a = malloc(total * 4), *b = malloc(total * 4), *tmp = malloc(8 * (size_t)f->n * 4);
+            assert_true(a && b && tmp);
+            for (size_t i = 0; i < total; i++) a[i] = (int32_t)tu_range(&r, -(1 << 24), 1 << 24);
+            memcpy(b, a, total * 4);
+            srsw_dsp_c.to_ortho_rows(f, a, stride, rows, tmp);
+            for (int v = 1; v < g_nv; v++) {
+                int32_t *bb = malloc(total * 4);
+                assert_non_null(bb);
+                memcpy(bb, b, total * 4);
+                g_v[v]->to_ortho_rows(f, bb, stride, rows, tmp);
+                expect_same(a, bb, total, "to_ortho_rows", g_v[v]->name, f->n, rows);
+                /* and along lanes: rows of `stride` lanes */
+                memcpy(bb, b, total * 4);
+                int32_t *cc = malloc(f->n * stride * 4), *dd = malloc(f->n * stride * 4);
+                assert_true(cc && dd);
+                for (size_t i = 0; i < f->n * stride; i++) cc[i] = dd[i] = (int32_t)tu_range(&r, -(1 << 24), 1 << 24);
+                srsw_dsp_c.to_ortho_lanes(f, cc, stride);
+                g_v[v]->to_ortho_lanes(f, dd, stride);
+                expect_same(cc, dd, f->n * stride, "to_ortho_lanes", g_v[v]->name, f->n, stride);
+                free(bb); free(cc); free(dd);
+            }
+            free(a); free(b); free(tmp);
+        }
+    }
+}
+
 /* Encoder analysis: lanes and rows, inputs in the sample ranges the encoder
  * gives it (8- and 16-bit samples times 2^TF_FRAC, signed chroma). */
 static void test_analyze(void **state) {
@@ -316,6 +359,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_from_ortho),
         cmocka_unit_test(test_dequant),
         cmocka_unit_test(test_analyze),
+        cmocka_unit_test(test_to_ortho),
         cmocka_unit_test(test_encoder_bytes),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -527,8 +527,10 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
     memset(&tq, 0, sizeof tq);
     tq.coords = coords; tq.rho = 0; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
+    tile_scratch scr;
+    tile_scratch_init(&scr, &g_mem);
     assert_int_equal(tile_plane_alloc(&tp, w, h, levels, &g_mem), SRSW_OK);
-    assert_int_equal(tile_forward(tc, srsw_dsp_get(SRSW_CPU_AUTO), s, &st, &tq, &tp, &g_mem), SRSW_OK);
+    assert_int_equal(tile_forward(tc, s, &st, &tq, &tp, &scr), SRSW_OK);
     /* nothing saturated: the test's premise */
     uint64_t n = tile_coef_count(w, h, levels);
     for (uint64_t i = 0; i < n; i++)
@@ -537,8 +539,6 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
                      depth, levels, coords, code, smooth, (unsigned long)i, tp.storage[i]);
     uint8_t have[MAX_LEVELS + 1];
     memset(have, 1, sizeof have);
-    tile_scratch scr;
-    tile_scratch_init(&scr, &g_mem);
     assert_int_equal(tile_inverse(tc, &tp, &st, &tq, 0, have, out, &scr), SRSW_OK);
     tile_scratch_free(&scr);
     for (size_t i = 0; i < area; i++)
@@ -607,7 +607,7 @@ static void test_tile_levels_constant(void **state) {
     tq.coords = 1; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
     assert_int_equal(tile_plane_alloc(&tp, w, h, L, &g_mem), SRSW_OK);
-    assert_int_equal(tile_forward(&tc, srsw_dsp_get(SRSW_CPU_AUTO), s, &st, &tq, &tp, &g_mem), SRSW_OK);
+    assert_int_equal(tile_forward(&tc, s, &st, &tq, &tp, &scr), SRSW_OK);
     uint8_t have[MAX_LEVELS + 1];
     for (int with = 0; with < 2; with++) {
         memset(have, with, sizeof have);

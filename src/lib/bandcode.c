@@ -92,27 +92,43 @@ static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
 
 /* ---- encoder-side rate estimates ---------------------------------------- */
 
-/* Cost in bits of coding `bit` with probability state p (no update). */
-static inline double bit_cost(const rc_prob *p, int bit) {
-    double p0 = (((uint32_t)p->fast + p->slow) >> 1) / 65536.0;
-    if (p0 < 64 / 65536.0) p0 = 64 / 65536.0;
-    if (p0 > 1 - 64 / 65536.0) p0 = 1 - 64 / 65536.0;
-    return -log2(bit ? 1 - p0 : p0);
+/* log2(q) for an integer q in 1 .. 65536: the exponent from the leading
+ * bit, and for the mantissa m in [1, 2) ln m = 2 atanh(s), s = (m-1)/(m+1)
+ * < 1/3, by four terms of its series (error below 1e-5 bit: far finer than
+ * the rate-distortion choices need, and much cheaper than log2()). */
+static inline double log2_u16(uint32_t q) {
+    int ex = 31 - __builtin_clz(q);
+    double m = (double)q / (double)(1u << ex);
+    double s = (m - 1.0) / (m + 1.0), s2 = s * s;
+    double ln = 2.0 * s * (1.0 + s2 * (1.0 / 3 + s2 * (1.0 / 5 + s2 * (1.0 / 7))));
+    return ex + ln * 1.4426950408889634;
 }
 
-static double value_cost(const bc_ctx *c, int cls, nbhd n, int32_t v) {
-    double b = bit_cost(&c->zero[cls][n.zctx], v != 0);
+void bc_cost_table(float tab[BC_COST_TAB]) {
+    for (uint32_t i = 0; i < BC_COST_TAB; i++) tab[i] = (float)(16.0 - log2_u16(16 * i + 8));
+}
+
+/* Cost in bits of coding `bit` with probability state p (no update), from
+ * the table of bc_cost_table (probabilities in steps of 16/65536). */
+static inline double bit_cost(const rc_prob *p, int bit, const float *tab) {
+    uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
+    q = q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
+    return tab[(bit ? 65536 - q : q) >> 4];
+}
+
+static double value_cost(const bc_ctx *c, int cls, nbhd n, int32_t v, const float *tab) {
+    double b = bit_cost(&c->zero[cls][n.zctx], v != 0, tab);
     if (!v) return b;
-    b += bit_cost(&c->sign[cls][n.sctx], v < 0);
+    b += bit_cost(&c->sign[cls][n.sctx], v < 0, tab);
     uint32_t a = (uint32_t)iabs32(v);
-    b += bit_cost(&c->gt1[cls][n.zctx], a > 1);
+    b += bit_cost(&c->gt1[cls][n.zctx], a > 1, tab);
     if (a == 1) return b;
-    b += bit_cost(&c->gt2[cls][n.zctx], a > 2);
+    b += bit_cost(&c->gt2[cls][n.zctx], a > 2, tab);
     if (a == 2) return b;
     uint32_t r = a - 2;
     int k = 31 - __builtin_clz(r);
-    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
-    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0);
+    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
+    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
     return b + (k > 0 ? k : 0);
 }
 
@@ -132,7 +148,7 @@ void bc_encode_band_rdo(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, u
                 double best_j = 1e300;
                 for (int32_t cand = k; cand >= k - 1 && cand >= 0; cand--) {
                     double r = cand ? cand + off : 0.0, d = (a - r) * (a - r);
-                    double j = d + rdo->lambda * value_cost(c, cls, n, cand);
+                    double j = d + rdo->lambda * value_cost(c, cls, n, cand, rdo->cost);
                     if (j < best_j) { best_j = j; best = cand; }
                 }
             }
@@ -367,7 +383,7 @@ static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rd
         double best_j = 1e300;
         for (int32_t cand = k; cand >= k - 1 && cand >= 0; cand--) {
             double r = cand ? cand + off : 0.0, dd = (a - r) * (a - r);
-            double j = dd + rdo->lambda * value_cost(c, cls, n, cand);
+            double j = dd + rdo->lambda * value_cost(c, cls, n, cand, rdo->cost);
             if (j < best_j) { best_j = j; best = cand; }
         }
     }
@@ -386,8 +402,8 @@ static int32_t rdo_deadzone(int32_t v, const bc_rdo *rdo) {
 static int rdo_group_worth(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S,
                            const uint8_t *prow, uint32_t x, int gctx, const bc_rdo *rdo) {
     const double unit = (double)rdo->step / 256.0, off = rdo->rho / 64.0;
-    double j_zero = rdo->lambda * bit_cost(&c->group[cls][gctx], 0);
-    double j_code = rdo->lambda * bit_cost(&c->group[cls][gctx], 1);
+    double j_zero = rdo->lambda * bit_cost(&c->group[cls][gctx], 0, rdo->cost);
+    double j_code = rdo->lambda * bit_cost(&c->group[cls][gctx], 1, rdo->cost);
     int8_t saved[BC_GROUP];
     memcpy(saved, pos, BC_GROUP);
     for (int k = 0; k < BC_GROUP; k++) {
@@ -396,7 +412,7 @@ static int rdo_group_worth(const bc_ctx *c, int cls, const int32_t *in, int8_t *
         nbhd n = bc2_context(pos + k, S, bc2_pb(prow, x + (uint32_t)k));
         int32_t v = rdo_pick(c, cls, n, in[k], rdo);
         double r = v ? (double)iabs32(v) + off : 0.0;
-        j_code += (a - r) * (a - r) + rdo->lambda * value_cost(c, cls, n, v);
+        j_code += (a - r) * (a - r) + rdo->lambda * value_cost(c, cls, n, v, rdo->cost);
         pos[k] = clip15(v);
     }
     memcpy(pos, saved, BC_GROUP);

@@ -40,7 +40,11 @@ void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
  * dead-zone index and the one below it in D + lambda * R, with R from the
  * coder's current probabilities and D in squared steps.  q is overwritten
  * with the chosen indices. */
-typedef struct bc_rdo { uint64_t step; int theta64; int rho; double lambda; } bc_rdo;
+/* cost: the table of bc_cost_table, made once per encoder. */
+typedef struct bc_rdo { uint64_t step; int theta64; int rho; double lambda; const float *cost; } bc_rdo;
+enum { BC_COST_TAB = 4096 };
+/* Bits of a decision whose probability is (16 i + 8) / 65536, i < 4096. */
+void bc_cost_table(float tab[BC_COST_TAB]);
 void bc_encode_band_rdo(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
                         const bc_parent *parent, const bc_rdo *rdo);
 

@@ -138,31 +138,47 @@ typedef struct enc_job {
     int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
     int theta64;
     double lambda;
+    float cost[BC_COST_TAB];   /* bits per decision, for the rate-distortion choices */
 } enc_job;
+
+/* Row y, channel-interleaved, of the image as int32 samples. */
+SRSW_NO_COVERAGE
+static void image_row(const srsw_image *img, uint32_t y, uint32_t x0, uint32_t w, int32_t *out) {
+    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
+    size_t n = (size_t)w * img->channels, i0 = (size_t)x0 * img->channels;
+    if (img->bit_depth > 8) {
+        for (size_t i = 0; i < n; i++) { uint16_t u; memcpy(&u, row + 2 * (i0 + i), 2); out[i] = u; } /* any alignment */
+    } else {
+        for (size_t i = 0; i < n; i++) out[i] = row[i0 + i];
+    }
+}
 
 /* Planes of one tile from the image: YCoCg-R for colour, alpha as is. */
 SRSW_NO_COVERAGE
-static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_state *ts,
-                         int32_t *planes) {
+static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_state *ts, int32_t *planes,
+                         int32_t *row) {
     size_t area = (size_t)ts->w * ts->h;
-    for (uint32_t y = 0; y < ts->h; y++)
+    uint32_t C = h->channels;
+    for (uint32_t y = 0; y < ts->h; y++) {
+        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        int32_t *p0 = planes + (size_t)y * ts->w;
         for (uint32_t x = 0; x < ts->w; x++) {
-            size_t i = (size_t)y * ts->w + x;
-            uint32_t X = ts->x0 + x, Y = ts->y0 + y;
+            const int32_t *px = row + (size_t)x * C;
             if (h->colour == 1) {
-                ycocg_forward(sample_at(img, X, Y, 0), sample_at(img, X, Y, 1), sample_at(img, X, Y, 2),
-                              &planes[i], &planes[area + i], &planes[2 * area + i]);
-                if (h->channels == 4) planes[3 * area + i] = sample_at(img, X, Y, 3);
+                ycocg_forward(px[0], px[1], px[2], &p0[x], &p0[area + x], &p0[2 * area + x]);
+                if (C == 4) p0[3 * area + x] = px[3];
             } else {
-                for (uint32_t c = 0; c < h->channels; c++) planes[c * area + i] = sample_at(img, X, Y, c);
+                for (uint32_t c = 0; c < C; c++) p0[c * area + x] = px[c];
             }
         }
+    }
 }
 
 static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
     rc_enc e;
     rc_enc_init(&e, mem);
-    seg_rdo rdo = {j->theta64, j->lambda};
+    seg_rdo rdo = {j->theta64, j->lambda, j->cost};
     int rc = seg_encode(j->h, &j->tiles[t], s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
     rc_enc_finish(&e);
     if (!rc && e.failed) rc = SRSW_ENOMEM;
@@ -179,14 +195,14 @@ static int encode_tile(void *arg, uint32_t t, int worker) {
     tile_state *ts = &j->tiles[t];
     const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
-    int32_t *planes = mem_alloc_array(mem, area * h->nplanes, sizeof *planes);
-    if (!planes) return SRSW_ENOMEM;
-    tile_samples(h, j->img, ts, planes);
+    int32_t *planes = mem_reuse_get(mem, &j->scrs[worker].buf[TS_PLANES], area * h->nplanes * sizeof *planes);
+    int32_t *row = mem_reuse_get(mem, &j->scrs[worker].buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
+    if (!planes || !row) return SRSW_ENOMEM;
+    tile_samples(h, j->img, ts, planes, row);
     tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-        rc = tile_forward(&j->tcs[worker], j->scrs[worker].dsp, planes + p * area, &h->steps[p], &tq, &ts->plane[p], mem);
-    mem_free(mem, planes);
+        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], &j->scrs[worker]);
     for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, t, s, mem);
     ts->segs_done = h->levels + 1;
     return rc;
@@ -359,6 +375,7 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     memset(&j, 0, sizeof j);
     j.h = &h; j.img = img; j.theta64 = THETA64;
     j.lambda = LAMBDA;
+    bc_cost_table(j.cost);
     /* one accounting context for the whole encode, shared by the workers */
     srsw_mem mem;
     mem_init(&mem, alloc, 0);

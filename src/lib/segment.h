@@ -34,7 +34,7 @@ void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t l
                      int32_t *resid);
 
 /* Encoder's quantization choices for detail segments. */
-typedef struct seg_rdo { int theta64; double lambda; } seg_rdo;
+typedef struct seg_rdo { int theta64; double lambda; const float *cost; } seg_rdo;
 
 /* Encode segment s of the tile into e (contexts start afresh).  With rdo,
  * the detail bands hold unquantized coefficients and are quantized here,

@@ -86,9 +86,10 @@ void tile_plane_free(tile_plane *tp, srsw_mem *mem) {
 /* Coordinate change of a band along x (per row) and along y (per column):
  * to_ortho does x then y; from_ortho undoes y then x. */
 SRSW_NO_COVERAGE
-static void band_to_ortho(const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw, uint32_t bh) {
-    if (fx) for (uint32_t y = 0; y < bh; y++) tf_to_ortho(fx, b + (size_t)y * bw, 1, 1);
-    if (fy) tf_to_ortho(fy, b, bw, (ptrdiff_t)bw);
+static void band_to_ortho(const srsw_dsp *dsp, const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
+                          uint32_t bh, int32_t *tmp) {
+    if (fx) dsp->to_ortho_rows(fx, b, bw, bh, tmp);
+    if (fy) dsp->to_ortho_lanes(fy, b, bw);
 }
 
 /* Which factors apply to band o along x and y (NULL: that direction did
@@ -132,26 +133,27 @@ static void analyze_rows(const srsw_dsp *dsp, const tf_line *t, const int32_t *a
     dsp->analyze_rows(t, src, (ptrdiff_t)t->m, h, c, (ptrdiff_t)t->n, e, (ptrdiff_t)t->e, work, tmp);
 }
 
-int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, const plane_steps *st,
-                 const tile_quant *tq, tile_plane *tp, srsw_mem *mem) {
+int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, const tile_quant *tq,
+                 tile_plane *tp, tile_scratch *scr) {
     uint32_t w = tp->w, h = tp->h, maxlen = (w > h ? w : h) + 2;
     size_t area = (size_t)w * h;
-    int rc = SRSW_ENOMEM;
+    const srsw_dsp *dsp = scr->dsp;
+    srsw_mem *mem = scr->mem;
     /* every intermediate array of a level fits in (h + 3) x (w + 3) */
-    size_t room = ((size_t)h + 3) * ((size_t)w + 3);
-    int32_t *a = mem_alloc_scratch(mem, room * sizeof *a);
-    int32_t *lo = mem_alloc_scratch(mem, room * sizeof *lo);
-    int32_t *hi = mem_alloc_scratch(mem, room * sizeof *hi);
-    int32_t *xb = mem_alloc_scratch(mem, room * sizeof *xb);
-    int32_t *tmp = mem_alloc_scratch(mem, 8 * 3 * (size_t)maxlen * sizeof *tmp);
-    double *work = mem_alloc_scratch(mem, 2 * (size_t)maxlen * AN_STRIP * sizeof *work);
-    if (!a || !lo || !hi || !xb || !tmp || !work) goto out;
+    size_t room = ((size_t)h + 3) * ((size_t)w + 3) * sizeof(int32_t);
+    int32_t *a = mem_reuse_get(mem, &scr->buf[TS_A], room);
+    int32_t *lo = mem_reuse_get(mem, &scr->buf[TS_LO], room);
+    int32_t *hi = mem_reuse_get(mem, &scr->buf[TS_HI], room);
+    int32_t *xb = mem_reuse_get(mem, &scr->buf[TS_BANDS], room);
+    int32_t *tmp = mem_reuse_get(mem, &scr->buf[TS_X], 8 * 3 * (size_t)maxlen * sizeof *tmp);
+    double *work = mem_reuse_get(mem, &scr->buf[TS_WORK], 2 * (size_t)maxlen * AN_STRIP * sizeof *work);
+    if (!a || !lo || !hi || !xb || !tmp || !work) return SRSW_ENOMEM;
     for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);  /* multiply: samples may be negative */
     uint32_t cw = w, ch = h;
     for (uint32_t l = 1; l <= tp->levels; l++) {
         const tf_line *lx = tf_splits(cw) ? tf_cache_get(tc, tf_ext_len(cw)) : NULL;
         const tf_line *ly = tf_splits(ch) ? tf_cache_get(tc, tf_ext_len(ch)) : NULL;
-        if ((tf_splits(cw) && !lx) || (tf_splits(ch) && !ly)) goto out;
+        if ((tf_splits(cw) && !lx) || (tf_splits(ch) && !ly)) return SRSW_ENOMEM;
         uint32_t nw = tf_coarse_len(cw), ew = tf_detail_len(cw);
         uint32_t nh = tf_coarse_len(ch);
         if (lx) analyze_rows(dsp, lx, a, cw, ch, lo, hi, xb, work, tmp);
@@ -170,7 +172,7 @@ int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, cons
             if (!bw) continue;
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
-            band_to_ortho(fx, fy, band[o], bw, bh);
+            band_to_ortho(dsp, fx, fy, band[o], bw, bh, tmp);
             uint64_t s = q_code_step(st->detail[l][o]);
             if (!tq->defer)
                 for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
@@ -179,11 +181,7 @@ int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, cons
     }
     uint64_t s = q_code_step(st->ll);
     for (size_t i = 0; i < (size_t)cw * ch; i++) tp->ll[i] = q_quant(a[i], s, 32);
-    rc = SRSW_OK;
-out:
-    mem_free(mem, a); mem_free(mem, lo); mem_free(mem, hi);
-    mem_free(mem, xb); mem_free(mem, tmp); mem_free(mem, work);
-    return rc;
+    return SRSW_OK;
 }
 
 /* ---- decoder (normative) ------------------------------------------------ */

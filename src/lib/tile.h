@@ -46,7 +46,7 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
                        int32_t *storage);
 
 /* Work buffers of one worker, reused from tile to tile. */
-enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_COUNT };
+enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_WORK, TS_COUNT };
 typedef struct tile_scratch { srsw_mem *mem; const srsw_dsp *dsp; mem_reuse buf[TS_COUNT]; } tile_scratch;
 /* With the best kernels of this processor; set s->dsp to choose others. */
 static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) {
@@ -70,8 +70,8 @@ typedef struct tile_quant { int coords; int rho; int theta64; int defer; int32_t
 
 /* Encoder: forward transform of `samples` (w x h integers) and quantization
  * into tp.  Returns 0 or SRSW_ENOMEM. */
-int tile_forward(tf_cache *tc, const srsw_dsp *dsp, const int32_t *samples, const plane_steps *st,
-                 const tile_quant *tq, tile_plane *tp, srsw_mem *mem);
+int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, const tile_quant *tq,
+                 tile_plane *tp, tile_scratch *scr);
 
 /* Decoder (normative): reconstruct the level-`level` signal of the tile
  * plane using detail levels > `level` for which have_level[l] is set (others

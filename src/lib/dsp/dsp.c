@@ -32,8 +32,17 @@ static void analyze_rows_c(const tf_line *t, const int32_t *x, ptrdiff_t xs, uin
     for (uint32_t y = 0; y < rows; y++) tf_analyze_lanes(t, x + y * xs, 1, c + y * cs, 1, e + y * es, 1, 1, work);
 }
 
+static void to_ortho_lanes_c(const tf_ldl *f, int32_t *v, size_t lanes) {
+    tf_to_ortho(f, v, lanes, (ptrdiff_t)lanes);
+}
+
+static void to_ortho_rows_c(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t *tmp) {
+    (void)tmp;
+    for (uint32_t y = 0; y < rows; y++) tf_to_ortho(f, v + (size_t)y * stride, 1, 1);
+}
+
 const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c,
-                             tf_analyze_lanes, analyze_rows_c};
+                             tf_analyze_lanes, analyze_rows_c, to_ortho_lanes_c, to_ortho_rows_c};
 
 #if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))
 const srsw_dsp *srsw_dsp_avx2(void) { return NULL; }

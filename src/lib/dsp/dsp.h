@@ -34,6 +34,10 @@ typedef struct srsw_dsp {
                           ptrdiff_t es, size_t lanes, double *work);
     void (*analyze_rows)(const tf_line *t, const int32_t *x, ptrdiff_t xs, uint32_t rows, int32_t *c, ptrdiff_t cs,
                          int32_t *e, ptrdiff_t es, double *work, int32_t *tmp);
+    /* encoder: into orthonormal coordinates (tf_to_ortho), along lanes /
+     * along rows (tmp: 8 * f->n values) */
+    void (*to_ortho_lanes)(const tf_ldl *f, int32_t *v, size_t lanes);
+    void (*to_ortho_rows)(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t *tmp);
 } srsw_dsp;
 
 /* SRSW_CPU_* of srsw.h: AUTO picks the best the processor runs. */

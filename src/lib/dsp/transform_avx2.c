@@ -112,18 +112,22 @@ static void synth_row_avx2(const tf_line *t, const int32_t *c, const int32_t *e,
 
 /* ---- coordinate change ---------------------------------------------------------- */
 
-/* r - round((l1 r1 + l2 r2) / 2^24), clamped, for 8 lanes.  The sum fits
- * in 52 bits; a logical shift of it keeps the right low 32 bits. */
-AVX2 static inline __m256i ortho8(__m256i r, __m256i r1, __m256i r2, __m256i L1, __m256i L2, __m256i lo,
-                                  __m256i hi) {
+/* round((l1 r1 + l2 r2) / 2^24) for 8 lanes.  The sum fits in 52 bits; a
+ * logical shift of it keeps the right low 32 bits. */
+AVX2 static inline __m256i lift8(__m256i r1, __m256i r2, __m256i L1, __m256i L2) {
     const __m256i half = _mm256_set1_epi64x((int64_t)1 << (TF_FB - 1));
     __m256i pe = _mm256_add_epi64(_mm256_mul_epi32(r1, L1), _mm256_mul_epi32(r2, L2));
     __m256i po = _mm256_add_epi64(_mm256_mul_epi32(_mm256_srli_epi64(r1, 32), L1),
                                   _mm256_mul_epi32(_mm256_srli_epi64(r2, 32), L2));
     pe = _mm256_srli_epi64(_mm256_add_epi64(pe, half), TF_FB);
     po = _mm256_slli_epi64(_mm256_srli_epi64(_mm256_add_epi64(po, half), TF_FB), 32);
-    __m256i tsum = _mm256_blend_epi32(pe, po, 0xAA);
-    return clamp8(_mm256_sub_epi32(r, tsum), lo, hi);
+    return _mm256_blend_epi32(pe, po, 0xAA);
+}
+
+/* decoder: r - lift, clamped */
+AVX2 static inline __m256i ortho8(__m256i r, __m256i r1, __m256i r2, __m256i L1, __m256i L2, __m256i lo,
+                                  __m256i hi) {
+    return clamp8(_mm256_sub_epi32(r, lift8(r1, r2, L1, L2)), lo, hi);
 }
 
 SRSW_NO_COVERAGE AVX2
@@ -205,6 +209,38 @@ static void from_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uin
             lanes_to_rows(tmp, f->n, v + (size_t)y * stride, stride);
         }
     for (; y < rows; y++) tf_from_ortho(f, v + (size_t)y * stride, 1, 1, vmax);
+}
+
+/* Encoder: r + lift along lanes, rows in increasing order (tf_to_ortho). */
+SRSW_NO_COVERAGE AVX2
+static void to_ortho_lanes_avx2(const tf_ldl *f, int32_t *v, size_t lanes) {
+    uint32_t n = f->n;
+    for (uint32_t jj = 0; jj < n; jj++) {
+        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
+        if (!l1 && !l2) continue;
+        int32_t *r = v + (size_t)jj * lanes;
+        const int32_t *r1 = r + lanes, *r2 = jj + 2 < n ? r + 2 * lanes : r1;
+        const __m256i L1 = _mm256_set1_epi32((int32_t)l1), L2 = _mm256_set1_epi32((int32_t)l2);
+        size_t k = 0;
+        for (; k + 8 <= lanes; k += 8) {
+            __m256i a1 = _mm256_loadu_si256((const __m256i *)(r1 + k));
+            __m256i a2 = _mm256_loadu_si256((const __m256i *)(r2 + k));
+            __m256i a = _mm256_loadu_si256((const __m256i *)(r + k));
+            _mm256_storeu_si256((__m256i *)(r + k), _mm256_add_epi32(a, lift8(a1, a2, L1, L2)));
+        }
+        for (; k < lanes; k++) r[k] += (int32_t)fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB);
+    }
+}
+
+SRSW_NO_COVERAGE AVX2
+static void to_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t *tmp) {
+    uint32_t y = 0;
+    for (; y + 8 <= rows; y += 8) {
+        rows_to_lanes(v + (size_t)y * stride, stride, f->n, tmp);
+        to_ortho_lanes_avx2(f, tmp, 8);
+        lanes_to_rows(tmp, f->n, v + (size_t)y * stride, stride);
+    }
+    for (; y < rows; y++) tf_to_ortho(f, v + (size_t)y * stride, 1, 1);
 }
 
 /* ---- analysis (encoder), double precision, 4 lanes -------------------------- */
@@ -368,7 +404,8 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
 }
 
 static const srsw_dsp dsp_avx2 = {"avx2", synth_lanes_avx2, synth_row_avx2, from_ortho_lanes_avx2,
-                                  from_ortho_rows_avx2, dequant_avx2, analyze_lanes_avx2, analyze_rows_avx2};
+                                  from_ortho_rows_avx2, dequant_avx2, analyze_lanes_avx2, analyze_rows_avx2,
+                                  to_ortho_lanes_avx2, to_ortho_rows_avx2};
 
 const srsw_dsp *srsw_dsp_avx2(void) {
     __builtin_cpu_init();
