@@ -275,25 +275,43 @@ static inline int sgn8(int8_t v) { return (v > 0) - (v < 0); }
  * the bucket of child (x, y) is pmap[min(y >> 1, ph - 1)][x >> 1]. */
 typedef struct bc2_parent { const uint8_t *p; size_t S; uint32_t ph; } bc2_parent;
 
+/* Clipped magnitudes of a parent row into m[1 .. pw], zeros at m[0] and
+ * m[pw + 1] (or all zeros for a row outside the band). */
+SRSW_NO_COVERAGE
+static void parent_mags(const bc_parent *par, int64_t py, uint8_t *m) {
+    memset(m, 0, (size_t)par->w + 2);
+    if (py < 0 || py >= par->h) return;
+    const int32_t *r = par->data + (size_t)py * par->w;
+    for (uint32_t x = 0; x < par->w; x++) m[x + 1] = (uint8_t)mag_clip(r[x]);
+}
+
 SRSW_NO_COVERAGE
 static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_parent *pp) {
     pp->p = NULL;
     if (!par || !par->data) return SRSW_OK;
+    size_t pw = par->w, mw = pw + 2;
+    /* a direction that stopped splitting leaves the parent as wide as the
+     * child: rows hold all of it */
     pp->S = ((size_t)w >> 1) + 2 + BC_GROUP;
+    if (pp->S < pw) pp->S = pw;
     pp->ph = par->h;
-    uint8_t *m = mem_reuse_get(wk->mem, &wk->pmap, pp->S * par->h);
+    uint8_t *m = mem_reuse_get(wk->mem, &wk->pmap, pp->S * par->h + 3 * mw);
     if (!m) return SRSW_ENOMEM;
+    /* three rolling rows of magnitudes: above, this one, below */
+    uint8_t *rows[3] = {m + pp->S * par->h, m + pp->S * par->h + mw, m + pp->S * par->h + 2 * mw};
+    parent_mags(par, -1, rows[0]);
+    parent_mags(par, 0, rows[1]);
     for (uint32_t py = 0; py < par->h; py++) {
-        const int32_t *r = par->data + (size_t)py * par->w;
-        for (size_t px = 0; px < pp->S; px++) {
-            uint32_t x = px < par->w ? (uint32_t)px : par->w - 1;
-            uint32_t p = 2 * mag_clip(r[x]);
-            if (x > 0) p += mag_clip(r[x - 1]);
-            if (x + 1 < par->w) p += mag_clip(r[x + 1]);
-            if (py > 0) p += mag_clip(r[(ptrdiff_t)x - (ptrdiff_t)par->w]);
-            if (py + 1 < par->h) p += mag_clip(r[x + par->w]);
-            m[(size_t)py * pp->S + px] = (uint8_t)(p == 0 ? 0 : p <= 3 ? 1 : 2);
+        parent_mags(par, (int64_t)py + 1, rows[2]);
+        const uint8_t *u = rows[0] + 1, *c = rows[1] + 1, *d = rows[2] + 1;
+        uint8_t *out = m + (size_t)py * pp->S;
+        for (size_t x = 0; x < pw; x++) {
+            uint32_t p = 2u * c[x] + c[x - 1] + c[x + 1] + u[x] + d[x];
+            out[x] = (uint8_t)(p == 0 ? 0 : p <= 3 ? 1 : 2);
         }
+        /* past the parent's last column: the bucket of its last column */
+        memset(out + pw, out[pw - 1], pp->S > pw ? pp->S - pw : 0);
+        uint8_t *t = rows[0]; rows[0] = rows[1]; rows[1] = rows[2]; rows[2] = t;
     }
     pp->p = m;
     return SRSW_OK;
