@@ -185,6 +185,43 @@ static void test_dequant(void **state) {
     }
 }
 
+/* Output samples: every channel count, with and without the colour
+ * transform, every depth class, values past both ends of the range. */
+static void test_store_row(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 6);
+    const int32_t maxvs[] = {255, 127, 1023, 4095, 65535};
+    for (int it = 0; it < 600; it++) {
+        uint32_t C = 1 + tu_below(&r, 4);
+        int colour = C >= 3 && tu_below(&r, 2);
+        int32_t maxv = maxvs[tu_below(&r, 5)];
+        size_t n = 1 + tu_below(&r, 70), bps = maxv < 256 ? 1 : 2;
+        int32_t *pl[4];
+        for (int c = 0; c < 4; c++) {
+            pl[c] = malloc(n * 4);
+            assert_non_null(pl[c]);
+            for (size_t i = 0; i < n; i++) pl[c][i] = (int32_t)tu_range(&r, -maxv / 2 - 40, maxv + 40);
+        }
+        const int32_t *rows[4] = {pl[0], pl[1], pl[2], pl[3]};
+        size_t bytes = n * C * bps;
+        uint8_t *a = malloc(bytes + 16), *b = malloc(bytes + 16);
+        assert_true(a && b);
+        memset(a, 0x77, bytes + 16);
+        srsw_dsp_c.store_row(rows, n, C, colour, maxv, a);
+        for (int v = 1; v < g_nv; v++) {
+            memset(b, 0x77, bytes + 16);
+            g_v[v]->store_row(rows, n, C, colour, maxv, b);
+            /* the same samples, and nothing written past them */
+            if (memcmp(a, b, bytes + 16) != 0)
+                fail_msg("%s store_row: %zu pixels, %u channels, colour %d, maxv %d differ", g_v[v]->name, n, C,
+                         colour, maxv);
+        }
+        for (int c = 0; c < 4; c++) free(pl[c]);
+        free(a); free(b);
+    }
+}
+
 /* Encoder: into orthonormal coordinates, lanes and rows (values in the
  * ranges the analysis gives). */
 static void test_to_ortho(void **state) {
@@ -360,6 +397,7 @@ int main(int argc, char **argv) {
         cmocka_unit_test(test_dequant),
         cmocka_unit_test(test_analyze),
         cmocka_unit_test(test_to_ortho),
+        cmocka_unit_test(test_store_row),
         cmocka_unit_test(test_encoder_bytes),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

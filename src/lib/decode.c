@@ -647,6 +647,9 @@ static int render_tile(void *arg, uint32_t k, int worker) {
         store_empty(j->out, h, x0, x1, y0, y1, ox, oy);
         return SRSW_OK;
     }
+    if (j->level > 0 || nsegs <= h->levels + 1)
+        return tile_reconstruct_into(h, &ts, &w->tc, j->level, nsegs, &w->scr, j->out, x0, x1, y0, y1, ox, oy);
+    /* with the residual of a bounded file */
     uint32_t tw = tile_axis_len(ts.w, j->level), th = tile_axis_len(ts.h, j->level);
     int32_t *buf = mem_reuse_get(&d->mem, &w->samples, (size_t)tw * th * h->channels * sizeof *buf);
     if (!buf) return SRSW_ENOMEM;

@@ -1,6 +1,7 @@
 /* dsp.c - the C reference table and the choice of a table at run time. */
 #include "dsp.h"
 #include "quant.h"
+#include "colour.h"
 
 static void synth_lanes_c(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
                           int32_t vmax) {
@@ -41,8 +42,26 @@ static void to_ortho_rows_c(const tf_ldl *f, int32_t *v, size_t stride, uint32_t
     for (uint32_t y = 0; y < rows; y++) tf_to_ortho(f, v + (size_t)y * stride, 1, 1);
 }
 
+SRSW_NO_COVERAGE
+static void store_row_c(const int32_t *const p[4], size_t n, uint32_t C, int colour, int32_t maxv, uint8_t *out) {
+    for (size_t i = 0; i < n; i++) {
+        int32_t v[4];
+        if (colour) {
+            ycocg_inverse(p[0][i], p[1][i], p[2][i], &v[0], &v[1], &v[2]);
+            if (C == 4) v[3] = p[3][i];
+        } else {
+            for (uint32_t c = 0; c < C; c++) v[c] = p[c][i];
+        }
+        for (uint32_t c = 0; c < C; c++) {
+            int32_t x = clamp_i32(v[c], 0, maxv);
+            if (maxv < 256) out[i * C + c] = (uint8_t)x;
+            else { uint16_t u = (uint16_t)x; memcpy(out + 2 * (i * C + c), &u, 2); }
+        }
+    }
+}
+
 const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c,
-                             tf_analyze_lanes, analyze_rows_c, to_ortho_lanes_c, to_ortho_rows_c};
+                             tf_analyze_lanes, analyze_rows_c, to_ortho_lanes_c, to_ortho_rows_c, store_row_c};
 
 #if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))
 const srsw_dsp *srsw_dsp_avx2(void) { return NULL; }

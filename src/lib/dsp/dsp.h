@@ -38,6 +38,12 @@ typedef struct srsw_dsp {
      * along rows (tmp: 8 * f->n values) */
     void (*to_ortho_lanes)(const tf_ldl *f, int32_t *v, size_t lanes);
     void (*to_ortho_rows)(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t *tmp);
+    /* decoder output (spec 11.3): n pixels of reconstructed planes (p[c]
+     * rows of int32) to packed samples: YCoCg-R inverse when colour, clamp
+     * to 0..maxv, one byte per sample when maxv < 256, else native uint16
+     * (out needs no alignment) */
+    void (*store_row)(const int32_t *const p[4], size_t n, uint32_t channels, int colour, int32_t maxv,
+                      uint8_t *out);
 } srsw_dsp;
 
 /* SRSW_CPU_* of srsw.h: AUTO picks the best the processor runs. */

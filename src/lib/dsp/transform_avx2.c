@@ -403,9 +403,69 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
     for (; i < n; i++) out[i] = clamp_i32(q_dequant(q[i], step, rho), -vmax, vmax);
 }
 
+/* ---- output samples ------------------------------------------------------------ */
+
+/* RGB, 8 bits: YCoCg-R inverse and clamp on 8 pixels, packed as 4-byte
+ * pixels, then compacted to 3 bytes per pixel within each 128-bit half.
+ * Each half is stored as 16 bytes of which 12 count: blocks stop 8 pixels
+ * before the end of the row so that the 4 extra bytes land on pixels
+ * still to come. */
+SRSW_NO_COVERAGE AVX2
+static size_t store_rgb8(const int32_t *const p[4], size_t n, uint8_t *out) {
+    const __m256i zero = _mm256_setzero_si256(), top = _mm256_set1_epi32(255);
+    const __m128i pick = _mm_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+    size_t i = 0;
+    for (; i + 16 <= n; i += 8) {
+        __m256i y = _mm256_loadu_si256((const __m256i *)(p[0] + i));
+        __m256i co = _mm256_loadu_si256((const __m256i *)(p[1] + i));
+        __m256i cg = _mm256_loadu_si256((const __m256i *)(p[2] + i));
+        __m256i t = _mm256_sub_epi32(y, _mm256_srai_epi32(cg, 1));
+        __m256i g = _mm256_add_epi32(cg, t);
+        __m256i b = _mm256_sub_epi32(t, _mm256_srai_epi32(co, 1));
+        __m256i r = _mm256_add_epi32(b, co);
+        r = _mm256_min_epi32(_mm256_max_epi32(r, zero), top);
+        g = _mm256_min_epi32(_mm256_max_epi32(g, zero), top);
+        b = _mm256_min_epi32(_mm256_max_epi32(b, zero), top);
+        __m256i px = _mm256_or_si256(r, _mm256_or_si256(_mm256_slli_epi32(g, 8), _mm256_slli_epi32(b, 16)));
+        __m128i lo = _mm_shuffle_epi8(_mm256_castsi256_si128(px), pick);
+        __m128i hi = _mm_shuffle_epi8(_mm256_extracti128_si256(px, 1), pick);
+        _mm_storeu_si128((__m128i *)(out + 3 * i), lo);
+        _mm_storeu_si128((__m128i *)(out + 3 * i + 12), hi);
+    }
+    return i;
+}
+
+/* One channel, 8 bits: clamp and narrow 16 pixels at a time. */
+SRSW_NO_COVERAGE AVX2
+static size_t store_gray8(const int32_t *src, size_t n, uint8_t *out) {
+    const __m256i zero = _mm256_setzero_si256(), top = _mm256_set1_epi32(255);
+    size_t i = 0;
+    for (; i + 16 <= n; i += 16) {
+        __m256i a = _mm256_min_epi32(_mm256_max_epi32(_mm256_loadu_si256((const __m256i *)(src + i)), zero), top);
+        __m256i b = _mm256_min_epi32(_mm256_max_epi32(_mm256_loadu_si256((const __m256i *)(src + i + 8)), zero), top);
+        __m256i w = _mm256_permute4x64_epi64(_mm256_packus_epi32(a, b), 0xD8);   /* 16 x u16 in order */
+        __m128i v = _mm_packus_epi16(_mm256_castsi256_si128(w), _mm256_extracti128_si256(w, 1));
+        _mm_storeu_si128((__m128i *)(out + i), v);
+    }
+    return i;
+}
+
+SRSW_NO_COVERAGE AVX2
+static void store_row_avx2(const int32_t *const p[4], size_t n, uint32_t C, int colour, int32_t maxv,
+                           uint8_t *out) {
+    size_t done = 0;
+    if (maxv == 255 && colour && C == 3) done = store_rgb8(p, n, out);
+    else if (maxv == 255 && C == 1) done = store_gray8(p[0], n, out);
+    if (done < n) {
+        const int32_t *rest[4] = {p[0] + done, C > 1 ? p[1] + done : NULL, C > 2 ? p[2] + done : NULL,
+                                  C > 3 ? p[3] + done : NULL};
+        srsw_dsp_c.store_row(rest, n - done, C, colour, maxv, out + done * C);
+    }
+}
+
 static const srsw_dsp dsp_avx2 = {"avx2", synth_lanes_avx2, synth_row_avx2, from_ortho_lanes_avx2,
                                   from_ortho_rows_avx2, dequant_avx2, analyze_lanes_avx2, analyze_rows_avx2,
-                                  to_ortho_lanes_avx2, to_ortho_rows_avx2};
+                                  to_ortho_lanes_avx2, to_ortho_rows_avx2, store_row_avx2};
 
 const srsw_dsp *srsw_dsp_avx2(void) {
     __builtin_cpu_init();
