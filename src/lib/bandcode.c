@@ -69,8 +69,15 @@ static void enc_value(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     }
 }
 
+/* A value known to be nonzero: sign, magnitude. */
+static int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
+
 static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
-    if (!rc_dec_bit(d, &c->zero[cls][n.zctx])) { *out = 0; return 0; }
+    *out = rc_dec_bit(d, &c->zero[cls][n.zctx]) ? dec_nonzero(d, c, cls, n) : 0;
+    return 0;
+}
+
+static int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n) {
     int neg = rc_dec_bit(d, &c->sign[cls][n.sctx]);
     uint32_t a = 1;
     if (rc_dec_bit(d, &c->gt1[cls][n.zctx])) {
@@ -86,8 +93,7 @@ static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
             a = r - 1 + 3;
         }
     }
-    *out = neg ? -(int32_t)a : (int32_t)a;
-    return 0;
+    return neg ? -(int32_t)a : (int32_t)a;
 }
 
 /* ---- encoder-side rate estimates ---------------------------------------- */
@@ -353,6 +359,30 @@ static inline int bc2_group_ctx(const uint8_t *prow, uint32_t x) {
 
 static inline int bc2_pb(const uint8_t *prow, uint32_t x) { return prow ? prow[x >> 1] : 0; }
 
+/* Neighbourhood sum s (0..120) -> bucket, without the test of zbucket. */
+static const uint8_t zb_tab[121] = {
+    0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9};
+
+/* One value at plane position pos: the zero decision first, with only the
+ * context it needs; sign and magnitude contexts only for a nonzero one. */
+__attribute__((always_inline)) static inline void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, int8_t *pos, size_t S,
+                                                              int pb, int32_t *out) {
+    const ptrdiff_t s1 = (ptrdiff_t)S;
+    uint32_t s = 2 * abs8(pos[-1]) + 2 * abs8(pos[-s1]) + abs8(pos[-s1 - 1]) + abs8(pos[-s1 + 1]) + abs8(pos[-2]) +
+                 abs8(pos[-2 * s1]);
+    int zb = zb_tab[s];
+    nbhd n;
+    n.zctx = zb * 3 + pb;
+    if (!rc_dec_bit(d, &c->zero[cls][n.zctx])) { *out = 0; *pos = 0; return; }
+    n.egctx = (zb + pb) / 3; if (n.egctx >= BC_EGCTX) n.egctx = BC_EGCTX - 1;
+    n.sctx = 3 * (sgn8(pos[-1]) + 1) + (sgn8(pos[-s1]) + 1);
+    *out = dec_nonzero(d, c, cls, n);
+    *pos = clip15(*out);
+}
+
 int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
                     const bc_parent *parent, bc_work *wk) {
     bc2_plane pl;
@@ -372,14 +402,10 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
                     x += BC_GROUP;
                     continue;
                 }
-                for (uint32_t e = x + BC_GROUP; x < e; x++) {
-                    dec_value(d, c, cls, bc2_context(row + x, pl.S, bc2_pb(prow, x)), &out[x]);
-                    row[x] = clip15(out[x]);
-                }
+                for (uint32_t e = x + BC_GROUP; x < e; x++) bc2_dec_one(d, c, cls, row + x, pl.S, bc2_pb(prow, x), &out[x]);
                 continue;
             }
-            dec_value(d, c, cls, bc2_context(row + x, pl.S, bc2_pb(prow, x)), &out[x]);
-            row[x] = clip15(out[x]);
+            bc2_dec_one(d, c, cls, row + x, pl.S, bc2_pb(prow, x), &out[x]);
             x++;
         }
         if (rc_dec_overrun(d)) return SRSW_ECORRUPT;

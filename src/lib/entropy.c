@@ -1,24 +1,6 @@
 /* entropy.c - the binary range coder.  Normative for the decoder side. */
 #include "entropy.h"
 
-#define RC_TOP (1u << 24)
-#define RATE_FAST 3
-#define RATE_SLOW 6
-
-static inline uint32_t prob0(const rc_prob *p) {
-    uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
-    return q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
-}
-
-static inline void prob_update(rc_prob *p, int bit) {
-    if (bit) {
-        p->fast = (uint16_t)(p->fast - (p->fast >> RATE_FAST));
-        p->slow = (uint16_t)(p->slow - (p->slow >> RATE_SLOW));
-    } else {
-        p->fast = (uint16_t)(p->fast + ((65535u - p->fast) >> RATE_FAST));
-        p->slow = (uint16_t)(p->slow + ((65535u - p->slow) >> RATE_SLOW));
-    }
-}
 
 void rc_enc_init(rc_enc *e, srsw_mem *mem) {
     memset(e, 0, sizeof *e);
@@ -77,27 +59,11 @@ void rc_enc_finish(rc_enc *e) {
 
 void rc_enc_free(rc_enc *e) { mem_free(e->mem, e->buf); e->buf = NULL; e->len = e->cap = 0; }
 
-static inline uint8_t next_byte(rc_dec *d) {
-    if (d->pos < d->len) return d->buf[d->pos++];
-    d->overrun++;
-    return 0;
-}
-
 void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len) {
     memset(d, 0, sizeof *d);
     d->buf = buf; d->len = len;
     d->range = 0xFFFFFFFFu;
-    for (int i = 0; i < 4; i++) d->code = (d->code << 8) | next_byte(d);
-}
-
-int rc_dec_bit(rc_dec *d, rc_prob *p) {
-    uint32_t bound = (d->range >> 16) * prob0(p);
-    int bit;
-    if (d->code < bound) { d->range = bound; bit = 0; }
-    else { d->code -= bound; d->range -= bound; bit = 1; }
-    prob_update(p, bit);
-    while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | next_byte(d); }
-    return bit;
+    for (int i = 0; i < 4; i++) d->code = (d->code << 8) | rc_next_byte(d);
 }
 
 uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
@@ -107,7 +73,7 @@ uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
         int bit = d->code >= d->range;
         if (bit) d->code -= d->range;
         v = (v << 1) | (uint32_t)bit;
-        while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | next_byte(d); }
+        while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | rc_next_byte(d); }
     }
     return v;
 }

@@ -44,7 +44,44 @@ typedef struct rc_dec {
 } rc_dec;
 
 void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
-int rc_dec_bit(rc_dec *d, rc_prob *p);
+
+/* The per-decision functions are here, inline: the band coder calls them
+ * tens of millions of times per image. */
+#define RC_TOP (1u << 24)
+#define RATE_FAST 3
+#define RATE_SLOW 6
+
+static inline uint32_t prob0(const rc_prob *p) {
+    uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
+    return q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
+}
+
+/* Both estimates move towards the bit seen, written without branches on
+ * the bit (which is as good as random). */
+static inline void prob_update(rc_prob *p, int bit) {
+    uint32_t f = p->fast, s = p->slow;
+    uint32_t f1 = f - (f >> RATE_FAST), s1 = s - (s >> RATE_SLOW);
+    uint32_t f0 = f + ((65535u - f) >> RATE_FAST), s0 = s + ((65535u - s) >> RATE_SLOW);
+    p->fast = (uint16_t)(bit ? f1 : f0);
+    p->slow = (uint16_t)(bit ? s1 : s0);
+}
+
+static inline uint8_t rc_next_byte(rc_dec *d) {
+    if (d->pos < d->len) return d->buf[d->pos++];
+    d->overrun++;
+    return 0;
+}
+
+static inline int rc_dec_bit(rc_dec *d, rc_prob *p) {
+    uint32_t bound = (d->range >> 16) * prob0(p);
+    int bit = d->code >= bound;
+    d->code -= bit ? bound : 0;
+    d->range = bit ? d->range - bound : bound;
+    prob_update(p, bit);
+    /* range >= 2^14 after a decision: at most two bytes */
+    while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | rc_next_byte(d); }
+    return bit;
+}
 uint32_t rc_dec_bypass(rc_dec *d, int nbits);
 static inline int rc_dec_overrun(const rc_dec *d) { return d->overrun > 0; }
 
