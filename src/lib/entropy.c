@@ -10,7 +10,7 @@ void rc_enc_init(rc_enc *e, srsw_mem *mem) {
     e->mem = mem;
 }
 
-static void put_byte(rc_enc *e, uint8_t b) {
+void rc_put_byte(rc_enc *e, uint8_t b) {
     if (e->failed) return;
     /* The first byte of the scheme is always 0: it is not stored. */
     if (e->skip_first) { e->skip_first = 0; return; }
@@ -25,36 +25,17 @@ static void put_byte(rc_enc *e, uint8_t b) {
     e->buf[e->len++] = b;
 }
 
-static void shift_low(rc_enc *e) {
-    if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
-        uint8_t carry = (uint8_t)(e->low >> 32);
-        uint8_t temp = e->cache;
-        do { put_byte(e, (uint8_t)(temp + carry)); temp = 0xFF; } while (--e->cache_size != 0);
-        e->cache = (uint8_t)(e->low >> 24);
-    }
-    e->cache_size++;
-    e->low = (e->low & 0x00FFFFFFu) << 8;
-}
-
-void rc_enc_bit(rc_enc *e, rc_prob *p, int bit) {
-    uint32_t bound = (e->range >> 16) * prob0(p);
-    if (!bit) e->range = bound;
-    else { e->low += bound; e->range -= bound; }
-    prob_update(p, bit);
-    while (e->range < RC_TOP) { e->range <<= 8; shift_low(e); }
-}
-
 void rc_enc_bypass(rc_enc *e, uint32_t value, int nbits) {
     while (nbits-- > 0) {
         int bit = (value >> nbits) & 1;
         e->range >>= 1;
         if (bit) e->low += e->range;
-        while (e->range < RC_TOP) { e->range <<= 8; shift_low(e); }
+        while (e->range < RC_TOP) { e->range <<= 8; rc_shift_low(e); }
     }
 }
 
 void rc_enc_finish(rc_enc *e) {
-    for (int i = 0; i < 5; i++) shift_low(e);
+    for (int i = 0; i < 5; i++) rc_shift_low(e);
 }
 
 void rc_enc_free(rc_enc *e) { mem_free(e->mem, e->buf); e->buf = NULL; e->len = e->cap = 0; }

@@ -30,7 +30,8 @@ typedef struct rc_enc {
 } rc_enc;
 
 void rc_enc_init(rc_enc *e, srsw_mem *mem);
-void rc_enc_bit(rc_enc *e, rc_prob *p, int bit);
+void rc_put_byte(rc_enc *e, uint8_t b);
+static inline void rc_enc_bit(rc_enc *e, rc_prob *p, int bit);
 void rc_enc_bypass(rc_enc *e, uint32_t value, int nbits);
 /* Flush; the coded bytes are e->buf[0..e->len). */
 void rc_enc_finish(rc_enc *e);
@@ -70,6 +71,25 @@ static inline uint8_t rc_next_byte(rc_dec *d) {
     if (d->pos < d->len) return d->buf[d->pos++];
     d->overrun++;
     return 0;
+}
+
+static inline void rc_shift_low(rc_enc *e) {
+    if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
+        uint8_t carry = (uint8_t)(e->low >> 32);
+        uint8_t temp = e->cache;
+        do { rc_put_byte(e, (uint8_t)(temp + carry)); temp = 0xFF; } while (--e->cache_size != 0);
+        e->cache = (uint8_t)(e->low >> 24);
+    }
+    e->cache_size++;
+    e->low = (e->low & 0x00FFFFFFu) << 8;
+}
+
+static inline void rc_enc_bit(rc_enc *e, rc_prob *p, int bit) {
+    uint32_t bound = (e->range >> 16) * prob0(p);
+    if (!bit) e->range = bound;
+    else { e->low += bound; e->range -= bound; }
+    prob_update(p, bit);
+    while (e->range < RC_TOP) { e->range <<= 8; rc_shift_low(e); }
 }
 
 static inline int rc_dec_bit(rc_dec *d, rc_prob *p) {
