@@ -130,11 +130,12 @@ static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) 
 typedef struct enc_job {
     const rsw_header *h;
     const srsw_image *img;
-    tile_state *tiles;
     obuf *segs;             /* [s * ntiles + t] */
     tf_cache *tcs;          /* one per worker */
     tile_scratch *scrs;     /* one per worker */
+    mem_reuse coef[SRSW_MAX_THREADS], resid[SRSW_MAX_THREADS], rec[SRSW_MAX_THREADS];  /* per worker */
     srsw_mem *mem;          /* shared by the workers */
+    int with_bounds;        /* measure the bound after every segment */
     int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
     int theta64;
     double lambda;
@@ -175,11 +176,11 @@ static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_
     }
 }
 
-static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
+static int code_segment(enc_job *j, tile_state *ts, uint32_t t, uint32_t s, srsw_mem *mem) {
     rc_enc e;
     rc_enc_init(&e, mem);
     seg_rdo rdo = {j->theta64, j->lambda, j->cost};
-    int rc = seg_encode(j->h, &j->tiles[t], s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
+    int rc = seg_encode(j->h, ts, s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
     rc_enc_finish(&e);
     if (!rc && e.failed) rc = SRSW_ENOMEM;
     obuf *o = &j->segs[(size_t)s * j->h->tiles_x * j->h->tiles_y + t];
@@ -188,78 +189,106 @@ static int code_segment(enc_job *j, uint32_t t, uint32_t s, srsw_mem *mem) {
     return rc;
 }
 
-/* Worker: transform, quantize and code segments 0..L of one tile. */
+/* Bounded files: the residual against the decoder's own reconstruction
+ * (rec), quantized with step 2D + 1. */
+SRSW_NO_COVERAGE
+static void tile_residual(const rsw_header *h, const srsw_image *img, tile_state *ts, const int32_t *rec,
+                          int32_t *row) {
+    size_t area = (size_t)ts->w * ts->h;
+    uint32_t C = h->channels;
+    int64_t step = 2 * (int64_t)h->max_error + 1;
+    for (uint32_t y = 0; y < ts->h; y++) {
+        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        for (uint32_t x = 0; x < ts->w; x++)
+            for (uint32_t c = 0; c < C; c++) {
+                size_t i = (size_t)y * ts->w + x;
+                int64_t r = (int64_t)row[(size_t)x * C + c] - rec[i * C + c];
+                int64_t q = (llabs(r) + h->max_error) / step;
+                ts->resid[c * area + i] = (int32_t)(r < 0 ? -q : q);
+            }
+    }
+}
+
+/* Largest |source - rec| over the tile. */
+SRSW_NO_COVERAGE
+static int32_t tile_max_error(const srsw_image *img, const tile_state *ts, uint32_t C, const int32_t *rec,
+                              int32_t *row) {
+    int32_t m = 0;
+    for (uint32_t y = 0; y < ts->h; y++) {
+        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        const int32_t *r = rec + (size_t)y * ts->w * C;
+        for (size_t i = 0; i < (size_t)ts->w * C; i++) {
+            int32_t d = iabs32(row[i] - r[i]);
+            if (d > m) m = d;
+        }
+    }
+    return m;
+}
+
+/* Bounded files: residual segment, and (with_bounds) the bound after each
+ * segment boundary, measured with the decoder's arithmetic. */
+static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, int worker) {
+    const rsw_header *h = j->h;
+    tile_scratch *scr = &j->scrs[worker];
+    size_t area = (size_t)ts->w * ts->h;
+    int32_t *rec = mem_reuse_get(j->mem, &j->rec[worker], area * h->channels * sizeof *rec);
+    int32_t *row = mem_reuse_get(j->mem, &scr->buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
+    if (!rec || !row) return SRSW_ENOMEM;
+    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, scr);
+    if (rc) return rc;
+    tile_residual(h, j->img, ts, rec, row);
+    ts->segs_done = h->levels + 2;
+    rc = code_segment(j, ts, t, h->levels + 1, j->mem);
+    for (uint32_t k = 1; k <= h->nsegments && !rc && j->with_bounds; k++) {
+        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, scr);
+        if (!rc) j->tile_bounds[t][k - 1] = tile_max_error(j->img, ts, h->channels, rec, row);
+    }
+    return rc;
+}
+
+/* Worker: transform, quantize and code every segment of one tile, on the
+ * worker's buffers (only the coded bytes outlive the job). */
 static int encode_tile(void *arg, uint32_t t, int worker) {
     enc_job *j = arg;
     srsw_mem *mem = j->mem;
-    tile_state *ts = &j->tiles[t];
     const rsw_header *h = j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    int32_t *planes = mem_reuse_get(mem, &j->scrs[worker].buf[TS_PLANES], area * h->nplanes * sizeof *planes);
-    int32_t *row = mem_reuse_get(mem, &j->scrs[worker].buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
+    tile_scratch *scr = &j->scrs[worker];
+    tile_state ts;
+    tile_state_bind(&ts, h, t, 0, j->coef[worker].p, j->resid[worker].p);
+    size_t area = (size_t)ts.w * ts.h;
+    int32_t *planes = mem_reuse_get(mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
+    int32_t *row = mem_reuse_get(mem, &scr->buf[TS_SAMPLES], (size_t)ts.w * h->channels * sizeof *row);
     if (!planes || !row) return SRSW_ENOMEM;
-    tile_samples(h, j->img, ts, planes, row);
+    tile_samples(h, j->img, &ts, planes, row);
     tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts->plane[p], &j->scrs[worker]);
-    for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, t, s, mem);
-    ts->segs_done = h->levels + 1;
+        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts.plane[p], scr);
+    for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, &ts, t, s, mem);
+    ts.segs_done = h->levels + 1;
+    if (!rc && (h->flags & RSW_FLAG_RESIDUAL)) rc = tile_bounded(j, &ts, t, worker);
     return rc;
 }
 
-/* Worker for bounded files: residual against the decoder's own
- * reconstruction, quantized with step 2D + 1, and the bound after each
- * segment boundary, measured with the decoder's arithmetic. */
-SRSW_NO_COVERAGE
-static int residual_tile(void *arg, uint32_t t, int worker) {
-    enc_job *j = arg;
-    srsw_mem *mem = j->mem;
-    tile_state *ts = &j->tiles[t];
-    rsw_header *h = (rsw_header *)j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    uint32_t C = h->channels;
-    int32_t *rec = mem_alloc_array(mem, area * C, sizeof *rec);
-    ts->resid = mem_alloc_array(mem, area * C, sizeof(int32_t));
-    if (!rec || !ts->resid) { mem_free(mem, rec); return SRSW_ENOMEM; }
-    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, &j->scrs[worker]);
-    int64_t step = 2 * (int64_t)h->max_error + 1;
-    for (size_t i = 0; i < area && !rc; i++)
-        for (uint32_t c = 0; c < C; c++) {
-            int64_t r = (int64_t)sample_at(j->img, ts->x0 + (uint32_t)(i % ts->w), ts->y0 + (uint32_t)(i / ts->w), c) - rec[i * C + c];
-            int64_t q = (llabs(r) + h->max_error) / step;
-            ts->resid[c * area + i] = (int32_t)(r < 0 ? -q : q);
-        }
-    mem_free(mem, rec);
-    ts->segs_done = h->levels + 2;
-    if (!rc) rc = code_segment(j, t, h->levels + 1, mem);
-    return rc;
-}
-
-SRSW_NO_COVERAGE
-static int bounds_tile(void *arg, uint32_t t, int worker) {
-    enc_job *j = arg;
-    srsw_mem *mem = j->mem;
-    tile_state *ts = &j->tiles[t];
+/* Every worker's buffers for the largest tile, before any job runs. */
+static int workers_ready(enc_job *j, int nw) {
     const rsw_header *h = j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    uint32_t C = h->channels;
-    int32_t *rec = mem_alloc_array(mem, area * C, sizeof *rec);
-    if (!rec) return SRSW_ENOMEM;
-    int rc = SRSW_OK;
-    int32_t *out = j->tile_bounds[t];
-    for (uint32_t k = 1; k <= h->nsegments && !rc; k++) {
-        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, &j->scrs[worker]);
-        int32_t m = 0;
-        for (size_t i = 0; i < area && !rc; i++)
-            for (uint32_t c = 0; c < C; c++) {
-                int32_t d = iabs32(sample_at(j->img, ts->x0 + (uint32_t)(i % ts->w), ts->y0 + (uint32_t)(i / ts->w), c) - rec[i * C + c]);
-                if (d > m) m = d;
-            }
-        out[k - 1] = m;
+    uint32_t T = h->tile_size;
+    uint32_t tw = h->width < T ? h->width : T, th = h->height < T ? h->height : T;
+    uint32_t ws[2] = {tw, h->width - (h->tiles_x - 1) * T}, hs[2] = {th, h->height - (h->tiles_y - 1) * T};
+    uint64_t coef = 0;
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+            uint64_t c = tile_state_coef_need(h, ws[a], hs[b], 0) * sizeof(int32_t);
+            if (c > coef) coef = c;
+        }
+    uint64_t resid = tile_state_resid_need(h, tw, th) * sizeof(int32_t);
+    if (coef > SIZE_MAX || resid > SIZE_MAX) return SRSW_ELIMIT;
+    for (int i = 0; i < nw; i++) {
+        if (!mem_reuse_get(j->mem, &j->coef[i], (size_t)coef)) return SRSW_ENOMEM;
+        if (resid && !mem_reuse_get(j->mem, &j->resid[i], (size_t)resid)) return SRSW_ENOMEM;
     }
-    mem_free(mem, rec);
-    return rc;
+    return SRSW_OK;
 }
 
 /* CRC-32 over the CRC of every tile segment in file order: the stream id
@@ -310,11 +339,12 @@ static int assemble(rsw_header *h, const srsw_metadata *meta, size_t nmeta, obuf
 /* Decode what was written and check the bound on every sample. */
 SRSW_NO_COVERAGE
 static int verify_bound(const srsw_image *img, const uint8_t *data, size_t n, int32_t bound,
-                        const srsw_allocator *alloc) {
+                        const srsw_encode_options *opt, const srsw_allocator *alloc) {
     srsw_image dec;
     srsw_decode_options dopt;
     srsw_decode_options_default(&dopt);
-    dopt.threads = 1;
+    dopt.threads = opt->threads;
+    dopt.cpu = opt->cpu;
     int rc = srsw_decode(data, n, &dopt, alloc, 0, &dec);
     if (rc) return rc;
     if (dec.width != img->width || dec.height != img->height || dec.channels != img->channels) rc = SRSW_EBOUND;
@@ -393,29 +423,25 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     double depth_scale = opt->max_error >= 0 ? 1.0 : ldexp(1.0, (int)h.bit_depth - 8);
     rc = make_steps(&h, &tcs[0], delta * depth_scale, chroma_factor(opt->quality, opt->max_error >= 0));
     size_t nslots = (size_t)h.nsegments * nt;
-    j.tiles = mem_alloc_array(m0, nt, sizeof *j.tiles);
     j.segs = mem_alloc_array(m0, nslots, sizeof *j.segs);
-    if (!rc) rc = (j.tiles && j.segs) ? SRSW_OK : SRSW_ENOMEM;
+    j.with_bounds = with_bounds;
+    if (h.flags & RSW_FLAG_RESIDUAL) j.tile_bounds = mem_alloc_array(m0, nt, sizeof *j.tile_bounds);
+    if (!rc) rc = (j.segs && (j.tile_bounds || !(h.flags & RSW_FLAG_RESIDUAL))) ? SRSW_OK : SRSW_ENOMEM;
     for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], alloc);
-    for (uint32_t t = 0; t < nt && !rc; t++) rc = tile_state_init(&j.tiles[t], &h, t, m0);
+    if (!rc) rc = workers_ready(&j, nw);
     if (!rc) rc = srsw_parallel_for(nw, nt, encode_tile, &j);
-    if (!rc && h.flags & RSW_FLAG_RESIDUAL) {
-        rc = srsw_parallel_for(nw, nt, residual_tile, &j);
-        j.tile_bounds = mem_alloc_array(m0, nt, sizeof *j.tile_bounds);
-        if (!rc && !j.tile_bounds) rc = SRSW_ENOMEM;
-        if (!rc && with_bounds) rc = srsw_parallel_for(nw, nt, bounds_tile, &j);
-        else if (!rc) memset(j.tile_bounds, 0, nt * sizeof *j.tile_bounds);
-        for (uint32_t k = 0; k < h.nbounds && !rc; k++) {
-            int32_t m = 0;
-            for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
-            h.bounds[k] = m;
-        }
-        if (!rc && h.bounds[h.nsegments - 1] > h.max_error) rc = SRSW_EBOUND;
+    for (uint32_t k = 0; k < h.nbounds && !rc; k++) {
+        int32_t m = 0;
+        for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
+        h.bounds[k] = m;
     }
+    if (!rc && h.nbounds && h.bounds[h.nsegments - 1] > h.max_error) rc = SRSW_EBOUND;
     if (!rc) rc = assemble(&h, meta, nmeta, j.segs, out, m0);
-    if (j.tiles) for (uint32_t t = 0; t < nt; t++) tile_state_free(&j.tiles[t], m0);
     if (j.segs) for (size_t i = 0; i < nslots; i++) obuf_release(&j.segs[i]);
-    mem_free(m0, j.tiles); mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
+    mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
+    for (int i = 0; i < nw; i++) {
+        mem_reuse_free(m0, &j.coef[i]); mem_reuse_free(m0, &j.resid[i]); mem_reuse_free(m0, &j.rec[i]);
+    }
     for (int i = 0; i < nw; i++) { tf_cache_free(&tcs[i]); tile_scratch_free(&scrs[i]); }
     if (hout) *hout = h;
     return rc;
@@ -457,7 +483,7 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
         if (best >= 0)
             rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, &o, &h);
     }
-    if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, alloc);
+    if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, &opt, alloc);
     if (rc) { obuf_release(&o); return rc; }
     *out = o.p; *out_size = o.len;
     if (stats) {
