@@ -55,6 +55,9 @@ static int mem_reserve(srsw_mem *m, uint64_t size) {
     return 1;
 }
 
+int mem_charge(srsw_mem *m, uint64_t size) { return mem_reserve(m, size); }
+void mem_uncharge(srsw_mem *m, uint64_t size) { __atomic_fetch_sub(&m->in_use, size, __ATOMIC_RELAXED); }
+
 void *mem_alloc(srsw_mem *m, size_t size) {
     uint8_t *p = mem_alloc_scratch(m, size);
     if (p) memset(p, 0, size);

@@ -64,6 +64,10 @@ void *mem_alloc(srsw_mem *m, size_t size);            /* zeroed */
 void *mem_alloc_scratch(srsw_mem *m, size_t size);    /* not zeroed */
 void *mem_alloc_array(srsw_mem *m, size_t n, size_t elem); /* zeroed, checked */
 void mem_free(srsw_mem *m, void *p);
+/* Count (or stop counting) `size` bytes the library holds outside the
+ * allocator, e.g. thread stacks; 0 when they do not fit the limit. */
+int mem_charge(srsw_mem *m, uint64_t size);
+void mem_uncharge(srsw_mem *m, uint64_t size);
 /* Would `size` more bytes fit under the limit now? */
 int mem_fits(const srsw_mem *m, uint64_t size);
 static inline uint64_t mem_in_use(const srsw_mem *m) { return __atomic_load_n(&m->in_use, __ATOMIC_RELAXED); }

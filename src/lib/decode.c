@@ -73,6 +73,8 @@ struct srsw_decoder {
     srsw_metadata *meta;
     size_t nmeta;
     render_worker *workers[SRSW_MAX_THREADS];
+    srsw_pool *pool;        /* render threads, started at the first render */
+    int pool_made;
 };
 
 void srsw_decode_options_default(srsw_decode_options *o) {
@@ -121,6 +123,7 @@ void srsw_decoder_destroy(srsw_decoder *d) {
         mem_free(&d->mem, d->levl[s].table);
         mem_free(&d->mem, d->levl[s].end);
     }
+    srsw_pool_destroy(d->pool);
     for (int i = 0; i < SRSW_MAX_THREADS; i++) if (d->workers[i]) worker_free(d, d->workers[i]);
     for (size_t i = 0; i < d->nmeta; i++) mem_free(&d->mem, (void *)(uintptr_t)d->meta[i].data);
     mem_free(&d->mem, d->meta);
@@ -702,7 +705,13 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
 /* As many workers as threads allow and memory holds (at least one): the
  * result does not depend on how many. */
 static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, int *count) {
+    if (!d->pool_made) {
+        int rc = srsw_pool_create(&d->pool, srsw_worker_count(d->opt.threads, SRSW_MAX_THREADS), &d->mem);
+        if (rc) return rc;
+        d->pool_made = 1;
+    }
     int nw = srsw_worker_count(d->opt.threads, jobs);
+    if (nw > srsw_pool_size(d->pool)) nw = srsw_pool_size(d->pool);
     for (int i = 0; i < nw; i++) {
         int rc = worker_ready(d, i, level);
         if (rc == SRSW_ENOMEM && i > 0) {
@@ -745,12 +754,12 @@ static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
     srsw_decoder *d = j->d;
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
     j->row0 = row0;
-    int rc = srsw_parallel_for(*nw, ncols * nrows, render_tile, j);
+    int rc = srsw_pool_run(d->pool, *nw, ncols * nrows, render_tile, j);
     if (rc == SRSW_ENOMEM && *nw > 1) {
         for (int i = 1; i < *nw; i++) { worker_free(d, d->workers[i]); d->workers[i] = NULL; }
         *nw = 1;
         d->workers[0]->fail_rc = 0;
-        rc = srsw_parallel_for(1, ncols * nrows, render_tile, j);
+        rc = srsw_pool_run(d->pool, 1, ncols * nrows, render_tile, j);
     }
     return rc;
 }

@@ -3,6 +3,7 @@
 #ifndef SRSW_PARALLEL_H
 #define SRSW_PARALLEL_H
 #include <stdint.h>
+#include "common.h"
 
 #define SRSW_MAX_THREADS 64
 
@@ -12,4 +13,17 @@ int srsw_worker_count(int requested, uint32_t jobs);
  * 0..workers-1); returns the first nonzero result (remaining jobs are
  * skipped once one fails). */
 int srsw_parallel_for(int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
+
+/* A pool of threads owned by one decoder, started once and reused for every
+ * render.  Each thread's stack (SRSW_POOL_STACK) is charged to mem, so the
+ * memory limit counts it. */
+#define SRSW_POOL_STACK ((size_t)1 << 20)
+typedef struct srsw_pool srsw_pool;
+/* A pool of `workers` (the calling thread is worker 0, so workers - 1
+ * threads); fewer when threads cannot be had.  NULL *out for one worker. */
+int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem);
+int srsw_pool_size(const srsw_pool *p);   /* workers, 1 for NULL */
+/* srsw_parallel_for on the pool's threads, at most `workers` of them. */
+int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
+void srsw_pool_destroy(srsw_pool *p);
 #endif
