@@ -185,6 +185,6 @@ static inline void fuzz_fix_crcs(uint8_t *b, size_t n) {
 }
 
 /* Error codes the library may return at all. */
-static inline int fuzz_known_error(int rc) { return rc <= 0 && rc >= SRSW_ESTATE; }
+static inline int fuzz_known_error(int rc) { return rc <= 0 && rc >= SRSW_EBOUND; }
 
 #endif

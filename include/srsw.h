@@ -57,9 +57,19 @@ enum {
     SRSW_ENEEDMORE = -9,  /* more input bytes are needed (incremental decoder) */
     SRSW_ETRUNCATED = -10,/* input ended before the image was complete */
     SRSW_EIO = -11,       /* a read or write callback failed */
-    SRSW_EBOUND = -12,    /* internal check: error bound violated (a bug) */
-    SRSW_ESTATE = -13     /* call not valid in the current state */
+    SRSW_EBOUND = -12     /* internal check: error bound violated (a bug) */
 };
+
+/* ---- limits of the format ---------------------------------------------- */
+#define SRSW_MAX_DIMENSION 65535u  /* width, height */
+#define SRSW_MAX_CHANNELS 4u
+#define SRSW_MAX_BIT_DEPTH 16u
+#define SRSW_MIN_TILE 16u
+#define SRSW_MAX_TILE 65535u
+#define SRSW_MAX_LEVELS 16u
+#define SRSW_MAX_ERROR 65535       /* largest max_error */
+/* segments per tile at most: coarse band, one per level, residual */
+#define SRSW_MAX_SEGMENTS (SRSW_MAX_LEVELS + 2u)
 
 SRSW_API const char *srsw_strerror(int code);
 
@@ -118,10 +128,12 @@ typedef struct srsw_encode_options {
     int max_error;      /* -1 (default): plain lossy; D >= 0: every decoded
                            sample within D of the source (0 = lossless) */
     int levels;         /* pyramid levels, 0 = automatic (default) */
-    int tile_size;      /* tile edge in samples, 16..65535; 0 = default */
+    int tile_size;      /* tile edge in samples, SRSW_MIN_TILE..SRSW_MAX_TILE; 0 = default */
     int threads;        /* worker threads, 0 = all cores (default) */
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
     int cpu;            /* SRSW_CPU_AUTO (default) or SRSW_CPU_C (same bytes) */
+    int reserved[8];    /* must be zero (as srsw_encode_options_default sets
+                           them): fields to come, 0 meaning today's behaviour */
 } srsw_encode_options;
 
 SRSW_API void srsw_encode_options_default(srsw_encode_options *opt);
@@ -130,6 +142,7 @@ typedef struct srsw_encode_stats {
     double seconds;
     size_t bytes;
     double certified_bound; /* -1 when the file is not error-bounded */
+    double reserved[4];     /* zero */
 } srsw_encode_stats;
 
 /* Encode img into a newly allocated buffer (*out, *out_size), freed with
@@ -165,6 +178,8 @@ typedef struct srsw_decode_options {
     uint32_t max_levels;  /* default 16 */
     int threads;          /* 0 = all cores (default) */
     int cpu;              /* SRSW_CPU_AUTO (default) or SRSW_CPU_C */
+    int reserved[8];      /* must be zero (as srsw_decode_options_default
+                             sets them): fields to come */
 } srsw_decode_options;
 
 SRSW_API void srsw_decode_options_default(srsw_decode_options *opt);
@@ -191,7 +206,8 @@ typedef struct srsw_info {
     int complete;                /* 1 when the end chunk has been read */
     /* Certified max error of a full-size decode from the first k segments
        (index k = 1..segments), -1 when unknown.  Set for bounded files. */
-    int32_t level_bound[19];
+    int32_t level_bound[SRSW_MAX_SEGMENTS + 1];
+    uint32_t reserved[8];        /* zero; room for fields to come */
 } srsw_info;
 
 typedef struct srsw_decoder srsw_decoder;
@@ -256,6 +272,7 @@ typedef struct srsw_error_info {
     int32_t tile;          /* tile index, -1 if not about one tile */
     int32_t segment;       /* segment index, -1 if not about one segment */
     char message[160];     /* one line saying all of the above */
+    uint32_t reserved[4];  /* zero */
 } srsw_error_info;
 SRSW_API int srsw_decoder_error(const srsw_decoder *dec, srsw_error_info *info);
 

@@ -1,23 +1,11 @@
-/* pending_bandcode_ll_range.c - regression test (was pending; fixed).
+/* test_bandcode_range.c - the largest LL residuals through the value coder.
  *
  * bc_encode_ll codes MED residuals q - pred with the same value coder as
  * bc_encode_band.  With |q| <= Q_MAX_MAG (what q_quant produces) a residual
- * reaches 2 Q_MAX_MAG = 2^26 - 2, whose Exp-Golomb length k = 25 exceeds
- * BC_MAXK = 24: the encoder writes 25 prefix ones (no terminator, then
- * k - 1 = 24 raw bits), the decoder stops the prefix at 24 and desyncs.
- * Nothing reports it (bc_encode_ll is void); decoding "succeeds" with wrong
- * values.  Not reachable through srsw_encode with today's step choices
- * (LL indices stay far below 2^24), but the internal contract is broken:
- * either clamp/limit LL indices to |q| <= Q_MAX_MAG / 2, or let the value
- * coder take k up to 25 (or return an error).
- *
- * Minimal reproducer: a 2x1 LL band {Q_MAX_MAG, -Q_MAX_MAG} decodes as
- * {Q_MAX_MAG, -1}.
- *
- * Build and run (from the repository top, after `make`):
- *   cc -Iinclude -Isrc/lib -Itests -D_POSIX_C_SOURCE=200809L -O1 -g \
- *      tests/pending_bandcode_ll_range.c libsrsw.a -lcmocka -lz -lm -pthread \
- *      -o build/pending_bandcode_ll_range && ./build/pending_bandcode_ll_range */
+ * reaches 2 Q_MAX_MAG = 2^26 - 2, whose Exp-Golomb length k = 25 needed
+ * BC_MAXK >= 25 (it was 24, and the decoder desynchronised silently); a 2x1
+ * LL band {Q_MAX_MAG, -Q_MAX_MAG} must come back exactly, or give an honest
+ * error. */
 #include "test_util.h"
 #include "bandcode.h"
 #include "quant.h"

@@ -444,24 +444,22 @@ static void test_list_chunks(void **state) {
     tu_image_free(&img);
 }
 
+/* Every code from SRSW_OK to the last one, SRSW_EBOUND, has its own
+ * message (a code added without one fails here); anything outside that
+ * range gets the "unknown" one. */
 static void test_strerror(void **state) {
     (void)state;
-    const int codes[] = {SRSW_OK, SRSW_EINVAL, SRSW_ENOMEM, SRSW_ELIMIT, SRSW_ESIGNATURE, SRSW_EVERSION,
-                         SRSW_ECORRUPT, SRSW_ECRC, SRSW_EUNSUPPORTED, SRSW_ENEEDMORE, SRSW_ETRUNCATED,
-                         SRSW_EIO, SRSW_EBOUND, SRSW_ESTATE};
-    const size_t nc = sizeof codes / sizeof codes[0];
-    assert_int_equal(nc, 14);
     const char *unknown = srsw_strerror(-1000);
     assert_non_null(unknown);
-    for (size_t i = 0; i < nc; i++) {
-        const char *s = srsw_strerror(codes[i]);
+    for (int c = SRSW_OK; c >= SRSW_EBOUND; c--) {
+        const char *s = srsw_strerror(c);
         assert_non_null(s);
         assert_true(strlen(s) > 0);
-        assert_true(strcmp(s, unknown) != 0);
-        for (size_t j = 0; j < i; j++) assert_true(strcmp(s, srsw_strerror(codes[j])) != 0);
+        if (strcmp(s, unknown) == 0) fail_msg("code %d has no message", c);
+        for (int d = SRSW_OK; d > c; d--) assert_true(strcmp(s, srsw_strerror(d)) != 0);
     }
-    assert_true(strlen(srsw_strerror(1)) > 0);
-    assert_true(strlen(srsw_strerror(SRSW_ESTATE - 1)) > 0);
+    assert_string_equal(srsw_strerror(1), unknown);
+    assert_string_equal(srsw_strerror(SRSW_EBOUND - 1), unknown);
     assert_int_equal(srsw_version(), SRSW_VERSION_MAJOR * 10000 + SRSW_VERSION_MINOR * 100 + SRSW_VERSION_PATCH);
 }
 

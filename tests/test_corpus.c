@@ -72,10 +72,18 @@ static void test_corpus(void **state) {
         print_message("%-34s %-11s %9.3f %9.3f %9.3f %9.2f\n", name, size, bpp[0], bpp[1], bpp[2], psnr);
         /* lossless never expands much beyond the raw samples */
         assert_true(bpp[0] <= 8.0 * img.channels * (img.bit_depth > 8 ? 2 : 1) * 1.05 + 1.0);
+        /* q 75 keeps images recognisable: PSNR well above a blur's */
+        if (psnr < 30.0) fail_msg("%s: q75 PSNR %.2f dB", name, psnr);
         tu_image_free(&img);
         checked++;
     }
-    assert_int_equal(checked, ps.n);
+    /* the walk found every class of the corpus, not just some files */
+    static const char *classes[] = {"photo/", "gray/", "texture/", "text/", "depth/"};
+    for (size_t c = 0; c < sizeof classes / sizeof classes[0]; c++) {
+        size_t found = 0;
+        for (size_t i = 0; i < ps.n; i++) found += strstr(ps.p[i] + strlen(dir), classes[c]) != NULL;
+        if (!found) fail_msg("no image of class %s found under %s", classes[c], dir);
+    }
     print_message("%zu corpus images checked%s\n", checked, use_full ? "" : " (cropped; RSW_CORPUS_FULL=1 for whole images)");
     tu_paths_free(&ps);
 }

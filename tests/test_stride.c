@@ -1,27 +1,11 @@
-/* pending_stride_alignment.c - regression test (was pending; fixed).
+/* test_stride.c - 16-bit images at odd strides and odd buffer addresses.
  *
  * srsw_image: "stride is in bytes between row starts"; nothing requires it
- * (or pixels) to be 2-byte aligned for 16-bit samples.  With an odd stride
- * the encoder loads and the decoder stores uint16_t through misaligned
- * pointers, which is undefined behaviour (it faults on strict-alignment
- * targets; x86 happens to work):
- *   src/lib/encode.c  sample_at():   ((const uint16_t *)(const void *)row)[i]
- *   src/lib/decode.c  render_tile(): (uint16_t *)(void *)row + base
- * Fix: memcpy the two bytes (or reject misaligned 16-bit buffers with
- * SRSW_EINVAL and say so in srsw.h).
- *
- * The failure shows under UBSan only (-fsanitize=alignment is part of
- * -fsanitize=undefined).  Build and run (from the repository top):
- *   make clean && make CC=clang CFLAGS="-O1 -g -fsanitize=address,undefined \
- *      -fno-sanitize-recover=undefined" LDFLAGS="-fsanitize=address,undefined"
- *   clang -Iinclude -Isrc/lib -Itests -D_POSIX_C_SOURCE=200809L -O1 -g \
- *      -fsanitize=address,undefined -fno-sanitize-recover=undefined \
- *      tests/pending_stride_alignment.c libsrsw.a -lcmocka -lz -lm -pthread \
- *      -o build/pending_stride_alignment && ./build/pending_stride_alignment
- * gives "runtime error: load of misaligned address ... for type 'const
- * uint16_t'" at encode.c sample_at, and (render test) "store to misaligned
- * address" in decode.c render_tile (run that one alone with
- * RSW_TEST_FILTER=test_render_odd_stride_16bit, as the first aborts). */
+ * (or pixels) to be 2-byte aligned for 16-bit samples, so the library reads
+ * and writes such samples with memcpy.  These tests encode from and render
+ * into misaligned buffers; under UBSan (-fsanitize=undefined, which checks
+ * alignment; CI runs `make check` so) a misaligned uint16_t access fails
+ * them.  They are part of `make check`. */
 #include "test_util.h"
 
 static void test_encode_odd_stride_16bit(void **state) {

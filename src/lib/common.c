@@ -22,7 +22,6 @@ const char *srsw_strerror(int code) {
     case SRSW_ETRUNCATED: return "input truncated before the image was complete";
     case SRSW_EIO: return "read or write failed";
     case SRSW_EBOUND: return "internal error: error bound violated";
-    case SRSW_ESTATE: return "call not valid in this state";
     default: return "unknown error";
     }
 }

@@ -88,22 +88,22 @@ void header_write(const rsw_header *h, uint8_t *o) {
 
 int header_finish(rsw_header *h) {
     if (h->version < RSW_OLDEST_VERSION || h->version > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
-    if (h->width == 0 || h->height == 0 || h->width > 65535 || h->height > 65535) return SRSW_ECORRUPT;
+    if (h->width == 0 || h->height == 0 || h->width > SRSW_MAX_DIMENSION || h->height > SRSW_MAX_DIMENSION) return SRSW_ECORRUPT;
     if (h->channels < 1 || h->channels > 4) return SRSW_ECORRUPT;
     if (h->bit_depth < 1 || h->bit_depth > 16) return SRSW_ECORRUPT;
     if (h->colour > 1 || (h->colour == 1 && h->channels < 3)) return SRSW_ECORRUPT;
     if (h->filter != RSW_FILTER_CUBIC_BSPLINE) return SRSW_EUNSUPPORTED;
     if (h->coords > 1) return SRSW_ECORRUPT;
-    if (h->tile_size < 16 || h->tile_size > 65535) return SRSW_ECORRUPT;
+    if (h->tile_size < SRSW_MIN_TILE || h->tile_size > SRSW_MAX_TILE) return SRSW_ECORRUPT;
     if (h->levels > MAX_LEVELS) return SRSW_ECORRUPT;
     if (h->quality > 100) return SRSW_ECORRUPT;
     if (h->flags & ~RSW_FLAG_RESIDUAL) return SRSW_ECORRUPT;
     if ((h->flags & RSW_FLAG_RESIDUAL) ? h->max_error < 0 : h->max_error != -1) return SRSW_ECORRUPT;
-    if (h->max_error > 65535) return SRSW_ECORRUPT;
+    if (h->max_error > SRSW_MAX_ERROR) return SRSW_ECORRUPT;
     h->nsegments = h->levels + 1 + ((h->flags & RSW_FLAG_RESIDUAL) ? 1 : 0);
     if (h->nbounds != 0 && h->nbounds != h->nsegments) return SRSW_ECORRUPT;
     for (uint32_t i = 0; i < h->nbounds; i++)
-        if (h->bounds[i] < 0 || h->bounds[i] > 65535) return SRSW_ECORRUPT;
+        if (h->bounds[i] < 0 || h->bounds[i] > SRSW_MAX_ERROR) return SRSW_ECORRUPT;
     for (uint32_t c = 0; c < h->channels; c++) {
         for (uint32_t l = 1; l <= h->levels; l++)
             for (int b = 0; b < 3; b++) if (!q_code_valid(h->steps[c].detail[l][b])) return SRSW_ECORRUPT;

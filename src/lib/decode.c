@@ -92,6 +92,7 @@ int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *al
     if (!mem_hooks_valid(alloc)) return SRSW_EINVAL;
     srsw_decode_options o;
     if (opt) o = *opt; else srsw_decode_options_default(&o);
+    for (int i = 0; i < 8; i++) if (o.reserved[i]) return SRSW_EINVAL;
     srsw_mem m;
     mem_init(&m, alloc, o.max_memory);
     srsw_decoder *d = mem_alloc(&m, sizeof *d);
@@ -447,8 +448,8 @@ int srsw_decoder_info(const srsw_decoder *d, srsw_info *info) {
     info->levels_complete = done;
     if (done < d->nlevl) info->tiles_complete_next = d->levl[done].tiles_ok;
     info->complete = d->complete;
-    for (uint32_t k = 0; k < 19; k++) info->level_bound[k] = -1;
-    for (uint32_t k = 1; k <= h->nbounds && k < 19; k++) info->level_bound[k] = h->bounds[k - 1];
+    for (uint32_t k = 0; k <= SRSW_MAX_SEGMENTS; k++) info->level_bound[k] = -1;
+    for (uint32_t k = 1; k <= h->nbounds; k++) info->level_bound[k] = h->bounds[k - 1];
     return SRSW_OK;
 }
 

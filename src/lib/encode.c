@@ -28,7 +28,7 @@ size_t srsw_image_row_bytes(uint32_t width, uint32_t channels, uint32_t bit_dept
 
 static int check_image(const srsw_image *img) {
     if (!img || !img->pixels) return SRSW_EINVAL;
-    if (img->width < 1 || img->height < 1 || img->width > 65535 || img->height > 65535) return SRSW_EINVAL;
+    if (img->width < 1 || img->height < 1 || img->width > SRSW_MAX_DIMENSION || img->height > SRSW_MAX_DIMENSION) return SRSW_EINVAL;
     size_t rb = srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
     if (!rb) return SRSW_EINVAL;
     if (img->stride != 0 && img->stride < rb) return SRSW_EINVAL;
@@ -55,11 +55,12 @@ static int check_samples(const srsw_image *img) {
 
 static int check_options(const srsw_encode_options *o) {
     if (o->max_error < 0 && (o->quality < 1 || o->quality > 100)) return SRSW_EINVAL;
-    if (o->max_error < -1 || o->max_error > 65535) return SRSW_EINVAL;
-    if (o->levels < 0 || o->levels > MAX_LEVELS) return SRSW_EINVAL;
-    if (o->tile_size != 0 && (o->tile_size < 16 || o->tile_size > 65535)) return SRSW_EINVAL;
+    if (o->max_error < -1 || o->max_error > SRSW_MAX_ERROR) return SRSW_EINVAL;
+    if (o->levels < 0 || o->levels > (int)MAX_LEVELS) return SRSW_EINVAL;
+    if (o->tile_size != 0 && (o->tile_size < (int)SRSW_MIN_TILE || o->tile_size > (int)SRSW_MAX_TILE)) return SRSW_EINVAL;
     if (o->coords < 0 || o->coords > 1 || o->threads < 0) return SRSW_EINVAL;
     if (o->cpu != SRSW_CPU_AUTO && o->cpu != SRSW_CPU_C) return SRSW_EINVAL;
+    for (int i = 0; i < 8; i++) if (o->reserved[i]) return SRSW_EINVAL;
     return SRSW_OK;
 }
 

@@ -11,7 +11,6 @@
 
 /* P(bit = 0) in 1/65536, as the mean of a fast and a slow estimate. */
 typedef struct rc_prob { uint16_t fast, slow; } rc_prob;
-#define RC_PROB_INIT {32768, 32768}
 
 static inline void rc_prob_init(rc_prob *p, size_t n) {
     for (size_t i = 0; i < n; i++) { p[i].fast = 32768; p[i].slow = 32768; }

@@ -18,7 +18,7 @@ int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem) {
 
 void tile_state_free(tile_state *ts, srsw_mem *mem) {
     if (ts->bound) return;
-    for (int p = 0; p < MAX_PLANES; p++) tile_plane_free(&ts->plane[p], mem);
+    for (uint32_t p = 0; p < MAX_PLANES; p++) tile_plane_free(&ts->plane[p], mem);
     mem_free(mem, ts->resid);
     ts->resid = NULL;
 }

@@ -14,8 +14,8 @@
 #include "quant.h"
 #include "dsp/dsp.h"
 
-#define MAX_LEVELS 16
-#define MAX_PLANES 4
+#define MAX_LEVELS SRSW_MAX_LEVELS
+#define MAX_PLANES SRSW_MAX_CHANNELS
 
 enum { BAND_HL = 0, BAND_LH = 1, BAND_HH = 2 };
 
