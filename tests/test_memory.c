@@ -317,6 +317,18 @@ static void test_api_edges(void **state) {
     assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_EINVAL);
     tu_set(&im, 5, 5, 0, 127);
     assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_OK);
+    /* a bad signature: the error record names no chunk */
+    {
+        srsw_decoder *dd;
+        assert_int_equal(srsw_decoder_create(NULL, NULL, &dd), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(dd, (const uint8_t *)"not an rsw", 10), SRSW_ESIGNATURE);
+        srsw_error_info e;
+        assert_int_equal(srsw_decoder_error(dd, &e), SRSW_OK);
+        assert_int_equal(e.code, SRSW_ESIGNATURE);
+        assert_string_equal(e.chunk, "");
+        assert_int_equal(e.tile, -1);
+        srsw_decoder_destroy(dd);
+    }
     /* 0 means "no limit" for every decoder limit */
     srsw_decode_options dopt;
     memset(&dopt, 0, sizeof dopt);

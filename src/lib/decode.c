@@ -156,9 +156,9 @@ static void error_note(srsw_error_info *e, int code, const uint8_t *chunk, uint3
 
 /* A feed error: the decoder stops, and keeps what it had before. */
 static int fail(srsw_decoder *d, int err, int32_t tile) {
+    int in_chunk = d->state != ST_SIG;   /* a bad signature is about no chunk */
     d->state = ST_FAILED;
     d->err = err;
-    int in_chunk = d->state != ST_SIG;
     error_note(&d->errinfo, err, in_chunk ? d->ctype : NULL, d->chunk_index, in_chunk ? d->chunk_off : d->pos,
                tile, tile >= 0 ? (int32_t)d->nlevl - 1 : -1);
     return err;
