@@ -71,6 +71,9 @@ PYEOF
 sz=$(wc -c <"$W/ok.rsw")
 last=$("$DEC" --info "$W/ok.rsw" | awk '$1 == "LEVL" {o = $3; l = $5} END {print o + 8 + int(l / 2)}')
 head -c "$last" "$W/ok.rsw" >"$W/cutres.rsw"
+lv=$("$DEC" --info "$W/ok.rsw" | sed -n 's/^levels: //p')
+inl1=$("$DEC" --info "$W/ok.rsw" | awk -v k=$((lv - 1)) '$1 == "LEVL" { if (n++ == k) print $3 + 8 + int($5 / 2) }')
+head -c "$inl1" "$W/ok.rsw" >"$W/cutl1.rsw"
 "$H" badcrc "$W/ok.rsw" "$W/badiend.rsw" IEND
 "$H" badcrc "$W/ok.rsw" "$W/badlevl.rsw" LEVL
 
@@ -114,11 +117,23 @@ printf 'old\n' >"$W/target.rsw"
 ln -s target.rsw "$W/link.rsw"
 ln -s nowhere.rsw "$W/dangling.rsw"
 mknod "$W/null.rsw" c 1 3 2>/dev/null
-case_row "output is a FIFO" 4 "refused before encoding; the FIFO stays" '[ -p fifo.rsw ]' \
-    timeout 20 "$ENC" rgb.png -o fifo.rsw
+"$ENC" "$W/rgb.png" -o "$W/fifo_want.rsw" 2>/dev/null
+case_row "output is a FIFO, with a reader" 0 "written into: the reader gets the whole file; the FIFO stays" \
+    '[ -p fifo.rsw ] && cmp -s fifo_got.rsw fifo_want.rsw' \
+    sh -c "timeout 20 cat fifo.rsw >fifo_got.rsw & timeout 20 $ENC rgb.png -o fifo.rsw; s=\$?; wait; exit \$s"
 if [ -c "$W/null.rsw" ]; then
-    case_row "output is a character device" 4 "refused; the device stays" '[ -c null.rsw ]' \
-        "$ENC" rgb.png -o null.rsw
+    chmod 600 "$W/null.rsw"
+    case_row "output is a character device node (mode 600)" 0 "written into; the device and its mode stay" \
+        '[ -c null.rsw ] && [ "$(stat -c %a null.rsw)" = 600 ]' "$ENC" rgb.png -o null.rsw
+fi
+case_row "output is /dev/null" 0 "written into (timing a decode); /dev/null stays a character device" \
+    '[ -c /dev/null ]' "$DEC" ok.rsw -o /dev/null
+if [ -w /dev/full ]; then
+    case_row "output is /dev/full" 4 "written into; the write error names the device" '[ -c /dev/full ]' \
+        "$DEC" ok.rsw -o /dev/full
+fi
+if mknod "$W/blk.rsw" b 7 0 2>/dev/null; then
+    case_row "output is a block device" 4 "refused; the device stays" '[ -b blk.rsw ]' "$ENC" rgb.png -o blk.rsw
 fi
 case_row "output is a directory" 4 "refused" "" "$ENC" rgb.png -o dir.rsw
 case_row "output has a second hard link" 4 "refused; both names keep the old contents" \
@@ -132,14 +147,21 @@ case_row "output is the input" 4 "refused; the input stays" 'cmp -s rgb.png rgb_
 case_row "--help to a full device" 4 "error: cannot write to standard output" "" sh -c "$ENC --help >/dev/full"
 case_row "--info to a full device" 4 "error: cannot write to standard output" "" sh -c "$DEC --info ok.rsw >/dev/full"
 # ---- rswdec exit statuses
-case_row "--level 1 of a file cut in its last chunk (the residual)" 5 \
-    "the level-1 image (complete) is written; warning that the input is truncated" '[ -s cutres.png ]' \
+case_row "--level 1 of a file cut in its last chunk (the residual)" 0 \
+    "all that level 1 needs is there: the level-1 image is written, no warning" '[ -s cutres.png ] && [ ! -s err ]' \
     "$DEC" --level 1 cutres.rsw -o cutres.png
-case_row "--level 1 --strict of that file" 2 "nothing written" '[ ! -e cutress.png ]' \
+case_row "--level 1 --strict of that file" 0 "the level-1 image is written" '[ -s cutress.png ]' \
     "$DEC" --level 1 --strict cutres.rsw -o cutress.png
-case_row "--level 1 of a file whose IEND CRC is bad" 2 \
-    "the rest is CRC-checked: error naming IEND and its offset, nothing written" '[ ! -e badiend.png ]' \
+case_row "--level 1 of a file cut inside the last segment level 1 needs" 5 \
+    "the level-1 image is written; warning saying what level 1 needs" '[ -s cutl1.png ]' \
+    "$DEC" --level 1 cutl1.rsw -o cutl1.png
+case_row "--level 1 --strict of that file" 2 "nothing written" '[ ! -e cutl1s.png ]' \
+    "$DEC" --level 1 --strict cutl1.rsw -o cutl1s.png
+case_row "--level 1 of a file whose IEND CRC is bad" 0 \
+    "level 1 does not use IEND: the level-1 image is written (-v notes the damage)" 'cmp -s badiend.png cutres.png' \
     "$DEC" --level 1 badiend.rsw -o badiend.png
+case_row "the same file at level 0" 2 "error naming IEND and its offset, nothing written" '[ ! -e badiend0.png ]' \
+    "$DEC" badiend.rsw -o badiend0.png
 case_row "a LEVL chunk with a bad CRC" 2 "error naming the chunk and its offset" "" \
     "$DEC" badlevl.rsw -o badlevl.png
 

@@ -10,6 +10,12 @@
  *   cli_helper meta FILE                  list metadata "KIND name size"
  *   cli_helper box IN OUT N               N x N box-filter downscale
  *   cli_helper crop IN X Y W H OUT        cut a rectangle (clipped)
+ *   cli_helper wholedec IN.rsw OUT K X Y W H
+ *                                         rswdec's old whole-image path:
+ *                                         level K, region X,Y,W,H (W = H =
+ *                                         0: all) rendered into memory at
+ *                                         once, written with the file's
+ *                                         metadata
  *   cli_helper selftest                   image_io checks on PNGs made here
  *                                         with libpng (palette, tRNS, 1/2/4-
  *                                         bit gray, interlace, 16-bit, sBIT,
@@ -412,6 +418,58 @@ static int cmd_crop(int argc, char **argv)
     free(o.pixels);
     io_image_free(&a);
     return 0;
+}
+
+static int cmd_wholedec(int argc, char **argv)
+{
+    srsw_decoder *dec = NULL;
+    srsw_metadata *meta = NULL;
+    srsw_image img = {0, 0, 0, 0, 0, NULL};
+    srsw_info info;
+    uint8_t *data = NULL;
+    size_t size = 0, n = 0, i;
+    char err[512];
+    long v[5];
+    int k, r = 2;
+    if (argc != 9)
+        return 2;
+    for (k = 0; k < 5; k++)
+        if (cli_parse_long(argv[4 + k], 0, 65535, &v[k]))
+            return 2;
+    if (cli_read_file(argv[2], SIZE_MAX, &data, &size, err, sizeof err) ||
+        srsw_decoder_create(NULL, NULL, &dec) != SRSW_OK ||
+        srsw_decoder_feed(dec, data, size) != SRSW_OK ||
+        srsw_decoder_info(dec, &info) != SRSW_OK ||
+        srsw_decoder_render_size(dec, (uint32_t)v[0], (uint32_t)v[1],
+                                 (uint32_t)v[2], (uint32_t)v[3],
+                                 (uint32_t)v[4], &img.width,
+                                 &img.height) != SRSW_OK)
+        goto done;
+    img.channels = info.channels;
+    img.bit_depth = info.bit_depth;
+    img.pixels = malloc(srsw_image_row_bytes(img.width, img.channels,
+                                             img.bit_depth) * img.height);
+    n = srsw_decoder_metadata_count(dec);
+    meta = calloc(n + 1, sizeof *meta);
+    for (i = 0; meta && i < n; i++)
+        srsw_decoder_metadata(dec, i, &meta[i]);
+    if (!img.pixels || !meta ||
+        srsw_decoder_render(dec, (uint32_t)v[0], (uint32_t)v[1],
+                            (uint32_t)v[2], (uint32_t)v[3], (uint32_t)v[4],
+                            &img) != SRSW_OK)
+        goto done;
+    if (io_write_image(argv[3], &img, meta, n, err, sizeof err))
+        fprintf(stderr, "wholedec: %s\n", err);
+    else
+        r = 0;
+done:
+    if (r)
+        fprintf(stderr, "wholedec: cannot decode %s\n", argv[2]);
+    free(meta);
+    free(img.pixels);
+    srsw_decoder_destroy(dec);
+    free(data);
+    return r;
 }
 
 /* ---- selftest ------------------------------------------------------------ */
@@ -1011,7 +1069,8 @@ int main(int argc, char **argv)
 {
     if (argc < 2) {
         fprintf(stderr, "usage: cli_helper gen|genmax|sbitpng|cmp|cmpcoded|"
-                        "dims|layout|convert|meta|badcrc|box|crop|selftest "
+                        "dims|layout|convert|meta|badcrc|box|crop|wholedec|"
+                        "selftest "
                         "...\n");
         return 2;
     }
@@ -1037,6 +1096,8 @@ int main(int argc, char **argv)
         return cmd_box(argc, argv);
     if (strcmp(argv[1], "crop") == 0)
         return cmd_crop(argc, argv);
+    if (strcmp(argv[1], "wholedec") == 0)
+        return cmd_wholedec(argc, argv);
     if (strcmp(argv[1], "selftest") == 0)
         return selftest();
     fprintf(stderr, "cli_helper: unknown command %s\n", argv[1]);

@@ -405,12 +405,33 @@ expect 4 "rswenc output = input through a symlink refused" "$ENC" --lossless "$T
 cp "$T/l_1_8.rsw" "$T/self.rsw"
 expect 4 "rswdec output = input refused" "$DEC" "$T/self.rsw" -o "$T/self.rsw"
 if cmp -s "$T/l_1_8.rsw" "$T/self.rsw"; then ok; else bad "rswdec output = input: input kept"; fi
-mkfifo "$T/fifo.rsw"
-expect 4 "FIFO output refused" timeout 20 "$ENC" --lossless "$s" -o "$T/fifo.rsw"
-if [ -p "$T/fifo.rsw" ] && grep -q "FIFO" "$T/err"; then ok; else bad "FIFO output: still a FIFO, message"; fi
-if mknod "$T/null.png" c 1 3 2>/dev/null; then
-    expect 4 "device output refused" "$DEC" "$T/l_1_8.rsw" -o "$T/null.png"
-    if [ -c "$T/null.png" ]; then ok; else bad "device output replaced"; fi
+# character devices and FIFOs are written into, never replaced
+"$ENC" --lossless "$s" -o "$T/fifo_want.rsw" 2>/dev/null
+"$DEC" "$T/l_3_8.rsw" -o "$T/fifo_want.png" 2>/dev/null
+mkfifo "$T/fifo.rsw" "$T/fifo.png"
+timeout 20 cat "$T/fifo.rsw" >"$T/fifo_got.rsw" &
+expect 0 "rswenc into a FIFO" timeout 20 "$ENC" --lossless "$s" -o "$T/fifo.rsw"
+wait $!
+if [ -p "$T/fifo.rsw" ] && cmp -s "$T/fifo_got.rsw" "$T/fifo_want.rsw"; then ok; else bad "rswenc FIFO: still a FIFO, the reader got the file"; fi
+timeout 20 cat "$T/fifo.png" >"$T/fifo_got.png" &
+expect 0 "rswdec into a FIFO" timeout 20 "$DEC" "$T/l_3_8.rsw" -o "$T/fifo.png"
+wait $!
+if [ -p "$T/fifo.png" ] && cmp -s "$T/fifo_got.png" "$T/fifo_want.png"; then ok; else bad "rswdec FIFO: still a FIFO, the reader got the image"; fi
+nullmode=$(stat -c %a /dev/null)
+expect 0 "rswdec -o /dev/null" "$DEC" "$T/l_3_8.rsw" -o /dev/null
+expect 0 "rswenc -o /dev/null" "$ENC" --lossless "$s" -o /dev/null
+if [ -c /dev/null ] && [ "$(stat -c %a /dev/null)" = "$nullmode" ]; then ok; else bad "/dev/null is no longer the character device it was"; fi
+if [ -w /dev/full ]; then
+    expect 4 "rswdec -o /dev/full" "$DEC" "$T/l_3_8.rsw" -o /dev/full
+    if grep -q "cannot write /dev/full: No space left on device" "$T/err" && [ -c /dev/full ]; then ok; else bad "-o /dev/full: message, still a device"; fi
+fi
+if mknod "$T/null.png" c 1 3 2>/dev/null && chmod 600 "$T/null.png"; then
+    expect 0 "a character device node is written into" "$DEC" "$T/l_1_8.rsw" -o "$T/null.png"
+    if [ -c "$T/null.png" ] && [ "$(stat -c %a "$T/null.png")" = 600 ]; then ok; else bad "device output replaced or its mode changed"; fi
+fi
+if mknod "$T/blk.png" b 7 0 2>/dev/null; then
+    expect 4 "block device output refused" "$DEC" "$T/l_1_8.rsw" -o "$T/blk.png"
+    if [ -b "$T/blk.png" ] && grep -q "it is a block device" "$T/err"; then ok; else bad "block device: kept, message"; fi
 fi
 printf 'old\n' >"$T/hl1.png"
 ln "$T/hl1.png" "$T/hl2.png"
@@ -436,6 +457,12 @@ fi
 printf 'keep me\n' >"$T/fsize.rsw"
 expect 4 "write failing half-way" sh -c "ulimit -f 1; trap '' XFSZ; \"$ENC\" --lossless \"$big\" -o \"$T/fsize.rsw\"" 2>/dev/null
 if [ "$(cat "$T/fsize.rsw")" = "keep me" ] && grep -q "cannot write .*fsize.rsw: File too large" "$T/err"; then ok; else bad "failed write: old file kept, message"; fi
+# the same for rswdec, whose rows go out as they are decoded (PNM and PNG)
+for e in ppm png; do
+    printf 'keep me\n' >"$T/fsize.$e"
+    expect 4 "rswdec write failing half-way (.$e)" sh -c "ulimit -f 1; trap '' XFSZ; \"$DEC\" \"$T/big.rsw\" -o \"$T/fsize.$e\"" 2>/dev/null
+    if [ "$(cat "$T/fsize.$e")" = "keep me" ] && grep -q "cannot write .*fsize.$e: File too large" "$T/err"; then ok; else bad "rswdec failed write (.$e): old file kept, message"; fi
+done
 if ls -a "$T" | grep -q '^\..*\.[A-Za-z0-9]\{6\}$'; then bad "temporary files left behind"; else ok; fi
 if [ -w /dev/full ]; then
     for cmd in "$ENC --help" "$ENC --version" "$DEC --help" "$DEC --version" "$DEC --info $T/l_1_8.rsw"; do
@@ -445,10 +472,10 @@ if [ -w /dev/full ]; then
 fi
 
 # ---- options: one table for parsing and --help ----------------------------------
-for o in output quality max-error lossless levels tile threads coords verbose strip psnr help version; do
+for o in output quality max-error lossless levels tile threads cpu coords verbose strip psnr help version; do
     if "$ENC" --help | grep -q -- "--$o\b"; then ok; else bad "rswenc --help lacks --$o"; fi
 done
-for o in output level bytes region frames strict info threads verbose help version; do
+for o in output level bytes region frames strict info threads cpu verbose help version; do
     if "$DEC" --help | grep -q -- "--$o\b"; then ok; else bad "rswdec --help lacks --$o"; fi
 done
 expect 1 "--lossless=1 takes no value" "$ENC" --lossless=1 "$s" -o "$T/x.rsw"
@@ -457,41 +484,67 @@ expect 0 "POSIXLY_CORRECT: options after the operand" env POSIXLY_CORRECT=1 "$EN
 cp "$s" "$T/-dash.pgm"
 expect 0 "operand after --" "$ENC" --lossless -o "$T/x.rsw" -- "$T/-dash.pgm"
 
-# ---- rswdec exit status 5 whenever the file was incomplete -----------------------
+# ---- --level K reads only what level K needs; exit 5 when that was not all there
 big="$T/big.rsw"
 sz=$(wc -c <"$big")
+# the byte offset of the middle of LEVL chunk number $2 (0 = the first) of $1
+mid_levl() { "$DEC" --info "$1" | awk -v k="$2" '$1 == "LEVL" { if (n++ == k) print $3 + 8 + int($5 / 2) }'; }
+levels_of() { "$DEC" --info "$1" | sed -n 's/^levels: //p'; }
 head -c $((sz - 10)) "$big" >"$T/cut10.rsw"
-expect 5 "--level 1 of a truncated file exits 5" "$DEC" --level 1 "$T/cut10.rsw" -o "$T/cut10.png"
-if grep -q "truncated" "$T/err" && [ "$(dims "$T/cut10.png")" = "$(dims "$T/blv1.png")" ]; then ok; else bad "--level 1 truncated: warning and the level-1 image"; fi
+expect 0 "--level 1 of a file cut after level 1's part exits 0" "$DEC" --level 1 "$T/cut10.rsw" -o "$T/cut10.png"
+if [ ! -s "$T/err" ]; then ok; else bad "--level 1 of a file cut after its part: no warning"; fi
 expect 0 "the level-1 image equals the one from the whole file" "$H" cmp "$T/cut10.png" "$T/blv1.png" 0
-expect 5 "--level 1 of truncated stdin exits 5" sh -c "\"$DEC\" --level 1 - -o \"$T/cut10p.png\" <\"$T/cut10.rsw\""
-expect 2 "--level 1 --strict of a truncated file exits 2" "$DEC" --level 1 --strict "$T/cut10.rsw" -o "$T/cut10s.png"
-if [ ! -e "$T/cut10s.png" ]; then ok; else bad "--strict wrote output"; fi
+expect 0 "--level 1 of that file from stdin exits 0" sh -c "\"$DEC\" --level 1 - -o \"$T/cut10p.png\" <\"$T/cut10.rsw\""
+expect 0 "--level 1 --strict of that file exits 0" "$DEC" --level 1 --strict "$T/cut10.rsw" -o "$T/cut10s.png"
+expect 5 "level 0 of that file exits 5" "$DEC" "$T/cut10.rsw" -o "$T/cut10l0.png"
+# cut in the middle of the last segment level 1 needs (0 .. levels - 1)
+lv=$(levels_of "$big")
+head -c "$(mid_levl "$big" $((lv - 1)))" "$big" >"$T/cutl1.rsw"
+expect 5 "--level 1 of a file cut inside level 1's part exits 5" "$DEC" --level 1 "$T/cutl1.rsw" -o "$T/cutl1.png"
+if grep -q "truncated: $((lv - 1)) of $((lv + 2)) segments complete (level 1 needs $lv)" "$T/err" && [ "$(dims "$T/cutl1.png")" = "$(dims "$T/blv1.png")" ]; then ok; else
+    bad "--level 1 cut inside its part: warning says what level 1 needs, the level-1 image"; fi
+expect 2 "--level 1 --strict of it exits 2" "$DEC" --level 1 --strict "$T/cutl1.rsw" -o "$T/cutl1s.png"
+if [ ! -e "$T/cutl1s.png" ]; then ok; else bad "--strict wrote output"; fi
 expect 0 "--level 1 of the whole file exits 0" "$DEC" --level 1 "$big" -o "$T/blv1b.png"
 # a file larger than rswdec's 64 KiB read piece, so that --level 2 stops
-# decoding early and only reads and CRC-checks the rest
+# reading early
 "$H" gen 512 384 3 8 7 "$T/p.ppm" || bad "gen 512x384"
 expect 0 "encode 512x384 lossless" "$ENC" --lossless "$T/p.ppm" -o "$T/p.rsw"
+psz=$(wc -c <"$T/p.rsw")
 expect 0 "--level 2 of the whole file" "$DEC" -v --level 2 "$T/p.rsw" -o "$T/p2.png"
-if grep -q "level 2 needed the first [0-9]* bytes; the other [0-9]* were read and CRC-checked" "$T/err"; then ok; else
-    bad "--level 2 stops decoding early"; fi
-last=$("$DEC" --info "$T/p.rsw" | awk '$1 == "LEVL" {o = $3; l = $5} END {print o + 8 + int(l / 2)}')
-head -c "$last" "$T/p.rsw" >"$T/pcut.rsw"
-expect 5 "--level 2, file cut in its last chunk: exit 5" "$DEC" --level 2 "$T/pcut.rsw" -o "$T/pcut.png"
-if grep -q "truncated after the [0-9]* segments level 2 needs" "$T/err"; then ok; else bad "--level 2 cut: warning"; fi
+nread=$(sed -n 's/.*--level 2: read the first \([0-9]*\) bytes of the input.*/\1/p' "$T/err")
+if [ -n "$nread" ] && [ "$nread" -lt "$psz" ]; then ok; else bad "--level 2 reads only the start of a $psz-byte file (read '$nread')"; fi
+expect 0 "--level 2 image is the whole-image decoder's" "$H" wholedec "$T/p.rsw" "$T/p2w.png" 2 0 0 0 0
+if cmp -s "$T/p2.png" "$T/p2w.png"; then ok; else bad "--level 2 image differs from the whole-image decode"; fi
+# from a pipe that stays open after the file: no waiting for its end
+mkfifo "$T/slow.fifo"
+(cat "$T/p.rsw"; exec sleep 15) >"$T/slow.fifo" &
+writer=$!
+expect 0 "--level 2 from a pipe that stays open: done without its end" timeout 8 "$DEC" --level 2 "$T/slow.fifo" -o "$T/pslow.png"
+kill "$writer" 2>/dev/null
+wait "$writer" 2>/dev/null
+if cmp -s "$T/pslow.png" "$T/p2.png"; then ok; else bad "--level 2 from a slow pipe: same image"; fi
+head -c "$(mid_levl "$T/p.rsw" $(($(levels_of "$T/p.rsw") + 1)))" "$T/p.rsw" >"$T/pcut.rsw"
+expect 0 "--level 2, file cut in its last chunk: exit 0" "$DEC" --level 2 "$T/pcut.rsw" -o "$T/pcut.png"
 expect 0 "--level 2 image of the cut file is the whole file's" "$H" cmp "$T/pcut.png" "$T/p2.png" 0
 "$H" badcrc "$T/p.rsw" "$T/pbad.rsw" IEND || bad "badcrc IEND"
-expect 2 "--level 2, bad IEND CRC after its part: exit 2" "$DEC" --level 2 "$T/pbad.rsw" -o "$T/pbad.png"
-if grep -q "chunk IEND at offset [0-9]* (after the part level 2 needs)" "$T/err" && [ ! -e "$T/pbad.png" ]; then ok; else
-    bad "--level 2 bad IEND CRC: message, nothing written"; fi
+expect 0 "--level 2, bad IEND CRC after its part: exit 0" "$DEC" --level 2 "$T/pbad.rsw" -o "$T/pbad.png"
+if cmp -s "$T/pbad.png" "$T/p2.png"; then ok; else bad "--level 2 bad IEND CRC: the same image"; fi
+expect 2 "level 0, bad IEND CRC: exit 2" "$DEC" "$T/pbad.rsw" -o "$T/pbad0.png"
+if grep -q "chunk IEND at offset [0-9]*: " "$T/err" && [ ! -e "$T/pbad0.png" ]; then ok; else bad "level 0 bad IEND CRC: message, nothing written"; fi
 expect 0 "--info --level 2: the whole file is decoded" "$DEC" --info --level 2 "$T/p.rsw" -o "$T/p2i.png"
 if grep -q "^progress: complete" "$T/out"; then ok; else bad "--info --level 2 reports the file complete"; fi
+# a file read whole in one piece: damage after level 1's part is no error
+# either (the same answer as for a file too long to be read that far)
 "$H" badcrc "$big" "$T/badend.rsw" IEND || bad "badcrc IEND"
-expect 2 "--level 1 with a bad CRC after its part exits 2" "$DEC" --level 1 "$T/badend.rsw" -o "$T/badend.png"
-if grep -q "chunk IEND at offset" "$T/err" && [ ! -e "$T/badend.png" ]; then ok; else bad "bad CRC after level 1's part: message, nothing written"; fi
+expect 0 "--level 1 with a bad CRC after its part exits 0" "$DEC" -v --level 1 "$T/badend.rsw" -o "$T/badend.png"
+if grep -q "damage after the part it needs, not used: IEND" "$T/err" && cmp -s "$T/badend.png" "$T/blv1b.png"; then ok; else
+    bad "bad CRC after level 1's part: -v note, the level-1 image"; fi
 "$H" badcrc "$big" "$T/badlevl.rsw" LEVL || bad "badcrc LEVL"
 expect 2 "bad LEVL CRC" "$DEC" "$T/badlevl.rsw" -o "$T/badlevl.png"
 if grep -q "badlevl.rsw: corrupt input: chunk LEVL at offset [0-9]*: " "$T/err"; then ok; else bad "bad LEVL CRC: message names the chunk and offset"; fi
+expect 2 "--level 1, bad CRC in the first LEVL (which it needs): exit 2" "$DEC" --level 1 "$T/badlevl.rsw" -o "$T/badlevl1.png"
+if [ ! -e "$T/badlevl1.png" ]; then ok; else bad "bad LEVL CRC with --level 1: nothing written"; fi
 # --info prints every certified bound: 16 levels + coarse band + residual
 # make 18 bounds.  No image this encoder takes has 16 useful levels, so the
 # HEAD chunk of a bounded file is rewritten for 16 levels (steps of its
@@ -526,6 +579,78 @@ fi
 expect 0 "--info of an sBIT file" "$DEC" --info "$T/c1_8_s4_padded_me.rsw"
 if grep -q "^sample layout: zero-padded 4 in 8" "$T/out" && grep -q "certified max error: 1 (file units: 16)" "$T/out"; then ok; else
     bad "--info: sample layout and bounds in file units"; fi
+
+# ---- --cpu: the C kernels and the processor's give the same files ----------------
+"$H" gen 160 120 3 8 21 "$T/cpu.ppm" || bad "gen cpu"
+expect 0 "rswenc --cpu c" "$ENC" --cpu c -q 60 "$T/cpu.ppm" -o "$T/cpu_c.rsw"
+expect 0 "rswenc --cpu auto -v" "$ENC" -v --cpu auto -q 60 "$T/cpu.ppm" -o "$T/cpu_a.rsw"
+if grep -Eq "^rswenc: kernels: [a-z0-9]+$" "$T/err"; then ok; else bad "rswenc -v names the kernels"; fi
+if cmp -s "$T/cpu_c.rsw" "$T/cpu_a.rsw"; then ok; else bad "rswenc --cpu c and --cpu auto: different files"; fi
+for f in cpu_a.rsw big.rsw p.rsw; do
+    for o in ppm png; do
+        expect 0 "rswdec --cpu c $f to .$o" "$DEC" -v --cpu c "$T/$f" -o "$T/cpu_c.$o"
+        if grep -q "^rswdec: kernels: c$" "$T/err"; then ok; else bad "rswdec -v --cpu c says 'kernels: c'"; fi
+        expect 0 "rswdec --cpu auto $f to .$o" "$DEC" --cpu auto "$T/$f" -o "$T/cpu_a.$o"
+        if cmp -s "$T/cpu_c.$o" "$T/cpu_a.$o"; then ok; else bad "rswdec --cpu c and auto of $f: different .$o files"; fi
+    done
+done
+for tool in "$ENC" "$DEC"; do
+    expect 1 "$(basename "$tool") --cpu avx9" "$tool" --cpu avx9 "$T/big.rsw" -o "$T/x.png"
+    if grep -q "cpu must be 'c' or 'auto', not 'avx9'" "$T/err"; then ok; else bad "$(basename "$tool") --cpu avx9: message"; fi
+done
+
+# ---- rows written as decoded: the same bytes as the whole-image path -------------
+# Several tile rows (--tile 32 and 16), 16-bit samples restored from sBIT,
+# metadata, levels and regions: rswdec must write exactly what rendering the
+# whole image and writing it at once (cli_helper wholedec, rswdec's old
+# path) writes.
+expect 0 "encode 160x120 with --tile 32" "$ENC" --max-error 1 --tile 32 "$T/cpu.ppm" -o "$T/st.rsw"
+expect 0 "encode a 16-bit sBIT file with --tile 16" "$ENC" --lossless --tile 16 "$T/c3_16_s8_replicated.png" -o "$T/st16.rsw"
+expect 0 "encode a file with metadata with --tile 16" "$ENC" --tile 16 "$T/meta.png" -o "$T/stm.rsw"
+while read -r f k reg; do
+    rr="0 0 0 0"
+    ropt=""
+    if [ "$reg" != - ]; then rr=$(echo "$reg" | tr , ' '); ropt="--region $reg"; fi
+    for e in png pnm; do
+        # shellcheck disable=SC2086
+        expect 0 "streamed $f level $k region $reg .$e" "$DEC" --level "$k" $ropt "$T/$f" -o "$T/str.$e"
+        # shellcheck disable=SC2086
+        expect 0 "whole-image $f level $k region $reg .$e" "$H" wholedec "$T/$f" "$T/whole.$e" "$k" $rr
+        if cmp -s "$T/str.$e" "$T/whole.$e"; then ok; else bad "$f level $k region $reg: streamed .$e differs from the whole-image path"; fi
+    done
+done <<'CASES'
+st.rsw 0 -
+st.rsw 1 -
+st.rsw 2 -
+st.rsw 0 5,40,100,50
+st.rsw 1 33,31,64,70
+st.rsw 3 0,0,160,1
+st16.rsw 0 -
+st16.rsw 1 3,5,20,20
+stm.rsw 0 -
+stm.rsw 2 -
+CASES
+expect 0 "streamed to stdout" sh -c "\"$DEC\" --level 1 \"$T/st.rsw\" -o - >\"$T/str_stdout.png\""
+"$H" wholedec "$T/st.rsw" "$T/whole1.png" 1 0 0 0 0
+if cmp -s "$T/str_stdout.png" "$T/whole1.png"; then ok; else bad "streamed to stdout differs from the whole-image path"; fi
+
+# ---- memory: the decoded image is never whole in memory ---------------------------
+# peak RSS of decoding a 4096x4096 RGB image (48 MiB of samples) coded with
+# --tile 256 stays below the image's size, for PNM and PNG output
+if [ -x /usr/bin/time ]; then
+    "$H" gen 4096 4096 3 8 5 "$T/huge.ppm" || bad "gen 4096x4096"
+    expect 0 "encode 4096x4096 --tile 256" "$ENC" --tile 256 --threads 2 "$T/huge.ppm" -o "$T/huge.rsw"
+    rm -f "$T/huge.ppm"
+    for e in ppm png; do
+        expect 0 "decode 4096x4096 to .$e under /usr/bin/time" /usr/bin/time -o "$T/rss" -f %M "$DEC" --threads 2 "$T/huge.rsw" -o "$T/huge.$e"
+        kb=$(tail -n 1 "$T/rss")
+        if [ -n "$kb" ] && [ "$kb" -lt $((48 * 1024)) ]; then ok; else bad "decoding 4096x4096 to .$e: peak RSS ${kb} KiB, not below the 48 MiB image"; fi
+        if [ "$(dims "$T/huge.$e")" = "4096 4096 3 8" ]; then ok; else bad "4096x4096 .$e output"; fi
+        rm -f "$T/huge.$e"
+    done
+else
+    echo "cli_test: /usr/bin/time not found, memory check skipped"
+fi
 
 # ---- the shared corpus, when present --------------------------------------------
 if [ -d "$CORPUS" ]; then

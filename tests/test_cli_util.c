@@ -4,6 +4,7 @@
 #include "test_util.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/types.h>
 #include <sys/sysmacros.h>
@@ -154,26 +155,72 @@ static void test_hard_link_refused(void **state)
     assert_true(file_is(path_in("h2"), "old"));
 }
 
+/* Character devices and FIFOs are written into, never replaced. */
+static void test_fifo_written_into(void **state)
+{
+    char err[512], buf[16] = "";
+    struct stat st;
+    int rfd;
+    (void)state;
+    assert_int_equal(mkfifo(path_in("fifo"), 0600), 0);
+    /* a reader first (non-blocking), so that the writer's open returns */
+    rfd = open(path_in("fifo"), O_RDONLY | O_NONBLOCK);
+    assert_true(rfd >= 0);
+    assert_int_equal(write_text(path_in("fifo"), "bytes", err), 0);
+    assert_int_equal(read(rfd, buf, sizeof buf - 1), 5);
+    assert_string_equal(buf, "bytes");
+    close(rfd);
+    assert_int_equal(lstat(path_in("fifo"), &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(st.st_mode & 0777, 0600);
+    assert_int_equal(temp_files(), 0);
+}
+
+static void test_devices_written_into(void **state)
+{
+    char err[512];
+    struct stat before, st;
+    (void)state;
+    assert_int_equal(stat("/dev/null", &before), 0);
+    assert_int_equal(write_text("/dev/null", "x", err), 0);
+    assert_int_equal(stat("/dev/null", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+    assert_int_equal(st.st_mode, before.st_mode);
+    assert_int_equal(st.st_rdev, before.st_rdev);
+    /* through a symbolic link, which stays one */
+    assert_int_equal(symlink("/dev/null", path_in("nulllink")), 0);
+    assert_int_equal(write_text(path_in("nulllink"), "x", err), 0);
+    assert_int_equal(lstat(path_in("nulllink"), &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    if (access("/dev/full", W_OK) == 0) {
+        assert_int_equal(write_text("/dev/full", "x", err), -1);
+        assert_non_null(strstr(err, "cannot write /dev/full: No space left"));
+    }
+    /* a device node of our own (root only): its mode is not changed */
+    if (mknod(path_in("null"), S_IFCHR | 0600, makedev(1, 3)) == 0) {
+        assert_int_equal(write_text(path_in("null"), "x", err), 0);
+        assert_int_equal(lstat(path_in("null"), &st), 0);
+        assert_true(S_ISCHR(st.st_mode));
+        assert_int_equal(st.st_mode & 0777, 0600);
+    }
+    assert_int_equal(temp_files(), 0);
+}
+
 static void test_special_files_refused(void **state)
 {
     char err[512];
     struct stat st;
     (void)state;
-    assert_int_equal(mkfifo(path_in("fifo"), 0600), 0);
-    assert_int_equal(write_text(path_in("fifo"), "x", err), -1);
-    assert_non_null(strstr(err, "FIFO"));
-    assert_int_equal(lstat(path_in("fifo"), &st), 0);
-    assert_true(S_ISFIFO(st.st_mode));
     assert_int_equal(mkdir(path_in("d"), 0700), 0);
     assert_int_equal(write_text(path_in("d"), "x", err), -1);
     assert_non_null(strstr(err, "directory"));
     assert_int_equal(symlink("d", path_in("dlink")), 0);
     assert_int_equal(write_text(path_in("dlink"), "x", err), -1);
-    if (mknod(path_in("null"), S_IFCHR | 0600, makedev(1, 3)) == 0) {
-        assert_int_equal(write_text(path_in("null"), "x", err), -1);
-        assert_non_null(strstr(err, "character device"));
-        assert_int_equal(lstat(path_in("null"), &st), 0);
-        assert_true(S_ISCHR(st.st_mode));
+    if (mknod(path_in("blk"), S_IFBLK | 0600, makedev(7, 0)) == 0) {
+        assert_int_equal(write_text(path_in("blk"), "x", err), -1);
+        assert_non_null(strstr(err, "block device"));
+        assert_int_equal(lstat(path_in("blk"), &st), 0);
+        assert_true(S_ISBLK(st.st_mode));
     }
     assert_int_equal(temp_files(), 0);
 }
@@ -385,6 +432,8 @@ int main(void)
         cmocka_unit_test(test_owner_kept_as_root),
         cmocka_unit_test(test_symlink_written_through),
         cmocka_unit_test(test_hard_link_refused),
+        cmocka_unit_test(test_fifo_written_into),
+        cmocka_unit_test(test_devices_written_into),
         cmocka_unit_test(test_special_files_refused),
         cmocka_unit_test(test_input_refused),
         cmocka_unit_test(test_signal_removes_temp),

@@ -232,6 +232,22 @@ void cli_print_options(FILE *f, const cli_option *opts, size_t n)
     }
 }
 
+int cli_parse_cpu(const char *prog, const char *v, int *cpu)
+{
+    if (strcmp(v, "auto") == 0)
+        *cpu = SRSW_CPU_AUTO;
+    else if (strcmp(v, "c") == 0)
+        *cpu = SRSW_CPU_C;
+    else
+        return cli_usage_error(prog, "cpu must be 'c' or 'auto', not '%s'", v);
+    return 0;
+}
+
+void cli_report_kernels(const char *prog, int cpu)
+{
+    fprintf(stderr, "%s: kernels: %s\n", prog, srsw_cpu_name(cpu));
+}
+
 int cli_finish_stdout(const char *prog)
 {
     if (fflush(stdout) == 0 && !ferror(stdout))
@@ -289,8 +305,18 @@ static const char *file_kind(mode_t m)
     return "not a regular file";
 }
 
+/* Written into as they are, never replaced: a character device (/dev/null,
+ * a terminal) or a FIFO.  Replacing one with a regular file would break
+ * whatever reads it. */
+static int is_direct(mode_t m)
+{
+    return S_ISCHR(m) || S_ISFIFO(m);
+}
+
 /* The file that writing `path` replaces: path itself, or the target of the
- * symbolic link path is.  *exists = 0 when there is none (st unset). */
+ * symbolic link path is (a link to a device or FIFO is kept as path, and
+ * opened through: /dev/stdout's target may have no name, as for a pipe).
+ * *exists = 0 when there is none (st unset). */
 static int resolve_output(const char *path, char **target, struct stat *st,
                           int *exists, char *err, size_t errlen)
 {
@@ -303,6 +329,10 @@ static int resolve_output(const char *path, char **target, struct stat *st,
                         strerror(errno));
             return -1;
         }
+        *target = strdup(path);
+    } else if (S_ISLNK(lst.st_mode) && stat(path, st) == 0 &&
+               is_direct(st->st_mode)) {
+        *exists = 1;
         *target = strdup(path);
     } else if (S_ISLNK(lst.st_mode)) {
         *target = realpath(path, NULL);
@@ -326,13 +356,16 @@ static int resolve_output(const char *path, char **target, struct stat *st,
     return 0;
 }
 
-/* May the existing file st (reached through path) be replaced? */
+/* May the existing file st (reached through path) be replaced, or for a
+ * device or FIFO written into? */
 static int check_existing(const char *path, const char *target,
                           const struct stat *st, char *err, size_t errlen)
 {
-    if (!S_ISREG(st->st_mode)) {
-        cli_set_err(err, errlen, "cannot write %s: it is %s (only regular "
-                    "files are replaced)", path, file_kind(st->st_mode));
+    if (!S_ISREG(st->st_mode) && !is_direct(st->st_mode)) {
+        cli_set_err(err, errlen, "cannot write %s: it is %s (outputs are "
+                    "regular files, which are replaced, or character devices "
+                    "and FIFOs, which are written into)", path,
+                    file_kind(st->st_mode));
         return -1;
     }
     if (is_input(st)) {
@@ -340,7 +373,7 @@ static int check_existing(const char *path, const char *target,
                     "(write the output under another name)", path);
         return -1;
     }
-    if (st->st_nlink > 1) {
+    if (S_ISREG(st->st_mode) && st->st_nlink > 1) {
         cli_set_err(err, errlen, "cannot write %s: it has %lu hard links, and "
                     "replacing it would split it from the others (remove it "
                     "first, or write to a new name)", path,
@@ -488,6 +521,29 @@ static int create_temp(cli_outfile *o, char *err, size_t errlen)
     return 0;
 }
 
+/* A device or FIFO: opened as it is (no O_CREAT, no O_TRUNC, no mode
+ * change); a FIFO's open waits for a reader, as a shell's '>' does. */
+static int open_direct(cli_outfile *o, char *err, size_t errlen)
+{
+    struct stat st;
+    o->direct = 1;
+    do
+        o->fd = open(o->target, O_WRONLY | O_NOCTTY);
+    while (o->fd < 0 && errno == EINTR);
+    if (o->fd < 0) {
+        cli_set_err(err, errlen, "cannot write %s: %s", o->path,
+                    strerror(errno));
+        return -1;
+    }
+    /* the name may have been replaced since it was checked */
+    if (fstat(o->fd, &st) != 0 || !is_direct(st.st_mode)) {
+        cli_set_err(err, errlen, "cannot write %s: it changed while being "
+                    "opened (no longer a device or FIFO)", o->path);
+        return -1;
+    }
+    return 0;
+}
+
 int cli_out_open(cli_outfile *o, const char *path, char *err, size_t errlen)
 {
     struct stat st;
@@ -502,6 +558,11 @@ int cli_out_open(cli_outfile *o, const char *path, char *err, size_t errlen)
     }
     if (check_output(path, &o->target, &st, &exists, err, errlen))
         return -1;
+    if (exists && is_direct(st.st_mode)) {
+        if (open_direct(o, err, errlen) == 0)
+            return 0;
+        goto fail;
+    }
     if (create_temp(o, err, errlen))
         goto fail;
     if (set_mode(o->fd, exists ? &st : NULL) != 0) {
@@ -569,6 +630,15 @@ int cli_out_commit(cli_outfile *o, char *err, size_t errlen)
     int fd = o->fd, r;
     if (o->to_stdout)
         return 0;
+    if (o->direct) {
+        o->fd = -1;
+        r = close(fd);
+        if (r != 0)
+            cli_set_err(err, errlen, "cannot write %s: %s", o->path,
+                        strerror(errno));
+        cli_out_abort(o);
+        return r == 0 ? 0 : -1;
+    }
     if (fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {
         cli_set_err(err, errlen, "cannot sync %s: %s", o->path, strerror(errno));
         goto fail;
@@ -649,14 +719,22 @@ int cli_reader_open(cli_reader *r, const char *path, char *err, size_t errlen)
     return 0;
 }
 
+/* read(2), not fread: from a pipe, the bytes there are now come back at
+ * once, so that a reader can stop (rswdec --level K) or show them
+ * (--frames) without waiting for a whole buffer or the end of the input. */
 size_t cli_reader_read(cli_reader *r, uint8_t *buf, size_t n, char *err, size_t errlen)
 {
-    size_t got = fread(buf, 1, n, r->f);
-    if (got == 0 && ferror(r->f)) {
+    ssize_t got;
+    if (n > SSIZE_MAX)
+        n = SSIZE_MAX;
+    do
+        got = read(fileno(r->f), buf, n);
+    while (got < 0 && errno == EINTR);
+    if (got < 0) {
         cli_set_err(err, errlen, "cannot read %s: %s", r->name, strerror(errno));
         return (size_t)-1;
     }
-    return got;
+    return (size_t)got;
 }
 
 void cli_reader_close(cli_reader *r)

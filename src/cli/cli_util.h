@@ -57,6 +57,19 @@ void cli_print_options(FILE *f, const cli_option *opts, size_t n);
 int cli_usage_error(const char *prog, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 
+/* The --cpu option of both tools (an entry of their option tables), and
+ * its value: "auto" is SRSW_CPU_AUTO, "c" SRSW_CPU_C; anything else is a
+ * usage error (returns 1, message printed). */
+#define CLI_CPU_OPTION                                                      \
+    {"cpu", 0, "c|auto",                                                    \
+     "kernels to run: 'auto' (default) the fastest this\n"                  \
+     "processor has, 'c' the portable C reference; the\n"                   \
+     "output is the same"}
+int cli_parse_cpu(const char *prog, const char *v, int *cpu);
+
+/* "prog: kernels: NAME" on stderr, for -v: the kernel set `cpu` ran. */
+void cli_report_kernels(const char *prog, int cpu);
+
 /* Flush standard output; on a write error (a full disk, /dev/full, a closed
  * pipe) print "prog: cannot write to standard output: ..." and return -1. */
 int cli_finish_stdout(const char *prog);
@@ -71,11 +84,14 @@ int cli_finish_stdout(const char *prog);
  *   - an existing regular file keeps its mode (permission bits) and, when
  *     running as root, its owner and group; it must be writable by us;
  *   - a symbolic link is kept: the regular file it points to is replaced
- *     (in that file's directory); a link to a missing file or to anything
- *     but a regular file is refused;
+ *     (in that file's directory), a device or FIFO it points to written
+ *     into; a link to a missing file or to anything else is refused;
  *   - a regular file with more than one hard link is refused (renaming over
  *     it would split it from its other names);
- *   - directories, devices, FIFOs and sockets are refused;
+ *   - a character device (/dev/null) or a FIFO is written into directly:
+ *     opened O_WRONLY, without a temporary file, rename, chmod or chown
+ *     (what was written before a failure stays written there);
+ *   - directories, block devices and sockets are refused;
  *   - a file that is one of this run's inputs (same device and inode, as
  *     recorded by cli_read_file / cli_reader_open) is refused.
  * The temporary file is removed on any failure, and on SIGINT, SIGTERM and
@@ -92,13 +108,16 @@ typedef struct cli_outfile {
     char *tmp;      /* the temporary file */
     int fd;         /* -1 when closed */
     int to_stdout;
+    int direct;     /* a device or FIFO, written into (no temporary file) */
 } cli_outfile;
 
-/* Create the temporary file for path (registered for removal on a signal). */
+/* Create the temporary file for path (registered for removal on a signal),
+ * or open the device or FIFO path names. */
 int cli_out_open(cli_outfile *o, const char *path, char *err, size_t errlen);
 int cli_out_write(cli_outfile *o, const void *data, size_t size, char *err,
                   size_t errlen);
-/* fsync, close and rename over the target; on failure the temp is gone. */
+/* fsync, close and rename over the target; on failure the temp is gone.
+ * A device or FIFO is just closed. */
 int cli_out_commit(cli_outfile *o, char *err, size_t errlen);
 /* Remove the temporary file (safe after a failed or completed commit). */
 void cli_out_abort(cli_outfile *o);
@@ -112,7 +131,8 @@ int cli_write_file_atomic(const char *path, const void *data, size_t size,
 /* Piecewise reading of a file or standard input ("-"). */
 typedef struct cli_reader { FILE *f; int is_stdin; const char *name; } cli_reader;
 int cli_reader_open(cli_reader *r, const char *path, char *err, size_t errlen);
-/* Bytes read (0 at the end), or (size_t)-1 on a read error. */
+/* Bytes read, at most n but from a pipe maybe fewer (0 at the end), or
+ * (size_t)-1 on a read error. */
 size_t cli_reader_read(cli_reader *r, uint8_t *buf, size_t n, char *err, size_t errlen);
 void cli_reader_close(cli_reader *r);
 

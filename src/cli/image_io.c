@@ -193,24 +193,18 @@ const char *io_format_name(int format)
     }
 }
 
-static int check_image(const srsw_image *img, const char *name, char *err,
+/* Can the writers take an image of this shape?  (Pixels aside.) */
+static int check_shape(const srsw_image *img, const char *name, char *err,
                        size_t errlen)
 {
-    size_t row;
-    if (!img || !img->pixels || img->width == 0 || img->height == 0 ||
-        img->channels < 1 || img->channels > 4 || img->bit_depth < 1 ||
-        img->bit_depth > 16) {
+    if (!img || img->width == 0 || img->height == 0 || img->channels < 1 ||
+        img->channels > 4 || img->bit_depth < 1 || img->bit_depth > 16) {
         cli_set_err(err, errlen, "%s: invalid image to write", name);
         return -1;
     }
     if (img->width > IO_MAX_DIMENSION || img->height > IO_MAX_DIMENSION) {
         cli_set_err(err, errlen, "%s: dimensions %ux%u exceed %u", name,
                     img->width, img->height, IO_MAX_DIMENSION);
-        return -1;
-    }
-    row = srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
-    if (row == 0 || (img->stride != 0 && img->stride < row)) {
-        cli_set_err(err, errlen, "%s: invalid image stride", name);
         return -1;
     }
     return 0;
@@ -230,7 +224,7 @@ static int target_layout(const srsw_image *img, int format,
                 "another bit depth (samples written as decoded)", name,
                 IO_LAYOUT_KEY);
     if (format != IO_FORMAT_PNG)
-        return 0;
+        return io_pnm_check(format, img->channels, name, err, errlen);
     if (l->maxval != (1u << l->file_bits) - 1u) {
         io_layout_format(l, text, sizeof text);
         cli_set_err(err, errlen, "%s: the samples are relative to PNM maxval "
@@ -248,47 +242,224 @@ static int target_layout(const srsw_image *img, int format,
     return 0;
 }
 
+/* ---- the row writer -------------------------------------------------------- */
+
+struct io_writer {
+    int format;
+    const char *name;
+    const srsw_metadata *meta;
+    size_t meta_count;
+    io_layout layout;
+    srsw_image shape;    /* the coded samples' shape */
+    srsw_image file;     /* the file samples' shape; pixels: one row */
+    uint32_t y;          /* rows written */
+    io_put_fn put;
+    void *user;
+    io_row_encoder enc;  /* enc.state is NULL until the header is out */
+};
+
+int io_writer_open(io_writer **out, const srsw_image *shape, int format,
+                   const srsw_metadata *meta, size_t meta_count,
+                   const char *name, io_put_fn put, void *user, char *err,
+                   size_t errlen)
+{
+    io_writer *w;
+    size_t row;
+    *out = NULL;
+    if (!name)
+        name = "output";
+    w = calloc(1, sizeof *w);
+    if (!w) {
+        cli_set_err(err, errlen, "%s: out of memory", name);
+        return -1;
+    }
+    if (check_shape(shape, name, err, errlen) ||
+        target_layout(shape, format, meta, meta_count, name, &w->layout, err,
+                      errlen)) {
+        free(w);
+        return -1;
+    }
+    w->format = format;
+    w->name = name;
+    w->meta = meta;
+    w->meta_count = meta_count;
+    w->shape = *shape;
+    w->shape.pixels = NULL;
+    w->file = w->shape;
+    w->file.bit_depth = w->layout.file_bits;
+    row = srsw_image_row_bytes(w->file.width, w->file.channels,
+                               w->file.bit_depth);
+    w->file.stride = row;
+    w->file.pixels = row ? malloc(row) : NULL;
+    if (!w->file.pixels) {
+        cli_set_err(err, errlen, "%s: out of memory", name);
+        free(w);
+        return -1;
+    }
+    w->put = put;
+    w->user = user;
+    *out = w;
+    return 0;
+}
+
+static int writer_begin(io_writer *w, char *err, size_t errlen)
+{
+    if (w->format == IO_FORMAT_PNG)
+        return io_png_begin(&w->file, w->layout.sbit, w->meta, w->meta_count,
+                            w->name, w->put, w->user, &w->enc, err, errlen);
+    return io_pnm_begin(&w->file, w->format, w->layout.maxval, w->name,
+                        w->put, w->user, &w->enc, err, errlen);
+}
+
+int io_writer_rows(io_writer *w, const void *pixels, size_t stride,
+                   uint32_t rows, char *err, size_t errlen)
+{
+    size_t nsamp = (size_t)w->shape.width * w->shape.channels;
+    uint32_t k;
+    if (rows > w->shape.height - w->y) {
+        cli_set_err(err, errlen, "%s: more rows than the image's %u", w->name,
+                    w->shape.height);
+        return -1;
+    }
+    if (!w->enc.state && writer_begin(w, err, errlen))
+        return -1;
+    for (k = 0; k < rows; k++) {
+        io_layout_restore_row(&w->layout,
+                              (const uint8_t *)pixels + (size_t)k * stride,
+                              w->shape.bit_depth, nsamp, w->file.pixels);
+        if (w->enc.row(w->enc.state, w->file.pixels, err, errlen))
+            return -1;
+        w->y++;
+    }
+    return 0;
+}
+
+int io_writer_finish(io_writer *w, char *err, size_t errlen)
+{
+    if (w->y != w->shape.height) {
+        cli_set_err(err, errlen, "%s: %u of the image's %u rows were given",
+                    w->name, w->y, w->shape.height);
+        return -1;
+    }
+    return w->enc.end(w->enc.state, err, errlen);
+}
+
+void io_writer_free(io_writer *w)
+{
+    if (!w)
+        return;
+    if (w->enc.state)
+        w->enc.release(w->enc.state);
+    free(w->file.pixels);
+    free(w);
+}
+
+/* ---- whole images ------------------------------------------------------------ */
+
+typedef struct membuf {
+    uint8_t *p;
+    size_t len, cap;
+} membuf;
+
+static int membuf_put(void *user, const void *d, size_t n, char *err,
+                      size_t errlen)
+{
+    membuf *m = user;
+    if (n > m->cap - m->len) {
+        size_t ncap = m->cap ? m->cap : 4096;
+        uint8_t *np;
+        while (ncap - m->len < n && ncap <= SIZE_MAX / 2)
+            ncap *= 2;
+        np = ncap - m->len >= n ? realloc(m->p, ncap) : NULL;
+        if (!np) {
+            cli_set_err(err, errlen, "out of memory for the encoded image");
+            return -1;
+        }
+        m->p = np;
+        m->cap = ncap;
+    }
+    memcpy(m->p + m->len, d, n);
+    m->len += n;
+    return 0;
+}
+
+/* io_rows_fn pushing the rows of a whole image. */
+static int push_image(void *user, io_writer *w, char *err, size_t errlen)
+{
+    const srsw_image *img = user;
+    size_t stride = img->stride ? img->stride
+                                : srsw_image_row_bytes(img->width,
+                                                       img->channels,
+                                                       img->bit_depth);
+    if (!img->pixels || stride < srsw_image_row_bytes(img->width, img->channels,
+                                                      img->bit_depth)) {
+        cli_set_err(err, errlen, "invalid image stride or pixels");
+        return -1;
+    }
+    return io_writer_rows(w, img->pixels, stride, img->height, err, errlen);
+}
+
 int io_encode_image(const srsw_image *img, int format,
                     const srsw_metadata *meta, size_t meta_count,
                     const char *name, uint8_t **out, size_t *out_size,
                     char *err, size_t errlen)
 {
-    io_layout l;
-    srsw_image file;
+    membuf m = {NULL, 0, 0};
+    io_writer *w;
     int r;
-    if (!name)
-        name = "output";
     *out = NULL;
     *out_size = 0;
-    if (check_image(img, name, err, errlen) ||
-        target_layout(img, format, meta, meta_count, name, &l, err, errlen))
+    if (io_writer_open(&w, img, format, meta, meta_count, name, membuf_put,
+                       &m, err, errlen))
         return -1;
-    if (io_layout_restore(&l, img, &file)) {
-        cli_set_err(err, errlen, "%s: out of memory", name);
+    r = push_image((void *)img, w, err, errlen);
+    if (r == 0)
+        r = io_writer_finish(w, err, errlen);
+    io_writer_free(w);
+    if (r) {
+        free(m.p);
         return -1;
     }
-    if (format == IO_FORMAT_PNG)
-        r = io_encode_png(&file, l.sbit, meta, meta_count, name, out, out_size,
-                          err, errlen);
-    else
-        r = io_encode_pnm(&file, format, l.maxval, name, out, out_size, err,
-                          errlen);
-    free(file.pixels);
-    return r;
+    *out = m.p;
+    *out_size = m.len;
+    return 0;
+}
+
+static int outfile_put(void *user, const void *d, size_t n, char *err,
+                       size_t errlen)
+{
+    return cli_out_write(user, d, n, err, errlen);
+}
+
+int io_write_image_rows(const char *path, const srsw_image *shape,
+                        const srsw_metadata *meta, size_t meta_count,
+                        io_rows_fn produce, void *user, char *err,
+                        size_t errlen)
+{
+    const char *name = strcmp(path, "-") == 0 ? "standard output" : path;
+    cli_outfile o;
+    io_writer *w;
+    /* refuse the image before opening: a FIFO's open waits for a reader */
+    if (io_writer_open(&w, shape, io_format_for_path(path), meta, meta_count,
+                       name, outfile_put, &o, err, errlen))
+        return -1;
+    if (cli_out_open(&o, path, err, errlen)) {
+        io_writer_free(w);
+        return -1;
+    }
+    if (produce(user, w, err, errlen) || io_writer_finish(w, err, errlen)) {
+        io_writer_free(w);
+        cli_out_abort(&o);
+        return -1;
+    }
+    io_writer_free(w);
+    return cli_out_commit(&o, err, errlen);
 }
 
 int io_write_image(const char *path, const srsw_image *img,
                    const srsw_metadata *meta, size_t meta_count, char *err,
                    size_t errlen)
 {
-    uint8_t *buf = NULL;
-    size_t size = 0;
-    int r;
-    const char *name = strcmp(path, "-") == 0 ? "standard output" : path;
-    if (io_encode_image(img, io_format_for_path(path), meta, meta_count, name,
-                        &buf, &size, err, errlen))
-        return -1;
-    r = cli_write_file_atomic(path, buf, size, err, errlen);
-    free(buf);
-    return r;
+    return io_write_image_rows(path, img, meta, meta_count, push_image,
+                               (void *)img, err, errlen);
 }

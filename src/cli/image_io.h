@@ -107,6 +107,46 @@ int io_read_image_path(const char *path, io_image *out, char *err,
 int io_format_for_path(const char *path);
 const char *io_format_name(int format);
 
+/* ---- writing row by row -------------------------------------------------
+ * An image goes out as its rows are given, so it never has to be in memory
+ * whole: the writer holds one row (two for PNG).  The encoded bytes go to
+ * put(user, data, size, err, errlen), which returns 0, or -1 with a message
+ * in err (then passed on as it is). */
+typedef int (*io_put_fn)(void *user, const void *data, size_t size,
+                         char *err, size_t errlen);
+
+typedef struct io_writer io_writer;
+
+/* A writer of an image of shape's width, height, channels and bit_depth
+ * (the coded samples; shape->pixels is not used) in `format`.  Everything
+ * that can refuse the image (a format that cannot hold it, a maxval PNG
+ * cannot hold) is checked here, and nothing is written yet: the header
+ * goes out with the first rows. */
+int io_writer_open(io_writer **w, const srsw_image *shape, int format,
+                   const srsw_metadata *meta, size_t meta_count,
+                   const char *name, io_put_fn put, void *user, char *err,
+                   size_t errlen);
+/* The next `rows` rows, top to bottom: packed as in srsw_image, `stride`
+ * bytes apart. */
+int io_writer_rows(io_writer *w, const void *pixels, size_t stride,
+                   uint32_t rows, char *err, size_t errlen);
+/* After the last row: the end of the file.  Fails when rows are missing. */
+int io_writer_finish(io_writer *w, char *err, size_t errlen);
+void io_writer_free(io_writer *w);
+
+/* The rows of an image to write: pushes all of them into w with
+ * io_writer_rows and returns 0, or -1 with a message in err. */
+typedef int (*io_rows_fn)(void *user, io_writer *w, char *err, size_t errlen);
+
+/* Write an image whose rows produce(user, ...) pushes to path by the rules
+ * of cli_out_open ("-" = stdout): a regular file is replaced only once the
+ * whole image is written, and on failure is left as it was.  The format is
+ * the path's (io_format_for_path); it is checked before path is opened. */
+int io_write_image_rows(const char *path, const srsw_image *shape,
+                        const srsw_metadata *meta, size_t meta_count,
+                        io_rows_fn produce, void *user, char *err,
+                        size_t errlen);
+
 /* Encode img (any stride) in `format` into a new malloc'd buffer; the
  * layout item among meta, if any, is applied and not written. */
 int io_encode_image(const srsw_image *img, int format,
@@ -114,8 +154,7 @@ int io_encode_image(const srsw_image *img, int format,
                     const char *name, uint8_t **out, size_t *out_size,
                     char *err, size_t errlen);
 
-/* Encode in the format given by the path and write it with
- * cli_write_file_atomic ("-" = stdout).  On failure nothing is left at path. */
+/* img through io_write_image_rows.  On failure nothing is left at path. */
 int io_write_image(const char *path, const srsw_image *img,
                    const srsw_metadata *meta, size_t meta_count, char *err,
                    size_t errlen);

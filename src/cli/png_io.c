@@ -378,55 +378,30 @@ int io_read_png(const uint8_t *data, size_t size, const char *name,
 
 /* ---- writing ------------------------------------------------------------ */
 
-typedef struct membuf {
-    uint8_t *p;
-    size_t len, cap;
-    int failed;
-} membuf;
-
-static int membuf_put(membuf *m, const void *d, size_t n)
-{
-    if (m->failed)
-        return -1;
-    if (n > m->cap - m->len) {
-        size_t ncap = m->cap ? m->cap : 4096;
-        uint8_t *np;
-        while (ncap - m->len < n) {
-            if (ncap > SIZE_MAX / 2) {
-                m->failed = 1;
-                return -1;
-            }
-            ncap *= 2;
-        }
-        np = realloc(m->p, ncap);
-        if (!np) {
-            m->failed = 1;
-            return -1;
-        }
-        m->p = np;
-        m->cap = ncap;
-    }
-    memcpy(m->p + m->len, d, n);
-    m->len += n;
-    return 0;
-}
-
-typedef struct png_write_ctx {
+/* One PNG being written: libpng's state and what it points to. */
+typedef struct png_enc {
     jmp_buf jmp;
-    membuf out;
-    char msg[200];
-    uint8_t *row;
+    png_structp png;
+    png_infop info;
+    io_put_fn put;
+    void *user;
+    const char *name;
+    int put_failed;      /* msg is put's message, to be passed on as it is */
+    char msg[512];
+    uint8_t *row;        /* one row in PNG's byte layout */
+    size_t nsamp;
+    uint32_t depth;
     png_textp texts;     /* texts[k].text: our NUL-terminated copies */
     int ntext;
     char (*keys)[80];
-} png_write_ctx;
+} png_enc;
 
 static void png_write_error_fn(png_structp png, png_const_charp msg)
 {
-    png_write_ctx *ctx = png_get_error_ptr(png);
-    if (!ctx->msg[0])
-        snprintf(ctx->msg, sizeof ctx->msg, "%s", msg ? msg : "PNG error");
-    longjmp(ctx->jmp, 1);
+    png_enc *e = png_get_error_ptr(png);
+    if (!e->msg[0])
+        snprintf(e->msg, sizeof e->msg, "%s", msg ? msg : "PNG error");
+    longjmp(e->jmp, 1);
 }
 
 static void png_write_warning_fn(png_structp png, png_const_charp msg)
@@ -435,16 +410,27 @@ static void png_write_warning_fn(png_structp png, png_const_charp msg)
     io_warn("PNG writer: %s", msg ? msg : "warning");
 }
 
-static void png_mem_write_fn(png_structp png, png_bytep d, size_t n)
+static void png_put_fn(png_structp png, png_bytep d, size_t n)
 {
-    png_write_ctx *ctx = png_get_io_ptr(png);
-    if (membuf_put(&ctx->out, d, n))
-        png_error(png, "out of memory");
+    png_enc *e = png_get_io_ptr(png);
+    if (e->put(e->user, d, n, e->msg, sizeof e->msg)) {
+        e->put_failed = 1;
+        png_error(png, e->msg);
+    }
 }
 
-static void png_mem_flush_fn(png_structp png)
+static void png_flush_fn(png_structp png)
 {
     (void)png;
+}
+
+/* The message of a longjmp out of libpng. */
+static void png_enc_failure(const png_enc *e, char *err, size_t errlen)
+{
+    if (e->put_failed)
+        cli_set_err(err, errlen, "%s", e->msg);
+    else
+        cli_set_err(err, errlen, "%s: cannot encode PNG: %s", e->name, e->msg);
 }
 
 int io_png_depth_ok(uint32_t depth, uint32_t channels)
@@ -487,7 +473,7 @@ static int make_text(png_textp t, const srsw_metadata *m, char key[80])
 
 /* The first ICC, EXIF and XMP, and every TEXT but the layout item. */
 static int png_set_metadata(png_structp png, png_infop info,
-                            png_write_ctx *ctx, const srsw_metadata *meta,
+                            png_enc *ctx, const srsw_metadata *meta,
                             size_t meta_count)
 {
     int have_icc = 0, have_exif = 0, have_xmp = 0;
@@ -535,102 +521,123 @@ static void png_fill_row(uint8_t *dst, const uint8_t *src, size_t nsamp,
     }
 }
 
-/* Everything that may longjmp. */
-static int encode_png_body(png_structp png, png_infop info,
-                           png_write_ctx *ctx, const srsw_image *img,
-                           uint32_t sbit, const srsw_metadata *meta,
-                           size_t meta_count)
+/* IHDR, sBIT, metadata and the header chunks out: may longjmp. */
+static int png_write_header(png_enc *e, const srsw_image *img, uint32_t sbit,
+                            const srsw_metadata *meta, size_t meta_count)
 {
     static const int ctypes[5] = {0, PNG_COLOR_TYPE_GRAY,
                                   PNG_COLOR_TYPE_GRAY_ALPHA,
                                   PNG_COLOR_TYPE_RGB, PNG_COLOR_TYPE_RGB_ALPHA};
-    uint32_t y, d = img->bit_depth;
-    size_t nsamp = (size_t)img->width * img->channels;
-    size_t stride = img->stride ? img->stride
-                                : srsw_image_row_bytes(img->width, img->channels, d);
+    png_structp png = e->png;
+    uint32_t d = img->bit_depth;
 
     png_set_benign_errors(png, 1);
-    png_set_write_fn(png, ctx, png_mem_write_fn, png_mem_flush_fn);
-    png_set_IHDR(png, info, img->width, img->height, (int)d,
+    png_set_write_fn(png, e, png_put_fn, png_flush_fn);
+    png_set_IHDR(png, e->info, img->width, img->height, (int)d,
                  ctypes[img->channels], PNG_INTERLACE_NONE,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
     if (sbit > 0 && sbit < d) {
         png_color_8 sb;
         memset(&sb, 0, sizeof sb);
         sb.red = sb.green = sb.blue = sb.gray = sb.alpha = (png_byte)sbit;
-        png_set_sBIT(png, info, &sb);
+        png_set_sBIT(png, e->info, &sb);
     }
-    if (png_set_metadata(png, info, ctx, meta, meta_count))
+    if (png_set_metadata(png, e->info, e, meta, meta_count))
         return -1;
-    png_write_info(png, info);
+    png_write_info(png, e->info);
     if (d < 8)
         png_set_packing(png);
-    for (y = 0; y < img->height; y++) {
-        png_fill_row(ctx->row, (const uint8_t *)img->pixels + (size_t)y * stride,
-                     nsamp, d);
-        png_write_row(png, ctx->row);
-    }
-    png_write_end(png, info);
-    return ctx->out.failed ? -1 : 0;
+    return 0;
 }
 
-static void free_write_ctx(png_write_ctx *ctx)
+static int png_enc_row(void *state, const uint8_t *row, char *err,
+                       size_t errlen)
 {
+    png_enc *e = state;
+    if (setjmp(e->jmp)) {
+        png_enc_failure(e, err, errlen);
+        return -1;
+    }
+    png_fill_row(e->row, row, e->nsamp, e->depth);
+    png_write_row(e->png, e->row);
+    return 0;
+}
+
+static int png_enc_end(void *state, char *err, size_t errlen)
+{
+    png_enc *e = state;
+    if (setjmp(e->jmp)) {
+        png_enc_failure(e, err, errlen);
+        return -1;
+    }
+    png_write_end(e->png, e->info);
+    return 0;
+}
+
+static void png_enc_release(void *state)
+{
+    png_enc *e = state;
     int k;
-    for (k = 0; k < ctx->ntext; k++)
-        free(ctx->texts[k].text);
-    free(ctx->out.p);
-    free(ctx->row);
-    free(ctx->texts);
-    free(ctx->keys);
-    free(ctx);
+    png_destroy_write_struct(&e->png, e->info ? &e->info : NULL);
+    for (k = 0; k < e->ntext; k++)
+        free(e->texts[k].text);
+    free(e->row);
+    free(e->texts);
+    free(e->keys);
+    free(e);
 }
 
-static png_write_ctx *new_write_ctx(const srsw_image *img, size_t meta_count)
+static png_enc *png_enc_new(const srsw_image *img, size_t meta_count,
+                            const char *name, io_put_fn put, void *user)
 {
-    png_write_ctx *ctx = calloc(1, sizeof *ctx);
+    png_enc *e = calloc(1, sizeof *e);
     size_t nmeta = meta_count ? meta_count : 1;
-    if (!ctx)
+    if (!e)
         return NULL;
-    ctx->row = malloc((size_t)img->width * img->channels * 2);
-    ctx->texts = calloc(nmeta, sizeof *ctx->texts);
-    ctx->keys = calloc(nmeta, sizeof *ctx->keys);
-    if (!ctx->row || !ctx->texts || !ctx->keys) {
-        free_write_ctx(ctx);
+    e->name = name;
+    e->put = put;
+    e->user = user;
+    e->nsamp = (size_t)img->width * img->channels;
+    e->depth = img->bit_depth;
+    e->row = malloc(e->nsamp * 2);
+    e->texts = calloc(nmeta, sizeof *e->texts);
+    e->keys = calloc(nmeta, sizeof *e->keys);
+    if (e->row && e->texts && e->keys)
+        e->png = png_create_write_struct(PNG_LIBPNG_VER_STRING, e,
+                                         png_write_error_fn,
+                                         png_write_warning_fn);
+    if (e->png)
+        e->info = png_create_info_struct(e->png);
+    if (!e->info) {
+        png_enc_release(e);
         return NULL;
     }
-    return ctx;
+    return e;
 }
 
-int io_encode_png(const srsw_image *file, uint32_t sbit,
-                  const srsw_metadata *meta, size_t meta_count,
-                  const char *name, uint8_t **out, size_t *out_size,
-                  char *err, size_t errlen)
+int io_png_begin(const srsw_image *file, uint32_t sbit,
+                 const srsw_metadata *meta, size_t meta_count,
+                 const char *name, io_put_fn put, void *user,
+                 io_row_encoder *enc, char *err, size_t errlen)
 {
-    png_structp png = NULL;
-    png_infop info = NULL;
-    png_write_ctx *volatile ctx = new_write_ctx(file, meta_count);
-    volatile int ret = -1;
-
-    if (ctx)
-        png = png_create_write_struct(PNG_LIBPNG_VER_STRING, ctx,
-                                      png_write_error_fn, png_write_warning_fn);
-    if (png)
-        info = png_create_info_struct(png);
-    if (!info)
+    png_enc *e = png_enc_new(file, meta_count, name, put, user);
+    if (!e) {
         cli_set_err(err, errlen, "%s: out of memory", name);
-    else if (setjmp(ctx->jmp))
-        cli_set_err(err, errlen, "%s: cannot encode PNG: %s", name, ctx->msg);
-    else if ((ret = encode_png_body(png, info, ctx, file, sbit, meta,
-                                    meta_count)) != 0)
-        cli_set_err(err, errlen, "%s: out of memory", name);
-    png_destroy_write_struct(&png, info ? &info : NULL);
-    if (ret == 0) {
-        *out = ctx->out.p;
-        *out_size = ctx->out.len;
-        ctx->out.p = NULL;
+        return -1;
     }
-    if (ctx)
-        free_write_ctx(ctx);
-    return ret;
+    if (setjmp(e->jmp)) {
+        png_enc_failure(e, err, errlen);
+        png_enc_release(e);
+        return -1;
+    }
+    if (png_write_header(e, file, sbit, meta, meta_count)) {
+        cli_set_err(err, errlen, "%s: out of memory", name);
+        png_enc_release(e);
+        return -1;
+    }
+    enc->row = png_enc_row;
+    enc->end = png_enc_end;
+    enc->release = png_enc_release;
+    enc->state = e;
+    return 0;
 }

@@ -299,24 +299,29 @@ int io_read_pnm(const uint8_t *data, size_t size, const char *name,
 
 /* ---- writing ------------------------------------------------------------ */
 
-/* The PNM/PAM header for format (PNM resolved by channels); -1 when the
- * format cannot hold the channels. */
-static int pnm_header(const srsw_image *img, int format, uint32_t maxval,
-                      const char *name, char *hdr, size_t cap, char *err,
-                      size_t errlen)
+int io_pnm_check(int format, uint32_t channels, const char *name, char *err,
+                 size_t errlen)
 {
-    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
-                                    "RGB_ALPHA"};
-    uint32_t ch = img->channels;
-    if ((format == IO_FORMAT_PGM && ch != 1) ||
-        (format == IO_FORMAT_PPM && ch != 3)) {
+    if ((format == IO_FORMAT_PGM && channels != 1) ||
+        (format == IO_FORMAT_PPM && channels != 3)) {
         cli_set_err(err, errlen, "%s: a .%s file holds %d channel%s but the "
                     "image has %u (use .pam, .pnm or .png)", name,
                     format == IO_FORMAT_PGM ? "pgm" : "ppm",
                     format == IO_FORMAT_PGM ? 1 : 3,
-                    format == IO_FORMAT_PGM ? "" : "s", ch);
+                    format == IO_FORMAT_PGM ? "" : "s", channels);
         return -1;
     }
+    return 0;
+}
+
+/* The PNM/PAM header for format (PNM resolved by channels), which
+ * io_pnm_check has accepted. */
+static int pnm_header(const srsw_image *img, int format, uint32_t maxval,
+                      char *hdr, size_t cap)
+{
+    static const char *tuples[5] = {"", "GRAYSCALE", "GRAYSCALE_ALPHA", "RGB",
+                                    "RGB_ALPHA"};
+    uint32_t ch = img->channels;
     if (format == IO_FORMAT_PNM)
         format = ch == 1 ? IO_FORMAT_PGM : ch == 3 ? IO_FORMAT_PPM
                                                    : IO_FORMAT_PAM;
@@ -329,44 +334,72 @@ static int pnm_header(const srsw_image *img, int format, uint32_t maxval,
                     img->height, maxval);
 }
 
-int io_encode_pnm(const srsw_image *file, int format, uint32_t maxval,
-                  const char *name, uint8_t **out, size_t *out_size,
-                  char *err, size_t errlen)
-{
-    int wide = maxval > 255, hl;
-    size_t nsamp = (size_t)file->width * file->channels, x;
-    size_t stride = file->stride ? file->stride
-                                 : srsw_image_row_bytes(file->width,
-                                                        file->channels,
-                                                        file->bit_depth);
-    size_t row_out = nsamp * (wide ? 2u : 1u), total;
-    char hdr[256];
-    uint8_t *buf, *o;
-    uint32_t y;
+typedef struct pnm_enc {
+    io_put_fn put;
+    void *user;
+    size_t nsamp;
+    uint32_t depth;
+    int wide;            /* maxval > 255: two bytes a sample, big-endian */
+    uint8_t *bytes;      /* one row as in the file */
+} pnm_enc;
 
-    hl = pnm_header(file, format, maxval, name, hdr, sizeof hdr, err, errlen);
-    if (hl < 0)
-        return -1;
-    if ((size_t)file->height > (SIZE_MAX - (size_t)hl) / row_out ||
-        !(buf = malloc((size_t)hl + row_out * file->height))) {
-        cli_set_err(err, errlen, "%s: out of memory for a %ux%u image", name,
-                    file->width, file->height);
+static int pnm_enc_row(void *state, const uint8_t *row, char *err,
+                       size_t errlen)
+{
+    pnm_enc *e = state;
+    uint8_t *o = e->bytes;
+    size_t x;
+    for (x = 0; x < e->nsamp; x++) {
+        uint32_t v = e->depth > 8 ? ((const uint16_t *)row)[x] : row[x];
+        if (e->wide)
+            *o++ = (uint8_t)(v >> 8);
+        *o++ = (uint8_t)(v & 0xff);
+    }
+    return e->put(e->user, e->bytes, (size_t)(o - e->bytes), err, errlen);
+}
+
+static int pnm_enc_end(void *state, char *err, size_t errlen)
+{
+    (void)state;
+    (void)err;
+    (void)errlen;
+    return 0;
+}
+
+static void pnm_enc_release(void *state)
+{
+    pnm_enc *e = state;
+    free(e->bytes);
+    free(e);
+}
+
+int io_pnm_begin(const srsw_image *file, int format, uint32_t maxval,
+                 const char *name, io_put_fn put, void *user,
+                 io_row_encoder *enc, char *err, size_t errlen)
+{
+    char hdr[256];
+    int hl = pnm_header(file, format, maxval, hdr, sizeof hdr);
+    pnm_enc *e = calloc(1, sizeof *e);
+    if (e) {
+        e->nsamp = (size_t)file->width * file->channels;
+        e->bytes = malloc(e->nsamp * 2);
+    }
+    if (!e || !e->bytes) {
+        free(e);
+        cli_set_err(err, errlen, "%s: out of memory", name);
         return -1;
     }
-    total = (size_t)hl + row_out * file->height;
-    memcpy(buf, hdr, (size_t)hl);
-    o = buf + hl;
-    for (y = 0; y < file->height; y++) {
-        const uint8_t *src = (const uint8_t *)file->pixels + (size_t)y * stride;
-        for (x = 0; x < nsamp; x++) {
-            uint32_t v = file->bit_depth > 8 ? ((const uint16_t *)src)[x]
-                                             : src[x];
-            if (wide)
-                *o++ = (uint8_t)(v >> 8);
-            *o++ = (uint8_t)(v & 0xff);
-        }
+    e->put = put;
+    e->user = user;
+    e->depth = file->bit_depth;
+    e->wide = maxval > 255;
+    if (put(user, hdr, (size_t)hl, err, errlen)) {
+        pnm_enc_release(e);
+        return -1;
     }
-    *out = buf;
-    *out_size = total;
+    enc->row = pnm_enc_row;
+    enc->end = pnm_enc_end;
+    enc->release = pnm_enc_release;
+    enc->state = e;
     return 0;
 }

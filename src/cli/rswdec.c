@@ -23,6 +23,8 @@ enum {
 #define DONE 1000
 /* Piece size for --frames: small enough to see every level boundary. */
 #define FRAME_PIECE 512
+/* Bytes read from the input at a time (and fed to the decoder). */
+#define READ_PIECE 65536
 /* Entries of srsw_info.level_bound: bounds after k = 1..18 segments. */
 #define MAX_BOUNDS ((int)(sizeof ((srsw_info *)0)->level_bound / sizeof(int32_t)) - 1)
 
@@ -30,7 +32,7 @@ static const char *prog = "rswdec";
 
 enum {
     O_OUTPUT, O_LEVEL, O_BYTES, O_REGION, O_FRAMES, O_STRICT, O_INFO,
-    O_THREADS, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
+    O_THREADS, O_CPU, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
 };
 
 static const cli_option options[O_COUNT] = {
@@ -39,8 +41,8 @@ static const cli_option options[O_COUNT] = {
                  "render pyramid level K (0 = full size, default); each\n"
                  "level keeps the coarse control points of one reverse\n"
                  "subdivision step, (n+3)/2 of n samples per tile (n>=9);\n"
-                 "only the segments level K needs are decoded, the rest\n"
-                 "of the input is read and its chunk CRCs are checked"},
+                 "--level K reads only what level K needs; exit 5 when\n"
+                 "that was not all there"},
     [O_BYTES] = {"bytes", 0, "N", "use only the first N bytes of the input"},
     [O_REGION] = {"region", 0, "X,Y,W,H",
                   "render only this rectangle, given in full-size\n"
@@ -53,13 +55,16 @@ static const cli_option options[O_COUNT] = {
                   "frames are full size unless --level/--region are\n"
                   "given; -o is optional with --frames"},
     [O_STRICT] = {"strict", 0, NULL,
-                  "treat truncated input as an error (exit 2, no output)"},
+                  "treat truncated input as an error (exit 2, no output);\n"
+                  "with --level K: input without all that K needs"},
     [O_INFO] = {"info", 0, NULL,
                 "print the header, certified bounds, metadata and the\n"
                 "chunk list to standard output; no -o needed"},
     [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
+    [O_CPU] = CLI_CPU_OPTION,
     [O_VERBOSE] = {"verbose", 'v', NULL,
-                   "report sizes and decode time on standard error"},
+                   "report sizes, the kernels that ran and the decode time\n"
+                   "on standard error"},
     [O_HELP] = {"help", 'h', NULL, "show this help and exit"},
     [O_VERSION] = {"version", 0, NULL, "show the version and exit"},
 };
@@ -82,14 +87,19 @@ static void usage(FILE *f)
 "output, and the samples are restored as the encoder's input had them (PNG\n"
 "sBIT and container depth, PNM maxval; a maxval other than 2^n-1 needs PNM\n"
 "output).  A truncated file still decodes to the best image it holds;\n"
-"rswdec then warns which segments were complete and exits with status 5,\n"
-"also when the level asked for was complete.\n"
+"rswdec then warns which segments were complete and exits with status 5.\n"
+"--level K reads only what level K needs; exit 5 when that was not all\n"
+"there.  Damage after that part is no error: level K does not use it.\n"
 "\n"
-"OUTPUT is replaced only once the whole new file has been written; it must\n"
-"be a regular file or missing (a symbolic link is followed to the regular\n"
-"file it names, which is replaced; the mode, and for root the owner, are\n"
-"kept).  Refused: directories, devices, FIFOs, files with other hard links,\n"
-"and the input itself.\n"
+"Rows are written as they are decoded (memory: the compressed file plus\n"
+"one tile row of the image, and per thread the working set of one tile).\n"
+"\n"
+"A regular OUTPUT is replaced only once the whole new file has been\n"
+"written (a symbolic link is followed to the regular file it names, which\n"
+"is replaced; the mode, and for root the owner, are kept).  A character\n"
+"device or FIFO (-o /dev/null, a named pipe) is written into as it is.\n"
+"Refused: directories, block devices, sockets, files with other hard\n"
+"links, and the input itself.\n"
 "\n"
 "Exit status:\n"
 "  0  success (for --info alone: the file was readable, even if truncated)\n"
@@ -97,7 +107,8 @@ static void usage(FILE *f)
 "  2  input unreadable or corrupt (or truncated, with --strict); nothing\n"
 "     is written\n"
 "  4  cannot write the output (or standard output, for --info/--help)\n"
-"  5  input was truncated; the image was decoded from what was there\n");
+"  5  input was truncated (for --level K: before all that K needs); the\n"
+"     image was decoded from what was there\n");
 }
 
 typedef struct render_req {
@@ -107,7 +118,7 @@ typedef struct render_req {
 
 typedef struct dec_args {
     const char *input, *output, *frames_dir;
-    int verbose, strict, want_info, threads;
+    int verbose, strict, want_info, threads, cpu;
     long bytes_limit;
     render_req rq;
 } dec_args;
@@ -146,6 +157,7 @@ static int on_option(void *user, int opt, const char *v)
     case O_FRAMES: return set_operand(&a->frames_dir, "frames directory", v);
     case O_REGION: return set_region(&a->rq, v);
     case O_STRICT: a->strict = 1; return 0;
+    case O_CPU: return cli_parse_cpu(prog, v, &a->cpu);
     case O_INFO: a->want_info = 1; return 0;
     case O_VERBOSE: a->verbose = 1; return 0;
     case O_LEVEL:
@@ -182,6 +194,7 @@ static int parse_args(int argc, char **argv, dec_args *a)
     memset(a, 0, sizeof *a);
     a->threads = -1;
     a->bytes_limit = -1;
+    a->cpu = SRSW_CPU_AUTO;
     r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
     if (r == DONE)
         return cli_finish_stdout(prog) ? EXIT_OUTPUT : DONE;
@@ -207,54 +220,25 @@ typedef struct dec_run {
     const char *in_name;
     srsw_decoder *dec;
     srsw_info info;
-    uint8_t *data;       /* the input bytes read */
-    size_t size, cap;
-    int stopped_early;   /* --level K: its segments were in, the rest not fed */
-    size_t fed;          /* bytes fed to the decoder */
-    int complete;        /* the file was there up to its end chunk */
+    size_t size;         /* bytes read from the input */
+    uint8_t *data;       /* those bytes, kept for --info's chunk list only */
+    size_t cap;
+    int stopped_early;   /* --level K: reading stopped once its part was in */
+    srsw_error_info ignored; /* --level K: damage after its part (code 0:
+                                none), not an error: level K does not use it */
+    int complete;        /* everything the output needs was there */
     unsigned frames;
 } dec_run;
 
-/* ---- chunk walks ------------------------------------------------------------ */
-
-typedef struct chunk_walk {
-    int seen_end;          /* an IEND chunk with a good CRC */
-    int bad;               /* a critical chunk with a bad CRC */
-    char bad_type[5];
-    uint64_t bad_offset;
-} chunk_walk;
-
-static void walk_chunk(void *user, const char type[4], uint64_t offset,
-                       uint32_t length, int crc_ok)
-{
-    chunk_walk *w = user;
-    (void)length;
-    /* ancillary chunks (lower-case first letter) may be dropped, as the
-       decoder does */
-    if (crc_ok == 0 && !w->bad && !(type[0] >= 'a' && type[0] <= 'z')) {
-        w->bad = 1;
-        memcpy(w->bad_type, type, 4);
-        w->bad_type[4] = '\0';
-        w->bad_offset = offset;
-    }
-    if (crc_ok == 1 && memcmp(type, "IEND", 4) == 0)
-        w->seen_end = 1;
-}
-
-static int walk_chunks(const dec_run *run, chunk_walk *w)
-{
-    memset(w, 0, sizeof *w);
-    return srsw_list_chunks(run->data, run->size, walk_chunk, w);
-}
-
-/* "corrupt input" with the chunk that has a bad CRC, when there is one. */
+/* "corrupt input", with the chunk whose CRC is bad. */
 static void report_corrupt(const dec_run *run, int r)
 {
-    chunk_walk w;
-    if (r == SRSW_ECRC && walk_chunks(run, &w) >= 0 && w.bad)
+    srsw_error_info e;
+    if (r == SRSW_ECRC && srsw_decoder_error(run->dec, &e) == SRSW_OK &&
+        e.chunk[0])
         fprintf(stderr, "%s: %s: corrupt input: chunk %s at offset %llu: %s\n",
-                prog, run->in_name, w.bad_type,
-                (unsigned long long)w.bad_offset, srsw_strerror(r));
+                prog, run->in_name, e.chunk, (unsigned long long)e.offset,
+                srsw_strerror(r));
     else
         fprintf(stderr, "%s: %s: corrupt input: %s\n", prog, run->in_name,
                 srsw_strerror(r));
@@ -452,13 +436,15 @@ static int check_request(const dec_run *run, const render_req *rq)
     return 0;
 }
 
-/* Render into a new buffer: 0 ok, else an exit status (message printed). */
-static int render(dec_run *run, const render_req *rq, srsw_image *img)
+/* The shape (pixels NULL) of the image rq asks for: 0, or an exit status
+ * (message printed). */
+static int render_shape(const dec_run *run, const render_req *rq,
+                        srsw_image *shape)
 {
     const srsw_info *info = &run->info;
     uint32_t w = 0, h = 0;
     int r, st = check_request(run, rq);
-    memset(img, 0, sizeof *img);
+    memset(shape, 0, sizeof *shape);
     if (st)
         return st;
     r = srsw_decoder_render_size(run->dec, rq->level, rq->rx, rq->ry, rq->rw,
@@ -469,27 +455,10 @@ static int render(dec_run *run, const render_req *rq, srsw_image *img)
                 info->width, info->height, srsw_strerror(r));
         return r == SRSW_EINVAL ? EXIT_USAGE : EXIT_INPUT;
     }
-    img->width = w;
-    img->height = h;
-    img->channels = info->channels;
-    img->bit_depth = info->bit_depth;
-    img->stride = srsw_image_row_bytes(w, info->channels, info->bit_depth);
-    img->pixels = img->stride && h <= SIZE_MAX / img->stride
-                      ? malloc(img->stride * h) : NULL;
-    if (!img->pixels) {
-        fprintf(stderr, "%s: %s: out of memory for a %ux%u image\n", prog,
-                run->in_name, w, h);
-        return EXIT_INPUT;
-    }
-    r = srsw_decoder_render(run->dec, rq->level, rq->rx, rq->ry, rq->rw,
-                            rq->rh, img);
-    if (r != SRSW_OK) {
-        fprintf(stderr, "%s: %s: decoding failed: %s\n", prog, run->in_name,
-                srsw_strerror(r));
-        free(img->pixels);
-        img->pixels = NULL;
-        return EXIT_INPUT;
-    }
+    shape->width = w;
+    shape->height = h;
+    shape->channels = info->channels;
+    shape->bit_depth = info->bit_depth;
     return 0;
 }
 
@@ -505,23 +474,70 @@ static srsw_metadata *get_metadata(const srsw_decoder *dec, size_t *count)
     return m;
 }
 
-/* Render and write one image: 0 ok, else an exit status. */
+/* Rows from the decoder to the image writer, as they are rendered. */
+typedef struct row_pipe {
+    dec_run *run;
+    const render_req *rq;
+    io_writer *w;
+    char *err;
+    size_t errlen;
+    int write_failed;    /* the writer failed (exit 4) */
+    int decode_failed;   /* the decoder failed (exit 2) */
+} row_pipe;
+
+static int pipe_rows(void *user, uint32_t y, uint32_t rows,
+                     const uint8_t *pixels, size_t stride)
+{
+    row_pipe *p = user;
+    (void)y; /* rows come top to bottom, and the writer counts them */
+    if (io_writer_rows(p->w, pixels, stride, rows, p->err, p->errlen) == 0)
+        return 0;
+    p->write_failed = 1;
+    return 1;
+}
+
+/* io_rows_fn: render rq into w one tile row at a time. */
+static int render_into(void *user, io_writer *w, char *err, size_t errlen)
+{
+    row_pipe *p = user;
+    const render_req *rq = p->rq;
+    int r;
+    p->w = w;
+    p->err = err;
+    p->errlen = errlen;
+    r = srsw_decoder_render_rows(p->run->dec, rq->level, rq->rx, rq->ry,
+                                 rq->rw, rq->rh, 0, pipe_rows, p);
+    if (r == SRSW_OK)
+        return 0;
+    if (!p->write_failed) { /* else err has the writer's message */
+        p->decode_failed = 1;
+        cli_set_err(err, errlen, "%s: decoding failed: %s", p->run->in_name,
+                    srsw_strerror(r));
+    }
+    return -1;
+}
+
+/* Render and write one image, row by row: 0 ok, else an exit status. */
 static int write_image(dec_run *run, const render_req *rq, const char *path)
 {
     char err[512];
-    srsw_image img;
+    srsw_image shape;
     srsw_metadata *meta;
     size_t count;
-    int st = render(run, rq, &img);
+    row_pipe p;
+    int st = render_shape(run, rq, &shape);
     if (st)
         return st;
+    memset(&p, 0, sizeof p);
+    p.run = run;
+    p.rq = rq;
     meta = get_metadata(run->dec, &count);
-    if (io_write_image(path, &img, meta, count, err, sizeof err)) {
+    if (io_write_image_rows(path, &shape, meta, count, render_into, &p, err,
+                            sizeof err)) {
         fprintf(stderr, "%s: %s\n", prog, err);
-        st = EXIT_OUTPUT;
+        st = p.decode_failed ? EXIT_INPUT : EXIT_OUTPUT;
     }
     free(meta);
-    free(img.pixels);
     return st;
 }
 
@@ -565,10 +581,11 @@ static int write_frame(dec_run *run, size_t bytes)
 
 /* ---- feeding ---------------------------------------------------------------- */
 
-static int append(dec_run *run, const uint8_t *p, size_t n)
+/* Keep the bytes read, for --info's chunk list. */
+static int keep_bytes(dec_run *run, const uint8_t *p, size_t n)
 {
     if (n > run->cap - run->size) {
-        size_t nc = run->cap ? run->cap : 65536;
+        size_t nc = run->cap ? run->cap : READ_PIECE;
         uint8_t *nd;
         while (nc - run->size < n)
             nc *= 2;
@@ -581,7 +598,6 @@ static int append(dec_run *run, const uint8_t *p, size_t n)
         run->cap = nc;
     }
     memcpy(run->data + run->size, p, n);
-    run->size += n;
     return 0;
 }
 
@@ -608,22 +624,47 @@ static int feed(dec_run *run, const uint8_t *p, size_t n, size_t at, int *r)
     return 0;
 }
 
-/* Has everything level K needs arrived?  (Never with --frames or --info,
- * which want every segment decoded.) */
-static int level_complete(dec_run *run)
+/* Segments every tile needs for level K: the coarse band and the detail
+ * levels down to K; all of them (the residual too) for level 0. */
+static uint32_t segments_needed(const srsw_info *info, uint32_t k)
 {
-    uint32_t k = run->a.rq.level;
-    return k > 0 && !run->a.frames_dir && !run->a.want_info &&
-           srsw_decoder_info(run->dec, &run->info) == SRSW_OK &&
-           run->info.levels_complete >= run->info.levels - k + 1;
+    return k == 0 ? info->segments : info->levels - k + 1;
 }
 
-/* Read the input in pieces, keeping every byte; feed the decoder until it
- * fails or, for --level K, until K's segments are in.  0 or exit status. */
-static int feed_pieces(dec_run *run)
+/* Is everything --level K needs in?  (Updates run->info.) */
+static int level_part_in(dec_run *run)
+{
+    uint32_t k = run->a.rq.level;
+    return k > 0 && srsw_decoder_info(run->dec, &run->info) == SRSW_OK &&
+           k <= run->info.levels &&
+           run->info.levels_complete >= segments_needed(&run->info, k);
+}
+
+/* May reading stop now?  --level K stops once its part is in; --frames
+ * and --info want every segment. */
+static int may_stop(dec_run *run)
+{
+    return !run->a.frames_dir && !run->a.want_info && level_part_in(run);
+}
+
+/* A feed error after level K's part was in lies in bytes K does not use:
+ * noted (for -v), not an error, whether or not this piece reached it. */
+static int ignore_error(dec_run *run)
+{
+    if (!may_stop(run))
+        return 0;
+    srsw_decoder_error(run->dec, &run->ignored);
+    run->stopped_early = 1;
+    return 1;
+}
+
+/* Read the input in pieces and feed the decoder, until the end of the
+ * input (or --bytes), an error, or, for --level K, until K's part is in.
+ * 0 or an exit status. */
+static int read_input(dec_run *run)
 {
     cli_reader rd;
-    uint8_t buf[65536];
+    uint8_t buf[READ_PIECE];
     char err[512];
     size_t limit = run->a.bytes_limit >= 0 ? (size_t)run->a.bytes_limit : SIZE_MAX;
     int st = 0, r = SRSW_OK;
@@ -631,19 +672,24 @@ static int feed_pieces(dec_run *run)
         fprintf(stderr, "%s: %s\n", prog, err);
         return EXIT_INPUT;
     }
-    while (st == 0 && run->size < limit) {
+    while (st == 0 && !run->stopped_early && run->size < limit) {
         size_t want = limit - run->size < sizeof buf ? limit - run->size : sizeof buf;
         size_t n = cli_reader_read(&rd, buf, want, err, sizeof err);
-        if (n == (size_t)-1)
+        if (n == (size_t)-1) {
             fprintf(stderr, "%s: %s\n", prog, err);
-        if (n == (size_t)-1 || (n && append(run, buf, n)))
             st = EXIT_INPUT;
-        else if (n == 0)
+        } else if (n == 0) {
             break;
-        else if (!run->stopped_early && (st = feed(run, buf, n, run->size - n, &r)) == 0)
-            run->fed = run->size;
-        if (st == 0 && !run->stopped_early)
-            run->stopped_early = level_complete(run);
+        } else if (run->a.want_info && keep_bytes(run, buf, n)) {
+            st = EXIT_INPUT;
+        } else {
+            run->size += n;
+            st = feed(run, buf, n, run->size - n, &r);
+            if (st < 0 && ignore_error(run))
+                st = 0;
+            else if (st == 0)
+                run->stopped_early = may_stop(run);
+        }
     }
     cli_reader_close(&rd);
     if (st < 0) {
@@ -653,57 +699,9 @@ static int feed_pieces(dec_run *run)
     return st;
 }
 
-/* The whole input at once: the decoder then entropy-decodes each level's
- * tiles in parallel. */
-static int feed_whole(dec_run *run)
-{
-    char err[512];
-    size_t limit = run->a.bytes_limit >= 0 ? (size_t)run->a.bytes_limit : SIZE_MAX;
-    int r;
-    if (cli_read_file(run->a.input, limit, &run->data, &run->size, err,
-                      sizeof err)) {
-        fprintf(stderr, "%s: %s\n", prog, err);
-        return EXIT_INPUT;
-    }
-    run->cap = run->size;
-    r = srsw_decoder_feed(run->dec, run->data, run->size);
-    if (r != SRSW_OK) {
-        report_corrupt(run, r);
-        return EXIT_INPUT;
-    }
-    return 0;
-}
-
-/* After --level K stopped feeding: is the rest of the file there, with good
- * CRCs?  0 or an exit status. */
-static int check_rest(dec_run *run)
-{
-    chunk_walk w;
-    int r = walk_chunks(run, &w);
-    if (w.bad) {
-        fprintf(stderr, "%s: %s: corrupt input: chunk %s at offset %llu "
-                "(after the part level %u needs): %s\n", prog, run->in_name,
-                w.bad_type, (unsigned long long)w.bad_offset, run->a.rq.level,
-                srsw_strerror(SRSW_ECRC));
-        return EXIT_INPUT;
-    }
-    if (r != SRSW_OK && r != SRSW_ETRUNCATED) {
-        fprintf(stderr, "%s: %s: corrupt input after the part level %u "
-                "needs: %s\n", prog, run->in_name, run->a.rq.level,
-                srsw_strerror(r));
-        return EXIT_INPUT;
-    }
-    run->complete = w.seen_end;
-    return 0;
-}
-
 static int read_and_decode(dec_run *run)
 {
-    int st, r;
-    if (run->a.frames_dir || run->a.rq.level > 0)
-        st = feed_pieces(run);
-    else
-        st = feed_whole(run);
+    int st = read_input(run), r;
     if (st)
         return st;
     r = srsw_decoder_info(run->dec, &run->info);
@@ -719,8 +717,9 @@ static int read_and_decode(dec_run *run)
         fprintf(stderr, "%s: %s: %s\n", prog, run->in_name, srsw_strerror(r));
         return EXIT_INPUT;
     }
-    run->complete = run->info.complete;
-    return run->stopped_early ? check_rest(run) : 0;
+    /* for --level K, complete means all that K needs */
+    run->complete = run->info.complete || level_part_in(run);
+    return 0;
 }
 
 /* ---- main ------------------------------------------------------------------ */
@@ -729,25 +728,23 @@ static int read_and_decode(dec_run *run)
 static void describe_truncation(const dec_run *run, char *buf, size_t cap)
 {
     const srsw_info *info = &run->info;
-    if (run->stopped_early)
-        snprintf(buf, cap, "the input is truncated after the %u segments "
-                 "level %u needs (those are complete)", info->levels_complete,
-                 run->a.rq.level);
-    else
-        snprintf(buf, cap, "the input is truncated: %u of %u segments "
-                 "complete, %u tile%s complete in the next segment",
-                 info->levels_complete, info->segments,
-                 info->tiles_complete_next,
-                 info->tiles_complete_next == 1 ? "" : "s");
+    uint32_t k = run->a.rq.level;
+    char need[64] = "";
+    if (k > 0 && k <= info->levels)
+        snprintf(need, sizeof need, " (level %u needs %u)", k,
+                 segments_needed(info, k));
+    snprintf(buf, cap, "the input is truncated: %u of %u segments complete%s, "
+             "%u tile%s complete in the next segment", info->levels_complete,
+             info->segments, need, info->tiles_complete_next,
+             info->tiles_complete_next == 1 ? "" : "s");
 }
 
 static void print_truncation_warning(const dec_run *run)
 {
     char what[256];
     describe_truncation(run, what, sizeof what);
-    fprintf(stderr, "%s: warning: %s: %s%s\n", prog, run->in_name, what,
-            run->stopped_early ? "" : "; decoded with the missing details "
-            "zero");
+    fprintf(stderr, "%s: warning: %s: %s; decoded with the missing details "
+            "zero\n", prog, run->in_name, what);
 }
 
 static int do_info(dec_run *run)
@@ -758,7 +755,8 @@ static int do_info(dec_run *run)
     free(meta);
     if (cli_finish_stdout(prog))
         return EXIT_OUTPUT;
-    if (!run->a.output && run->a.strict && !run->complete) {
+    /* --info alone is about the whole file */
+    if (!run->a.output && run->a.strict && !run->info.complete) {
         fprintf(stderr, "%s: %s: input is truncated (--strict)\n", prog,
                 run->in_name);
         return EXIT_INPUT;
@@ -793,9 +791,13 @@ static void report_output(const dec_run *run, double seconds)
         fprintf(stderr, "%s: note: metadata is not written to PNM output\n",
                 prog);
     if (run->stopped_early)
-        fprintf(stderr, "%s: level %u needed the first %zu bytes; the other "
-                "%zu were read and CRC-checked, not decoded\n", prog,
-                run->a.rq.level, run->fed, run->size - run->fed);
+        fprintf(stderr, "%s: --level %u: read the first %zu bytes of the "
+                "input, up to the %u segments it needs; the rest was not "
+                "read\n", prog, run->a.rq.level, run->size,
+                segments_needed(info, run->a.rq.level));
+    if (run->ignored.code)
+        fprintf(stderr, "%s: --level %u: damage after the part it needs, not "
+                "used: %s\n", prog, run->a.rq.level, run->ignored.message);
     fprintf(stderr, "%s: decode time %.3f s\n", prog, seconds);
 }
 
@@ -828,6 +830,8 @@ static int run_decode(dec_run *run)
     if (run->a.frames_dir && run->a.verbose)
         fprintf(stderr, "%s: wrote %u frame%s to %s\n", prog, run->frames,
                 run->frames == 1 ? "" : "s", run->a.frames_dir);
+    if (run->a.verbose)
+        cli_report_kernels(prog, run->a.cpu);
     if (!run->complete) {
         print_truncation_warning(run);
         return EXIT_TRUNCATED;
@@ -850,6 +854,7 @@ int main(int argc, char **argv)
     srsw_decode_options_default(&dopt);
     if (run.a.threads >= 0)
         dopt.threads = run.a.threads;
+    dopt.cpu = run.a.cpu;
     r = srsw_decoder_create(&dopt, NULL, &run.dec);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,

@@ -23,7 +23,7 @@ static const char *prog = "rswenc";
 
 enum {
     O_OUTPUT, O_QUALITY, O_MAX_ERROR, O_LOSSLESS, O_LEVELS, O_TILE,
-    O_THREADS, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
+    O_THREADS, O_CPU, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
     O_COUNT
 };
 
@@ -44,11 +44,13 @@ static const cli_option options[O_COUNT] = {
     [O_TILE] = {"tile", 0, "N",
                 "tile edge in samples, 16..65535 (default: library's)"},
     [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
+    [O_CPU] = CLI_CPU_OPTION,
     [O_COORDS] = {"coords", 0, "C",
                   "'ortho' (orthonormal, default) or 'paper' coordinates"},
     [O_VERBOSE] = {"verbose", 'v', NULL,
                    "report input size, output bytes, bits per pixel,\n"
-                   "encode time and certified bound on standard error"},
+                   "encode time, the kernels that ran and the certified\n"
+                   "bound on standard error"},
     [O_STRIP] = {"strip", 0, NULL,
                  "do not store the input's metadata (the sample layout\n"
                  "that exact decoding needs is stored all the same)"},
@@ -75,11 +77,12 @@ static void usage(FILE *f)
 ".rsw file.  So is how the samples map to the input's (PNG sBIT, 16-bit\n"
 "containers, PNM maxval), so that rswdec writes them back exactly.\n"
 "\n"
-"OUTPUT is replaced only once the whole new file has been written; it must\n"
-"be a regular file or missing (a symbolic link is followed to the regular\n"
-"file it names, which is replaced; the mode, and for root the owner, are\n"
-"kept).  Refused: directories, devices, FIFOs, files with other hard links,\n"
-"and the input itself.\n"
+"A regular OUTPUT is replaced only once the whole new file has been\n"
+"written (a symbolic link is followed to the regular file it names, which\n"
+"is replaced; the mode, and for root the owner, are kept).  A character\n"
+"device or FIFO (-o /dev/null, a named pipe) is written into as it is.\n"
+"Refused: directories, block devices, sockets, files with other hard\n"
+"links, and the input itself.\n"
 "\n"
 "Exit status:\n"
 "  0  success\n"
@@ -92,7 +95,7 @@ static void usage(FILE *f)
 typedef struct enc_args {
     const char *input, *output;
     int verbose, want_psnr, strip;
-    int quality, max_error, levels, tile, threads, coords;
+    int quality, max_error, levels, tile, threads, coords, cpu;
 } enc_args;
 
 static int set_number(const char *what, const char *v, long min, long max,
@@ -143,6 +146,7 @@ static int on_option(void *user, int opt, const char *v)
     case O_VERBOSE: a->verbose = 1; return 0;
     case O_STRIP: a->strip = 1; return 0;
     case O_PSNR: a->want_psnr = 1; return 0;
+    case O_CPU: return cli_parse_cpu(prog, v, &a->cpu);
     case O_COORDS:
         if (strcmp(v, "paper") == 0 || strcmp(v, "ortho") == 0 ||
             strcmp(v, "orthonormal") == 0) {
@@ -167,6 +171,7 @@ static int parse_args(int argc, char **argv, enc_args *a)
     memset(a, 0, sizeof *a);
     a->quality = a->max_error = a->levels = a->tile = -1;
     a->threads = a->coords = -1;
+    a->cpu = SRSW_CPU_AUTO;
     r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
     if (r == DONE)
         return cli_finish_stdout(prog) ? EXIT_OUTPUT : DONE;
@@ -230,6 +235,7 @@ static void set_encode_options(const enc_args *a, const io_image *in,
         opt->threads = a->threads;
     if (a->coords >= 0)
         opt->coords = a->coords;
+    opt->cpu = a->cpu;
 }
 
 static int encode(const enc_args *a, const io_image *in, uint8_t **rsw,
@@ -275,6 +281,7 @@ static int decode_to_file_samples(const enc_args *a, const io_image *in,
     srsw_decode_options_default(&dopt);
     if (a->threads >= 0)
         dopt.threads = a->threads;
+    dopt.cpu = a->cpu;
     memset(&dec, 0, sizeof dec);
     r = srsw_decode(rsw, rsw_size, &dopt, NULL, 0, &dec);
     if (r != SRSW_OK) {
@@ -362,6 +369,7 @@ static void report_output(const enc_args *a, const io_image *in,
             rsw_size, pixels > 0 ? (double)rsw_size * 8.0 / pixels : 0.0);
     fprintf(stderr, "%s: encode time %.3f s\n", prog,
             stats->seconds > 0 ? stats->seconds : seconds);
+    cli_report_kernels(prog, a->cpu);
     if (stats->certified_bound >= 0)
         fprintf(stderr, "%s: certified bound: every sample within %u of the "
                 "source (in the input's units; %g in the coded samples)\n",

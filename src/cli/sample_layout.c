@@ -185,24 +185,31 @@ static int new_image(const srsw_image *like, uint32_t depth, srsw_image *out)
     return out->pixels ? 0 : -1;
 }
 
+void io_layout_restore_row(const io_layout *l, const void *coded,
+                           uint32_t coded_depth, size_t nsamp, void *file)
+{
+    size_t x;
+    for (x = 0; x < nsamp; x++)
+        put_sample(file, x, l->file_bits,
+                   io_layout_restore_sample(l, get_sample(coded, x,
+                                                          coded_depth)));
+}
+
 int io_layout_restore(const io_layout *l, const srsw_image *coded,
                       srsw_image *file)
 {
-    size_t n = (size_t)coded->width * coded->channels, x;
+    size_t n = (size_t)coded->width * coded->channels;
     size_t in_row = srsw_image_row_bytes(coded->width, coded->channels,
                                          coded->bit_depth);
     size_t stride = coded->stride ? coded->stride : in_row;
     uint32_t y;
     if (new_image(coded, l->file_bits, file))
         return -1;
-    for (y = 0; y < coded->height; y++) {
-        const uint8_t *src = (const uint8_t *)coded->pixels + (size_t)y * stride;
-        uint8_t *dst = (uint8_t *)file->pixels + (size_t)y * file->stride;
-        for (x = 0; x < n; x++)
-            put_sample(dst, x, l->file_bits,
-                       io_layout_restore_sample(
-                           l, get_sample(src, x, coded->bit_depth)));
-    }
+    for (y = 0; y < coded->height; y++)
+        io_layout_restore_row(l, (const uint8_t *)coded->pixels +
+                                     (size_t)y * stride,
+                              coded->bit_depth, n,
+                              (uint8_t *)file->pixels + (size_t)y * file->stride);
     return 0;
 }
 

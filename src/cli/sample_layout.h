@@ -62,6 +62,11 @@ int io_layout_from_meta(const srsw_metadata *meta, size_t n,
 /* File sample of a coded sample (clamped to the coded and file ranges). */
 uint32_t io_layout_restore_sample(const io_layout *l, uint32_t v);
 
+/* One row: nsamp coded samples (coded_depth bits) to file samples
+ * (l->file_bits bits), both packed as in srsw_image. */
+void io_layout_restore_row(const io_layout *l, const void *coded,
+                           uint32_t coded_depth, size_t nsamp, void *file);
+
 /* A new packed image (file_bits deep) of the file samples of `coded` (any
  * stride).  0, or -1 when out of memory. */
 int io_layout_restore(const io_layout *l, const srsw_image *coded,
