@@ -349,6 +349,8 @@ static int pnm_enc_row(void *state, const uint8_t *row, char *err,
     pnm_enc *e = state;
     uint8_t *o = e->bytes;
     size_t x;
+    if (e->depth <= 8 && !e->wide)   /* one byte per sample: as it is */
+        return e->put(e->user, row, e->nsamp, err, errlen);
     for (x = 0; x < e->nsamp; x++) {
         uint32_t v = e->depth > 8 ? ((const uint16_t *)row)[x] : row[x];
         if (e->wide)

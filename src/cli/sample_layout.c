@@ -189,6 +189,12 @@ void io_layout_restore_row(const io_layout *l, const void *coded,
                            uint32_t coded_depth, size_t nsamp, void *file)
 {
     size_t x;
+    /* the plain layout in the same container: the decoder's samples are
+     * the file's already (it never gives one above 2^depth - 1) */
+    if (!io_layout_needs_item(l) && l->file_bits == coded_depth && l->maxval == full(coded_depth)) {
+        memcpy(file, coded, nsamp * (coded_depth > 8 ? 2 : 1));
+        return;
+    }
     for (x = 0; x < nsamp; x++)
         put_sample(file, x, l->file_bits,
                    io_layout_restore_sample(l, get_sample(coded, x,
