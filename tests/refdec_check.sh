@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
 # refdec_check.sh - decode the conformance vectors with the independent
 # Python decoder spec/vectors/refdec.py (written from spec/rsw-format.md,
-# no code shared with libsrsw) and compare with spec/vectors/SHA256SUMS,
-# whose hashes come from the C decoder.  Part of `make check`.
+# no code shared with libsrsw; format versions 1 and 2) and compare with
+# spec/vectors/SHA256SUMS and spec/vectors/ERRORS (error vectors: code,
+# chunk, byte and the image kept), whose contents come from the C decoder.
+# Part of `make check`.
 #
 #   bash tests/refdec_check.sh
 #
-# Every line of SHA256SUMS is checked whose vector file is at most
-# REFDEC_MAX_SIZE bytes (default 262144: today that is all of them, in about
-# 3 s); REFDEC_ALL=1 checks every line whatever the size.  Without python3
+# Every line of SHA256SUMS and ERRORS is checked whose vector file is at
+# most REFDEC_MAX_SIZE bytes (default 262144: today that is all of them, in
+# about 4 s); REFDEC_ALL=1 checks every line whatever the size.  Without python3
 # the check is skipped (exit 0).  Prints one line per check, then
 # "N passed, N failed"; exits 1 if any check failed.
 set -u
@@ -28,6 +30,7 @@ log=$(mktemp "${TMPDIR:-/tmp}/refdec_check.XXXXXX") || exit 2
 trap 'rm -f "$log"' EXIT
 
 # refdec.py prints "ok ...", "FAIL ..." or "skip ..." per line of SHA256SUMS
+# and ERRORS
 # and a summary of its own, which is replaced by the closing line below.
 PYTHONDONTWRITEBYTECODE=1 python3 spec/vectors/refdec.py "${args[@]}" >"$log" 2>&1
 rc=$?

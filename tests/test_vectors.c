@@ -12,9 +12,21 @@
  *     give SRSW_ETRUNCATED, and trailing bytes after IEND must be ignored),
  *   - with the incremental decoder fed one byte at a time, rendered at the
  *     line's level and region,
- * and both hashes must match.  A missing SHA256SUMS or vector file fails;
- * so does a .rsw file in the directory that SHA256SUMS does not list.
- * RSW_VECTORS=dir overrides the directory. */
+ * and both hashes must match.
+ *
+ * Every line of spec/vectors/ERRORS names a file that must fail, the error
+ * code, the chunk (index and file offset, as srsw_decoder_error reports
+ * them), the offset of the byte whose arrival reveals the error, and the
+ * SHA-256 and size of the full-size image rendered from what the decoder
+ * kept.  Each is checked with srsw_decode (no image without
+ * allow_truncated; with it, the kept image and the same error) and with the
+ * incremental decoder fed one byte at a time (every byte before `at` is
+ * accepted, byte `at` fails, the error record names the chunk, and a render
+ * gives the kept image).
+ *
+ * A missing SHA256SUMS, ERRORS or vector file fails; so does a .rsw file in
+ * the directory that neither lists.  RSW_VECTORS=dir overrides the
+ * directory. */
 #include "test_util.h"
 #include "sha256.h"
 
@@ -32,10 +44,24 @@ typedef struct vec_line {
     char name[256];
 } vec_line;
 
+/* One line of ERRORS. */
+typedef struct err_line {
+    char sha[65];
+    char file[128];
+    int code;
+    uint32_t chunk;
+    uint64_t offset, at;
+    uint32_t w, h, c, d;
+    char name[256];
+} err_line;
+
 static char g_dir[1024];
 static vec_line g_lines[MAX_LINES];
 static size_t g_nlines;
 static int g_sums_ok;
+static err_line g_errs[MAX_LINES];
+static size_t g_nerrs;
+static int g_errs_ok;
 
 static int find_dir(void) {
     const char *env = getenv("RSW_VECTORS");
@@ -98,6 +124,46 @@ static int parse_sums(void) {
     return ok;
 }
 
+static int error_code(const char *name) {
+    static const struct { const char *n; int c; } tab[] = {
+        {"SRSW_ELIMIT", SRSW_ELIMIT}, {"SRSW_ESIGNATURE", SRSW_ESIGNATURE}, {"SRSW_EVERSION", SRSW_EVERSION},
+        {"SRSW_ECORRUPT", SRSW_ECORRUPT}, {"SRSW_ECRC", SRSW_ECRC}, {"SRSW_EUNSUPPORTED", SRSW_EUNSUPPORTED}};
+    for (size_t i = 0; i < sizeof tab / sizeof tab[0]; i++)
+        if (!strcmp(name, tab[i].n)) return tab[i].c;
+    return 0;
+}
+
+static int parse_errors(void) {
+    char path[1200];
+    snprintf(path, sizeof path, "%s/ERRORS", g_dir);
+    FILE *f = fopen(path, "r");
+    if (!f) return 0;
+    char line[1024];
+    int ok = 1;
+    while (fgets(line, sizeof line, f)) {
+        char *p = line;
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p == '#' || *p == '\n' || *p == 0) continue;
+        if (g_nerrs == MAX_LINES) { ok = 0; break; }
+        err_line *v = &g_errs[g_nerrs];
+        char file[128], code[32];
+        unsigned chunk, w, h, c, d;
+        unsigned long long off, at;
+        if (sscanf(p, "%64s %127s %31s %u %llu %llu %u %u %u %u", v->sha, file, code, &chunk, &off, &at, &w, &h,
+                   &c, &d) != 10 || strlen(v->sha) != 64 || !(v->code = error_code(code))) {
+            ok = 0;
+            continue;
+        }
+        memcpy(v->file, file, sizeof file);
+        v->chunk = chunk; v->offset = off; v->at = at;
+        v->w = w; v->h = h; v->c = c; v->d = d;
+        snprintf(v->name, sizeof v->name, "%s error=%s chunk=%u at=%llu", file, code, chunk, at);
+        g_nerrs++;
+    }
+    fclose(f);
+    return ok;
+}
+
 /* Hash of the samples as defined in spec/vectors/README.md. */
 static void hash_image(const srsw_image *im, char hex[65]) {
     sha256_ctx c;
@@ -135,6 +201,7 @@ static void test_sha256_selftest(void **state) {
 static void test_sums_present(void **state) {
     (void)state;
     if (!g_sums_ok) fail_msg("cannot read or parse %s/SHA256SUMS", g_dir);
+    if (!g_errs_ok) fail_msg("cannot read or parse %s/ERRORS", g_dir);
     /* at least 6 distinct vectors, each with a full-size whole-file line */
     size_t nfull = 0;
     for (size_t i = 0; i < g_nlines; i++)
@@ -148,7 +215,8 @@ static void test_sums_present(void **state) {
         base = base ? base + 1 : ps.p[i];
         int listed = 0;
         for (size_t k = 0; k < g_nlines && !listed; k++) listed = strcmp(g_lines[k].file, base) == 0;
-        if (!listed) fail_msg("%s is not listed in SHA256SUMS", ps.p[i]);
+        for (size_t k = 0; k < g_nerrs && !listed; k++) listed = strcmp(g_errs[k].file, base) == 0;
+        if (!listed) fail_msg("%s is listed in neither SHA256SUMS nor ERRORS", ps.p[i]);
     }
     tu_paths_free(&ps);
 }
@@ -231,16 +299,79 @@ static void test_vector(void **state) {
     free(data);
 }
 
+static void test_error_vector(void **state) {
+    const err_line *v = *state;
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", g_dir, v->file);
+    size_t size = 0;
+    uint8_t *data = read_file(path, &size);
+    if (!data) fail_msg("vector %s is missing", path);
+    assert_true(v->at < size);
+    char hex[65];
+    srsw_decode_options opt;
+    srsw_decode_options_default(&opt);
+    opt.threads = 1;
+
+    /* one-shot: the error and no image; with allow_truncated the kept image */
+    srsw_image im;
+    assert_int_equal(srsw_decode(data, size, &opt, NULL, 0, &im), v->code);
+    assert_null(im.pixels);
+    assert_int_equal(srsw_decode(data, size, &opt, NULL, 1, &im), v->code);
+    assert_non_null(im.pixels);
+    assert_int_equal(im.width, v->w);
+    assert_int_equal(im.height, v->h);
+    assert_int_equal(im.channels, v->c);
+    assert_int_equal(im.bit_depth, v->d);
+    hash_image(&im, hex);
+    assert_string_equal(hex, v->sha);
+    srsw_free(NULL, im.pixels);
+
+    /* incremental, one byte at a time: byte `at` fails */
+    srsw_decoder *dec = NULL;
+    assert_int_equal(srsw_decoder_create(&opt, NULL, &dec), SRSW_OK);
+    for (size_t i = 0; i < v->at; i++) {
+        int rc = srsw_decoder_feed(dec, data + i, 1);
+        if (rc) fail_msg("%s: feed of byte %zu failed early: %s", v->file, i, srsw_strerror(rc));
+    }
+    assert_int_equal(srsw_decoder_feed(dec, data + v->at, 1), v->code);
+    if (v->at + 1 < size) assert_int_equal(srsw_decoder_feed(dec, data + v->at + 1, size - v->at - 1), v->code);
+    srsw_error_info e;
+    assert_int_equal(srsw_decoder_error(dec, &e), SRSW_OK);
+    assert_int_equal(e.code, v->code);
+    assert_int_equal(e.chunk_index, v->chunk);
+    assert_int_equal(e.offset, v->offset);
+    srsw_info info;
+    assert_int_equal(srsw_decoder_info(dec, &info), SRSW_OK);
+    assert_int_equal(info.complete, 0);
+    uint32_t ow = 0, oh = 0;
+    assert_int_equal(srsw_decoder_render_size(dec, 0, 0, 0, 0, 0, &ow, &oh), SRSW_OK);
+    assert_int_equal(ow, v->w);
+    assert_int_equal(oh, v->h);
+    srsw_image out = tu_image_alloc(ow, oh, v->c, v->d, 0, 1);
+    assert_non_null(out.pixels);
+    assert_int_equal(srsw_decoder_render(dec, 0, 0, 0, 0, 0, &out), SRSW_OK);
+    hash_image(&out, hex);
+    assert_string_equal(hex, v->sha);
+    tu_image_free(&out);
+    srsw_decoder_destroy(dec);
+    free(data);
+}
+
 int main(void) {
     tu_filter_from_env();
     find_dir();
     g_sums_ok = parse_sums();
-    static struct CMUnitTest tests[MAX_LINES + 2];
+    g_errs_ok = parse_errors();
+    static struct CMUnitTest tests[2 * MAX_LINES + 2];
     size_t nt = 0;
     tests[nt++] = (struct CMUnitTest)cmocka_unit_test(test_sha256_selftest);
     tests[nt++] = (struct CMUnitTest)cmocka_unit_test(test_sums_present);
     for (size_t i = 0; i < g_nlines; i++) {
         struct CMUnitTest t = {g_lines[i].name, test_vector, NULL, NULL, &g_lines[i]};
+        tests[nt++] = t;
+    }
+    for (size_t i = 0; i < g_nerrs; i++) {
+        struct CMUnitTest t = {g_errs[i].name, test_error_vector, NULL, NULL, &g_errs[i]};
         tests[nt++] = t;
     }
     return _cmocka_run_group_tests("vectors", tests, nt, NULL, NULL);

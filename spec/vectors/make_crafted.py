@@ -15,12 +15,21 @@ Called by make_vectors.sh.  It writes:
                            inserted (bad CRCs, broken meta items, §2.3, §4.2)
   ga12_meta_oversized.rsw  ga12_1x97_q90.rsw with a meta item that inflates
                            to 2^26 + 1 bytes (skipped, §4.2, §14.1)
+  v2_gray16_clamps.rsw     gray16_clamps.rsw as a version-2 file (same
+                           samples: depth 16 keeps the bound 2^30)
+  v2_gray12_clamps.rsw     crafted, version 2, depth 12: values reach every
+                           clamp at 2^26 (§10.8)
+  v2_spliced_levl.rsw      error: LEVL chunks of v2_gray12_q90.rsw after the
+                           HEAD of v2_gray8_q75_meta.rsw (stream id, §6.2)
+  v2_bad_digest.rsw        error: the same splice with the stream ids
+                           rewritten; the digest at IEND fails (§6.4)
 
 Everything is deterministic (a fixed linear congruential generator, zlib
-level 9), so the same bytes are written everywhere.  The last two need the
-encoded vectors they are derived from.  The script also checks, with
+level 9), so the same bytes are written everywhere.  The derived ones need
+the encoded vectors they are made from.  The script also checks, with
 refdec.py, that each file exercises what it is made for: gray16_clamps.rsw
-must decode differently when any one of the clamps is left out.
+and v2_gray12_clamps.rsw must decode differently when any one of the clamps
+is left out, and the error vectors must fail where they are meant to.
 
 Section numbers refer to spec/rsw-format.md.
 """
@@ -66,10 +75,13 @@ def split_chunks(data):
     return out
 
 
-def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, flags=0, D=-1, bounds=()):
+def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, flags=0, D=-1, bounds=(),
+         version=1, stream_id=0):
     """steps[p] = (detail[l][o] for l = 1..L as a dict {(l, o): code}, ll code)."""
-    d = struct.pack('>BIIBBBBBIBBbBi', 1, width, height, C, depth, colour, 1, coords, T, L, quality, rho,
+    d = struct.pack('>BIIBBBBBIBBbBi', version, width, height, C, depth, colour, 1, coords, T, L, quality, rho,
                     flags, D) + b'\0\0'
+    if version >= 2:
+        d += struct.pack('>I', stream_id)            # §3.1: stream_id at 28..31
     for p in range(C):
         det, ll = steps[p]
         for l in range(1, L + 1):
@@ -80,9 +92,18 @@ def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, fla
     return chunk(b'HEAD', d)
 
 
-def levl(s, segs):
+def levl(s, segs, version=1, stream_id=0):
     tab = b''.join(struct.pack('>II', len(g), zlib.crc32(g)) for g in segs)
-    return chunk(b'LEVL', bytes([s]) + tab + b''.join(segs))
+    sid = struct.pack('>I', stream_id) if version >= 2 else b''
+    return chunk(b'LEVL', bytes([s]) + sid + tab + b''.join(segs))
+
+
+def stream_id(segs_in_file_order):
+    """§6.4: CRC-32 over the big-endian CRC-32 of every tile segment."""
+    c = 0
+    for g in segs_in_file_order:
+        c = zlib.crc32(struct.pack('>I', zlib.crc32(g)), c)
+    return c
 
 
 # ---- §8 range encoder (LZMA style; the decoder of §8 inverts it) ----------------
@@ -150,50 +171,79 @@ def new_ctx():
     s = lambda n: [[32768, 32768] for _ in range(n)]
     return dict(zero=[s(30) for _ in range(10)], gt1=[s(30) for _ in range(10)], gt2=[s(30) for _ in range(10)],
                 sign=[s(9) for _ in range(10)], eg=[[s(16) for _ in range(5)] for _ in range(10)],
-                mant=[s(27) for _ in range(10)])
+                mant=[s(27) for _ in range(10)], group=[s(4) for _ in range(10)])
 
 
-def encode_band(rc, cx, cls, q, bw, bh, parent):
+def encode_band(rc, cx, cls, q, bw, bh, parent, v2):  # §7.6; v2: with zero groups
+    m = lambda v: min(abs(v), 15)
+    g = lambda x, y: q[y * bw + x] if 0 <= x < bw and 0 <= y else 0
+
+    def pbucket(x, y):
+        if not parent:
+            return 0
+        P, pw, ph = parent
+        py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
+        p = 2 * m(P[py * pw + px]) + (m(P[py * pw + px - 1]) if px > 0 else 0) + \
+            (m(P[py * pw + px + 1]) if px + 1 < pw else 0) + (m(P[(py - 1) * pw + px]) if py > 0 else 0) + \
+            (m(P[(py + 1) * pw + px]) if py + 1 < ph else 0)
+        return 0 if p == 0 else 1 if p <= 3 else 2
+
+    def quiet(x, y):  # §7.6, version 2
+        return not (g(x - 2, y) or g(x - 1, y) or any(g(i, y - 1) for i in range(x - 1, x + 9)) or
+                    any(g(i, y - 2) for i in range(x, x + 8)))
+
+    for y in range(bh):
+        x = 0
+        while x < bw:
+            if v2 and x % 8 == 0 and x + 8 <= bw and quiet(x, y):
+                gctx = 0
+                for i in range(8):
+                    gctx |= pbucket(x + i, y)
+                anyv = any(q[y * bw + x + i] for i in range(8))
+                rc.bit(cx['group'][cls][gctx], anyv)
+                if not anyv:
+                    x += 8
+                    continue
+                for i in range(8):
+                    encode_value(rc, cx, cls, q, bw, x + i, y, pbucket)
+                x += 8
+                continue
+            encode_value(rc, cx, cls, q, bw, x, y, pbucket)
+            x += 1
+
+
+def encode_value(rc, cx, cls, q, bw, x, y, pbucket):  # §7.2-§7.5
     m = lambda v: min(abs(v), 15)
     sg = lambda v: (v > 0) - (v < 0)
     g = lambda x, y: q[y * bw + x] if 0 <= x < bw and 0 <= y else 0
-    for y in range(bh):
-        for x in range(bw):
-            W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
-            s = 2 * m(W) + 2 * m(N) + m(NW) + m(NE) + m(WW) + m(NN)
-            p = 0
-            if parent:
-                P, pw, ph = parent
-                py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
-                p = 2 * m(P[py * pw + px]) + (m(P[py * pw + px - 1]) if px > 0 else 0) + \
-                    (m(P[py * pw + px + 1]) if px + 1 < pw else 0) + (m(P[(py - 1) * pw + px]) if py > 0 else 0) + \
-                    (m(P[(py + 1) * pw + px]) if py + 1 < ph else 0)
-            zb = TAB[s] if s < 24 else 9
-            pb = 0 if p == 0 else 1 if p <= 3 else 2
-            zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sg(W) + 1) + (sg(N) + 1)
-            v = q[y * bw + x]
-            rc.bit(cx['zero'][cls][zctx], v != 0)
-            if v == 0:
-                continue
-            rc.bit(cx['sign'][cls][sctx], v < 0)
-            a = abs(v)
-            assert a <= (1 << 27) + 1
-            rc.bit(cx['gt1'][cls][zctx], a > 1)
-            if a == 1:
-                continue
-            rc.bit(cx['gt2'][cls][zctx], a > 2)
-            if a == 2:
-                continue
-            r = a - 2
-            k = r.bit_length() - 1
-            for i in range(k):
-                rc.bit(cx['eg'][cls][egctx][min(i, 15)], 1)
-            if k < 26:
-                rc.bit(cx['eg'][cls][egctx][min(k, 15)], 0)
-            if k > 0:
-                rc.bit(cx['mant'][cls][k], (r >> (k - 1)) & 1)
-                if k > 1:
-                    rc.bypass(r & ((1 << (k - 1)) - 1), k - 1)
+    W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
+    s = 2 * m(W) + 2 * m(N) + m(NW) + m(NE) + m(WW) + m(NN)
+    zb = TAB[s] if s < 24 else 9
+    pb = pbucket(x, y)
+    zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sg(W) + 1) + (sg(N) + 1)
+    v = q[y * bw + x]
+    rc.bit(cx['zero'][cls][zctx], v != 0)
+    if v == 0:
+        return
+    rc.bit(cx['sign'][cls][sctx], v < 0)
+    a = abs(v)
+    assert a <= (1 << 27) + 1
+    rc.bit(cx['gt1'][cls][zctx], a > 1)
+    if a == 1:
+        return
+    rc.bit(cx['gt2'][cls][zctx], a > 2)
+    if a == 2:
+        return
+    r = a - 2
+    k = r.bit_length() - 1
+    for i in range(k):
+        rc.bit(cx['eg'][cls][egctx][min(i, 15)], 1)
+    if k < 26:
+        rc.bit(cx['eg'][cls][egctx][min(k, 15)], 0)
+    if k > 0:
+        rc.bit(cx['mant'][cls][k], (r >> (k - 1)) & 1)
+        if k > 1:
+            rc.bypass(r & ((1 << (k - 1)) - 1), k - 1)
 
 
 def med_residuals(v, w, h):
@@ -213,7 +263,7 @@ def med_residuals(v, w, h):
 
 def tile_segments(H, w, h, planes):
     """The L + 1 segments of one tile.  planes[p] = {'LL': values, (l, o): values}."""
-    L, C = H['L'], H['C']
+    L, C, v2 = H['L'], H['C'], H.get('version', 1) >= 2
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
     segs = []
     for s in range(L + 1):
@@ -223,7 +273,7 @@ def tile_segments(H, w, h, planes):
             for p in range(C):
                 res = med_residuals(planes[p]['LL'], cw, ch)
                 assert max(abs(x) for x in res) <= (1 << 27) + 1
-                encode_band(rc, cx, 6 + chroma(p), res, cw, ch, None)
+                encode_band(rc, cx, 6 + chroma(p), res, cw, ch, None, v2)
         else:
             l = L + 1 - s
             for p in range(C):
@@ -236,23 +286,25 @@ def tile_segments(H, w, h, planes):
                         pw, ph = refdec.band_size(w, h, l + 1, o)
                         if pw:
                             parent = (planes[p][(l + 1, o)], pw, ph)
-                    encode_band(rc, cx, o + 3 * chroma(p), planes[p][(l, o)], bw, bh, parent)
+                    encode_band(rc, cx, o + 3 * chroma(p), planes[p][(l, o)], bw, bh, parent, v2)
         segs.append(rc.finish())
     return segs
 
 
 def crafted_file(H, tile_planes, steps):
-    """H: width, height, C, depth, colour, coords, T, L, rho; tile_planes(t, w, h) -> planes."""
+    """H: width, height, C, depth, colour, coords, T, L, rho [, version]; tile_planes(t, w, h) -> planes."""
     tx, ty = -(-H['width'] // H['T']), -(-H['height'] // H['T'])
     allsegs = []
     for t in range(tx * ty):
         x0, y0 = (t % tx) * H['T'], (t // tx) * H['T']
         w, h = min(H['T'], H['width'] - x0), min(H['T'], H['height'] - y0)
         allsegs.append(tile_segments(H, w, h, tile_planes(t, w, h)))
+    version = H.get('version', 1)
+    sid = stream_id([allsegs[t][s] for s in range(H['L'] + 1) for t in range(tx * ty)])  # segment by segment
     out = SIG + head(H['width'], H['height'], H['C'], H['depth'], H['colour'], H['coords'], H['T'], H['L'], 0,
-                     H['rho'], steps)
+                     H['rho'], steps, version=version, stream_id=sid)
     for s in range(H['L'] + 1):
-        out += levl(s, [allsegs[t][s] for t in range(tx * ty)])
+        out += levl(s, [allsegs[t][s] for t in range(tx * ty)], version, sid)
     return out + chunk(b'IEND', b'')
 
 
@@ -296,8 +348,21 @@ def ll_towards(target, w, h):
 # Tile 1 has no details; its LL band climbs, with MED residuals of 2^27, to
 # the largest value a segment may hold, 2^30 - 1 in row 0, and falls to
 # -(2^30 - 1) in row 6 (§7.7), both saturating in the dequantizer.
-def clamps_file():
-    H = dict(width=82, height=41, C=1, depth=16, colour=0, coords=1, T=41, L=2, rho=-128)
+#
+# v2_gray16_clamps.rsw: the same values in a version-2 file.  Depths above
+# 12 keep the bound 2^30 in version 2 (§10.8), so it decodes to the same
+# samples as gray16_clamps.rsw.
+#
+# v2_gray12_clamps.rsw: the same layout in a version-2 file of depth 12,
+# where every transform value is clamped at +-2^26 (§10.8).  The LL step is
+# 1 sample unit and the LL values of the loud part lie between 2^15 and 2^21
+# (|c| from 2^23 to 2^29, across the clamp); the quiet part ramps within
+# 0..4095.  make_crafted.py checks that it decodes differently if any one of
+# the four clamps at 2^26 (LL and detail dequantization, coordinate change,
+# synthesis) is left out, and with the version-1 bound.
+def clamps_file(version=1, depth=16):
+    H = dict(width=82, height=41, C=1, depth=depth, colour=0, coords=1, T=41, L=2, rho=-128, version=version)
+    deep = depth > 12
     w = h = 41
     sizes = band_sizes(w, h, H['L'])
     big = (1 << 27) + 1
@@ -309,10 +374,14 @@ def clamps_file():
         target = []
         for y in range(ch):
             for x in range(cw):
-                if quiet(x, y, cw, ch):
+                if quiet(x, y, cw, ch) and deep:
                     target.append(500 + 160 * x + 90 * y + r.range(0, 60))   # samples / 16
-                else:
+                elif quiet(x, y, cw, ch):
+                    target.append((500 + 160 * x + 90 * y + r.range(0, 60)) // 2)   # samples
+                elif deep:
                     target.append((1 if (x + y) % 2 else -1) * r.range(1 << 18, 1 << 26))
+                else:
+                    target.append((1 if (x + y) % 2 else -1) * r.range(1 << 15, 1 << 21))
         planes['LL'] = ll_towards(target, cw, ch)
         for (l, o), (bw, bh) in sizes.items():
             vals = []
@@ -353,7 +422,8 @@ def clamps_file():
 
     r = Rng(20251216)
     tiles = [tile0(r), tile1(r)]
-    steps = [({(l, o): (0xF7FF if l == 1 else 0xF000 + 0x100 * o) for l in (1, 2) for o in range(3)}, 0xA000)]
+    steps = [({(l, o): (0xF7FF if l == 1 else 0xF000 + 0x100 * o) for l in (1, 2) for o in range(3)},
+              0xA000 if deep else 0x8000)]
     return crafted_file(H, lambda t, tw, th: [tiles[t]], steps)
 
 
@@ -424,6 +494,42 @@ def oversized_meta_file(base):
         chunk(b'meta', bytes([4, 4]) + b'Note' + small) + b''.join(c for _, c in ch[1:])
 
 
+# ---- v2_spliced_levl.rsw, v2_bad_digest.rsw ----------------------------------------------
+# Two version-2 files of the same geometry (64 x 48 gray, one tile, L = 4):
+# A = v2_gray8_q75_meta.rsw, B = v2_gray12_q90.rsw.  v2_spliced_levl.rsw is
+# A up to and including its LEVL(1), then B's LEVL(2) .. LEVL(4) and IEND:
+# in version 1 such a splice decodes without error (to a mixture of the
+# two images); in version 2 the stream id of B's LEVL(2) differs from A's
+# HEAD (§6.2: SRSW_ECORRUPT when its 5th data byte arrives).
+# v2_bad_digest.rsw is the same splice with the stream id of B's LEVL
+# chunks rewritten to A's (and their CRCs recomputed): every LEVL passes,
+# and the digest of the tile CRCs checked at IEND (§6.4) does not match.
+def with_stream_id(c, sid):
+    """A LEVL chunk (whole chunk bytes) with its stream id replaced."""
+    data = c[8:-4]
+    return chunk(b'LEVL', data[:1] + struct.pack('>I', sid) + data[5:])
+
+
+def splice(a, b, rewrite):
+    ca, cb = split_chunks(a), split_chunks(b)
+    sid = struct.unpack('>I', ca[0][1][8 + 28:8 + 32])[0]
+    out, nlevl = SIG, 0
+    for t, c in ca:                        # A through its LEVL(1)
+        out += c
+        nlevl += t == b'LEVL'
+        if nlevl == 2:
+            break
+    seen = 0
+    for t, c in cb:                        # B from its LEVL(2) on
+        if t == b'LEVL':
+            seen += 1
+            if seen > 2:
+                out += with_stream_id(c, sid) if rewrite else c
+        elif t == b'IEND':
+            out += c
+    return out
+
+
 # ---- self-checks with refdec.py ----------------------------------------------------------
 def full_hash(data):
     H, tiles, complete, meta = refdec.read_file(data)
@@ -431,7 +537,7 @@ def full_hash(data):
     return refdec.sample_hash(H, refdec.render(H, tiles, 0))[0], meta
 
 
-def _from_ortho_unclamped(f, v):
+def _from_ortho_unclamped(f, v, vmax):
     l1, l2 = f
     N = len(v)
     for j in range(N - 1, -1, -1):
@@ -441,7 +547,7 @@ def _from_ortho_unclamped(f, v):
             v[j] -= (c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24
 
 
-def _synth_unclamped(self, C, E):
+def _synth_unclamped(self, C, E, vmax):
     out = []
     for i in range(self.m):
         s = 24
@@ -451,48 +557,82 @@ def _synth_unclamped(self, C, E):
     return out
 
 
-def check_clamps(data):
+def _variants(version):
+    """(name, module attribute, replacement) for each clamp left out."""
+    dq = refdec.dequant
+    out = [('coordinate change clamp', 'from_ortho', _from_ortho_unclamped),
+           ('synthesis clamp', 'Line.synth', _synth_unclamped)]
+    if version == 1:
+        out.append(('dequantizer saturation', 'Q_VMAX', 1 << 62))
+    else:
+        out += [('LL dequantization clamp', 'dequant_ll', lambda vals, s, vmax: [dq(v, s, 0) for v in vals]),
+                ('detail dequantization clamp', 'dequant_detail',
+                 lambda vals, s, rho, vmax: [dq(v, s, rho) for v in vals]),
+                ('version-2 bound (2^30 instead)', 'TF_VMAX_V2', 1 << 30)]
+    return out
+
+
+def _patched(attr, value):
+    """Decode with one attribute of refdec replaced; returns a restore function."""
+    obj, name = (refdec.Line, 'synth') if attr == 'Line.synth' else (refdec, attr)
+    saved = getattr(obj, name)
+    setattr(obj, name, value)
+    return lambda: setattr(obj, name, saved)
+
+
+def check_clamps(name, data, version, depth):
     """Each clamp must matter: leaving any one out changes the decode."""
     ref, _ = full_hash(data)
-    results = {}
-    saved = (refdec.Q_VMAX, refdec.from_ortho, refdec.Line.synth)
-    try:
-        refdec.Q_VMAX = 1 << 62
-        results['dequantizer saturation'] = full_hash(data)[0]
-        refdec.Q_VMAX = saved[0]
-        refdec.from_ortho = _from_ortho_unclamped
-        results['coordinate change clamp'] = full_hash(data)[0]
-        refdec.from_ortho = saved[1]
-        refdec.Line.synth = _synth_unclamped
-        results['synthesis clamp'] = full_hash(data)[0]
-    finally:
-        refdec.Q_VMAX, refdec.from_ortho, refdec.Line.synth = saved
-    for name, hsh in results.items():
+    for what, attr, value in _variants(version):
+        restore = _patched(attr, value)
+        try:
+            hsh = full_hash(data)[0]
+        finally:
+            restore()
         if hsh == ref:
-            sys.exit('make_crafted: gray16_clamps.rsw does not depend on the %s' % name)
+            sys.exit('make_crafted: %s does not depend on the %s' % (name, what))
     H, tiles, _, _ = refdec.read_file(data)
+    maxv = (1 << depth) - 1
     px = [s for row in refdec.render(H, tiles, 0) for p in row for s in p]
-    inner = sum(1 for s in px if 0 < s < 65535)
-    print('make_crafted: gray16_clamps.rsw depends on each clamp; %d of %d samples inside (0, 65535)'
-          % (inner, len(px)))
+    inner = sum(1 for s in px if 0 < s < maxv)
+    print('make_crafted: %s depends on each clamp; %d of %d samples inside (0, %d)' % (name, inner, len(px), maxv))
+
+
+def expect_error(name, data, typ, idx_of_type):
+    """refdec must stop with SRSW_ECORRUPT at chunk idx_of_type of type typ."""
+    H, tiles, complete, meta, err = refdec.read_stream(data)
+    ch = split_chunks(data)
+    want = [i for i, (t, _) in enumerate(ch) if t == typ][idx_of_type]
+    assert err is not None and err.code == 'ECORRUPT' and err.chunk == want, (name, err)
+    print('make_crafted: %s: %s at chunk %d (%s), byte %d: %s' % (name, err.code, err.chunk, typ.decode(), err.at, err))
 
 
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else HERE
-    files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file()}
+    files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file(),
+             'v2_gray16_clamps.rsw': clamps_file(2, 16), 'v2_gray12_clamps.rsw': clamps_file(2, 12)}
     base = open(os.path.join(out, 'gray8_q75_meta.rsw'), 'rb').read()
     files['gray8_bad_ancillary.rsw'] = bad_ancillary_file(base)
     base2 = open(os.path.join(out, 'ga12_1x97_q90.rsw'), 'rb').read()
     files['ga12_meta_oversized.rsw'] = oversized_meta_file(base2)
+    a = open(os.path.join(out, 'v2_gray8_q75_meta.rsw'), 'rb').read()
+    b = open(os.path.join(out, 'v2_gray12_q90.rsw'), 'rb').read()
+    files['v2_spliced_levl.rsw'] = splice(a, b, False)
+    files['v2_bad_digest.rsw'] = splice(a, b, True)
     for name, data in files.items():
         with open(os.path.join(out, name), 'wb') as f:
             f.write(data)
         print('make_crafted: %s, %d bytes' % (name, len(data)))
-    check_clamps(files['gray16_clamps.rsw'])
+    check_clamps('gray16_clamps.rsw', files['gray16_clamps.rsw'], 1, 16)
+    check_clamps('v2_gray12_clamps.rsw', files['v2_gray12_clamps.rsw'], 2, 12)
+    # version 2 keeps the bound 2^30 for 16-bit samples: the same image as version 1
+    assert full_hash(files['v2_gray16_clamps.rsw'])[0] == full_hash(files['gray16_clamps.rsw'])[0]
     # the damaged chunks change nothing: same image, same items as the base
     assert full_hash(files['gray8_bad_ancillary.rsw']) == full_hash(base)
     h, meta = full_hash(files['ga12_meta_oversized.rsw'])
     assert h == full_hash(base2)[0] and [m[1] for m in meta] == ['Note'], meta
+    expect_error('v2_spliced_levl.rsw', files['v2_spliced_levl.rsw'], b'LEVL', 2)
+    expect_error('v2_bad_digest.rsw', files['v2_bad_digest.rsw'], b'IEND', 0)
     return 0
 
 

@@ -4,9 +4,14 @@
 # Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh [--keep]
 #
 # --keep: do not re-encode the encoded vectors (keep the committed ones);
-# only remake the crafted and derived vectors of make_crafted.py and
-# SHA256SUMS.  Use it when vectors are added, so that an encoder change does
-# not change the existing ones.
+# only remake the crafted and derived vectors of make_crafted.py,
+# SHA256SUMS and ERRORS.  Use it when vectors are added, so that an encoder
+# change does not change the existing ones.
+#
+# The format-version-1 vectors (names without the v2_ prefix) are never
+# re-encoded: the encoder now writes version 2 only.  They were made by
+# rswenc of libsrsw 1.0.0 (format version 1) with the options listed below
+# and are kept as committed; they test the version-1 decoding path.
 #
 # The source images are synthetic and made here by a small C program (integer
 # arithmetic only, so every platform makes the same bytes); they are encoded
@@ -266,25 +271,38 @@ $G pam 45 37 4 255 3 "$W/rgba8.pam"
 $G pam 40 36 1 65535 4 "$W/gray16.pam"
 $G pam 37 23 3 255 5 "$W/rgb8_small.pam"
 $G pam 50 41 1 255 6 "$W/gray8_b.pam"
-$G pam 64 64 3 255 7 "$W/rgb8_paper.pam"
-$G pam 1 97 2 4095 8 "$W/ga12.pam"
+$G pam 64 48 1 4095 10 "$W/gray12.pam"
+$G pam 150 70 1 255 11 "$W/gray8_wide.pam"
+$G pam 20 150 1 255 12 "$W/gray8_tall.pam"
 
-# ---- vectors -------------------------------------------------------------------
+# ---- format version 1 (kept as committed, see above) ---------------------------
+# gray8_q75_meta.rsw       gray8.png (as below)      -q 75, then xTRa after chunk 2
+# rgb8_q60_tile32.rsw      rgb8.pam                  -q 60 --tile 32
+# rgba8_q85.rsw            rgba8.pam                 -q 85
+# gray16_q80.rsw           gray16.pam                -q 80
+# rgb8_lossless_tile16.rsw rgb8_small.pam            --lossless --tile 16
+# gray8_maxerr3.rsw        gray8_b.pam               --max-error 3
+# rgb8_paper_q70.rsw       pam 64 64 3 255 7         -q 70 --coords paper
+# ga12_1x97_q90.rsw        pam 1 97 2 4095 8         -q 90
+
+# ---- format version 2 ------------------------------------------------------------
 # name | source | rswenc options
 enc() { "$ENC" --threads 1 "$2" -o "$OUT/$1" "${@:3}"; }
-enc gray8_q75_meta.tmp       "$W/gray8.png"       -q 75
-$G addchunk "$OUT/gray8_q75_meta.tmp" "$OUT/gray8_q75_meta.rsw" 2 xTRa "unknown ancillary chunk: skip me"
-rm -f "$OUT/gray8_q75_meta.tmp"
-enc rgb8_q60_tile32.rsw      "$W/rgb8.pam"        -q 60 --tile 32
-enc rgba8_q85.rsw            "$W/rgba8.pam"       -q 85
-enc gray16_q80.rsw           "$W/gray16.pam"      -q 80
-enc rgb8_lossless_tile16.rsw "$W/rgb8_small.pam"  --lossless --tile 16
-enc gray8_maxerr3.rsw        "$W/gray8_b.pam"     --max-error 3
-enc rgb8_paper_q70.rsw       "$W/rgb8_paper.pam"  -q 70 --coords paper
-enc ga12_1x97_q90.rsw        "$W/ga12.pam"        -q 90
+enc v2_gray8_q75_meta.tmp    "$W/gray8.png"       -q 75
+$G addchunk "$OUT/v2_gray8_q75_meta.tmp" "$OUT/v2_gray8_q75_meta.rsw" 2 xTRa "unknown ancillary chunk: skip me"
+rm -f "$OUT/v2_gray8_q75_meta.tmp"
+enc v2_rgb8_q60_tile32.rsw   "$W/rgb8.pam"        -q 60 --tile 32
+enc v2_rgba8_q85.rsw         "$W/rgba8.pam"       -q 85
+enc v2_gray16_q80.rsw        "$W/gray16.pam"      -q 80
+enc v2_rgb8_lossless_t16.rsw "$W/rgb8_small.pam"  --lossless --tile 16
+enc v2_gray8_maxerr3.rsw     "$W/gray8_b.pam"     --max-error 3
+enc v2_gray12_q90.rsw        "$W/gray12.pam"      -q 90
+enc v2_gray8_wide_tile64.rsw "$W/gray8_wide.pam"  -q 50 --tile 64
+enc v2_gray8_tall_q70.rsw    "$W/gray8_tall.pam"  -q 70
 fi
 
-# ---- crafted and derived vectors (need gray8_q75_meta.rsw and ga12_1x97_q90.rsw) ----
+# ---- crafted and derived vectors (need gray8_q75_meta.rsw, ga12_1x97_q90.rsw,
+# v2_gray8_q75_meta.rsw and v2_gray12_q90.rsw) ----
 python3 "$OUT/make_crafted.py" "$OUT"
 
 # ---- SHA256SUMS ----------------------------------------------------------------
@@ -343,10 +361,74 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     hashline rgba8_colour0_tile16.rsw 0 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 1)"
     hashline rgba8_colour0_tile16.rsw 0 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 2)"
     hashline rgba8_colour0_tile16.rsw 1 - "$(mid_of_chunk rgba8_colour0_tile16.rsw 1)"
+    # ---- format version 2 ----
+    for f in v2_gray8_q75_meta.rsw v2_rgb8_q60_tile32.rsw v2_rgba8_q85.rsw v2_gray16_q80.rsw \
+             v2_rgb8_lossless_t16.rsw v2_gray8_maxerr3.rsw v2_gray12_q90.rsw v2_gray8_wide_tile64.rsw \
+             v2_gray8_tall_q70.rsw v2_gray16_clamps.rsw v2_gray12_clamps.rsw; do
+        hashline "$f" 0 - -
+    done
+    hashline v2_rgb8_q60_tile32.rsw 1 - -
+    hashline v2_rgb8_q60_tile32.rsw 3 - -
+    hashline v2_rgb8_q60_tile32.rsw 0 20,10,41,30 -
+    hashline v2_rgb8_q60_tile32.rsw 2 33,0,47,72 -
+    hashline v2_gray8_wide_tile64.rsw 1 50,10,60,40 -
+    hashline v2_gray8_tall_q70.rsw 3 - -
+    hashline v2_gray8_maxerr3.rsw 2 - -
+    hashline v2_gray12_clamps.rsw 1 - -
+    # prefixes: inside LEVL 0 and 2; inside the 5-byte start of LEVL 2 (index
+    # and 3 bytes of the stream id); after LEVL 2 of a 16-bit file; after the
+    # last lossy LEVL of a bounded file; inside LEVL 0 (RGBA: mid-grey, opaque)
+    hashline v2_rgb8_q60_tile32.rsw 0 - "$(mid_of_chunk v2_rgb8_q60_tile32.rsw 1)"
+    hashline v2_rgb8_q60_tile32.rsw 0 - "$(mid_of_chunk v2_rgb8_q60_tile32.rsw 3)"
+    hashline v2_rgb8_q60_tile32.rsw 0 - "$(( $(end_of_chunk v2_rgb8_q60_tile32.rsw 2) + 12 ))"
+    hashline v2_gray16_q80.rsw 0 - "$(end_of_chunk v2_gray16_q80.rsw 3)"
+    hashline v2_gray8_maxerr3.rsw 0 - "$(end_of_chunk v2_gray8_maxerr3.rsw 5)"
+    hashline v2_rgba8_q85.rsw 0 - "$(mid_of_chunk v2_rgba8_q85.rsw 1)"
 } >"$OUT/SHA256SUMS"
 
+# ---- ERRORS ------------------------------------------------------------------------
+# errline FILE: the file must fail (rswdec exit 2).  "at" is the offset of
+# the byte whose arrival reveals the error: the shortest failing prefix is
+# at + 1 bytes (found by bisection; a prefix of at bytes decodes as a
+# truncated file, exit 5).  The hash is that of the prefix of at bytes:
+# what a decoder keeps when it stops at the error.
+errline() {
+    local f=$1 rc=0 msg
+    msg=$("$DEC" --threads 1 "$OUT/$f" -o "$W/dec.pam" 2>&1 >/dev/null) || rc=$?
+    [ "$rc" -eq 2 ] || { echo "make_vectors: $f: rswdec exit $rc, expected 2" >&2; exit 1; }
+    local code
+    case "$msg" in
+        *"corrupt .rsw data"*) code=SRSW_ECORRUPT ;;
+        *"CRC-32 mismatch"*) code=SRSW_ECRC ;;
+        *"unsupported format version"*) code=SRSW_EVERSION ;;
+        *"unsupported feature"*) code=SRSW_EUNSUPPORTED ;;
+        *) echo "make_vectors: $f: unexpected message: $msg" >&2; exit 1 ;;
+    esac
+    local lo=8 hi size
+    size=$(wc -c <"$OUT/$f")
+    hi=$size     # prefix of hi bytes fails, of lo bytes does not
+    while [ $((hi - lo)) -gt 1 ]; do
+        local mid=$(( (lo + hi) / 2 )) r=0
+        "$DEC" --threads 1 --bytes "$mid" "$OUT/$f" -o "$W/dec.pam" 2>/dev/null || r=$?
+        if [ "$r" -eq 2 ]; then hi=$mid; else lo=$mid; fi
+    done
+    local at=$((hi - 1)) idx off
+    read -r idx off < <("$G" chunks "$OUT/$f" | awk -v a="$at" '$3 <= a && a < $3 + 12 + $4 { print $1, $3 }')
+    local line
+    line=$(hashline "$f" 0 - "$at")
+    set -- $line
+    printf '%s  %-26s %-14s %2s %6s %6s %5s %5s %2s %2s\n' "$1" "$f" "$code" "$idx" "$off" "$at" "$6" "$7" "$8" "$9"
+}
+
+{
+    echo "# rsw error vectors: files a decoder must reject (see README.md)."
+    echo "# sha256(image kept)  file  error  chunk  offset  at  width  height  channels  depth"
+    errline v2_spliced_levl.rsw
+    errline v2_bad_digest.rsw
+} >"$OUT/ERRORS"
+
 ls -l "$OUT"/*.rsw
-cat "$OUT/SHA256SUMS"
+cat "$OUT/SHA256SUMS" "$OUT/ERRORS"
 
 # Cross-check with the independent decoder written from the format document
 # (RSW_NO_REFDEC=1 skips it).

@@ -2,10 +2,11 @@
 """refdec.py - an independent rsw decoder written from spec/rsw-format.md.
 
 It shares no code with libsrsw; its purpose is to show that the format
-document is enough to decode the conformance vectors bit-exactly. It is slow
-(pure Python) and meant for the small vectors only.
+document is enough to decode the conformance vectors bit-exactly, in format
+versions 1 and 2. It is slow (pure Python) and meant for the small vectors
+only.
 
-    python3 spec/vectors/refdec.py                  check every line of SHA256SUMS
+    python3 spec/vectors/refdec.py                  check every line of SHA256SUMS and ERRORS
     python3 spec/vectors/refdec.py --max-size N     ... whose vector has at most N bytes
     python3 spec/vectors/refdec.py FILE.rsw         print the SHA-256 of the full decode
     python3 spec/vectors/refdec.py --meta FILE.rsw  list the meta items a decoder keeps
@@ -29,7 +30,8 @@ SIG = bytes([0x8B, 0x52, 0x53, 0x57, 0x0D, 0x0A, 0x1A, 0x0A])
 # really depends on them (by decoding it once without); decoding always uses
 # these values.
 Q_VMAX = 536870911          # §9.2: dequantized magnitudes saturate at 2^29 - 1
-TF_VMAX = 1 << 30           # §10.4, §10.5: coordinate change and synthesis clamp
+TF_VMAX = 1 << 30           # §10.8: transform clamp of version 1, and of depths 13..16
+TF_VMAX_V2 = 1 << 26        # §10.8: transform clamp from version 2 on, depths 1..12
 LL_MAX = 1073741823         # §7.7: |LL value| above this is a corrupt segment
 META_MAX = 1 << 26          # §4.2: meta chunk length and inflated item size
 META_COUNT = 256            # §4.2: items kept
@@ -38,8 +40,17 @@ META_COUNT = 256            # §4.2: items kept
 def clamp(v, lo, hi): return lo if v < lo else hi if v > hi else v
 
 
+def vmax_of(H):  # §10.8: the bound of every transform clamp
+    return TF_VMAX_V2 if H['version'] >= 2 and H['depth'] <= 12 else TF_VMAX
+
+
 class Corrupt(Exception):
-    pass
+    """A decoding error.  code: the SRSW_E* name of §14.2; chunk: index of the
+    chunk (0 = HEAD), offset: its file offset, at: offset of the byte whose
+    arrival reveals the error (None where refdec does not track them)."""
+    def __init__(self, msg, code='ECORRUPT', chunk=None, offset=None, at=None):
+        Exception.__init__(self, msg)
+        self.code, self.chunk, self.offset, self.at = code, chunk, offset, at
 
 
 # ---- §5 line lengths ---------------------------------------------------------
@@ -125,56 +136,80 @@ class Ctx:
         self.sign = [[s() for _ in range(9)] for _ in range(10)]
         self.eg = [[[s() for _ in range(16)] for _ in range(5)] for _ in range(10)]
         self.mant = [[s() for _ in range(27)] for _ in range(10)]
+        self.group = [[s() for _ in range(4)] for _ in range(10)]   # version 2 (§7.6)
 
 
 def mag(v): return min(abs(v), 15)
 def sgn(v): return (v > 0) - (v < 0)
 
 
-def decode_band(rc, cx, cls, bw, bh, parent):
+def decode_value(rc, cx, cls, zctx, egctx, sctx):  # §7.5
+    if not rc.bit(cx.zero[cls][zctx]):
+        return 0
+    neg = rc.bit(cx.sign[cls][sctx])
+    a = 1
+    if rc.bit(cx.gt1[cls][zctx]):
+        a = 2
+        if rc.bit(cx.gt2[cls][zctx]):
+            k = 0
+            while k < 26 and rc.bit(cx.eg[cls][egctx][min(k, 15)]):
+                k += 1
+            r = 1
+            if k > 0:
+                r = (r << 1) | rc.bit(cx.mant[cls][k])
+                if k > 1:
+                    r = (r << (k - 1)) | rc.bypass(k - 1)
+            a = r + 2
+    return -a if neg else a
+
+
+def decode_band(rc, cx, cls, bw, bh, parent, v2):  # §7.6; v2: with zero groups
     q = [0] * (bw * bh)
+    g = lambda xx, yy: q[yy * bw + xx] if 0 <= xx < bw and 0 <= yy else 0
+
+    def pbucket(x, y):  # §7.3-§7.4
+        if not parent:
+            return 0
+        P, pw, ph = parent
+        py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
+        p = 2 * mag(P[py * pw + px])
+        if px > 0: p += mag(P[py * pw + px - 1])
+        if px + 1 < pw: p += mag(P[py * pw + px + 1])
+        if py > 0: p += mag(P[(py - 1) * pw + px])
+        if py + 1 < ph: p += mag(P[(py + 1) * pw + px])
+        return 0 if p == 0 else 1 if p <= 3 else 2
+
+    def one(x, y):  # §7.2-§7.5
+        W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
+        s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
+        zb, pb = (TAB[s] if s < 24 else 9), pbucket(x, y)
+        q[y * bw + x] = decode_value(rc, cx, cls, 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1))
+
+    def quiet(x, y):  # §7.6: every neighbour the contexts of x .. x+7 read is zero
+        return (g(x - 2, y) == 0 and g(x - 1, y) == 0 and all(g(i, y - 1) == 0 for i in range(x - 1, x + 9)) and
+                all(g(i, y - 2) == 0 for i in range(x, x + 8)))
+
     for y in range(bh):
-        for x in range(bw):
-            g = lambda xx, yy: q[yy * bw + xx] if 0 <= xx < bw and 0 <= yy else 0
-            W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
-            s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
-            p = 0
-            if parent:
-                P, pw, ph = parent
-                py, px = min(y >> 1, ph - 1), min(x >> 1, pw - 1)
-                p = 2 * mag(P[py * pw + px])
-                if px > 0: p += mag(P[py * pw + px - 1])
-                if px + 1 < pw: p += mag(P[py * pw + px + 1])
-                if py > 0: p += mag(P[(py - 1) * pw + px])
-                if py + 1 < ph: p += mag(P[(py + 1) * pw + px])
-            zb = TAB[s] if s < 24 else 9
-            pb = 0 if p == 0 else 1 if p <= 3 else 2
-            zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1)
-            v = 0
-            if rc.bit(cx.zero[cls][zctx]):
-                neg = rc.bit(cx.sign[cls][sctx])
-                a = 1
-                if rc.bit(cx.gt1[cls][zctx]):
-                    a = 2
-                    if rc.bit(cx.gt2[cls][zctx]):
-                        k = 0
-                        while k < 26 and rc.bit(cx.eg[cls][egctx][min(k, 15)]):
-                            k += 1
-                        r = 1
-                        if k > 0:
-                            r = (r << 1) | rc.bit(cx.mant[cls][k])
-                            if k > 1:
-                                r = (r << (k - 1)) | rc.bypass(k - 1)
-                        a = r + 2
-                v = -a if neg else a
-            q[y * bw + x] = v
+        x = 0
+        while x < bw:
+            if v2 and x % 8 == 0 and x + 8 <= bw and quiet(x, y):
+                gctx = 0
+                for i in range(8):
+                    gctx |= pbucket(x + i, y)
+                if rc.bit(cx.group[cls][gctx]):     # 1: the group is coded value by value
+                    for i in range(8):
+                        one(x + i, y)
+                x += 8                              # 0: eight zeros
+                continue
+            one(x, y)
+            x += 1
         if rc.overrun:
             raise Corrupt("segment data ran out")
     return q
 
 
-def decode_ll(rc, cx, cls, w, h):
-    q = decode_band(rc, cx, cls, w, h, None)
+def decode_ll(rc, cx, cls, w, h, v2):
+    q = decode_band(rc, cx, cls, w, h, None, v2)
     for y in range(h):
         for x in range(w):
             if y == 0:
@@ -201,6 +236,11 @@ def dequant(q, s, rho):
     m = max(64 * abs(q) + rho, 0)
     v = Q_VMAX if m > (Q_VMAX << 14) // s else min((m * s + 8192) >> 14, Q_VMAX)
     return -v if q < 0 else v
+
+
+# §10.7-§10.8: a band's dequantized values, clamped to the transform bound
+def dequant_ll(vals, s, vmax): return [clamp(dequant(v, s, 0), -vmax, vmax) for v in vals]
+def dequant_detail(vals, s, rho, vmax): return [clamp(dequant(v, s, rho), -vmax, vmax) for v in vals]
 
 
 # ---- §10 transform ---------------------------------------------------------------
@@ -265,17 +305,17 @@ class Line:
             cls.cache[m] = Line(m)
         return cls.cache[m]
 
-    def synth(self, C, E):  # §10.5
+    def synth(self, C, E, vmax):  # §10.5
         out = []
         for i in range(self.m):
             s = 24
             for j, wt in self.P[i].items(): s += wt * C[j]
             for k, wt in self.Q[i].items(): s += wt * E[k]
-            out.append(clamp(s // 48, -TF_VMAX, TF_VMAX))
+            out.append(clamp(s // 48, -vmax, vmax))
         return out
 
 
-def from_ortho(f, v):  # §10.4, in place
+def from_ortho(f, v, vmax):  # §10.4, in place
     l1, l2 = f
     N = len(v)
     for j in range(N - 1, -1, -1):
@@ -284,12 +324,12 @@ def from_ortho(f, v):  # §10.4, in place
         if c1 == 0 and c2 == 0:
             continue
         t = v[j] - ((c1 * v[j + 1] + (c2 * v[j + 2] if j + 2 < N else 0) + (1 << 23)) >> 24)
-        v[j] = clamp(t, -TF_VMAX, TF_VMAX)
+        v[j] = clamp(t, -vmax, vmax)
 
 
-def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
+def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax):  # §10.7
     cw, ch = axis_len(w, L), axis_len(h, L)
-    a = [dequant(v, step(steps['LL']), 0) for v in tp['LL']]
+    a = dequant_ll(tp['LL'], step(steps['LL']), vmax)
     for l in range(L, K, -1):
         mw, mh = axis_len(w, l - 1), axis_len(h, l - 1)
         nw, ew = coarse_len(mw), detail_len(mw)
@@ -304,19 +344,19 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
             if not have[l]:
                 B[o] = [0] * (bw * bh)
                 continue
-            b = [dequant(v, step(steps[(l, o)]), rho) for v in tp[(l, o)]]
+            b = dequant_detail(tp[(l, o)], step(steps[(l, o)]), rho, vmax)
             if coords == 1:
                 fx = (tx.fp if o == 1 else tx.fq) if tx else None
                 fy = (ty.fp if o == 0 else ty.fq) if ty else None
                 if fy:
                     for x in range(bw):
                         col = b[x::bw]
-                        from_ortho(fy, col)
+                        from_ortho(fy, col, vmax)
                         b[x::bw] = col
                 if fx:
                     for y in range(bh):
                         row = b[y * bw:(y + 1) * bw]
-                        from_ortho(fx, row)
+                        from_ortho(fx, row, vmax)
                         b[y * bw:(y + 1) * bw] = row
             B[o] = b
         # vertical: lo is (rows) x nw, hi rows x ew; keep rows 0..mh-1
@@ -324,36 +364,39 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have):  # §10.7
             nh, eh = ty.n, ty.e
             lo = [[0] * nw for _ in range(mh)]
             for j in range(nw):
-                col = ty.synth([a[i * nw + j] for i in range(nh)], [B[1][i * nw + j] for i in range(eh)])
+                col = ty.synth([a[i * nw + j] for i in range(nh)], [B[1][i * nw + j] for i in range(eh)], vmax)
                 for i in range(mh): lo[i][j] = col[i]
             hi = [[0] * ew for _ in range(mh)]
             for j in range(ew):
-                col = ty.synth([B[0][i * ew + j] for i in range(nh)], [B[2][i * ew + j] for i in range(eh)])
+                col = ty.synth([B[0][i * ew + j] for i in range(nh)], [B[2][i * ew + j] for i in range(eh)], vmax)
                 for i in range(mh): hi[i][j] = col[i]
         else:
             lo = [a[i * nw:(i + 1) * nw] for i in range(mh)]
             hi = [B[0][i * ew:(i + 1) * ew] for i in range(mh)] if ew else [[] for _ in range(mh)]
         a = []
         for y in range(mh):
-            a += tx.synth(lo[y], hi[y])[:mw] if tx else lo[y]
+            a += tx.synth(lo[y], hi[y], vmax)[:mw] if tx else lo[y]
         cw, ch = mw, mh
     return [(v + 128) >> 8 for v in a], cw, ch
 
 
 # ---- §2-§6 container -------------------------------------------------------------
 def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
-    if len(d) < 29: raise Corrupt("HEAD short")
-    if d[0] != 1: raise Corrupt("version")
-    H = dict(width=struct.unpack('>I', d[1:5])[0], height=struct.unpack('>I', d[5:9])[0], C=d[9], depth=d[10],
-             colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
+    if len(d) < 1: raise Corrupt("HEAD empty")
+    if d[0] not in (1, 2): raise Corrupt("version %d" % d[0], 'EVERSION')
+    fixed = 28 if d[0] == 1 else 32              # version 2: stream_id at 28..31
+    if len(d) < fixed + 1: raise Corrupt("HEAD short")
+    H = dict(version=d[0], width=struct.unpack('>I', d[1:5])[0], height=struct.unpack('>I', d[5:9])[0], C=d[9],
+             depth=d[10], colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
              quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
              D=struct.unpack('>i', d[22:26])[0])
     if d[26] or d[27]: raise Corrupt("reserved")
+    H['stream_id'] = struct.unpack('>I', d[28:32])[0] if d[0] >= 2 else None
     C, L = H['C'], H['L']
     if not 1 <= C <= 4 or L > 16: raise Corrupt("C/L")
-    need = 29 + 2 * C * (3 * L + 1)
+    need = fixed + 1 + 2 * C * (3 * L + 1)
     if len(d) < need: raise Corrupt("HEAD short")
-    pos, steps = 28, []
+    pos, steps = fixed, []
     for p in range(C):
         st = {}
         for l in range(1, L + 1):
@@ -367,7 +410,9 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
     H['steps'] = steps
     H['nseg'] = L + 1 + (H['flags'] & 1)
     ok = (1 <= H['width'] <= 65535 and 1 <= H['height'] <= 65535 and 1 <= H['depth'] <= 16 and
-          H['colour'] <= 1 and (H['colour'] == 0 or C >= 3) and H['filter'] == 1 and H['coords'] <= 1 and
+          H['colour'] <= 1 and (H['colour'] == 0 or C >= 3))
+    if ok and H['filter'] != 1: raise Corrupt("filter", 'EUNSUPPORTED')
+    ok = (ok and H['coords'] <= 1 and
           16 <= H['T'] <= 65535 and H['quality'] <= 100 and not (H['flags'] & 0xFE) and
           (H['D'] >= 0 if H['flags'] & 1 else H['D'] == -1) and H['D'] <= 65535 and
           nb in (0, H['nseg']) and all(0 <= b <= 65535 for b in H['bounds']) and
@@ -386,12 +431,12 @@ def tile_rect(H, t):
 
 def decode_segment(H, tile, s, data):  # §6.3
     rc, cx = RC(data), Ctx()
-    L, C = H['L'], H['C']
+    L, C, v2 = H['L'], H['C'], H['version'] >= 2
     w, h = tile['w'], tile['h']
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
     if s == 0:
         for p in range(C):
-            tile['planes'][p]['LL'] = decode_ll(rc, cx, 6 + chroma(p), axis_len(w, L), axis_len(h, L))
+            tile['planes'][p]['LL'] = decode_ll(rc, cx, 6 + chroma(p), axis_len(w, L), axis_len(h, L), v2)
     elif s <= L:
         l = L + 1 - s
         for p in range(C):
@@ -404,9 +449,9 @@ def decode_segment(H, tile, s, data):  # §6.3
                     pw, ph = band_size(w, h, l + 1, o)
                     if pw:
                         parent = (tile['planes'][p][(l + 1, o)], pw, ph)
-                tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent)
+                tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent, v2)
     else:
-        tile['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, w, h, None) for c in range(C)]
+        tile['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2) for c in range(C)]
     tile['segs'] = s + 1
 
 
@@ -423,64 +468,119 @@ def parse_meta(d):  # §4: the item of a meta chunk, or None when the chunk is s
     return d[0], d[2:2 + d[1]].decode('latin-1'), item
 
 
+def stream_digest(tables):  # §6.4: CRC-32 over the tile CRCs of every LEVL table, in file order
+    c = 0
+    for tab in tables:
+        for _, crc in tab:
+            c = zlib.crc32(struct.pack('>I', crc), c)
+    return c
+
+
+def read_stream(data):
+    """Reads chunks until IEND, the end of the data or the first error.
+    Returns (header, tiles, complete, metadata items, error): error is None
+    or the Corrupt raised, and the tiles keep the segments decoded before it."""
+    meta = []
+    try:
+        H, tiles, complete = read_chunks(data, meta)
+    except Corrupt as e:
+        H, tiles = getattr(e, 'state', (None, None))
+        return H, tiles, False, meta, e
+    return H, tiles, complete, meta, None
+
+
+def read_chunks(data, meta):
+    if data[:8] != SIG: raise Corrupt("signature", 'ESIGNATURE')
+    st = [None, None]                # header and tiles, kept when an error is raised
+    pos, ci, nlevl, tables = 8, 0, 0, []
+
+    def fail(msg, at, code='ECORRUPT'):
+        e = Corrupt(msg, code, ci, pos, at)
+        e.state = st
+        return e
+    try:
+        while pos + 8 <= len(data):
+            H, tiles = st
+            # §2.3-§2.4: checks at the chunk header
+            n = struct.unpack('>I', data[pos:pos + 4])[0]
+            typ = data[pos + 4:pos + 8]
+            hdr_end = pos + 7
+            if n > 0x7FFFFFFF or not all(chr(c).isascii() and (chr(c).isalpha() or c == 32) for c in typ):
+                raise fail("chunk header", hdr_end)
+            critical = 65 <= typ[0] <= 90
+            if H is None and typ != b'HEAD': raise fail("HEAD not first", hdr_end)
+            if typ == b'HEAD' and n > 512: raise fail("HEAD length", hdr_end)
+            if typ == b'IEND' and n != 0: raise fail("IEND length", hdr_end)
+            if critical and typ not in (b'HEAD', b'LEVL', b'IEND'):
+                raise fail("unknown critical chunk", hdr_end, 'EUNSUPPORTED')
+            body = data[pos + 8:pos + 8 + n]
+            have_crc = pos + 12 + n <= len(data)
+            if typ == b'LEVL':  # §6.1-§6.2, tile segments are used as they arrive
+                hl = 5 if H['version'] >= 2 else 1      # index, and from version 2 the stream id
+                nt = len(tiles)
+                if nlevl >= H['nseg'] or n < hl + 8 * nt: raise fail("LEVL", hdr_end)
+                if len(body) >= hl:
+                    if body[0] != nlevl: raise fail("LEVL index", pos + 8 + hl - 1)
+                    if hl == 5 and struct.unpack('>I', body[1:5])[0] != H['stream_id']:
+                        raise fail("LEVL stream id", pos + 12)
+                if len(body) >= hl + 8 * nt:
+                    tab = [struct.unpack('>II', body[hl + 8 * t:hl + 8 + 8 * t]) for t in range(nt)]
+                    # exact sum (Python integers), as the u64 sum of §6.2
+                    if hl + 8 * nt + sum(x[0] for x in tab) != n: raise fail("LEVL table", pos + 8 + hl + 8 * nt - 1)
+                    off = hl + 8 * nt
+                    for t in range(nt):  # complete tile segments of a partial chunk are used (§6.2)
+                        ln, crc = tab[t]
+                        if off + ln > len(body): break
+                        seg = body[off:off + ln]
+                        if zlib.crc32(seg) != crc: raise fail("tile CRC", pos + 8 + off + ln - 1, 'ECRC')
+                        decode_segment(H, tiles[t], nlevl, seg)
+                        off += ln
+                    if nlevl == len(tables): tables.append(tab)
+            if not have_crc:
+                break
+            crc_end = pos + 11 + n
+            if zlib.crc32(typ + body) != struct.unpack('>I', data[pos + 8 + n:pos + 12 + n])[0]:
+                if critical: raise fail("chunk CRC", crc_end, 'ECRC')
+                pos += 12 + n   # §2.3: a damaged ancillary chunk is dropped
+                ci += 1
+                continue
+            if typ == b'HEAD':
+                if H is not None: raise fail("second HEAD", crc_end)
+                try:
+                    H = parse_head(body)
+                except Corrupt as e:
+                    raise fail(str(e), crc_end, e.code)
+                tiles = []
+                for t in range(H['tx'] * H['ty']):
+                    x0, y0, w, h = tile_rect(H, t)
+                    tiles.append(dict(x0=x0, y0=y0, w=w, h=h, segs=0, resid=None, planes=[{} for _ in range(H['C'])]))
+                st[0], st[1] = H, tiles
+            elif typ == b'LEVL':
+                nlevl += 1
+            elif typ == b'IEND':
+                if nlevl != H['nseg']: raise fail("IEND", crc_end)
+                if H['version'] >= 2 and stream_digest(tables) != H['stream_id']:   # §6.4
+                    raise fail("stream digest", crc_end)
+                return H, tiles, True
+            elif typ == b'meta' and n <= META_MAX and len(meta) < META_COUNT:
+                item = parse_meta(body)      # §4.2: a broken or oversized item is skipped
+                if item is not None:
+                    meta.append(item)
+            pos += 12 + n                    # other ancillary chunks are skipped
+            ci += 1
+    except Corrupt as e:
+        if not hasattr(e, "state"):      # raised while decoding a segment (§6.2; refdec decodes on arrival)
+            e.chunk, e.offset, e.state = ci, pos, st
+        raise
+    if st[0] is None: raise fail("no HEAD", len(data))
+    return st[0], st[1], False
+
+
 def read_file(data):
     """Returns (header, tiles, complete, metadata items). Raises Corrupt on errors."""
-    if data[:8] != SIG: raise Corrupt("signature")
-    pos, H, tiles, nlevl, complete, meta = 8, None, None, 0, False, []
-    while pos + 8 <= len(data):
-        # §2.3-§2.4: checks at the chunk header
-        n = struct.unpack('>I', data[pos:pos + 4])[0]
-        typ = data[pos + 4:pos + 8]
-        if n > 0x7FFFFFFF or not all(chr(c).isascii() and (chr(c).isalpha() or c == 32) for c in typ):
-            raise Corrupt("chunk header")
-        critical = 65 <= typ[0] <= 90
-        if H is None and typ != b'HEAD': raise Corrupt("HEAD not first")
-        if typ == b'HEAD' and n > 512: raise Corrupt("HEAD length")
-        if typ == b'IEND' and n != 0: raise Corrupt("IEND length")
-        if critical and typ not in (b'HEAD', b'LEVL', b'IEND'): raise Corrupt("unknown critical chunk")
-        body = data[pos + 8:pos + 8 + n]
-        have_crc = pos + 12 + n <= len(data)
-        if typ == b'LEVL':  # §6.2, tile segments are used as they arrive
-            if nlevl >= H['nseg'] or n < 1 + 8 * len(tiles): raise Corrupt("LEVL")
-            if body and body[0] != nlevl: raise Corrupt("LEVL index")
-            nt = len(tiles)
-            if len(body) >= 1 + 8 * nt:
-                tab = [struct.unpack('>II', body[1 + 8 * t:9 + 8 * t]) for t in range(nt)]
-                # exact sum (Python integers), as the u64 sum of §6.2
-                if 1 + 8 * nt + sum(x[0] for x in tab) != n: raise Corrupt("LEVL table")
-                off = 1 + 8 * nt
-                for t in range(nt):  # complete tile segments of a partial chunk are used (§6.2)
-                    ln, crc = tab[t]
-                    if off + ln > len(body): break
-                    seg = body[off:off + ln]
-                    if zlib.crc32(seg) != crc: raise Corrupt("tile CRC")
-                    decode_segment(H, tiles[t], nlevl, seg)
-                    off += ln
-        if not have_crc:
-            break
-        if zlib.crc32(typ + body) != struct.unpack('>I', data[pos + 8 + n:pos + 12 + n])[0]:
-            if critical: raise Corrupt("chunk CRC")
-            pos += 12 + n   # §2.3: a damaged ancillary chunk is dropped
-            continue
-        if typ == b'HEAD':
-            if H is not None: raise Corrupt("second HEAD")
-            H = parse_head(body)
-            tiles = []
-            for t in range(H['tx'] * H['ty']):
-                x0, y0, w, h = tile_rect(H, t)
-                tiles.append(dict(x0=x0, y0=y0, w=w, h=h, segs=0, resid=None, planes=[{} for _ in range(H['C'])]))
-        elif typ == b'LEVL':
-            nlevl += 1
-        elif typ == b'IEND':
-            if nlevl != H['nseg']: raise Corrupt("IEND")
-            complete = True
-            break
-        elif typ == b'meta' and n <= META_MAX and len(meta) < META_COUNT:
-            item = parse_meta(body)      # §4.2: a broken or oversized item is skipped
-            if item is not None:
-                meta.append(item)
-        pos += 12 + n                    # other ancillary chunks are skipped
-    if H is None: raise Corrupt("no HEAD")
+    H, tiles, complete, meta, err = read_stream(data)
+    if err is not None:
+        raise err
     return H, tiles, complete, meta
 
 
@@ -496,7 +596,8 @@ def render_tile(H, tile, K):
         if k == 0:
             planes.append([0] * (ow * oh))
         else:
-            planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have)[0])
+            planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have,
+                                        vmax_of(H))[0])
     mid = (maxv + 1) // 2 if k == 0 else 0
     out = []
     for i in range(ow * oh):  # §11.3
@@ -569,6 +670,17 @@ def check_line(here, line):
     return got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d)) and complete == (nb == '-')
 
 
+def check_error_line(here, line):
+    """One line of ERRORS: the same error, at the same chunk and byte, and
+    the same image from what was decoded before it."""
+    sha, f, code, chunk, off, at, w, h, c, d = line.split()
+    H, tiles, complete, _, err = read_stream(open(os.path.join(here, f), 'rb').read())
+    if err is None or 'SRSW_' + err.code != code or (err.chunk, err.offset, err.at) != (int(chunk), int(off), int(at)):
+        return False
+    got, gw, gh = sample_hash(H, render(H, tiles, 0))
+    return got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d))
+
+
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
     args = sys.argv[1:]
@@ -586,17 +698,23 @@ def main():
         print(sample_hash(H, render(H, tiles, 0))[0])
         return 0
     passed = failed = skipped = 0
-    for line in open(os.path.join(here, 'SHA256SUMS')):
+    lines = [('SHA256SUMS', l) for l in open(os.path.join(here, 'SHA256SUMS'))]
+    lines += [('ERRORS', l) for l in open(os.path.join(here, 'ERRORS'))]
+    for src, line in lines:
         if line.startswith('#') or not line.strip():
             continue
-        f, lev, region, nb = line.split()[1:5]
-        name = '%s level=%s region=%s bytes=%s' % (f, lev, region, nb)
+        f = line.split()[1]
+        if src == 'SHA256SUMS':
+            lev, region, nb = line.split()[2:5]
+            name = '%s level=%s region=%s bytes=%s' % (f, lev, region, nb)
+        else:
+            name = '%s error=%s chunk=%s at=%s' % (f, line.split()[2], line.split()[3], line.split()[5])
         if max_size is not None and os.path.getsize(os.path.join(here, f)) > max_size:
             skipped += 1
             print('skip %s' % name)
             continue
         try:
-            ok, why = check_line(here, line), ''
+            ok, why = (check_line if src == 'SHA256SUMS' else check_error_line)(here, line), ''
         except Exception as e:  # a crash on one line must not hide the others
             ok, why = False, ' (%s: %s)' % (type(e).__name__, e)
         passed += ok
