@@ -18,7 +18,9 @@
  *   b7  tile size = 16 + b7 % 49
  *   b8  bit 0: check the certified bound of every prefix of segments
  *       (bounded files); bit 1: encode again with the other thread count
- *       and compare the bytes; bit 2: check truncated decodes
+ *       and compare the bytes; bit 2: check truncated decodes; bit 3: the
+ *       encoder's full base-step search for bounded files (otherwise
+ *       SRSW_EFFORT_FAST: a third of the work, so more inputs per second)
  *
  * Checked (abort() on failure): srsw_encode succeeds; the decoded image has
  * the source's width, height, channels and depth; max_error 0 decodes
@@ -143,6 +145,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     eo.tile_size = 16 + data[7] % 49;
     eo.coords = (data[2] >> 2) & 1;
     eo.threads = 1 + ((data[2] >> 3) & 1);
+    eo.effort = (data[8] & 8) ? 0 : SRSW_EFFORT_FAST;
     uint8_t flags = data[8];
 
     uint8_t *enc = NULL;

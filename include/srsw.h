@@ -132,10 +132,14 @@ typedef struct srsw_encode_options {
     int threads;        /* worker threads, 0 = all cores (default) */
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
     int cpu;            /* SRSW_CPU_AUTO (default) or SRSW_CPU_C (same bytes) */
+    int effort;         /* 0 (default): bounded files try three base steps
+                           and keep the smallest; SRSW_EFFORT_FAST: one, the
+                           usual best (about 3x faster, files a little larger) */
     int reserved[8];    /* must be zero (as srsw_encode_options_default sets
                            them): fields to come, 0 meaning today's behaviour */
 } srsw_encode_options;
 
+#define SRSW_EFFORT_FAST 1
 SRSW_API void srsw_encode_options_default(srsw_encode_options *opt);
 
 typedef struct srsw_encode_stats {

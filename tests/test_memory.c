@@ -317,6 +317,28 @@ static void test_api_edges(void **state) {
     assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_EINVAL);
     tu_set(&im, 5, 5, 0, 127);
     assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_OK);
+    /* effort: the fast bounded encode keeps the bound, and the full search
+     * never gives a larger file (the fast one is one of its three trials) */
+    {
+        srsw_image g = tu_image_make(120, 90, 3, 8, 8, TU_MIXED);
+        srsw_encode_options fo = tu_opts(75, 2, -2, -2, 1);
+        uint8_t *fast, *full;
+        size_t nfast, nfull;
+        fo.effort = SRSW_EFFORT_FAST;
+        assert_int_equal(srsw_encode(&g, &fo, NULL, 0, NULL, &fast, &nfast, NULL), SRSW_OK);
+        fo.effort = 0;
+        assert_int_equal(srsw_encode(&g, &fo, NULL, 0, NULL, &full, &nfull, NULL), SRSW_OK);
+        assert_true(nfull <= nfast);
+        srsw_image back;
+        assert_int_equal(srsw_decode(fast, nfast, NULL, NULL, 0, &back), SRSW_OK);
+        assert_true(tu_max_abs_diff(&g, &back) <= 2);
+        srsw_free(NULL, back.pixels);
+        srsw_free(NULL, fast);
+        fo.effort = 7;
+        assert_int_equal(srsw_encode(&g, &fo, NULL, 0, NULL, &fast, &nfast, NULL) == SRSW_EINVAL, 1);
+        srsw_free(NULL, full);
+        tu_image_free(&g);
+    }
     /* a bad signature: the error record names no chunk */
     {
         srsw_decoder *dd;

@@ -23,7 +23,7 @@ static const char *prog = "rswenc";
 
 enum {
     O_OUTPUT, O_QUALITY, O_MAX_ERROR, O_LOSSLESS, O_LEVELS, O_TILE,
-    O_THREADS, O_CPU, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
+    O_THREADS, O_CPU, O_FAST, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
     O_COUNT
 };
 
@@ -45,6 +45,10 @@ static const cli_option options[O_COUNT] = {
                 "tile edge in samples, 16..65535 (default: library's)"},
     [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
     [O_CPU] = CLI_CPU_OPTION,
+    [O_FAST] = {"fast", 0, NULL,
+                "bounded files (--max-error, --lossless): one base step\n"
+                "instead of a search among three: about 3x faster,\n"
+                "files a little larger"},
     [O_COORDS] = {"coords", 0, "C",
                   "'ortho' (orthonormal, default) or 'paper' coordinates"},
     [O_VERBOSE] = {"verbose", 'v', NULL,
@@ -95,7 +99,7 @@ static void usage(FILE *f)
 typedef struct enc_args {
     const char *input, *output;
     int verbose, want_psnr, strip;
-    int quality, max_error, levels, tile, threads, coords, cpu;
+    int quality, max_error, levels, tile, threads, coords, cpu, fast;
 } enc_args;
 
 static int set_number(const char *what, const char *v, long min, long max,
@@ -147,6 +151,7 @@ static int on_option(void *user, int opt, const char *v)
     case O_STRIP: a->strip = 1; return 0;
     case O_PSNR: a->want_psnr = 1; return 0;
     case O_CPU: return cli_parse_cpu(prog, v, &a->cpu);
+    case O_FAST: a->fast = 1; return 0;
     case O_COORDS:
         if (strcmp(v, "paper") == 0 || strcmp(v, "ortho") == 0 ||
             strcmp(v, "orthonormal") == 0) {
@@ -236,6 +241,7 @@ static void set_encode_options(const enc_args *a, const io_image *in,
     if (a->coords >= 0)
         opt->coords = a->coords;
     opt->cpu = a->cpu;
+    opt->effort = a->fast ? SRSW_EFFORT_FAST : 0;
 }
 
 static int encode(const enc_args *a, const io_image *in, uint8_t **rsw,

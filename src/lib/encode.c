@@ -60,6 +60,7 @@ static int check_options(const srsw_encode_options *o) {
     if (o->tile_size != 0 && (o->tile_size < (int)SRSW_MIN_TILE || o->tile_size > (int)SRSW_MAX_TILE)) return SRSW_EINVAL;
     if (o->coords < 0 || o->coords > 1 || o->threads < 0) return SRSW_EINVAL;
     if (o->cpu != SRSW_CPU_AUTO && o->cpu != SRSW_CPU_C) return SRSW_EINVAL;
+    if (o->effort != 0 && o->effort != SRSW_EFFORT_FAST) return SRSW_EINVAL;
     for (int i = 0; i < 8; i++) if (o->reserved[i]) return SRSW_EINVAL;
     return SRSW_OK;
 }
@@ -470,10 +471,11 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
     if (opt.max_error < 0) {
         rc = encode_with(img, &opt, meta, meta_count, alloc, quality_step(opt.quality), 0, &o, &h);
     } else {
-        /* trials without the per-segment bounds, then the best one with */
+        /* trials without the per-segment bounds, then the best one with
+         * (the fast effort takes the first, the one that wins most often) */
         size_t best_len = SIZE_MAX;
-        int best = -1;
-        for (int k = 0; k < 3; k++) {
+        int best = opt.effort == SRSW_EFFORT_FAST ? 0 : -1;
+        for (int k = 0; k < 3 && opt.effort != SRSW_EFFORT_FAST; k++) {
             obuf trial;
             obuf_init(&trial, alloc);
             rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, &h);

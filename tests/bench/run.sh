@@ -14,7 +14,7 @@
 #   BENCH_SKIP_MEMORY=1  no memory.sh section (big-image peak RSS)
 #   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
 #   CHECKASM=PATH        checkasm binary for the per-kernel table
-#                        (default build/tests/checkasm, if built)
+#                        (default build/tests/test_checkasm, if built)
 #   BENCH_JOBS=N         parallel jobs in the sweeps (default: nproc)
 #   BENCH_FRESH=1        ignore cached results (peers' and rsw's results are
 #                        cached by tool version + image; rsw's by binary hash)
@@ -36,7 +36,7 @@ export BENCH_OUT=$(cd "$BENCH_OUT" && pwd)
 export BENCH_BIN=$BENCH_OUT/bin
 export RSWENC=${RSWENC:-$ROOT/rswenc}
 export RSWDEC=${RSWDEC:-$ROOT/rswdec}
-RSW_TREE=$(cd "$(dirname "$RSWDEC")" 2> /dev/null && pwd || echo "$ROOT") # for build/tests/checkasm
+RSW_TREE=$(cd "$(dirname "$RSWDEC")" 2> /dev/null && pwd || echo "$ROOT") # for build/tests/test_checkasm
 export CODECS_SH=$HERE/codecs.sh
 export FAILLOG=$BENCH_OUT/failures.log
 export NOTES=$BENCH_OUT/notes.txt
@@ -572,7 +572,7 @@ else
                 log "speed: checkasm --bench and the rswenc/rswdec -v breakdown (speed.sh hooks)"
                 SPEED_PARTS=hooks SPEED_IMAGE=$LARGE.ppm SPEED_RSW_Q=${LPARAM[rsw]:-q75} SPEED_HLEVEL=3 \
                     SPEED_MD=$BENCH_OUT/results/kernels.md BENCH_NO_INSTALL=1 \
-                    CHECKASM=${CHECKASM:-$RSW_TREE/build/tests/checkasm} \
+                    CHECKASM=${CHECKASM:-$RSW_TREE/build/tests/test_checkasm} \
                     bash "$HERE/speed.sh" > /dev/null 2> "$BENCH_OUT/tmp/speed-hooks.log" ||
                     fail "speed.sh hooks: $(tail -c 300 "$BENCH_OUT/tmp/speed-hooks.log" | tr '\n' ' ')"
             fi

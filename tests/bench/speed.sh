@@ -11,7 +11,7 @@
 #   OpenJPEG  opj_compress -I -r R (R = 24 / rsw's bpp) -threads 1,
 #        opj_decompress -threads 1; lossless opj_compress without -I
 #   OpenJPH   ojph_compress -qstep S (S searched for rsw's bpp), -reversible
-# Then the per-kernel table of build/tests/checkasm --bench (if built) and
+# Then the per-kernel table of build/tests/test_checkasm --bench (if built) and
 # the time breakdown printed by rswenc -v / rswdec -v (if they print one).
 #
 # Environment:
@@ -24,7 +24,7 @@
 #   SPEED_PARTS=LIST   table,hooks (default both); hooks = checkasm + breakdown
 #   SPEED_PIN=CPUS     pin the one-thread runs with taskset -c CPUS (default:
 #                      not pinned, so a busy core can be avoided on a shared box)
-#   CHECKASM=PATH      checkasm binary (default: build/tests/checkasm next to
+#   CHECKASM=PATH      checkasm binary (default: build/tests/test_checkasm next to
 #                      RSWDEC, then in this tree)
 #   SPEED_MD=FILE      where the report goes (default BENCH_OUT/speed/speed.md)
 #   SPEED_HLEVEL=N     Markdown heading level of the report (default 2)
@@ -222,7 +222,7 @@ CA_OUT=$S/checkasm.txt CA_RC=
 if [[ ,$PARTS, == *,hooks,* ]]; then
     CA= CA_LOOKED=
     if [ -n "${CHECKASM:-}" ]; then cands=("$CHECKASM")
-    else cands=("$(dirname "$RSWDEC_ORIG")/build/tests/checkasm" "$BL_ROOT/build/tests/checkasm"); fi
+    else cands=("$(dirname "$RSWDEC_ORIG")/build/tests/test_checkasm" "$BL_ROOT/build/tests/test_checkasm"); fi
     for c in "${cands[@]}"; do
         [[ ", $CA_LOOKED, " == *", $c, "* ]] && continue
         CA_LOOKED="${CA_LOOKED:+$CA_LOOKED, }$c"
