@@ -217,7 +217,14 @@ sz=$(wc -c <"$T/l_3_8.rsw")
 cp "$T/l_3_8.rsw" "$T/corrupt.rsw"
 printf '\377' | dd of="$T/corrupt.rsw" bs=1 seek=$((sz / 2)) conv=notrunc 2>/dev/null
 printf '\000' | dd of="$T/corrupt.rsw" bs=1 seek=$((sz / 2 + 1)) conv=notrunc 2>/dev/null
-expect 2 "rswdec corrupt input" "$DEC" "$T/corrupt.rsw" -o "$T/corrupt.png"
+# damage after the header is like a truncation (issue 12): the best image of
+# what came before it, exit 5, a warning naming the chunk and its offset;
+# --strict refuses it (exit 2, nothing written)
+expect 5 "rswdec corrupt input: the image before the damage" "$DEC" "$T/corrupt.rsw" -o "$T/corrupt.png"
+if [ -s "$T/corrupt.png" ] && grep -q "damaged input: LEVL (chunk [0-9]*) at offset [0-9]*" "$T/err"; then ok; else
+    bad "corrupt input: image written, warning names the chunk and offset"; fi
+expect 2 "rswdec --strict corrupt input" "$DEC" --strict "$T/corrupt.rsw" -o "$T/corrupt_s.png"
+if [ ! -e "$T/corrupt_s.png" ]; then ok; else bad "--strict corrupt input: nothing written"; fi
 
 # ---- output failures: exit 4, nothing left, nothing clobbered ----------------
 expect 4 "rswenc missing output dir" "$ENC" "$s" -o "$T/nodir/x.rsw"
@@ -530,8 +537,9 @@ expect 0 "--level 2 image of the cut file is the whole file's" "$H" cmp "$T/pcut
 "$H" badcrc "$T/p.rsw" "$T/pbad.rsw" IEND || bad "badcrc IEND"
 expect 0 "--level 2, bad IEND CRC after its part: exit 0" "$DEC" --level 2 "$T/pbad.rsw" -o "$T/pbad.png"
 if cmp -s "$T/pbad.png" "$T/p2.png"; then ok; else bad "--level 2 bad IEND CRC: the same image"; fi
-expect 2 "level 0, bad IEND CRC: exit 2" "$DEC" "$T/pbad.rsw" -o "$T/pbad0.png"
-if grep -q "chunk IEND at offset [0-9]*: " "$T/err" && [ ! -e "$T/pbad0.png" ]; then ok; else bad "level 0 bad IEND CRC: message, nothing written"; fi
+expect 5 "level 0, bad IEND CRC: exit 5" "$DEC" "$T/pbad.rsw" -o "$T/pbad0.png"
+if grep -q "damaged input: IEND (chunk [0-9]*) at offset [0-9]*" "$T/err" && [ -s "$T/pbad0.png" ]; then ok; else
+    bad "level 0 bad IEND CRC: message, the image"; fi
 expect 0 "--info --level 2: the whole file is decoded" "$DEC" --info --level 2 "$T/p.rsw" -o "$T/p2i.png"
 if grep -q "^progress: complete" "$T/out"; then ok; else bad "--info --level 2 reports the file complete"; fi
 # a file read whole in one piece: damage after level 1's part is no error
@@ -541,10 +549,12 @@ expect 0 "--level 1 with a bad CRC after its part exits 0" "$DEC" -v --level 1 "
 if grep -q "damage after the part it needs, not used: IEND" "$T/err" && cmp -s "$T/badend.png" "$T/blv1b.png"; then ok; else
     bad "bad CRC after level 1's part: -v note, the level-1 image"; fi
 "$H" badcrc "$big" "$T/badlevl.rsw" LEVL || bad "badcrc LEVL"
-expect 2 "bad LEVL CRC" "$DEC" "$T/badlevl.rsw" -o "$T/badlevl.png"
-if grep -q "badlevl.rsw: corrupt input: chunk LEVL at offset [0-9]*: " "$T/err"; then ok; else bad "bad LEVL CRC: message names the chunk and offset"; fi
-expect 2 "--level 1, bad CRC in the first LEVL (which it needs): exit 2" "$DEC" --level 1 "$T/badlevl.rsw" -o "$T/badlevl1.png"
-if [ ! -e "$T/badlevl1.png" ]; then ok; else bad "bad LEVL CRC with --level 1: nothing written"; fi
+expect 5 "bad LEVL CRC" "$DEC" "$T/badlevl.rsw" -o "$T/badlevl.png"
+if grep -q "badlevl.rsw: damaged input: LEVL (chunk [0-9]*) at offset [0-9]*" "$T/err"; then ok; else bad "bad LEVL CRC: message names the chunk and offset"; fi
+expect 5 "--level 1, bad CRC in the first LEVL (which it needs): exit 5" "$DEC" --level 1 "$T/badlevl.rsw" -o "$T/badlevl1.png"
+if [ -s "$T/badlevl1.png" ]; then ok; else bad "bad LEVL CRC with --level 1: the image before the damage"; fi
+expect 2 "--level 1 --strict, bad CRC in the first LEVL: exit 2" "$DEC" --strict --level 1 "$T/badlevl.rsw" -o "$T/badlevl1s.png"
+if [ ! -e "$T/badlevl1s.png" ]; then ok; else bad "bad LEVL CRC, --strict: nothing written"; fi
 # --info prints every certified bound: 16 levels + coarse band + residual
 # make 18 bounds.  No image this encoder takes has 16 useful levels, so the
 # HEAD chunk of a bounded file is rewritten for 16 levels (steps of its

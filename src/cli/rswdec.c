@@ -104,11 +104,13 @@ static void usage(FILE *f)
 "Exit status:\n"
 "  0  success (for --info alone: the file was readable, even if truncated)\n"
 "  1  usage error (bad option or value, level or region out of range)\n"
-"  2  input unreadable or corrupt (or truncated, with --strict); nothing\n"
+"  2  input unreadable, or corrupt before its header is complete (or\n"
+"     truncated or damaged, with --strict); nothing\n"
 "     is written\n"
 "  4  cannot write the output (or standard output, for --info/--help)\n"
-"  5  input was truncated (for --level K: before all that K needs); the\n"
-"     image was decoded from what was there\n");
+"  5  input was truncated (for --level K: before all that K needs) or\n"
+"     damaged after its header; the image was decoded from what came\n"
+"     before, and a warning names the chunk and its offset\n");
 }
 
 typedef struct render_req {
@@ -227,6 +229,8 @@ typedef struct dec_run {
     srsw_error_info ignored; /* --level K: damage after its part (code 0:
                                 none), not an error: level K does not use it */
     int complete;        /* everything the output needs was there */
+    srsw_error_info damage;  /* the input was damaged after its header (code
+                                0: not): decoded from what came before it */
     unsigned frames;
 } dec_run;
 
@@ -507,7 +511,13 @@ static int render_into(void *user, io_writer *w, char *err, size_t errlen)
     p->errlen = errlen;
     r = srsw_decoder_render_rows(p->run->dec, rq->level, rq->rx, rq->ry,
                                  rq->rw, rq->rh, 0, pipe_rows, p);
-    if (r == SRSW_OK)
+    /* an undecodable segment: the image is complete, its tiles drawn from
+     * the segments before; reported as damage (exit 5) */
+    if (r == SRSW_ECORRUPT && !p->write_failed && !p->run->damage.code) {
+        srsw_decoder_error(p->run->dec, &p->run->damage);
+        p->run->complete = 0;
+    }
+    if (r == SRSW_OK || (r == SRSW_ECORRUPT && !p->write_failed))
         return 0;
     if (!p->write_failed) { /* else err has the writer's message */
         p->decode_failed = 1;
@@ -658,6 +668,17 @@ static int ignore_error(dec_run *run)
     return 1;
 }
 
+/* A feed error once the header is in: like a truncation, the image is
+ * what came before the damage (exit 5; --strict refuses it). */
+static int damaged_after_header(dec_run *run)
+{
+    srsw_info info;
+    if (srsw_decoder_info(run->dec, &info) != SRSW_OK)
+        return 0;
+    srsw_decoder_error(run->dec, &run->damage);
+    return 1;
+}
+
 /* Read the input in pieces and feed the decoder, until the end of the
  * input (or --bytes), an error, or, for --level K, until K's part is in.
  * 0 or an exit status. */
@@ -687,6 +708,10 @@ static int read_input(dec_run *run)
             st = feed(run, buf, n, run->size - n, &r);
             if (st < 0 && ignore_error(run))
                 st = 0;
+            else if (st < 0 && damaged_after_header(run)) {
+                st = 0;
+                break;
+            }
             else if (st == 0)
                 run->stopped_early = may_stop(run);
         }
@@ -718,7 +743,7 @@ static int read_and_decode(dec_run *run)
         return EXIT_INPUT;
     }
     /* for --level K, complete means all that K needs */
-    run->complete = run->info.complete || level_part_in(run);
+    run->complete = !run->damage.code && (run->info.complete || level_part_in(run));
     return 0;
 }
 
@@ -742,6 +767,11 @@ static void describe_truncation(const dec_run *run, char *buf, size_t cap)
 static void print_truncation_warning(const dec_run *run)
 {
     char what[256];
+    if (run->damage.code) {
+        fprintf(stderr, "%s: warning: %s: damaged input: %s; decoded from what "
+                "came before it\n", prog, run->in_name, run->damage.message);
+        return;
+    }
     describe_truncation(run, what, sizeof what);
     fprintf(stderr, "%s: warning: %s: %s; decoded with the missing details "
             "zero\n", prog, run->in_name, what);
@@ -818,7 +848,10 @@ static int run_decode(dec_run *run)
     if (run->a.want_info && ((st = do_info(run)) != 0 || !run->a.output))
         return st;
     if (run->a.strict && !run->complete) {
-        describe_truncation(run, err, sizeof err);
+        if (run->damage.code)
+            snprintf(err, sizeof err, "damaged input: %s", run->damage.message);
+        else
+            describe_truncation(run, err, sizeof err);
         fprintf(stderr, "%s: %s: %s (--strict: nothing written)\n", prog,
                 run->in_name, err);
         return EXIT_INPUT;
