@@ -309,10 +309,11 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
     parent_mags(par, 0, rows[1]);
     for (uint32_t py = 0; py < par->h; py++) {
         parent_mags(par, (int64_t)py + 1, rows[2]);
-        const uint8_t *u = rows[0] + 1, *c = rows[1] + 1, *d = rows[2] + 1;
+        /* left, centre, right neighbours of column x are cl[x], c[x], cr[x] */
+        const uint8_t *u = rows[0] + 1, *cl = rows[1], *c = rows[1] + 1, *cr = rows[1] + 2, *d = rows[2] + 1;
         uint8_t *out = m + (size_t)py * pp->S;
         for (size_t x = 0; x < pw; x++) {
-            uint32_t p = 2u * c[x] + c[x - 1] + c[x + 1] + u[x] + d[x];
+            uint32_t p = 2u * c[x] + cl[x] + cr[x] + u[x] + d[x];
             out[x] = (uint8_t)(p == 0 ? 0 : p <= 3 ? 1 : 2);
         }
         /* past the parent's last column: the bucket of its last column */
