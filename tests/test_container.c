@@ -458,6 +458,8 @@ static void test_strerror(void **state) {
         if (strcmp(s, unknown) == 0) fail_msg("code %d has no message", c);
         for (int d = SRSW_OK; d > c; d--) assert_true(strcmp(s, srsw_strerror(d)) != 0);
     }
+    /* the version message names the versions this library reads */
+    assert_non_null(strstr(srsw_strerror(SRSW_EVERSION), SRSW_FORMAT_VERSION_STRING));
     assert_string_equal(srsw_strerror(1), unknown);
     assert_string_equal(srsw_strerror(SRSW_EBOUND - 1), unknown);
     assert_int_equal(srsw_version(), SRSW_VERSION_MAJOR * 10000 + SRSW_VERSION_MINOR * 100 + SRSW_VERSION_PATCH);

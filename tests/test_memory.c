@@ -279,6 +279,56 @@ static void test_render_rows_memory(void **state) {
     srsw_free(NULL, f);
 }
 
+/* ---- the encoder under failing allocations ---------------------------------------- */
+
+typedef struct failing { counting c; unsigned long n, fail_at; } failing;
+
+static void *fail_alloc(void *opaque, size_t size) {
+    failing *f = opaque;
+    if (__atomic_add_fetch(&f->n, 1, __ATOMIC_SEQ_CST) == f->fail_at) return NULL;
+    return cnt_alloc(&f->c, size);
+}
+static void fail_release(void *opaque, void *ptr) { cnt_release(&((failing *)opaque)->c, ptr); }
+
+/* Every allocation of an encode may fail: the encode then reports
+ * SRSW_ENOMEM, or (when that allocation had a way around it) gives exactly
+ * the bytes of an undisturbed encode, never a different file.  (rsw 1.0's
+ * tile_synthesis_norm answered 1.0 when its buffers could not be had, and
+ * the encoder went on with wrong steps.) */
+static void test_encoder_allocation_failures(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(70, 50, 3, 8, 21, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        srsw_encode_options o = tu_opts(75, mode ? 1 : -1, -2, 32, 1);
+        uint8_t *ref;
+        size_t nref;
+        assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &ref, &nref, NULL), SRSW_OK);
+        unsigned long total = 0;
+        for (unsigned long k = 1;; k++) {
+            failing f;
+            memset(&f, 0, sizeof f);
+            f.fail_at = k;
+            srsw_allocator a = {fail_alloc, fail_release, &f};
+            uint8_t *out = NULL;
+            size_t n = 0;
+            int rc = srsw_encode(&im, &o, NULL, 0, &a, &out, &n, NULL);
+            if (rc == SRSW_OK) {
+                if (n != nref || memcmp(out, ref, n) != 0)
+                    fail_msg("mode %d: allocation %lu failed and the encode gave other bytes", mode, k);
+                srsw_free(&a, out);
+            } else {
+                if (rc != SRSW_ENOMEM) fail_msg("mode %d: allocation %lu failed: %s", mode, k, srsw_strerror(rc));
+                assert_null(out);
+            }
+            assert_int_equal(f.c.live, 0);
+            if (f.n < k) { total = k - 1; break; }   /* no allocation k: every one was tried */
+        }
+        print_message("encode %s: each of its %lu allocations failed in turn\n", mode ? "max_error 1" : "q75", total);
+        srsw_free(NULL, ref);
+    }
+    tu_image_free(&im);
+}
+
 /* ---- API edges ----------------------------------------------------------------------- */
 
 static void test_api_edges(void **state) {
@@ -411,6 +461,7 @@ int main(void) {
         cmocka_unit_test(test_render_rows),
         cmocka_unit_test(test_render_rows_memory),
         cmocka_unit_test(test_api_edges),
+        cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -481,8 +481,9 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
             rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, &h);
             if (rc == SRSW_OK && trial.len < best_len) { best_len = trial.len; best = k; }
             obuf_release(&trial);
-            if (rc && rc != SRSW_EBOUND) break;
+            if (rc && rc != SRSW_EBOUND) break;   /* out of memory: fail, not a worse file */
         }
+        if (rc && rc != SRSW_EBOUND) best = -1;
         if (best >= 0)
             rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, &o, &h);
     }
