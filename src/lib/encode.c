@@ -138,6 +138,7 @@ typedef struct enc_job {
     mem_reuse coef[SRSW_MAX_THREADS], resid[SRSW_MAX_THREADS], rec[SRSW_MAX_THREADS];  /* per worker */
     srsw_mem *mem;          /* shared by the workers */
     int with_bounds;        /* measure the bound after every segment */
+    const uint32_t *only;   /* the tiles to code (job k: tile only[k]), NULL: all */
     int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
     int theta64;
     double lambda;
@@ -250,8 +251,9 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, int worker) {
 
 /* Worker: transform, quantize and code every segment of one tile, on the
  * worker's buffers (only the coded bytes outlive the job). */
-static int encode_tile(void *arg, uint32_t t, int worker) {
+static int encode_tile(void *arg, uint32_t k, int worker) {
     enc_job *j = arg;
+    uint32_t t = j->only ? j->only[k] : k;
     srsw_mem *mem = j->mem;
     const rsw_header *h = j->h;
     tile_scratch *scr = &j->scrs[worker];
@@ -374,11 +376,32 @@ static double bounded_step(int32_t D, int k) {
     return (D == 0 ? 1.5 * 2.0 : 1.2 * (2.0 * D + 1.0)) * bounded_mul[k];
 }
 
+/* A trial: only some tiles are coded, and only their bytes are counted. */
+typedef struct enc_trial { const uint32_t *tiles; uint32_t count; size_t bytes; } enc_trial;
+
+/* The base step's trials code a sample of the tiles: all of them up to
+ * TRIAL_TILES, else TRIAL_TILES spread evenly over the image (the three
+ * steps are compared on the same tiles, so only their order matters). */
+#define TRIAL_TILES 8
+
+static void trial_tiles(const srsw_image *img, const srsw_encode_options *opt, uint32_t *sample, enc_trial *t) {
+    uint32_t T = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
+    uint32_t nt = ((img->width + T - 1) / T) * ((img->height + T - 1) / T);
+    t->tiles = NULL;
+    t->count = nt;
+    if (nt <= TRIAL_TILES) return;
+    for (uint32_t i = 0; i < TRIAL_TILES; i++) sample[i] = (uint32_t)(((2 * (uint64_t)i + 1) * nt) / (2 * TRIAL_TILES));
+    t->tiles = sample;
+    t->count = TRIAL_TILES;
+}
+
 /* One encode at pixel-domain step delta.  with_bounds: measure the bound
- * after every segment (bounded files; a trial run can skip it). */
+ * after every segment (bounded files; a trial run can skip it).  trial:
+ * code only its tiles and count their bytes (nothing is assembled). */
+
 static int encode_with(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
                        size_t nmeta, const srsw_allocator *alloc, double delta, int with_bounds,
-                       obuf *out, rsw_header *hout) {
+                       enc_trial *trial, obuf *out, rsw_header *hout) {
     rsw_header h;
     memset(&h, 0, sizeof h);
     h.version = SRSW_FORMAT_VERSION;
@@ -431,14 +454,19 @@ static int encode_with(const srsw_image *img, const srsw_encode_options *opt, co
     if (!rc) rc = (j.segs && (j.tile_bounds || !(h.flags & RSW_FLAG_RESIDUAL))) ? SRSW_OK : SRSW_ENOMEM;
     for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], alloc);
     if (!rc) rc = workers_ready(&j, nw);
-    if (!rc) rc = srsw_parallel_for(nw, nt, encode_tile, &j);
-    for (uint32_t k = 0; k < h.nbounds && !rc; k++) {
+    j.only = trial ? trial->tiles : NULL;
+    if (!rc) rc = srsw_parallel_for(nw, j.only ? trial->count : nt, encode_tile, &j);
+    if (!rc && trial) {
+        trial->bytes = 0;
+        for (size_t i = 0; i < nslots; i++) trial->bytes += j.segs[i].len;
+    }
+    for (uint32_t k = 0; k < h.nbounds && !rc && !trial; k++) {
         int32_t m = 0;
         for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
         h.bounds[k] = m;
     }
     if (!rc && h.nbounds && h.bounds[h.nsegments - 1] > h.max_error) rc = SRSW_EBOUND;
-    if (!rc) rc = assemble(&h, meta, nmeta, j.segs, out, m0);
+    if (!rc && !trial) rc = assemble(&h, meta, nmeta, j.segs, out, m0);
     if (j.segs) for (size_t i = 0; i < nslots; i++) obuf_release(&j.segs[i]);
     mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
     for (int i = 0; i < nw; i++) {
@@ -469,23 +497,23 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const 
     obuf_init(&o, alloc);
     rsw_header h;
     if (opt.max_error < 0) {
-        rc = encode_with(img, &opt, meta, meta_count, alloc, quality_step(opt.quality), 0, &o, &h);
+        rc = encode_with(img, &opt, meta, meta_count, alloc, quality_step(opt.quality), 0, NULL, &o, &h);
     } else {
         /* trials without the per-segment bounds, then the best one with
          * (the fast effort takes the first, the one that wins most often) */
         size_t best_len = SIZE_MAX;
         int best = opt.effort == SRSW_EFFORT_FAST ? 0 : -1;
+        uint32_t sample[TRIAL_TILES];
+        enc_trial trial = {NULL, 0, 0};
+        trial_tiles(img, &opt, sample, &trial);
         for (int k = 0; k < 3 && opt.effort != SRSW_EFFORT_FAST; k++) {
-            obuf trial;
-            obuf_init(&trial, alloc);
-            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, &h);
-            if (rc == SRSW_OK && trial.len < best_len) { best_len = trial.len; best = k; }
-            obuf_release(&trial);
+            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, NULL, &h);
+            if (rc == SRSW_OK && trial.bytes < best_len) { best_len = trial.bytes; best = k; }
             if (rc && rc != SRSW_EBOUND) break;   /* out of memory: fail, not a worse file */
         }
         if (rc && rc != SRSW_EBOUND) best = -1;
         if (best >= 0)
-            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, &o, &h);
+            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, NULL, &o, &h);
     }
     if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, &opt, alloc);
     if (rc) { obuf_release(&o); return rc; }
