@@ -228,8 +228,33 @@ static int32_t tile_max_error(const srsw_image *img, const tile_state *ts, uint3
     return m;
 }
 
+/* Largest error of the full decode, rec plus the residual (as the
+ * decoder adds it: clamped to the sample range), without reconstructing. */
+SRSW_NO_COVERAGE
+static int32_t tile_final_error(const rsw_header *h, const srsw_image *img, const tile_state *ts, const int32_t *rec,
+                                int32_t *row) {
+    size_t area = (size_t)ts->w * ts->h;
+    uint32_t C = h->channels;
+    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
+    int64_t step = 2 * (int64_t)h->max_error + 1;
+    int32_t m = 0;
+    for (uint32_t y = 0; y < ts->h; y++) {
+        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        for (uint32_t x = 0; x < ts->w; x++)
+            for (uint32_t c = 0; c < C; c++) {
+                size_t i = (size_t)y * ts->w + x;
+                int32_t v = clamp_i32(rec[i * C + c] + step * ts->resid[c * area + i], 0, maxv);
+                int32_t d = iabs32(row[(size_t)x * C + c] - v);
+                if (d > m) m = d;
+            }
+    }
+    return m;
+}
+
 /* Bounded files: residual segment, and (with_bounds) the bound after each
- * segment boundary, measured with the decoder's arithmetic. */
+ * segment boundary, measured with the decoder's arithmetic.  The base
+ * (L + 1 segments) is reconstructed once, for the residual and its bound;
+ * the full decode's bound follows from it and the residual. */
 static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, int worker) {
     const rsw_header *h = j->h;
     tile_scratch *scr = &j->scrs[worker];
@@ -242,9 +267,13 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, int worker) {
     tile_residual(h, j->img, ts, rec, row);
     ts->segs_done = h->levels + 2;
     rc = code_segment(j, ts, t, h->levels + 1, j->mem);
-    for (uint32_t k = 1; k <= h->nsegments && !rc && j->with_bounds; k++) {
+    if (rc || !j->with_bounds) return rc;
+    int32_t *b = j->tile_bounds[t];
+    b[h->levels] = tile_max_error(j->img, ts, h->channels, rec, row);
+    b[h->levels + 1] = tile_final_error(h, j->img, ts, rec, row);
+    for (uint32_t k = 1; k <= h->levels && !rc; k++) {
         rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, scr);
-        if (!rc) j->tile_bounds[t][k - 1] = tile_max_error(j->img, ts, h->channels, rec, row);
+        if (!rc) b[k - 1] = tile_max_error(j->img, ts, h->channels, rec, row);
     }
     return rc;
 }
