@@ -143,7 +143,7 @@ PKG_TESTS := tests/deps_test.sh tests/shared_lib_test.sh tests/header_test.sh \
              tests/man_test.sh tests/install_test.sh
 check: all $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; ./$$t; done
-	@bash tests/cli_test.sh
+	@CC="$(CC)" CFLAGS="$(CFLAGS)" LDFLAGS="$(LDFLAGS)" bash tests/cli_test.sh
 	@CC="$(CC)" FUZZ_LDFLAGS="$(LDFLAGS)" bash tests/fuzz_regressions.sh
 	@bash tests/refdec_check.sh
 	@set -e; for t in $(PKG_TESTS); do \
