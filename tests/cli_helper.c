@@ -688,14 +688,16 @@ static int selftest(void)
             for (il = 0; il < 2; il++) {
                 /* 5x3: pixel 0 of each row = max, the others 0 */
                 uint32_t maxv = (1u << d) - 1u;
-                uint8_t row[6] = {0};
+                /* rows of 5 d-bit pixels: (5 d + 7) / 8 bytes each */
+                size_t rb = (5 * (size_t)d + 7) / 8;
+                uint8_t row[9] = {0};
                 mbuf m;
                 uint8_t *enc = NULL;
                 size_t encn = 0;
-                row[0] = row[2] = row[4] = (uint8_t)(maxv << (8 - d));
+                row[0] = row[rb] = row[2 * rb] = (uint8_t)(maxv << (8 - d));
                 st_warnings = 0;
                 m = make_png(5, 3, d, PNG_COLOR_TYPE_GRAY,
-                             il ? PNG_INTERLACE_ADAM7 : 0, row, 2, NULL, 0,
+                             il ? PNG_INTERLACE_ADAM7 : 0, row, rb, NULL, 0,
                              NULL, 0, NULL, NULL, 0);
                 r = io_read_image_mem(m.p, m.n, "g.png", &im, err, sizeof err);
                 CHECK(r == 0 && im.img.channels == 1 &&
