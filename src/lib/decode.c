@@ -699,7 +699,8 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
     if (coef > SIZE_MAX || resid > SIZE_MAX || samples > SIZE_MAX) return SRSW_ELIMIT;
     if (!mem_reuse_get(&d->mem, &w->coef, (size_t)coef)) return SRSW_ENOMEM;
     if (resid && !mem_reuse_get(&d->mem, &w->resid, (size_t)resid)) return SRSW_ENOMEM;
-    if (!mem_reuse_get(&d->mem, &w->samples, (size_t)samples)) return SRSW_ENOMEM;
+    /* the interleaved samples are needed only to add a residual */
+    if (resid && !mem_reuse_get(&d->mem, &w->samples, (size_t)samples)) return SRSW_ENOMEM;
     return SRSW_OK;
 }
 
