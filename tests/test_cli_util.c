@@ -21,17 +21,13 @@ static char dir[256];
 static int make_dir(void **state)
 {
     (void)state;
-    mkdir("build", 0777);
-    snprintf(dir, sizeof dir, "build/test_cli_util.XXXXXX");
-    return mkdtemp(dir) ? 0 : -1;
+    return tu_scratch_make(dir, sizeof dir, "test_cli_util");
 }
 
 static int remove_dir(void **state)
 {
-    char cmd[300];
     (void)state;
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-    return system(cmd) == 0 ? 0 : -1;
+    return tu_scratch_remove(dir);
 }
 
 static const char *path_in(const char *name)

@@ -296,6 +296,22 @@ static inline void tu_filter_from_env(void) {
     if (f && *f) cmocka_set_test_filter(f);
 }
 
+/* ---- a scratch directory under build/ ---------------------------------------- */
+
+/* build/NAME.XXXXXX made for a test group (into dir, cap bytes) / removed
+ * with everything in it; 0 or -1, as cmocka's group setup wants. */
+static inline int tu_scratch_make(char *dir, size_t cap, const char *name) {
+    mkdir("build", 0777);
+    snprintf(dir, cap, "build/%s.XXXXXX", name);
+    return mkdtemp(dir) ? 0 : -1;
+}
+
+static inline int tu_scratch_remove(const char *dir) {
+    char cmd[300];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
 /* ---- codec shorthands ------------------------------------------------------ */
 
 /* Encode with default options changed by the arguments (-2 = keep default). */

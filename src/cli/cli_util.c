@@ -862,3 +862,9 @@ int cli_psnr(const srsw_image *a, const srsw_image *b, uint32_t peak,
         *max_abs_error = maxe;
     return 0;
 }
+
+void cli_print_version(const char *tool, const char *format_text)
+{
+    printf("%s %s (library %d.%d.%d, %s %d)\n", tool, SRSW_VERSION_STRING, srsw_version() / 10000,
+           srsw_version() / 100 % 100, srsw_version() % 100, format_text, SRSW_FORMAT_VERSION);
+}

@@ -160,4 +160,7 @@ int cli_psnr(const srsw_image *a, const srsw_image *b, uint32_t peak,
 /* Does name end with suffix (ASCII case-insensitive)? */
 int cli_ends_with(const char *name, const char *suffix);
 
+/* The --version line: "TOOL X.Y.Z (library A.B.C, FORMAT_TEXT N)". */
+void cli_print_version(const char *tool, const char *format_text);
+
 #endif /* RSW_CLI_UTIL_H */

@@ -182,10 +182,7 @@ static int on_option(void *user, int opt, const char *v)
         return 0;
     case O_HELP: usage(stdout); return DONE;
     default:
-        printf("rswdec %s (library %d.%d.%d, reads rsw format up to version "
-               "%d)\n", SRSW_VERSION_STRING, srsw_version() / 10000,
-               srsw_version() / 100 % 100, srsw_version() % 100,
-               SRSW_FORMAT_VERSION);
+        cli_print_version("rswdec", "reads rsw format up to version");
         return DONE;
     }
 }

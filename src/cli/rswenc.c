@@ -162,10 +162,7 @@ static int on_option(void *user, int opt, const char *v)
                                "'%s'", v);
     case O_HELP: usage(stdout); return DONE;
     default:
-        printf("rswenc %s (library %d.%d.%d, rsw format version %d)\n",
-               SRSW_VERSION_STRING, srsw_version() / 10000,
-               srsw_version() / 100 % 100, srsw_version() % 100,
-               SRSW_FORMAT_VERSION);
+        cli_print_version("rswenc", "rsw format version");
         return DONE;
     }
 }

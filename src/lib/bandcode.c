@@ -324,6 +324,17 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
     return SRSW_OK;
 }
 
+/* The buffers of one band, for encoder and decoder alike. */
+static int bc2_band_begin(bc_work *wk, const bc_parent *parent, uint32_t w, uint32_t h, bc2_plane *pl,
+                          bc2_parent *pp) {
+    int rc = bc2_plane_make(wk, w, h, pl);
+    return rc ? rc : bc2_parent_make(wk, parent, w, pp);
+}
+
+/* Does the group at x take the group decision (x = 0 mod 8, in the band,
+ * every causal neighbour zero)? */
+static inline int bc2_group_here(const int8_t *row, size_t S, uint32_t x, uint32_t w);
+
 static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
     if (!pp->p) return NULL;
     uint32_t py = y >> 1;
@@ -331,16 +342,34 @@ static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
 }
 
 /* Context of the value at c (its plane position), parent bucket pb. */
-static inline nbhd bc2_context(const int8_t *c, size_t S, int pb) {
-    uint32_t s = 2 * abs8(c[-1]) + 2 * abs8(c[-(ptrdiff_t)S]) + abs8(c[-(ptrdiff_t)S - 1]) +
-                 abs8(c[-(ptrdiff_t)S + 1]) + abs8(c[-2]) + abs8(c[-2 * (ptrdiff_t)S]);
-    int zb = zbucket(s);
+/* Neighbourhood sum s (0..120) -> bucket, without the test of zbucket. */
+static const uint8_t zb_tab[121] = {
+    0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
+    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9};
+/* Bucket of the neighbourhood sum of the value at plane position c: all the
+ * zero decision needs, with the parent bucket. */
+static inline int bc2_zbucket(const int8_t *c, size_t S) {
+    const ptrdiff_t s1 = (ptrdiff_t)S;
+    return zb_tab[2 * abs8(c[-1]) + 2 * abs8(c[-s1]) + abs8(c[-s1 - 1]) + abs8(c[-s1 + 1]) + abs8(c[-2]) +
+                  abs8(c[-2 * s1])];
+}
+
+/* The full context (v1's values) from that bucket. */
+static inline nbhd bc2_nbhd(const int8_t *c, size_t S, int zb, int pb) {
     nbhd r;
     r.zctx = zb * 3 + pb;
     r.egctx = (zb + pb) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
     r.sctx = 3 * (sgn8(c[-1]) + 1) + (sgn8(c[-(ptrdiff_t)S]) + 1);
     return r;
 }
+
+static inline nbhd bc2_context(const int8_t *c, size_t S, int pb) { return bc2_nbhd(c, S, bc2_zbucket(c, S), pb); }
+
+/* Decoder: one value at plane position pos, the zero decision first with
+ * only the context it needs; sign and magnitude contexts for a nonzero one
+ * (bc2_dec_one, below). */
 
 static inline uint64_t ld64(const int8_t *p) { uint64_t v; memcpy(&v, p, 8); return v; }
 static inline uint16_t ld16(const int8_t *p) { uint16_t v; memcpy(&v, p, 2); return v; }
@@ -349,6 +378,10 @@ static inline uint16_t ld16(const int8_t *p) { uint16_t v; memcpy(&v, p, 2); ret
 static inline int bc2_quiet(const int8_t *c, size_t S) {
     const int8_t *n = c - S, *nn = c - 2 * S;
     return (ld16(c - 2) | ld64(n - 1) | ld16(n + 7) | ld64(nn)) == 0;
+}
+
+static inline int bc2_group_here(const int8_t *row, size_t S, uint32_t x, uint32_t w) {
+    return (x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, S);
 }
 
 /* Context of a group decision: OR of the parent buckets of its positions. */
@@ -360,27 +393,12 @@ static inline int bc2_group_ctx(const uint8_t *prow, uint32_t x) {
 
 static inline int bc2_pb(const uint8_t *prow, uint32_t x) { return prow ? prow[x >> 1] : 0; }
 
-/* Neighbourhood sum s (0..120) -> bucket, without the test of zbucket. */
-static const uint8_t zb_tab[121] = {
-    0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9, 9, 9, 9, 9, 9, 9, 9,
-    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
-    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
-    9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9};
 
-/* One value at plane position pos: the zero decision first, with only the
- * context it needs; sign and magnitude contexts only for a nonzero one. */
 __attribute__((always_inline)) static inline void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, int8_t *pos, size_t S,
                                                               int pb, int32_t *out) {
-    const ptrdiff_t s1 = (ptrdiff_t)S;
-    uint32_t s = 2 * abs8(pos[-1]) + 2 * abs8(pos[-s1]) + abs8(pos[-s1 - 1]) + abs8(pos[-s1 + 1]) + abs8(pos[-2]) +
-                 abs8(pos[-2 * s1]);
-    int zb = zb_tab[s];
-    nbhd n;
-    n.zctx = zb * 3 + pb;
-    if (!rc_dec_bit(d, &c->zero[cls][n.zctx])) { *out = 0; *pos = 0; return; }
-    n.egctx = (zb + pb) / 3; if (n.egctx >= BC_EGCTX) n.egctx = BC_EGCTX - 1;
-    n.sctx = 3 * (sgn8(pos[-1]) + 1) + (sgn8(pos[-s1]) + 1);
-    *out = dec_nonzero(d, c, cls, n);
+    int zb = bc2_zbucket(pos, S);
+    if (!rc_dec_bit(d, &c->zero[cls][zb * 3 + pb])) { *out = 0; *pos = 0; return; }
+    *out = dec_nonzero(d, c, cls, bc2_nbhd(pos, S, zb, pb));
     *pos = clip15(*out);
 }
 
@@ -388,15 +406,14 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
                     const bc_parent *parent, bc_work *wk) {
     bc2_plane pl;
     bc2_parent pp;
-    int rc = bc2_plane_make(wk, w, h, &pl);
-    if (!rc) rc = bc2_parent_make(wk, parent, w, &pp);
+    int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
     if (rc) return rc;
     for (uint32_t y = 0; y < h; y++) {
         int8_t *row = bc2_row(&pl, y, w);
         const uint8_t *prow = bc2_parent_row(&pp, y);
         int32_t *out = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
-            if ((x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, pl.S)) {
+            if (bc2_group_here(row, pl.S, x, w)) {
                 if (!rc_dec_bit(d, &c->group[cls][bc2_group_ctx(prow, x)])) {
                     memset(out + x, 0, BC_GROUP * sizeof *out);
                     memset(row + x, 0, BC_GROUP);
@@ -476,15 +493,14 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
                     const bc_parent *parent, const bc_rdo *rdo, bc_work *wk) {
     bc2_plane pl;
     bc2_parent pp;
-    int rc = bc2_plane_make(wk, w, h, &pl);
-    if (!rc) rc = bc2_parent_make(wk, parent, w, &pp);
+    int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
     if (rc) return rc;
     for (uint32_t y = 0; y < h; y++) {
         int8_t *row = bc2_row(&pl, y, w);
         const uint8_t *prow = bc2_parent_row(&pp, y);
         int32_t *in = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
-            if ((x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, pl.S)) {
+            if (bc2_group_here(row, pl.S, x, w)) {
                 int any = 0, gctx = bc2_group_ctx(prow, x);
                 for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
                 if (any && rdo) any = rdo_group_worth(c, cls, in + x, row + x, pl.S, prow, x, gctx, rdo);

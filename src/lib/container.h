@@ -79,6 +79,17 @@ static inline void tile_rect(const rsw_header *h, uint32_t t, uint32_t *x0, uint
     *ht = h->height - *y0 < h->tile_size ? h->height - *y0 : h->tile_size;
 }
 
+/* The widths ws[] and heights hs[] of the tiles: the nominal one and the
+ * last column's / row's (at most four shapes; a worker sized for each can
+ * take any tile). */
+static inline void header_tile_shapes(const rsw_header *h, uint32_t ws[2], uint32_t hs[2]) {
+    uint32_t T = h->tile_size;
+    ws[0] = h->width < T ? h->width : T;
+    ws[1] = h->width - (h->tiles_x - 1) * T;
+    hs[0] = h->height < T ? h->height : T;
+    hs[1] = h->height - (h->tiles_y - 1) * T;
+}
+
 /* The decoder's clamp of transform values (transform.h). */
 static inline int32_t header_vmax(const rsw_header *h) {
     return h->version >= 2 && h->bit_depth <= 12 ? TF_VMAX32 : TF_VMAX;

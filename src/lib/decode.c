@@ -680,9 +680,8 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
     /* the largest of the (at most four) tile shapes: coefficient counts
      * are not monotonic in the tile's size once a direction stops splitting */
     uint64_t coef = 0, resid = 0;
-    uint32_t T = h->tile_size;
-    uint32_t ws[2] = {h->width < T ? h->width : T, h->width - (h->tiles_x - 1) * T};
-    uint32_t hs[2] = {h->height < T ? h->height : T, h->height - (h->tiles_y - 1) * T};
+    uint32_t ws[2], hs[2];
+    header_tile_shapes(h, ws, hs);
     uint64_t samples = 0;
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++) {

@@ -306,9 +306,9 @@ static int encode_tile(void *arg, uint32_t k, int worker) {
 /* Every worker's buffers for the largest tile, before any job runs. */
 static int workers_ready(enc_job *j, int nw) {
     const rsw_header *h = j->h;
-    uint32_t T = h->tile_size;
-    uint32_t tw = h->width < T ? h->width : T, th = h->height < T ? h->height : T;
-    uint32_t ws[2] = {tw, h->width - (h->tiles_x - 1) * T}, hs[2] = {th, h->height - (h->tiles_y - 1) * T};
+    uint32_t ws[2], hs[2];
+    header_tile_shapes(h, ws, hs);
+    uint32_t tw = ws[0], th = hs[0];
     uint64_t coef = 0;
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++) {
