@@ -15,7 +15,7 @@
 # Changed flags are noticed (build/flags): objects are rebuilt with them.
 .DEFAULT_GOAL := all
 CC      ?= cc
-CFLAGS  ?= -O2 -g
+CFLAGS  ?= -O3 -g
 LDFLAGS ?=
 
 PREFIX       ?= /usr/local

@@ -138,10 +138,10 @@ static void test_from_ortho(void **state) {
                 }
                 free(a); free(b);
                 /* along rows, at a stride with padding */
-                uint32_t rows = 1 + tu_below(&r, 19);
+                uint32_t rows = 1 + tu_below(&r, 40);  /* blocks of 16 and of 8, and the rest */
                 size_t stride = f->n + tu_below(&r, 5), total = stride * rows + 4;
                 a = malloc(total * 4); b = malloc(total * 4);
-                int32_t *tmp = malloc(8 * (size_t)f->n * 4);
+                int32_t *tmp = malloc(16 * (size_t)f->n * 4);
                 assert_true(a && b && tmp);
                 fill(&r, a, total, vmaxes[vi]);
                 memcpy(b, a, total * 4);

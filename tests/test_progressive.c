@@ -314,6 +314,7 @@ static void axis_expect(uint32_t F, uint32_t T, uint32_t K, uint32_t a, uint32_t
     uint32_t b = len > F - a ? F : a + len;
     uint32_t t0 = a / T, t1 = (b - 1) / T;
     *cnt = 0;
+    *start = 0;  /* set below (t0 <= t1 always); said here for the compiler */
     for (uint32_t i = t0; i <= t1; i++) {
         uint32_t m = F - i * T < T ? F - i * T : T, nk = tile_axis_len(m, K);
         uint32_t la = a > i * T ? a - i * T : 0, lb = b - i * T < m ? b - i * T : m;

@@ -57,7 +57,7 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
 }
 
 /* Scratch of tile_inverse: three arrays of the largest level synthesized
- * (the one rendered), the bands of a level, one line. */
+ * (the one rendered), the bands of a level, 16 lines. */
 static void inverse_sizes(uint32_t w, uint32_t h, uint32_t level, size_t *big, size_t *line) {
     uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
     *big = (size_t)maxw * maxh * sizeof(int32_t);
@@ -69,7 +69,7 @@ int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level
     inverse_sizes(w, h, level, &big, &line);
     size_t area = (size_t)tile_axis_len(w, level) * tile_axis_len(h, level) * sizeof(int32_t);
     for (int i = TS_A; i <= TS_BANDS; i++) if (!mem_reuse_get(s->mem, &s->buf[i], big)) return SRSW_ENOMEM;
-    if (!mem_reuse_get(s->mem, &s->buf[TS_X], 8 * line)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(s->mem, &s->buf[TS_X], 16 * line)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
     return SRSW_OK;
 }
@@ -186,6 +186,20 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
 
 /* ---- decoder (normative) ------------------------------------------------ */
 
+/* fx_round_shift(v, TF_FRAC) of n values, in int32 (|v| <= vmax <= 2^30
+ * leaves room for the rounding term); blocks of 8 on distinct arrays, which
+ * the compiler turns into vector code even at -O2. */
+static void samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out) {
+    enum { HALF = 1 << (TF_FRAC - 1) };
+    size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+        int32_t b[8];
+        for (int k = 0; k < 8; k++) b[k] = (v[i + k] + HALF) >> TF_FRAC;
+        memcpy(out + i, b, sizeof b);
+    }
+    for (; i < n; i++) out[i] = (v[i] + HALF) >> TF_FRAC;
+}
+
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr) {
@@ -198,7 +212,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
     int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
     int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
     int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
-    int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 8 * line);
+    int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 16 * line);
     if (!a || !lo || !hi || !bands || !t8) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
     uint64_t s = q_code_step(st->ll);
@@ -249,8 +263,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         }
         cw = mw; ch = mh;
     }
-    for (size_t i = 0; i < (size_t)cw * ch; i++)
-        out[i] = (int32_t)fx_round_shift(a[i], TF_FRAC);
+    samples_from_fixed(a, (size_t)cw * ch, out);
     return SRSW_OK;
 }
 

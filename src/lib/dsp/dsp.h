@@ -21,7 +21,7 @@ typedef struct srsw_dsp {
     void (*synth_row)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax);
     /* back from orthonormal coordinates along the lanes (rows of `lanes`
      * values, f->n rows) / along each of `rows` rows of f->n values stored
-     * `stride` apart (tmp: 8 * f->n values of scratch) */
+     * `stride` apart (tmp: 16 * f->n values of scratch) */
     void (*from_ortho_lanes)(const tf_ldl *f, int32_t *v, size_t lanes, int32_t vmax);
     void (*from_ortho_rows)(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax, int32_t *tmp);
     /* dequantization of n values (spec 9.2), clamped to +-vmax */

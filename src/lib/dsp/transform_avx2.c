@@ -18,6 +18,7 @@
 #include <immintrin.h>
 
 #define AVX2 __attribute__((target("avx2")))
+#define INLINE_AVX2 __attribute__((target("avx2"), always_inline)) static inline
 
 static int row_div6(const tf_row *p, const tf_row *q) {
     for (int k = 0; k < 3; k++)
@@ -198,16 +199,50 @@ static void lanes_to_rows(const int32_t *tmp, uint32_t n, int32_t *v, size_t str
         for (int i = 0; i < 8; i++) v[(size_t)i * stride + k] = tmp[(size_t)k * 8 + i];
 }
 
+/* The back-substitution of nb blocks of 8 lanes (tmp, block b at
+ * tmp + b * 8 n): each step needs the two results before it, so they stay in
+ * registers, and nb independent blocks hide the latency of that chain. */
+INLINE_AVX2 void from_ortho_blocks(const tf_ldl *f, int32_t *tmp, const int nb, int32_t vmax) {
+    const __m256i hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
+    const uint32_t n = f->n;
+    __m256i r1[2], r2[2];
+    for (int b = 0; b < nb; b++) r1[b] = r2[b] = _mm256_loadu_si256((const __m256i *)(tmp + b * 8 * (size_t)n + (size_t)(n - 1) * 8));
+    for (uint32_t jj = n - 1; jj-- > 0;) {
+        int64_t l1 = f->l1[jj], l2 = jj + 2 < n ? f->l2[jj] : 0;
+        const __m256i L1 = _mm256_set1_epi32((int32_t)l1), L2 = _mm256_set1_epi32((int32_t)l2);
+        for (int b = 0; b < nb; b++) {
+            int32_t *r = tmp + b * 8 * (size_t)n + (size_t)jj * 8;
+            __m256i v = _mm256_loadu_si256((const __m256i *)r);
+            if (l1 || l2) {
+                v = ortho8(v, r1[b], r2[b], L1, L2, lo, hi);
+                _mm256_storeu_si256((__m256i *)r, v);
+            }
+            r2[b] = r1[b];
+            r1[b] = v;
+        }
+    }
+}
+
+/* Rows in blocks of 16 (then 8), transposed into lanes (tmp: 16 n values). */
 SRSW_NO_COVERAGE AVX2
 static void from_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax,
                                  int32_t *tmp) {
     uint32_t y = 0;
-    if (vmax <= TF_VMAX32)
+    const size_t n = f->n;
+    if (vmax <= TF_VMAX32 && n >= 2) {
+        for (; y + 16 <= rows; y += 16) {
+            rows_to_lanes(v + (size_t)y * stride, stride, f->n, tmp);
+            rows_to_lanes(v + (size_t)(y + 8) * stride, stride, f->n, tmp + 8 * n);
+            from_ortho_blocks(f, tmp, 2, vmax);
+            lanes_to_rows(tmp, f->n, v + (size_t)y * stride, stride);
+            lanes_to_rows(tmp + 8 * n, f->n, v + (size_t)(y + 8) * stride, stride);
+        }
         for (; y + 8 <= rows; y += 8) {
             rows_to_lanes(v + (size_t)y * stride, stride, f->n, tmp);
-            from_ortho_lanes_avx2(f, tmp, 8, vmax);
+            from_ortho_blocks(f, tmp, 1, vmax);
             lanes_to_rows(tmp, f->n, v + (size_t)y * stride, stride);
         }
+    }
     for (; y < rows; y++) tf_from_ortho(f, v + (size_t)y * stride, 1, 1, vmax);
 }
 
@@ -248,7 +283,6 @@ static void to_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint3
 /* The analysis of tf_analyze_lanes for nv groups of 4 lanes (nv = 1 or 2:
  * two independent groups hide the latency of the solves' recurrences),
  * work g[j * 4 nv + k]: the same operations in the same order. */
-#define INLINE_AVX2 __attribute__((target("avx2"), always_inline)) static inline
 
 INLINE_AVX2 void ldl_solve_nv(const tf_ldl *f, double *g, const int nv) {
     const size_t W = 4 * (size_t)nv;
