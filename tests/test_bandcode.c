@@ -58,7 +58,7 @@ static uint8_t *encode_bands(band *b, size_t nb, size_t *len) {
     rc_enc_init(&e, &g_mem);
     bc_ctx *ctx = malloc(sizeof *ctx);
     assert_non_null(ctx);
-    bc_ctx_init(ctx);
+    bc_ctx_init(ctx, g_v2 ? 2 : 1);
     for (size_t i = 0; i < nb; i++) {
         if (b[i].ll) {
             int32_t *scr = malloc(((size_t)b[i].w * b[i].h + 1) * sizeof *scr);
@@ -98,7 +98,7 @@ static int decode_bands(const band *b, size_t nb, const uint8_t *buf, size_t len
     rc_dec_init(&d, buf, len);
     bc_ctx *ctx = malloc(sizeof *ctx);
     assert_non_null(ctx);
-    bc_ctx_init(ctx);
+    bc_ctx_init(ctx, g_v2 ? 2 : 1);
     int rc = 0;
     *match = 1;
     for (size_t i = 0; i < nb && !rc; i++) {
@@ -348,12 +348,12 @@ static void test_v2_rdo(void **state) {
             rc_enc_init(&e, &g_mem);
             bc_ctx *ctx = malloc(sizeof *ctx);
             assert_non_null(ctx);
-            bc_ctx_init(ctx);
+            bc_ctx_init(ctx, g_v2 ? 2 : 1);
             assert_int_equal(bc2_encode_band(&e, ctx, 0, coef, w, h, NULL, &q, &g_wk), SRSW_OK);
             rc_enc_finish(&e);
             rc_dec d;
             rc_dec_init(&d, e.buf, e.len);
-            bc_ctx_init(ctx);
+            bc_ctx_init(ctx, g_v2 ? 2 : 1);
             assert_int_equal(bc2_decode_band(&d, ctx, 0, back, w, h, NULL, &g_wk), SRSW_OK);
             assert_memory_equal(coef, back, n * sizeof *coef);
             rc_enc_free(&e);

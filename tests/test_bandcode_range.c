@@ -19,12 +19,12 @@ static void test_ll_extreme_residual(void **state) {
     assert_non_null(c);
     rc_enc e;
     rc_enc_init(&e, &mem);
-    bc_ctx_init(c);
+    bc_ctx_init(c, 1);
     bc_encode_ll(&e, c, 6, q, 2, 1, scr);
     rc_enc_finish(&e);
     rc_dec d;
     rc_dec_init(&d, e.buf, e.len);
-    bc_ctx_init(c);
+    bc_ctx_init(c, 1);
     int rc = bc_decode_ll(&d, c, 6, out, 2, 1);
     print_message("rc %d, decoded {%d, %d}, want {%d, %d}\n", rc, out[0], out[1], q[0], q[1]);
     /* either an honest error or the right values */

@@ -10,7 +10,9 @@
 typedef struct sym { int ctx; uint32_t value; int nbits; } sym;
 
 static srsw_mem g_mem;
-static int setup(void **state) { (void)state; mem_init(&g_mem, NULL, 0); return 0; }
+static int g_version;  /* of the probability estimator: each group runs with 1 and with 2 */
+static int setup_v1(void **state) { (void)state; g_version = 1; mem_init(&g_mem, NULL, 0); return 0; }
+static int setup_v2(void **state) { (void)state; g_version = 2; mem_init(&g_mem, NULL, 0); return 0; }
 
 /* Encode syms; returns a malloc'd copy of exactly the coded bytes (so that
  * ASan sees any read past them) and its length. */
@@ -19,7 +21,7 @@ static uint8_t *encode_syms(const sym *s, size_t n, int nctx, size_t *len) {
     rc_enc_init(&e, &g_mem);
     rc_prob *p = malloc((size_t)(nctx ? nctx : 1) * sizeof *p);
     assert_non_null(p);
-    rc_prob_init(p, (size_t)nctx);
+    rc_prob_init(p, (size_t)nctx, g_version);
     for (size_t i = 0; i < n; i++) {
         if (s[i].ctx >= 0) rc_enc_bit(&e, &p[s[i].ctx], (int)s[i].value);
         else rc_enc_bypass(&e, s[i].value, s[i].nbits);
@@ -40,7 +42,7 @@ static size_t decode_syms(const sym *s, size_t n, int nctx, const uint8_t *buf, 
     rc_dec_init(d, buf, len);
     rc_prob *p = malloc((size_t)(nctx ? nctx : 1) * sizeof *p);
     assert_non_null(p);
-    rc_prob_init(p, (size_t)nctx);
+    rc_prob_init(p, (size_t)nctx, g_version);
     size_t ok = 0;
     for (size_t i = 0; i < n; i++) {
         uint32_t v = s[i].ctx >= 0 ? (uint32_t)rc_dec_bit(d, &p[s[i].ctx]) : rc_dec_bypass(d, s[i].nbits);
@@ -211,7 +213,7 @@ static double model_bits(const sym *s, size_t n) {
     rc_enc e;
     rc_enc_init(&e, &g_mem);
     rc_prob p;
-    rc_prob_init(&p, 1);
+    rc_prob_init(&p, 1, g_version);
     double bits = 0;
     for (size_t i = 0; i < n; i++) {
         uint32_t q = ((uint32_t)p.fast + p.slow) >> 1;
@@ -229,11 +231,12 @@ static double model_bits(const sym *s, size_t n) {
  *   - the range coder itself: coded size within 0.5 % (+ 64 bits of flush)
  *     of the ideal code length under its adaptive model;
  *   - the model: coded size against the empirical entropy of the bits.
- *     The estimator's rates (fast 2^-3, slow 2^-6) were chosen on the
+ *     Version 1's rates (fast 2^-3, slow 2^-6) were chosen on the
  *     corpus, where real band statistics are far from stationary: they beat
  *     2^-4/2^-7 by about 3 % BD-rate and 2^-5/2^-8 by about 10 %.  On an
  *     i.i.d. source that costs 6.6 % at p = 0.05 (measured), which is what
- *     is bounded here (< 8 %, and < 4 % at p = 0.2 and 0.5). */
+ *     is bounded here (< 8 %, and < 4 % at p = 0.2 and 0.5).  Version 2's
+ *     counted start and slower final rates (2^-4, 2^-8) do better here. */
 #define EFF_TOL_P05 1.08
 static void test_efficiency(void **state) {
     (void)state;
@@ -297,6 +300,34 @@ static void test_deterministic(void **state) {
     assert_int_equal(g_mem.in_use, 0);
 }
 
+/* Version 2's estimator: a context's state counts its decisions up to
+ * RC_STATE_V2_LAST; the rates are those of the formula of entropy.h, and
+ * the first decision moves both estimates half way.  Version 1's state
+ * never changes. */
+static void test_estimator_states(void **state) {
+    (void)state;
+    for (int st = 0; st < 256; st++) {
+        int k = 0;
+        while ((2 << k) <= st + 2) k++;
+        int want = st == RC_STATE_V1 ? (3 | 6 << 4) : ((k < 4 ? k : 4) | (k < 8 ? k : 8) << 4);
+        if (rc_rates[st] != want) fail_msg("state %d: rates 0x%02x, want 0x%02x", st, rc_rates[st], want);
+    }
+    rc_prob p;
+    rc_prob_init(&p, 1, 2);
+    assert_int_equal(p.state, 0);
+    prob_update(&p, 0);
+    assert_int_equal(p.fast, 32768 + 32767 / 2);
+    assert_int_equal(p.slow, 32768 + 32767 / 2);
+    assert_int_equal(p.state, 1);
+    for (int i = 0; i < 1000; i++) prob_update(&p, i % 3 == 0);
+    assert_int_equal(p.state, RC_STATE_V2_LAST);
+    rc_prob_init(&p, 1, 1);
+    prob_update(&p, 1);
+    assert_int_equal(p.state, RC_STATE_V1);
+    assert_int_equal(p.fast, 32768 - (32768 >> 3));
+    assert_int_equal(p.slow, 32768 - (32768 >> 6));
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
@@ -307,6 +338,8 @@ int main(void) {
         cmocka_unit_test(test_truncated),
         cmocka_unit_test(test_efficiency),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_estimator_states),
     };
-    return cmocka_run_group_tests(tests, setup, NULL);
+    int failed = cmocka_run_group_tests_name("estimator v1", tests, setup_v1, NULL);
+    return failed + cmocka_run_group_tests_name("estimator v2", tests, setup_v2, NULL);
 }

@@ -3,7 +3,7 @@
 #include "bandcode.h"
 #include "quant.h"
 
-void bc_ctx_init(bc_ctx *c) { rc_prob_init((rc_prob *)c, sizeof *c / sizeof(rc_prob)); }
+void bc_ctx_init(bc_ctx *c, int version) { rc_prob_init((rc_prob *)c, sizeof *c / sizeof(rc_prob), version); }
 
 static inline uint32_t mag_clip(int32_t v) { uint32_t a = (uint32_t)iabs32(v); return a > 15 ? 15 : a; }
 
@@ -50,9 +50,15 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
     return r;
 }
 
+/* A value known to be nonzero: sign, magnitude. */
+static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v);
+
 static void enc_value(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     rc_enc_bit(e, &c->zero[cls][n.zctx], v != 0);
-    if (!v) return;
+    if (v) enc_nonzero(e, c, cls, n, v);
+}
+
+static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     rc_enc_bit(e, &c->sign[cls][n.sctx], v < 0);
     uint32_t a = (uint32_t)iabs32(v);
     rc_enc_bit(e, &c->gt1[cls][n.zctx], a > 1);
@@ -246,8 +252,11 @@ static int ll_unpredict(int32_t *q, uint32_t w, uint32_t h) {
  * would read is zero ("quiet": W, WW, and the rows above over x-1 .. x+8
  * and x .. x+7), one decision says whether the whole group is zero (its
  * context: the OR of the eight positions' parent buckets, 0..3).  If it
- * is, the eight values are zero and cost nothing more; if not, they are
- * coded one by one as usual.  At about 1 bit per sample most of a fine
+ * is, the eight values are zero and cost nothing more; if not, the
+ * position k of its first nonzero value follows (three decisions, most
+ * significant bit first, on the nodes of a binary tree), then that value's
+ * sign and magnitude (it needs no zero decision), then the values after it
+ * one by one as usual.  At about 1 bit per sample most of a fine
  * band is such groups: one decision instead of eight, and no context to
  * form.  The contexts are read from a padded plane of values clipped to
  * +-15, so that neighbours need no bounds tests. */
@@ -287,8 +296,10 @@ SRSW_NO_COVERAGE
 static void parent_mags(const bc_parent *par, int64_t py, uint8_t *m) {
     memset(m, 0, (size_t)par->w + 2);
     if (py < 0 || py >= par->h) return;
-    const int32_t *r = par->data + (size_t)py * par->w;
-    for (uint32_t x = 0; x < par->w; x++) m[x + 1] = (uint8_t)mag_clip(r[x]);
+    /* w held locally: stores to m (bytes) could alias *par */
+    const uint32_t w = par->w;
+    const int32_t *r = par->data + (size_t)py * w;
+    for (uint32_t x = 0; x < w; x++) m[x + 1] = (uint8_t)mag_clip(r[x]);
 }
 
 SRSW_NO_COVERAGE
@@ -402,6 +413,27 @@ __attribute__((always_inline)) static inline void bc2_dec_one(rc_dec *d, bc_ctx 
     *pos = clip15(*out);
 }
 
+/* The tree of a group's first nonzero position: node 1, then 2 + b2, then
+ * 4 + 2 b2 + b1; the position is 4 b2 + 2 b1 + b0. */
+static inline uint32_t bc2_dec_first(rc_dec *d, rc_prob *tree) {
+    uint32_t node = 1;
+    for (int i = 0; i < 3; i++) node = 2 * node + (uint32_t)rc_dec_bit(d, &tree[node]);
+    return node - BC_GROUP;
+}
+
+/* A group that is not all zero, at x of the row (plane row `row`, output
+ * `out`). */
+static void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, int8_t *row, size_t S, const uint8_t *prow, uint32_t x,
+                          int32_t *out) {
+    uint32_t k = bc2_dec_first(d, c->first[cls]), end = x + BC_GROUP;
+    memset(out + x, 0, k * sizeof *out);
+    memset(row + x, 0, k);
+    x += k;
+    out[x] = dec_nonzero(d, c, cls, bc2_context(row + x, S, bc2_pb(prow, x)));
+    row[x] = clip15(out[x]);
+    for (x++; x < end; x++) bc2_dec_one(d, c, cls, row + x, S, bc2_pb(prow, x), &out[x]);
+}
+
 int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
                     const bc_parent *parent, bc_work *wk) {
     bc2_plane pl;
@@ -414,13 +446,13 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
         int32_t *out = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
             if (bc2_group_here(row, pl.S, x, w)) {
-                if (!rc_dec_bit(d, &c->group[cls][bc2_group_ctx(prow, x)])) {
+                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(prow, x)])) {
+                    bc2_dec_group(d, c, cls, row, pl.S, prow, x, out);
+                } else {
                     memset(out + x, 0, BC_GROUP * sizeof *out);
                     memset(row + x, 0, BC_GROUP);
-                    x += BC_GROUP;
-                    continue;
                 }
-                for (uint32_t e = x + BC_GROUP; x < e; x++) bc2_dec_one(d, c, cls, row + x, pl.S, bc2_pb(prow, x), &out[x]);
+                x += BC_GROUP;
                 continue;
             }
             bc2_dec_one(d, c, cls, row + x, pl.S, bc2_pb(prow, x), &out[x]);
@@ -457,28 +489,66 @@ static int32_t rdo_deadzone(int32_t v, const bc_rdo *rdo) {
     return (int32_t)(a + rdo->theta64 / 64.0);
 }
 
-/* Rate-distortion cost (squared steps + lambda bits) of coding a quiet
- * group value by value as bc2_enc_one would, with the probabilities as
- * they are now, against zeroing it: is coding it worth it?  The plane row
- * is restored afterwards. */
-static int rdo_group_worth(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S,
-                           const uint8_t *prow, uint32_t x, int gctx, const bc_rdo *rdo) {
-    const double unit = (double)rdo->step / 256.0, off = rdo->rho / 64.0;
-    double j_zero = rdo->lambda * bit_cost(&c->group[cls][gctx], 0, rdo->cost);
-    double j_code = rdo->lambda * bit_cost(&c->group[cls][gctx], 1, rdo->cost);
+static void bc2_enc_first(rc_enc *e, rc_prob *tree, uint32_t k) {
+    uint32_t node = 1;
+    for (int i = 2; i >= 0; i--) {
+        int bit = (int)(k >> i) & 1;
+        rc_enc_bit(e, &tree[node], bit);
+        node = 2 * node + (uint32_t)bit;
+    }
+}
+
+static double first_cost(const rc_prob *tree, uint32_t k, const float *tab) {
+    double b = 0;
+    uint32_t node = 1;
+    for (int i = 2; i >= 0; i--) {
+        int bit = (int)(k >> i) & 1;
+        b += bit_cost(&tree[node], bit, tab);
+        node = 2 * node + (uint32_t)bit;
+    }
+    return b;
+}
+
+/* The values a quiet group at x (input in[0..7], plane pos) would be
+ * coded with: each picked as bc2_enc_one would, with the probabilities as
+ * they are now, into v[]; returns the position of the first nonzero one,
+ * or BC_GROUP when there is none.  With rdo, *j_code gets the
+ * rate-distortion cost (squared steps + lambda bits) of coding them and
+ * *j_zero that of zeroing the group.  The plane row is left as it was. */
+static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S, const uint8_t *prow,
+                           uint32_t x, int gctx, const bc_rdo *rdo, int32_t v[BC_GROUP], double *j_code,
+                           double *j_zero) {
     int8_t saved[BC_GROUP];
     memcpy(saved, pos, BC_GROUP);
-    for (int k = 0; k < BC_GROUP; k++) {
-        double a = fabs((double)in[k]) / unit;
-        j_zero += a * a;
-        nbhd n = bc2_context(pos + k, S, bc2_pb(prow, x + (uint32_t)k));
-        int32_t v = rdo_pick(c, cls, n, in[k], rdo);
-        double r = v ? (double)iabs32(v) + off : 0.0;
-        j_code += (a - r) * (a - r) + rdo->lambda * value_cost(c, cls, n, v, rdo->cost);
-        pos[k] = clip15(v);
+    uint32_t first = BC_GROUP;
+    double jc = 0, jz = 0;
+    for (uint32_t k = 0; k < BC_GROUP; k++) {
+        nbhd n = bc2_context(pos + k, S, bc2_pb(prow, x + k));
+        v[k] = rdo ? rdo_pick(c, cls, n, in[k], rdo) : in[k];
+        if (v[k] && first == BC_GROUP) first = k;
+        if (rdo) {
+            const double unit = (double)rdo->step / 256.0, off = rdo->rho / 64.0;
+            double a = fabs((double)in[k]) / unit, r = v[k] ? (double)iabs32(v[k]) + off : 0.0;
+            jz += a * a;
+            /* values before the first nonzero one are implied by its position,
+             * and it needs no zero decision */
+            if (first < k || (first == k && v[k])) {
+                double bits = value_cost(c, cls, n, v[k], rdo->cost);
+                if (first == k) bits -= bit_cost(&c->zero[cls][n.zctx], 1, rdo->cost);
+                jc += (a - r) * (a - r) + rdo->lambda * bits;
+            }
+        }
+        pos[k] = clip15(v[k]);
     }
     memcpy(pos, saved, BC_GROUP);
-    return j_code < j_zero;
+    if (rdo) {
+        jz += rdo->lambda * bit_cost(&c->group[cls][gctx], 0, rdo->cost);
+        jc += rdo->lambda * bit_cost(&c->group[cls][gctx], 1, rdo->cost);
+        if (first < BC_GROUP) jc += rdo->lambda * first_cost(c->first[cls], first, rdo->cost);
+        *j_code = jc;
+        *j_zero = jz;
+    }
+    return first;
 }
 
 static void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, int8_t *pos, size_t S, int pb,
@@ -487,6 +557,34 @@ static void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, int8_t *pos, 
     if (rdo) *v = rdo_pick(c, cls, n, *v, rdo);
     enc_value(e, c, cls, n, *v);
     *pos = clip15(*v);
+}
+
+/* A quiet group at x: its decision, and (bc2_dec_group) its values. */
+static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *row, size_t S, const uint8_t *prow,
+                          uint32_t x, const bc_rdo *rdo) {
+    int gctx = bc2_group_ctx(prow, x);
+    int32_t v[BC_GROUP];
+    double j_code = 0, j_zero = 0;
+    uint32_t first = BC_GROUP;
+    int any = 0;
+    for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
+    if (any) first = group_plan(c, cls, in + x, row + x, S, prow, x, gctx, rdo, v, &j_code, &j_zero);
+    if (first < BC_GROUP && rdo && j_code >= j_zero) first = BC_GROUP;
+    rc_enc_bit(e, &c->group[cls][gctx], first < BC_GROUP);
+    if (first == BC_GROUP) {
+        memset(in + x, 0, BC_GROUP * sizeof *in);
+        memset(row + x, 0, BC_GROUP);
+        return;
+    }
+    bc2_enc_first(e, c->first[cls], first);
+    uint32_t end = x + BC_GROUP;
+    memset(in + x, 0, first * sizeof *in);
+    memset(row + x, 0, first);
+    x += first;
+    in[x] = v[first];
+    enc_nonzero(e, c, cls, bc2_context(row + x, S, bc2_pb(prow, x)), in[x]);
+    row[x] = clip15(in[x]);
+    for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], row + x, S, bc2_pb(prow, x), rdo);
 }
 
 int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
@@ -501,18 +599,8 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
         int32_t *in = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
             if (bc2_group_here(row, pl.S, x, w)) {
-                int any = 0, gctx = bc2_group_ctx(prow, x);
-                for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
-                if (any && rdo) any = rdo_group_worth(c, cls, in + x, row + x, pl.S, prow, x, gctx, rdo);
-                rc_enc_bit(e, &c->group[cls][gctx], any);
-                if (!any) {
-                    memset(in + x, 0, BC_GROUP * sizeof *in);
-                    memset(row + x, 0, BC_GROUP);
-                    x += BC_GROUP;
-                    continue;
-                }
-                for (uint32_t end = x + BC_GROUP; x < end; x++)
-                    bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_pb(prow, x), rdo);
+                bc2_enc_group(e, c, cls, in, row, pl.S, prow, x, rdo);
+                x += BC_GROUP;
                 continue;
             }
             bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_pb(prow, x), rdo);

@@ -22,9 +22,12 @@ typedef struct bc_ctx {
     rc_prob eg[BC_CLASSES][BC_EGCTX][BC_EGLEN];
     rc_prob mant[BC_CLASSES][BC_MAXK + 1];
     rc_prob group[BC_CLASSES][4];   /* version 2: "this group of 8 is not all zero" */
+    rc_prob first[BC_CLASSES][8];   /* version 2: where its first nonzero value is
+                                       (a binary tree of 3 decisions, nodes 1..7) */
 } bc_ctx;
 
-void bc_ctx_init(bc_ctx *c);
+/* Fresh contexts for a segment of a file of format `version`. */
+void bc_ctx_init(bc_ctx *c, int version);
 
 /* The plane read by the parent context: the value at (y >> shift,
  * x >> shift), clipped to its size, and its four neighbours (the parent

@@ -9,11 +9,22 @@
 #include <stdint.h>
 #include "common.h"
 
-/* P(bit = 0) in 1/65536, as the mean of a fast and a slow estimate. */
-typedef struct rc_prob { uint16_t fast, slow; } rc_prob;
+/* P(bit = 0) in 1/65536, as the mean of a fast and a slow estimate.
+ * state picks their adaptation rates (rc_rates): version 1 keeps 1/8 and
+ * 1/64 (state RC_STATE_V1, which never changes); from version 2 a context
+ * starts at state 0 and counts its decisions, so that a fresh context
+ * learns as a running average (rate 1/2, 1/4, ... of the decisions seen)
+ * until the rates reach 1/16 and 1/256.  Rarely used contexts thus reach
+ * good estimates in a few decisions, and busy ones settle slowly. */
+typedef struct rc_prob { uint16_t fast, slow; uint8_t state; } rc_prob;
 
-static inline void rc_prob_init(rc_prob *p, size_t n) {
-    for (size_t i = 0; i < n; i++) { p[i].fast = 32768; p[i].slow = 32768; }
+enum { RC_STATE_V2_LAST = 254, RC_STATE_V1 = 255 };
+
+static inline void rc_prob_init(rc_prob *p, size_t n, int version) {
+    for (size_t i = 0; i < n; i++) {
+        p[i].fast = 32768; p[i].slow = 32768;
+        p[i].state = version >= 2 ? 0 : RC_STATE_V1;
+    }
 }
 
 typedef struct rc_enc {
@@ -48,8 +59,12 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
 /* The per-decision functions are here, inline: the band coder calls them
  * tens of millions of times per image. */
 #define RC_TOP (1u << 24)
-#define RATE_FAST 3
-#define RATE_SLOW 6
+
+/* Rates of state s as shifts, fast | slow << 4: for s <= RC_STATE_V2_LAST
+ * both are min(floor(log2(s + 2)), 4 and 8); RC_STATE_V1: 3 and 6. */
+extern const uint8_t rc_rates[256];
+/* 2^(16 - rate) of each state's fast and slow estimate (from rc_rates) */
+extern const uint16_t rc_mul_fast[256], rc_mul_slow[256];
 
 static inline uint32_t prob0(const rc_prob *p) {
     uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
@@ -59,11 +74,15 @@ static inline uint32_t prob0(const rc_prob *p) {
 /* Both estimates move towards the bit seen, written without branches on
  * the bit (which is as good as random). */
 static inline void prob_update(rc_prob *p, int bit) {
-    uint32_t f = p->fast, s = p->slow;
-    uint32_t f1 = f - (f >> RATE_FAST), s1 = s - (s >> RATE_SLOW);
-    uint32_t f0 = f + ((65535u - f) >> RATE_FAST), s0 = s + ((65535u - s) >> RATE_SLOW);
+    uint32_t f = p->fast, s = p->slow, st = p->state;
+    /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by a
+     * table entry is cheaper than a shift by a variable count */
+    uint32_t mf = rc_mul_fast[st], ms = rc_mul_slow[st];
+    uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
+    uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
     p->fast = (uint16_t)(bit ? f1 : f0);
     p->slow = (uint16_t)(bit ? s1 : s0);
+    p->state = (uint8_t)(st + (st < RC_STATE_V2_LAST));
 }
 
 static inline uint8_t rc_next_byte(rc_dec *d) {

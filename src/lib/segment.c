@@ -65,7 +65,7 @@ static int coder_open(seg_coder *sc, const rsw_header *h, bc_work *wk, srsw_mem 
     sc->wk = wk ? wk : &sc->own;
     sc->ctx = mem_alloc_scratch(mem, sizeof *sc->ctx);
     if (!sc->ctx) return SRSW_ENOMEM;
-    bc_ctx_init(sc->ctx);
+    bc_ctx_init(sc->ctx, (int)h->version);
     return SRSW_OK;
 }
 

@@ -257,7 +257,13 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             /* rows of t->m values at a stride of mw: the extension sample of
              * an even length lands where the next row starts, and is
              * overwritten by it (the last one in the scratch's slack) */
-            for (uint32_t y = 0; y < mh; y++) dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, a + (size_t)y * mw, vmax);
+            for (uint32_t y = 0; y < mh; y++) {
+                int32_t *row = a + (size_t)y * mw;
+                dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, row, vmax);
+                /* the last level: to samples while the row is in cache */
+                if (l == level + 1) samples_from_fixed(row, mw, out + (size_t)y * mw);
+            }
+            if (l == level + 1) return SRSW_OK;
         } else {
             memcpy(a, lo, (size_t)mw * mh * sizeof *a);
         }
