@@ -304,6 +304,89 @@ typedef void (*srsw_chunk_fn)(void *user, const char type[4], uint64_t offset,
 SRSW_API int srsw_list_chunks(const uint8_t *data, size_t size, srsw_chunk_fn fn,
                      void *user);
 
+/* ==== 1-D signals and curves (format version 2, HEAD kind 1 and 2) =====
+ * N-channel integer sequences (audio, time series) and point sequences
+ * (x, y[, z] on an integer grid) through the same reverse subdivision,
+ * with any rule of the first paper, open or closed.  A file says what it
+ * holds: srsw_file_kind().  The image decoder refuses signal files with
+ * SRSW_EUNSUPPORTED; these functions refuse image files the same way. */
+enum { SRSW_KIND_IMAGE = 0, SRSW_KIND_SIGNAL = 1, SRSW_KIND_CURVE = 2 };
+/* Subdivision rules: open cubic B-spline (the image rule) or periodic cubic,
+ * Chaikin, Faber (open or closed), Dyn-Levin-Gregory (closed only). */
+enum { SRSW_RULE_CUBIC = 1, SRSW_RULE_CHAIKIN = 2, SRSW_RULE_FABER = 3, SRSW_RULE_DLG = 4 };
+#define SRSW_SIGNAL_MAX_CHANNELS 64u
+#define SRSW_SIGNAL_MIN_DEPTH 8u
+#define SRSW_SIGNAL_MAX_DEPTH 32u
+#define SRSW_SIGNAL_MAX_ERROR 0x3FFFFFFF   /* largest max_error, sample units */
+#define SRSW_SIGNAL_MAX_PIECES 65536u      /* contours of a curve */
+#define SRSW_SIGNAL_MIN_TILE 16u
+
+/* channels x length samples, interleaved (sample i of channel c at
+ * samples[i * channels + c]), each in [-2^(bit_depth-1), 2^(bit_depth-1) - 1].
+ * Pieces are coded independently: a curve's contours (piece_start[k] is the
+ * first point of contour k, piece_start[0] = 0, increasing; pieces = 0 or
+ * piece_start = NULL: one contour); a signal is cut into tiles of
+ * tile_length samples instead (pieces must be 0). */
+typedef struct srsw_signal {
+    uint32_t channels, length, bit_depth;
+    int32_t *samples;
+    uint32_t pieces;
+    uint32_t *piece_start;
+} srsw_signal;
+
+typedef struct srsw_signal_options {
+    int kind;              /* SRSW_KIND_SIGNAL (default) or SRSW_KIND_CURVE */
+    int rule;              /* SRSW_RULE_*; default cubic */
+    int closed;            /* 1: periodic rule, each piece is a closed curve */
+    int quality;           /* 1..100 for lossy files (default 75) */
+    int32_t max_error;     /* -1 lossy (default), 0 lossless, D: every sample within D */
+    uint32_t levels;       /* 0: as many as the pieces allow (at most 16) */
+    uint32_t tile_length;  /* signals: samples per tile, 0 = 65536 */
+    uint32_t reserved[4];  /* zero */
+} srsw_signal_options;
+
+SRSW_API void srsw_signal_options_default(srsw_signal_options *opt);
+/* Encode into a new buffer (free with srsw_free).  certified_bound (may be
+ * NULL) gets the largest error of the full decode, measured with the
+ * decoder's arithmetic, or -1 for a lossy file. */
+SRSW_API int srsw_signal_encode(const srsw_signal *sig, const srsw_signal_options *opt,
+                                const srsw_metadata *meta, size_t meta_count,
+                                const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
+                                int32_t *certified_bound);
+
+/* SRSW_KIND_* of a file from its signature and HEAD, or a negative error
+ * (SRSW_ETRUNCATED when the HEAD is not complete). */
+SRSW_API int srsw_file_kind(const uint8_t *data, size_t size);
+
+typedef struct srsw_signal_info {
+    int kind, rule, closed, quality;    /* quality -1 when unknown */
+    uint32_t channels, length, bit_depth, levels, tile_length, pieces;
+    int32_t max_error;                  /* -1 lossy */
+    uint32_t segments;                  /* per piece: levels + 1 (+1 residual) */
+    uint32_t segments_complete;         /* segments every piece has */
+    int complete;                       /* the end chunk was read and checked */
+    int32_t level_bound[SRSW_MAX_SEGMENTS + 1]; /* as srsw_info's */
+    uint32_t reserved[4];
+} srsw_signal_info;
+
+/* Decode the signal (level 0) or its coarse version after `level` splits
+ * (the coarse signal, or a curve's control polygon; pieces shrink alike and
+ * out->piece_start says where).  A buffer that ends early or is damaged
+ * after the HEAD still gives the best signal of what came before: the
+ * return code says which (SRSW_ETRUNCATED, SRSW_ECRC, SRSW_ECORRUPT) and
+ * out->samples != NULL tells that a signal was returned.  meta / meta_count
+ * may be NULL; else they get the metadata items (free with
+ * srsw_signal_free).  Limits: opt->max_pixels bounds channels x length,
+ * max_memory everything allocated, max_tiles the pieces. */
+SRSW_API int srsw_signal_decode(const uint8_t *data, size_t size, uint32_t level,
+                                const srsw_decode_options *opt, const srsw_allocator *alloc,
+                                srsw_signal *out, srsw_signal_info *info,
+                                srsw_metadata **meta, size_t *meta_count);
+/* Frees what srsw_signal_decode gave (any of the pointers may be NULL). */
+SRSW_API void srsw_signal_free(const srsw_allocator *alloc, srsw_signal *sig,
+                               srsw_metadata *meta, size_t meta_count);
+/* ==== end of 1-D signals and curves ===================================== */
+
 #ifdef __cplusplus
 }
 #endif

@@ -74,7 +74,7 @@ void header_write(const rsw_header *h, uint8_t *o) {
     o[18] = (uint8_t)h->levels; o[19] = (uint8_t)h->quality;
     o[20] = (uint8_t)(int8_t)h->rho; o[21] = (uint8_t)h->flags;
     wr32(o + 22, (uint32_t)h->max_error);
-    o[26] = 0; o[27] = 0; /* reserved */
+    o[HEAD_KIND_OFFSET] = (uint8_t)h->kind; o[27] = 0; /* kind (0 in version 1), reserved */
     if (h->version >= 2) wr32(o + 28, h->stream_id);
     uint8_t *p = o + head_fixed(h->version);
     for (uint32_t c = 0; c < h->channels; c++) {
@@ -116,6 +116,16 @@ int header_finish(rsw_header *h) {
     return SRSW_OK;
 }
 
+int header_kind(const uint8_t *o, size_t n) {
+    if (n < 1) return SRSW_ECORRUPT;
+    if (o[0] < RSW_OLDEST_VERSION || o[0] > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
+    if (n < head_fixed(o[0]) + 1) return SRSW_ECORRUPT;
+    if (o[HEAD_KIND_OFFSET + 1]) return SRSW_ECORRUPT;
+    uint8_t kind = o[HEAD_KIND_OFFSET];
+    if (o[0] < 2 ? kind != 0 : kind > SRSW_KIND_CURVE) return SRSW_ECORRUPT;
+    return kind;
+}
+
 int header_parse(rsw_header *h, const uint8_t *o, size_t n) {
     memset(h, 0, sizeof *h);
     if (n < 1) return SRSW_ECORRUPT;
@@ -130,7 +140,10 @@ int header_parse(rsw_header *h, const uint8_t *o, size_t n) {
     h->levels = o[18]; h->quality = o[19];
     h->rho = (int8_t)o[20]; h->flags = o[21];
     h->max_error = (int32_t)rd32(o + 22);
-    if (o[26] || o[27]) return SRSW_ECORRUPT;
+    int kind = header_kind(o, n);
+    if (kind < 0) return kind;
+    h->kind = (uint32_t)kind;
+    if (kind != SRSW_KIND_IMAGE) return SRSW_EUNSUPPORTED;   /* signal_format.c reads it */
     if (h->version >= 2) h->stream_id = rd32(o + 28);
     if (h->channels < 1 || h->channels > 4 || h->levels > MAX_LEVELS) return SRSW_ECORRUPT;
     size_t need = fixed + (size_t)h->channels * (3 * h->levels + 1) * 2 + 1;

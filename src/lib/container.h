@@ -54,6 +54,7 @@ typedef struct rsw_header {
     plane_steps steps[MAX_PLANES];
     uint32_t nbounds;       /* 0 or nsegments */
     uint32_t stream_id;     /* version >= 2: CRC-32 of every tile segment's CRC, in file order */
+    uint32_t kind;          /* version >= 2, HEAD byte 26: SRSW_KIND_* (0 image) */
     int32_t bounds[MAX_LEVELS + 2];
     /* derived, not stored */
     uint32_t nplanes, tiles_x, tiles_y, nsegments;
@@ -66,7 +67,12 @@ typedef struct rsw_header {
 #define RSW_OLDEST_VERSION 1
 size_t header_size(const rsw_header *h);
 void header_write(const rsw_header *h, uint8_t *out);
-/* Parse and validate a HEAD payload; fills derived fields. */
+/* Offset of HEAD's kind byte (version 2; reserved, 0, in version 1). */
+#define HEAD_KIND_OFFSET 26
+/* The SRSW_KIND_* of a HEAD payload, or SRSW_ECORRUPT / SRSW_EVERSION. */
+int header_kind(const uint8_t *p, size_t n);
+/* Parse and validate a HEAD payload; fills derived fields.  A signal or
+ * curve HEAD (kind != 0) is SRSW_EUNSUPPORTED here, with h->kind set. */
 int header_parse(rsw_header *h, const uint8_t *p, size_t n);
 /* Derived fields and consistency checks shared by writer and parser. */
 int header_finish(rsw_header *h);
