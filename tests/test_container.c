@@ -180,8 +180,11 @@ static void test_header_errors(void **state) {
     assert_int_equal(parse_u32(&hb, H_MAXERR, 0xFFFFFFFFu), SRSW_ECORRUPT); /* residual without bound */
     assert_int_equal(parse_u32(&hb, H_MAXERR, 65536), SRSW_ECORRUPT);
     assert_int_equal(parse_u32(&hb, H_MAXERR, 65535), SRSW_OK);
-    /* reserved bytes */
-    assert_int_equal(parse_u8(&h, H_RES0, 1), SRSW_ECORRUPT);
+    /* byte 26: the kind in version 2 (1 signal, 2 curve: not an image,
+     * header_parse refuses them; 3.. corrupt); byte 27 reserved */
+    assert_int_equal(parse_u8(&h, H_RES0, 1), SRSW_EUNSUPPORTED);
+    assert_int_equal(parse_u8(&h, H_RES0, 2), SRSW_EUNSUPPORTED);
+    assert_int_equal(parse_u8(&h, H_RES0, 3), SRSW_ECORRUPT);
     assert_int_equal(parse_u8(&h, H_RES1, 0x80), SRSW_ECORRUPT);
     /* step codes with an exponent above Q_MAX_EXP, in the first detail
      * step, and in the LL step of the last channel */

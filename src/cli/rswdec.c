@@ -8,6 +8,7 @@
 #include <sys/types.h>
 
 #include "cli_util.h"
+#include "signal_cli.h"
 #include "image_io.h"
 #include "srsw.h"
 
@@ -869,6 +870,39 @@ static int run_decode(dec_run *run)
     return EXIT_OK;
 }
 
+/* A signal or curve file (HEAD kind 1 or 2, from the first bytes of a
+ * named input) goes to signal_cli.c; -1 for anything else. */
+static int signal_dispatch(int argc, char **argv)
+{
+    static const char *const with_value[] = {"-o", "--output", "--level", "--bytes", "--region",
+                                             "--frames", "--threads", "--cpu", "--svg"};
+    const char *in = NULL;
+    uint8_t *data;
+    size_t size;
+    char err[256];
+    int i, k, st;
+    for (i = 1; i < argc && !in; i++) {
+        int skip = 0;
+        for (k = 0; k < (int)(sizeof with_value / sizeof with_value[0]); k++)
+            skip |= !strcmp(argv[i], with_value[k]);
+        if (skip) i++;
+        else if (argv[i][0] != '-') in = argv[i];
+    }
+    if (!in || cli_read_file(in, (size_t)1 << 19, &data, &size, err, sizeof err))
+        return -1;
+    k = srsw_file_kind(data, size);
+    free(data);
+    if (k != SRSW_KIND_SIGNAL && k != SRSW_KIND_CURVE)
+        return -1;
+    if (cli_read_file(in, SIZE_MAX, &data, &size, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return EXIT_INPUT;
+    }
+    st = rswdec_signal_main(argc, argv, data, size);
+    free(data);
+    return st;
+}
+
 int main(int argc, char **argv)
 {
     dec_run run;
@@ -876,6 +910,8 @@ int main(int argc, char **argv)
     int r, st;
 
     memset(&run, 0, sizeof run);
+    if ((st = signal_dispatch(argc, argv)) >= 0)
+        return st;
     st = parse_args(argc, argv, &run.a);
     if (st)
         return st == DONE ? EXIT_OK : st;

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli_util.h"
+#include "signal_cli.h"
 #include "image_io.h"
 #include "srsw.h"
 
@@ -390,8 +391,11 @@ int main(int argc, char **argv)
     size_t rsw_size = 0;
     char err[512];
     double t0;
-    int status = parse_args(argc, argv, &a);
+    int status;
 
+    if (rswenc_signal_wanted(argc, argv))   /* .wav / .csv inputs: signal_cli.c */
+        return rswenc_signal_main(argc, argv);
+    status = parse_args(argc, argv, &a);
     if (status)
         return status == DONE ? EXIT_OK : status;
     if ((status = read_input(&a, &in)) != 0)

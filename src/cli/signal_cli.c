@@ -1,0 +1,350 @@
+/* signal_cli.c - rswenc / rswdec for signals and curves (see signal_cli.h).
+ *
+ * The input's own units: --max-error D is a sample value for WAV and a
+ * number as written for CSV (0.05 on a column with two decimals is 5 grid
+ * units); with columns of different decimals the smallest bound in grid
+ * units is taken, so that every column keeps within D.  The layout item
+ * (the file's comments, header, text columns, number formats, WAV chunks)
+ * is a template of the input with zero samples, packed with the number
+ * formats that zeros would not show. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "srsw.h"
+#include "cli_util.h"
+#include "signal_cli.h"
+
+enum { S_EXIT_OK = 0, S_EXIT_USAGE = 1, S_EXIT_INPUT = 2, S_EXIT_ENCODE = 3, S_EXIT_OUTPUT = 4, S_EXIT_PARTIAL = 5 };
+
+/* ---- layout item ------------------------------------------------------------ */
+
+static int put(uint8_t **b, size_t *n, size_t *cap, const void *d, size_t k) {
+    if (*n + k > *cap) {
+        size_t nc = (*cap ? *cap : 256);
+        while (nc < *n + k) nc *= 2;
+        uint8_t *nb = realloc(*b, nc);
+        if (!nb) return -1;
+        *b = nb; *cap = nc;
+    }
+    memcpy(*b + *n, d, k);
+    *n += k;
+    return 0;
+}
+static int put32(uint8_t **b, size_t *n, size_t *cap, uint32_t v) {
+    uint8_t x[4] = {(uint8_t)(v >> 24), (uint8_t)(v >> 16), (uint8_t)(v >> 8), (uint8_t)v};
+    return put(b, n, cap, x, 4);
+}
+static uint32_t get32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
+
+int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err, size_t errlen) {
+    io_signal t = *s;   /* shallow: the same layout, zero samples */
+    int64_t *zero = calloc(s->length ? s->length : 1, sizeof *zero);
+    uint8_t *tmpl = NULL, *b = NULL;
+    size_t tn = 0, n = 0, cap = 0;
+    int rc = zero ? 0 : -1;
+    for (uint32_t c = 0; c < s->channels; c++) t.ch[c].samples = zero;
+    if (!rc) rc = s->format == IO_SIG_WAV ? io_encode_wav(&t, "layout", &tmpl, &tn, err, errlen)
+                                          : io_encode_csv(&t, "layout", &tmpl, &tn, err, errlen);
+    uint8_t head[6] = {'R', 'S', 'L', '1', (uint8_t)s->format, (uint8_t)(s->contour_count > 0)};
+    if (!rc) rc = put(&b, &n, &cap, head, 6) || put32(&b, &n, &cap, s->channels) || put32(&b, &n, &cap, s->length);
+    for (uint32_t c = 0; c < s->channels && !rc; c++) {
+        const io_sig_channel *ch = &s->ch[c];
+        uint8_t f[6] = {(uint8_t)ch->pcm_bits, (uint8_t)ch->pcm_unsigned, ch->fmt.style, ch->fmt.min_decimals,
+                        ch->fmt.plus, (uint8_t)(ch->fmt.cell != NULL)};
+        rc = put32(&b, &n, &cap, ch->decimals) || put(&b, &n, &cap, f, 6);
+        if (!rc && ch->fmt.cell) rc = put(&b, &n, &cap, ch->fmt.cell, s->length);
+    }
+    if (!rc) rc = put32(&b, &n, &cap, (uint32_t)tn) || put(&b, &n, &cap, tmpl, tn);
+    free(zero); free(tmpl);
+    if (rc) { free(b); if (err && !err[0]) cli_set_err(err, errlen, "layout: out of memory"); return -1; }
+    *blob = b; *size = n;
+    return 0;
+}
+
+int sig_layout_unpack(const uint8_t *p, size_t n, io_signal *out, char *err, size_t errlen) {
+    io_signal_init(out);
+    if (n < 14 || memcmp(p, "RSL1", 4)) { cli_set_err(err, errlen, "layout item: not one"); return -1; }
+    int format = p[4], curve = p[5];
+    uint32_t C = get32(p + 6), len = get32(p + 10);
+    size_t at = 14;
+    if (C < 1 || C > IO_SIG_MAX_CHANNELS) { cli_set_err(err, errlen, "layout item: bad channels"); return -1; }
+    const uint8_t *chp = p + at;
+    for (uint32_t c = 0; c < C; c++) {
+        if (n - at < 10) goto bad;
+        int cells = p[at + 9];
+        at += 10;
+        if (cells) { if (n - at < len) goto bad; at += len; }
+    }
+    if (n - at < 4 || n - at - 4 < get32(p + at)) goto bad;
+    uint32_t tn = get32(p + at);
+    const uint8_t *tmpl = p + at + 4;
+    int rc = format == IO_SIG_WAV ? io_read_wav_mem(tmpl, tn, "layout", out, err, errlen)
+             : curve ? io_read_curve_mem(tmpl, tn, "layout", out, err, errlen)
+                     : io_read_csv_mem(tmpl, tn, "layout", out, err, errlen);
+    if (rc) return -1;
+    if (out->channels != C || out->length != len) { io_signal_free(out); goto bad; }
+    for (uint32_t c = 0; c < C; c++) {
+        io_sig_channel *ch = &out->ch[c];
+        ch->decimals = get32(chp);
+        ch->pcm_bits = chp[4]; ch->pcm_unsigned = chp[5];
+        ch->fmt.style = chp[6]; ch->fmt.min_decimals = chp[7]; ch->fmt.plus = chp[8];
+        free(ch->fmt.cell);
+        ch->fmt.cell = NULL;
+        int cells = chp[9];
+        chp += 10;
+        if (cells) {
+            ch->fmt.cell = malloc(len ? len : 1);
+            if (!ch->fmt.cell) { io_signal_free(out); cli_set_err(err, errlen, "out of memory"); return -1; }
+            memcpy(ch->fmt.cell, chp, len);
+            chp += len;
+        }
+    }
+    return 0;
+bad:
+    cli_set_err(err, errlen, "layout item: truncated or inconsistent");
+    return -1;
+}
+
+/* ---- rswenc ---------------------------------------------------------------- */
+
+static int is_signal_name(const char *s) {
+    return cli_ends_with(s, ".wav") || cli_ends_with(s, ".csv") || cli_ends_with(s, ".tsv");
+}
+
+int rswenc_signal_wanted(int argc, char **argv) {
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--filter") || !strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve")) return 1;
+        if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error")) { i++; continue; }
+        if (argv[i][0] != '-' && is_signal_name(argv[i])) return 1;
+    }
+    return 0;
+}
+
+static int parse_rule(const char *s) {
+    return !strcmp(s, "cubic") ? SRSW_RULE_CUBIC : !strcmp(s, "chaikin") ? SRSW_RULE_CHAIKIN
+         : !strcmp(s, "faber") ? SRSW_RULE_FABER : !strcmp(s, "dlg") ? SRSW_RULE_DLG : 0;
+}
+
+static int usage(const char *fmt, const char *arg) {
+    fprintf(stderr, "rswenc: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\nusage: rswenc IN.wav|IN.csv -o OUT.rsw [-q N | --max-error D | --lossless] "
+                    "[--filter cubic|chaikin|faber|dlg] [--closed] [--curve] [--levels N] [--tile N]\n");
+    return S_EXIT_USAGE;
+}
+
+/* Bits of a signed integer holding every sample (at least 8). */
+static uint32_t depth_for(const io_signal *s, int64_t *bias) {
+    int64_t lo = 0, hi = 0;
+    *bias = s->format == IO_SIG_WAV && s->ch[0].pcm_unsigned ? 128 : 0;
+    for (uint32_t c = 0; c < s->channels; c++)
+        for (uint32_t i = 0; i < s->length; i++) {
+            int64_t v = s->ch[c].samples[i] - *bias;
+            if (v < lo) lo = v;
+            if (v > hi) hi = v;
+        }
+    uint32_t d = 8;
+    while (d <= 32 && (lo < -((int64_t)1 << (d - 1)) || hi > ((int64_t)1 << (d - 1)) - 1)) d++;
+    return d;
+}
+
+int rswenc_signal_main(int argc, char **argv) {
+    const char *in = NULL, *outp = NULL;
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    double D = -1;
+    int curve = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        long l;
+        if (!strcmp(a, "-o") && v) { outp = v; i++; }
+        else if (!strcmp(a, "-q") && v) { if (cli_parse_long(v, 1, 100, &l)) return usage("bad quality '%s'", v); o.quality = (int)l; i++; }
+        else if (!strcmp(a, "--max-error") && v) {
+            char *e; D = strtod(v, &e);
+            if (*e || !(D >= 0) || D > 1e12) return usage("bad --max-error '%s'", v);
+            i++;
+        }
+        else if (!strcmp(a, "--lossless")) D = 0;
+        else if (!strcmp(a, "--filter") && v) { if (!(o.rule = parse_rule(v))) return usage("unknown filter '%s'", v); i++; }
+        else if (!strcmp(a, "--closed")) { o.closed = 1; curve = 1; }
+        else if (!strcmp(a, "--curve")) curve = 1;
+        else if (!strcmp(a, "--levels") && v) { if (cli_parse_long(v, 1, 16, &l)) return usage("bad levels '%s'", v); o.levels = (uint32_t)l; i++; }
+        else if (!strcmp(a, "--tile") && v) { if (cli_parse_long(v, 16, 1L << 30, &l)) return usage("bad tile '%s'", v); o.tile_length = (uint32_t)l; i++; }
+        else if (a[0] != '-' || !strcmp(a, "-")) { if (in) return usage("two inputs ('%s')", a); in = a; }
+        else return usage("unknown option '%s'", a);
+    }
+    if (!in || !outp) return usage("%s", "an input and -o OUTPUT are needed");
+    if (o.rule == SRSW_RULE_DLG && !o.closed) return usage("%s", "dlg is a closed (periodic) rule: add --closed");
+    char err[512] = "";
+    io_signal s;
+    if ((curve ? io_read_curve_path(in, &s, err, sizeof err) : io_read_signal_path(in, &s, err, sizeof err))) {
+        fprintf(stderr, "rswenc: %s\n", err);
+        return S_EXIT_INPUT;
+    }
+    if (curve) o.kind = SRSW_KIND_CURVE;
+    int64_t bias;
+    srsw_signal sig = {s.channels, s.length, depth_for(&s, &bias), NULL, curve ? s.contour_count : 0,
+                       curve ? s.contour_start : NULL};
+    int status = S_EXIT_OK;
+    if (sig.bit_depth > 32) { fprintf(stderr, "rswenc: %s: values need more than 32 bits\n", in); status = S_EXIT_INPUT; }
+    if (!status && D >= 0) {
+        double g = 1e300;
+        for (uint32_t c = 0; c < s.channels; c++) {
+            double u = floor(D * pow(10.0, s.ch[c].decimals) + 1e-9);
+            if (u < g) g = u;
+        }
+        if (g > SRSW_SIGNAL_MAX_ERROR) g = SRSW_SIGNAL_MAX_ERROR;
+        o.max_error = (int32_t)g;
+    }
+    sig.samples = status ? NULL : malloc((size_t)s.length * s.channels * sizeof *sig.samples + 1);
+    if (!status && !sig.samples) { fprintf(stderr, "rswenc: out of memory\n"); status = S_EXIT_INPUT; }
+    for (uint32_t i = 0; !status && i < s.length; i++)
+        for (uint32_t c = 0; c < s.channels; c++) sig.samples[(size_t)i * s.channels + c] = (int32_t)(s.ch[c].samples[i] - bias);
+    uint8_t *blob = NULL, *rsw = NULL;
+    size_t bn = 0, rn = 0;
+    if (!status && sig_layout_pack(&s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
+    if (!status) {
+        srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
+        int32_t bound;
+        int rc = srsw_signal_encode(&sig, &o, &m, 1, NULL, &rsw, &rn, &bound);
+        if (rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); status = S_EXIT_ENCODE; }
+    }
+    if (!status && cli_write_file_atomic(outp, rsw, rn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_OUTPUT; }
+    srsw_free(NULL, rsw);
+    free(blob); free(sig.samples);
+    io_signal_free(&s);
+    return status;
+}
+
+/* ---- rswdec ---------------------------------------------------------------- */
+
+static const char *rule_name(int r) {
+    return r == SRSW_RULE_CUBIC ? "cubic" : r == SRSW_RULE_CHAIKIN ? "chaikin" : r == SRSW_RULE_FABER ? "faber" : "dlg";
+}
+
+static void print_info(const srsw_signal_info *in) {
+    printf("kind: %s\nrule: %s %s\nchannels: %u\nlength: %u\nbit depth: %u\nlevels: %u\npieces: %u\n",
+           in->kind == SRSW_KIND_CURVE ? "curve" : "signal", rule_name(in->rule), in->closed ? "closed" : "open",
+           in->channels, in->length, in->bit_depth, in->levels, in->pieces);
+    if (in->tile_length) printf("tile length: %u\n", in->tile_length);
+    if (in->max_error >= 0) printf("max error: %d (grid units)\n", in->max_error);
+    else printf("quality: %d\n", in->quality);
+    printf("segments: %u of %u complete%s\n", in->segments_complete, in->segments, in->complete ? "" : " (truncated)");
+    for (uint32_t k = 1; k <= in->segments; k++)
+        if (in->level_bound[k] >= 0) printf("bound after %u segments: %d\n", k, in->level_bound[k]);
+}
+
+/* One polyline per level, coarse (light) to fine (dark), like the
+ * papers' figures; channels 0 and 1 are x and y. */
+static int write_svg(const char *path, const uint8_t *data, size_t size, uint32_t levels, int closed) {
+    FILE *f = fopen(path, "w");
+    if (!f) return -1;
+    srsw_signal lv[SRSW_MAX_LEVELS + 1];
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (uint32_t k = 0; k <= levels; k++) {
+        if (srsw_signal_decode(data, size, k, NULL, NULL, &lv[k], NULL, NULL, NULL) && !lv[k].samples) {
+            for (uint32_t j = 0; j < k; j++) srsw_signal_free(NULL, &lv[j], NULL, 0);
+            fclose(f);
+            return -1;
+        }
+    }
+    for (uint32_t i = 0; i < lv[0].length; i++) {
+        double x = lv[0].samples[(size_t)i * lv[0].channels], y = lv[0].samples[(size_t)i * lv[0].channels + 1];
+        x0 = x < x0 ? x : x0; x1 = x > x1 ? x : x1;
+        y0 = y < y0 ? y : y0; y1 = y > y1 ? y : y1;
+    }
+    double w = x1 - x0 + 1, h = y1 - y0 + 1, m = 0.05 * (w > h ? w : h);
+    fprintf(f, "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"%g %g %g %g\" width=\"800\" height=\"%g\">\n",
+            x0 - m, -(y1 + m), w + 2 * m, h + 2 * m, 800 * (h + 2 * m) / (w + 2 * m));
+    for (uint32_t k = levels + 1; k-- > 0;) {
+        const srsw_signal *s = &lv[k];
+        int shade = levels ? (int)(200 * k / levels) : 0;
+        uint32_t np = s->pieces ? s->pieces : 1;
+        for (uint32_t p = 0; p < np; p++) {
+            uint32_t a = s->pieces ? s->piece_start[p] : 0, b = s->pieces && p + 1 < np ? s->piece_start[p + 1] : s->length;
+            fprintf(f, "<%s fill=\"none\" stroke=\"rgb(%d,%d,255)\" stroke-width=\"%g\" points=\"", closed ? "polygon" : "polyline",
+                    shade, shade, (w > h ? w : h) / 400);
+            for (uint32_t i = a; i < b; i++)
+                fprintf(f, "%d,%d ", s->samples[(size_t)i * s->channels], -s->samples[(size_t)i * s->channels + 1]);
+            fprintf(f, "\"/>\n");
+        }
+    }
+    fprintf(f, "</svg>\n");
+    for (uint32_t k = 0; k <= levels; k++) srsw_signal_free(NULL, &lv[k], NULL, 0);
+    return fclose(f) ? -1 : 0;
+}
+
+/* The decoded signal as an io_signal: the layout item's file when the
+ * full signal is there, else a plain CSV (WAV for .wav) of the same grid. */
+static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, int full, io_signal *s,
+                 char *err, size_t errlen) {
+    const srsw_metadata *lay = NULL;
+    for (size_t i = 0; i < nmeta; i++) if (!strcmp(meta[i].name, SIG_LAYOUT_META)) lay = &meta[i];
+    io_signal t;
+    int have = lay && !sig_layout_unpack(lay->data, lay->size, &t, err, errlen);
+    if (have && full && t.channels == d->channels && t.length == d->length) { *s = t; }
+    else {
+        if (io_signal_alloc(s, d->channels, d->length, "output", err, errlen)) { if (have) io_signal_free(&t); return -1; }
+        s->format = have ? t.format : IO_SIG_CSV;
+        for (uint32_t c = 0; c < d->channels; c++) {
+            s->ch[c].decimals = have ? t.ch[c].decimals : 0;
+            s->ch[c].pcm_bits = have ? t.ch[c].pcm_bits : (d->bit_depth <= 16 ? 16 : 32);
+            s->ch[c].pcm_unsigned = have ? t.ch[c].pcm_unsigned : 0;
+        }
+        if (s->format == IO_SIG_WAV)
+            io_wav_info_init(&s->wav, have ? t.wav.sample_rate : 44100, d->channels, s->ch[0].pcm_bits);
+        if (d->pieces) {
+            s->curve_dims = d->channels >= 3 && have && t.curve_dims == 3 ? 3 : 2;
+            s->contour_count = d->pieces;
+            s->contour_start = malloc(d->pieces * sizeof *s->contour_start);
+            if (!s->contour_start) { if (have) io_signal_free(&t); return -1; }
+            memcpy(s->contour_start, d->piece_start, d->pieces * sizeof *s->contour_start);
+        }
+        if (have) io_signal_free(&t);
+    }
+    int64_t bias = s->format == IO_SIG_WAV && s->ch[0].pcm_unsigned ? 128 : 0;
+    for (uint32_t i = 0; i < d->length; i++)
+        for (uint32_t c = 0; c < d->channels; c++) s->ch[c].samples[i] = d->samples[(size_t)i * d->channels + c] + bias;
+    return 0;
+}
+
+int rswdec_signal_main(int argc, char **argv, const uint8_t *data, size_t size) {
+    const char *outp = NULL, *svg = NULL;
+    int info = 0, strict = 0;
+    long level = 0;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "-o") && v) { outp = v; i++; }
+        else if (!strcmp(a, "--level") && v) {
+            if (cli_parse_long(v, 0, 16, &level)) { fprintf(stderr, "rswdec: bad level '%s'\n", v); return S_EXIT_USAGE; }
+            i++;
+        }
+        else if (!strcmp(a, "--svg") && v) { svg = v; i++; }
+        else if (!strcmp(a, "--info")) info = 1;
+        else if (!strcmp(a, "--strict")) strict = 1;
+    }
+    srsw_signal d;
+    srsw_signal_info in;
+    srsw_metadata *meta = NULL;
+    size_t nmeta = 0;
+    int rc = srsw_signal_decode(data, size, (uint32_t)level, NULL, NULL, &d, &in, &meta, &nmeta);
+    if (info && (rc == SRSW_OK || d.samples)) print_info(&in);
+    if (!d.samples) { fprintf(stderr, "rswdec: %s\n", srsw_strerror(rc)); srsw_signal_free(NULL, &d, meta, nmeta); return S_EXIT_INPUT; }
+    int status = rc ? S_EXIT_PARTIAL : S_EXIT_OK;
+    if (rc) fprintf(stderr, "rswdec: warning: %s: decoded what came before\n", srsw_strerror(rc));
+    if (rc && strict) status = S_EXIT_INPUT;
+    char err[512] = "";
+    if (status != S_EXIT_INPUT && svg && in.channels >= 2 &&
+        write_svg(svg, data, size, in.levels, in.closed)) { fprintf(stderr, "rswdec: cannot write %s\n", svg); status = S_EXIT_OUTPUT; }
+    if (status != S_EXIT_INPUT && outp) {
+        io_signal s;
+        if (to_io(&d, meta, nmeta, level == 0 && !rc, &s, err, sizeof err) || io_write_signal(outp, &s, err, sizeof err)) {
+            fprintf(stderr, "rswdec: %s\n", err[0] ? err : "cannot write the output");
+            status = S_EXIT_OUTPUT;
+        }
+        io_signal_free(&s);
+    }
+    srsw_signal_free(NULL, &d, meta, nmeta);
+    return status;
+}
