@@ -139,7 +139,7 @@ deps:
 	@sh mk/deps.sh $(if $(filter no,$(DEPS)),check,$(DEPS)) $(or $(DEPS_SETS),build)
 
 # The test command of the README and of CI.  WERROR defaults to 1 here.
-PKG_TESTS := tests/deps_test.sh tests/shared_lib_test.sh tests/header_test.sh \
+PKG_TESTS := tests/signal_cli_test.sh tests/deps_test.sh tests/shared_lib_test.sh tests/header_test.sh \
              tests/man_test.sh tests/install_test.sh
 check: all $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; ./$$t; done

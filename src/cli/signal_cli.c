@@ -285,6 +285,7 @@ static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, 
     int have = lay && !sig_layout_unpack(lay->data, lay->size, &t, err, errlen);
     if (have && full && t.channels == d->channels && t.length == d->length) { *s = t; }
     else {
+        io_signal_init(s);
         if (io_signal_alloc(s, d->channels, d->length, "output", err, errlen)) { if (have) io_signal_free(&t); return -1; }
         s->format = have ? t.format : IO_SIG_CSV;
         for (uint32_t c = 0; c < d->channels; c++) {

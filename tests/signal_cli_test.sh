@@ -1,0 +1,41 @@
+#!/bin/bash
+# signal_cli_test.sh - rswenc/rswdec on signals and curves: lossless WAV and
+# CSV round trips give the same bytes, --max-error D holds in the input's
+# units, --level/--info/--svg work, malformed inputs give an error and write
+# nothing.  Uses the corpus when present and small generated files always.
+set -u
+cd "$(dirname "$0")/.."
+T=$(mktemp -d); trap 'rm -rf "$T"' EXIT
+fail=0; pass=0
+ok() { pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
+# a small CSV series with two decimals and a text column, and a curve
+{ echo "# generated"; echo "date,value,other"
+  for i in $(seq 0 299); do printf '2020-%03d,%d.%02d,%d\n' $i $((300 + i % 17)) $((i * 7 % 100)) $((i * i % 50)); done; } > "$T/s.csv"
+{ echo "x,y"; for i in $(seq 0 99); do awk -v i=$i 'BEGIN{printf "%d,%d\n", 1000*cos(i*0.0628), 600*sin(i*0.0628)}'; done; } > "$T/c.csv"
+for f in "$T/s.csv" /work/shared/corpus/signal/*.wav; do
+  [ -f "$f" ] || continue
+  ./rswenc "$f" -o "$T/a.rsw" --lossless && ./rswdec "$T/a.rsw" -o "$T/back.${f##*.}" && cmp -s "$f" "$T/back.${f##*.}" && ok || bad "lossless $f"
+done
+for r in cubic chaikin faber dlg; do
+  ./rswenc "$T/c.csv" -o "$T/c.rsw" --closed --filter $r --lossless && ./rswdec "$T/c.rsw" -o "$T/cb.csv" --svg "$T/c.svg" \
+    && cmp -s "$T/c.csv" "$T/cb.csv" && grep -q "<polygon" "$T/c.svg" && ok || bad "closed curve $r"
+done
+./rswenc "$T/s.csv" -o "$T/d.rsw" --max-error 0.05 && ./rswdec "$T/d.rsw" -o "$T/d.csv" && \
+  paste -d, "$T/s.csv" "$T/d.csv" | awk -F, 'NR>2 { d = $2 - $5; if (d < 0) d = -d; if (d > 0.05 + 1e-9) bad = 1 } END { exit bad }' \
+  && ok || bad "--max-error 0.05 on a 2-decimal column"
+./rswdec "$T/d.rsw" --info > "$T/info" && grep -q "kind: signal" "$T/info" && ok || bad "--info"
+./rswdec "$T/d.rsw" -o "$T/l2.csv" --level 2 && [ $(wc -l < "$T/l2.csv") -lt 100 ] && ok || bad "--level 2"
+head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/dev/null; [ $? = 5 ] && ok || bad "truncated file exit 5"
+./rswenc "$T/s.csv" -o "$T/x.rsw" --filter dlg 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "open dlg refused"
+# malformed inputs: an error naming the problem, nothing written
+printf 'a,b\n1,2\n3,x,5\n' > "$T/m1.csv"
+printf 'a,b\n1,2\n3,\n' > "$T/m2.csv"
+printf 'RIFF\x24\x00\x00\x00WAVEfmt \x10\x00\x00\x00\x03\x00\x01\x00' > "$T/m3.wav"
+printf 'RIFF\x04\x00\x00\x00WAVE' > "$T/m4.wav"
+for m in m1.csv m2.csv m3.wav m4.wav; do
+  rm -f "$T/m.rsw"; ./rswenc "$T/$m" -o "$T/m.rsw" 2> "$T/err"; st=$?
+  [ $st = 2 ] && [ -s "$T/err" ] && [ ! -e "$T/m.rsw" ] && ok || bad "malformed $m (exit $st: $(cat "$T/err"))"
+done
+echo "signal_cli_test: $pass passed, $fail failed"
+[ $fail = 0 ]
