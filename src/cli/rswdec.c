@@ -888,7 +888,9 @@ static int signal_dispatch(int argc, char **argv)
         if (skip) i++;
         else if (argv[i][0] != '-') in = argv[i];
     }
-    if (!in || cli_read_file(in, (size_t)1 << 19, &data, &size, err, sizeof err))
+    /* regular files only: a pipe read here would be consumed */
+    struct stat sb;
+    if (!in || stat(in, &sb) || !S_ISREG(sb.st_mode) || cli_read_file(in, (size_t)1 << 19, &data, &size, err, sizeof err))
         return -1;
     k = srsw_file_kind(data, size);
     free(data);
