@@ -203,7 +203,7 @@ static void detail_parent(const sig_piece *p, uint32_t c, uint32_t l, bc_parent 
 int sig_seg_encode(const sig_header *h, sig_piece *p, uint32_t s, rc_enc *e, bc_work *wk, srsw_mem *mem) {
     bc_ctx *ctx = mem_alloc_scratch(mem, sizeof *ctx);
     int rc = ctx ? SRSW_OK : SRSW_ENOMEM;
-    if (ctx) bc_ctx_init(ctx);
+    if (ctx) bc_ctx_init(ctx, 2);  /* signal files exist from format version 2 on */
     for (uint32_t c = 0; c < h->channels && !rc; c++) {
         if (s == 0) {
             int32_t *scr = mem_alloc_scratch(mem, (size_t)p->axis[h->levels] * sizeof(int32_t) + 4);
@@ -228,7 +228,7 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
     if (s != p->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
     bc_ctx *ctx = mem_alloc_scratch(mem, sizeof *ctx);
     if (!ctx) return SRSW_ENOMEM;
-    bc_ctx_init(ctx);
+    bc_ctx_init(ctx, 2);
     rc_dec d;
     rc_dec_init(&d, data, n);
     int rc = SRSW_OK;
