@@ -343,7 +343,7 @@ static void test_v2_rdo(void **state) {
                 coef[i] = (dense || tu_below(&r, 12) == 0) ? (int32_t)llround(tu_laplace(&r, 3000.0)) : (int32_t)tu_range(&r, -300, 300);
             static float cost[BC_COST_TAB];
             bc_cost_table(cost);
-            bc_rdo q = {q_code_step(12 << 11), 32, 4, 0.13, cost};
+            bc_rdo q = {.step = q_code_step(12 << 11), .theta64 = 32, .rho = 4, .lambda = 0.13, .cost = cost};
             rc_enc e;
             rc_enc_init(&e, &g_mem);
             bc_ctx *ctx = malloc(sizeof *ctx);

@@ -274,7 +274,7 @@ static void test_analyze(void **state) {
     uint32_t ms[200];
     int nm;
     lengths(ms, &nm);
-    const size_t lane_counts[] = {1, 3, 4, 7, 8, 13, 40};
+    const size_t lane_counts[] = {1, 3, 4, 7, 8, 13, 16, 21, 40};
     for (int mi = 0; mi < nm; mi++) {
         const tf_line *t = tf_cache_get(&g_tc, ms[mi]);
         assert_non_null(t);
@@ -284,8 +284,8 @@ static void test_analyze(void **state) {
             int32_t range = tu_below(&r, 2) ? 255 << TF_FRAC : 65535 << TF_FRAC;
             int32_t *x = malloc(t->m * lanes * 4), *c0 = malloc(t->n * lanes * 4), *e0 = malloc(t->e * lanes * 4);
             int32_t *c1 = malloc(t->n * lanes * 4), *e1 = malloc(t->e * lanes * 4);
-            double *work = malloc(((size_t)t->n + t->e) * (lanes < 8 ? 8 : lanes) * sizeof *work);
-            int32_t *tmp = malloc(8 * ((size_t)t->m + t->n + t->e) * 4);
+            double *work = malloc(((size_t)t->n + t->e) * (lanes < 16 ? 16 : lanes) * sizeof *work);
+            int32_t *tmp = malloc(16 * ((size_t)t->m + t->n + t->e) * 4);
             assert_true(x && c0 && e0 && c1 && e1 && work && tmp);
             for (size_t i = 0; i < t->m * lanes; i++) x[i] = (int32_t)tu_range(&r, -range, range);
             srsw_dsp_c.analyze_lanes(t, x, (ptrdiff_t)lanes, c0, (ptrdiff_t)lanes, e0, (ptrdiff_t)lanes, lanes, work);
@@ -363,7 +363,7 @@ static int bench(void) {
     int32_t *c = malloc(big * 4), *e = malloc(big * 4), *x = malloc((big + 8) * 4), *tmp = malloc(8 * (size_t)m * 4);
     int32_t *q = malloc(big * 4);
     double *work = malloc((size_t)m * 64 * sizeof *work);
-    tmp = realloc(tmp, 8 * 3 * (size_t)m * 4);
+    tmp = realloc(tmp, 16 * 3 * (size_t)m * 4);
     if (!c || !e || !x || !tmp || !q || !work) return 1;
     for (size_t i = 0; i < big; i++) {
         c[i] = (int32_t)tu_range(&r, -(1 << 16), 1 << 16);

@@ -466,11 +466,26 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
 /* Encoder.  rdo NULL: q holds the values.  Otherwise q holds coefficients,
  * quantized here as in bc_encode_band_rdo, and a quiet group is zero when
  * every one of its dead-zone indices is. */
+/* The derived fields of rdo (bandcode.h).  zero_below is taken a little
+ * short of (1 - theta) step so that rounding cannot put a value below it at
+ * index 1. */
+static bc_rdo rdo_derive(const bc_rdo *rdo) {
+    bc_rdo r = *rdo;
+    double unit = (double)r.step / 256.0;   /* step in TF_FRAC units */
+    r.inv_unit = 1.0 / unit;
+    r.off = r.rho / 64.0;
+    r.theta = r.theta64 / 64.0;
+    double z = floor((1.0 - r.theta) * unit * (1.0 - 1e-9));
+    r.zero_below = z <= 0 ? 0 : z >= 2147483647.0 ? 2147483647u : (uint32_t)z;
+    return r;
+}
+
 static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rdo *rdo) {
-    const double unit = (double)rdo->step / 256.0;
-    const double off = rdo->rho / 64.0, theta = rdo->theta64 / 64.0;
-    double a = fabs((double)v) / unit;
-    int32_t k = (int32_t)(a + theta);
+    uint32_t m = (uint32_t)iabs32(v);
+    if (m < rdo->zero_below) return 0;
+    const double off = rdo->off;
+    double a = (double)m * rdo->inv_unit;
+    int32_t k = (int32_t)(a + rdo->theta);
     if (k > Q_MAX_MAG) k = Q_MAX_MAG;
     int32_t best = k;
     if (k > 0) {
@@ -485,8 +500,8 @@ static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rd
 }
 
 static int32_t rdo_deadzone(int32_t v, const bc_rdo *rdo) {
-    double a = fabs((double)v) / ((double)rdo->step / 256.0);
-    return (int32_t)(a + rdo->theta64 / 64.0);
+    uint32_t m = (uint32_t)iabs32(v);
+    return m < rdo->zero_below ? 0 : (int32_t)((double)m * rdo->inv_unit + rdo->theta);
 }
 
 static void bc2_enc_first(rc_enc *e, rc_prob *tree, uint32_t k) {
@@ -527,8 +542,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *
         v[k] = rdo ? rdo_pick(c, cls, n, in[k], rdo) : in[k];
         if (v[k] && first == BC_GROUP) first = k;
         if (rdo) {
-            const double unit = (double)rdo->step / 256.0, off = rdo->rho / 64.0;
-            double a = fabs((double)in[k]) / unit, r = v[k] ? (double)iabs32(v[k]) + off : 0.0;
+            double a = fabs((double)in[k]) * rdo->inv_unit, r = v[k] ? (double)iabs32(v[k]) + rdo->off : 0.0;
             jz += a * a;
             /* values before the first nonzero one are implied by its position,
              * and it needs no zero decision */
@@ -588,7 +602,10 @@ static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *ro
 }
 
 int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
-                    const bc_parent *parent, const bc_rdo *rdo, bc_work *wk) {
+                    const bc_parent *parent, const bc_rdo *rdo_in, bc_work *wk) {
+    bc_rdo derived;
+    const bc_rdo *rdo = NULL;
+    if (rdo_in) { derived = rdo_derive(rdo_in); rdo = &derived; }
     bc2_plane pl;
     bc2_parent pp;
     int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);

@@ -44,7 +44,12 @@ void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
  * coder's current probabilities and D in squared steps.  q is overwritten
  * with the chosen indices. */
 /* cost: the table of bc_cost_table, made once per encoder. */
-typedef struct bc_rdo { uint64_t step; int theta64; int rho; double lambda; const float *cost; } bc_rdo;
+typedef struct bc_rdo {
+    uint64_t step; int theta64; int rho; double lambda; const float *cost;
+    /* derived by the coder from the above (callers leave them zero) */
+    double inv_unit, off, theta;  /* 256 / step, rho / 64, theta64 / 64 */
+    uint32_t zero_below;          /* |v| below it: dead-zone index 0 */
+} bc_rdo;
 enum { BC_COST_TAB = 4096 };
 /* Bits of a decision whose probability is (16 i + 8) / 65536, i < 4096. */
 void bc_cost_table(float tab[BC_COST_TAB]);

@@ -109,8 +109,8 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
                 if (!bw) continue;
                 bc_parent par;
                 band_parent(&ts->plane[p], l, o, &par);
-                bc_rdo q = {q_code_step(h->steps[p].detail[l][o]), rdo ? rdo->theta64 : 0, h->rho, rdo ? rdo->lambda : 0,
-                            rdo ? rdo->cost : NULL};
+                bc_rdo q = {.step = q_code_step(h->steps[p].detail[l][o]), .theta64 = rdo ? rdo->theta64 : 0,
+                            .rho = h->rho, .lambda = rdo ? rdo->lambda : 0, .cost = rdo ? rdo->cost : NULL};
                 rc = enc_band(&sc, e, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par, rdo ? &q : NULL);
             }
     } else if (!rc) {

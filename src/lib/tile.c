@@ -145,7 +145,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
     int32_t *lo = mem_reuse_get(mem, &scr->buf[TS_LO], room);
     int32_t *hi = mem_reuse_get(mem, &scr->buf[TS_HI], room);
     int32_t *xb = mem_reuse_get(mem, &scr->buf[TS_BANDS], room);
-    int32_t *tmp = mem_reuse_get(mem, &scr->buf[TS_X], 8 * 3 * (size_t)maxlen * sizeof *tmp);
+    int32_t *tmp = mem_reuse_get(mem, &scr->buf[TS_X], 16 * 3 * (size_t)maxlen * sizeof *tmp);
     double *work = mem_reuse_get(mem, &scr->buf[TS_WORK], 2 * (size_t)maxlen * AN_STRIP * sizeof *work);
     if (!a || !lo || !hi || !xb || !tmp || !work) return SRSW_ENOMEM;
     for (size_t i = 0; i < area; i++) a[i] = samples[i] * (1 << TF_FRAC);  /* multiply: samples may be negative */

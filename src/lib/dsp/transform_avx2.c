@@ -172,31 +172,40 @@ AVX2 static inline void transpose8(__m256i r[8]) {
     }
 }
 
-/* 8 rows of n values (stride apart) <-> n rows of 8 lanes in tmp. */
+/* 8 rows of n values (stride apart) <-> n rows of 8 lanes in tmp, the
+ * rows of tmp ls values apart (8, or 16 for two blocks side by side). */
 SRSW_NO_COVERAGE AVX2
-static void rows_to_lanes(const int32_t *v, size_t stride, uint32_t n, int32_t *tmp) {
+static void rows_to_lanes_ls(const int32_t *v, size_t stride, uint32_t n, int32_t *tmp, size_t ls) {
     uint32_t k = 0;
     for (; k + 8 <= n; k += 8) {
         __m256i r[8];
         for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_si256((const __m256i *)(v + (size_t)i * stride + k));
         transpose8(r);
-        for (int i = 0; i < 8; i++) _mm256_storeu_si256((__m256i *)(tmp + (size_t)(k + i) * 8), r[i]);
+        for (int i = 0; i < 8; i++) _mm256_storeu_si256((__m256i *)(tmp + (size_t)(k + i) * ls), r[i]);
     }
     for (; k < n; k++)
-        for (int i = 0; i < 8; i++) tmp[(size_t)k * 8 + i] = v[(size_t)i * stride + k];
+        for (int i = 0; i < 8; i++) tmp[(size_t)k * ls + i] = v[(size_t)i * stride + k];
 }
 
 SRSW_NO_COVERAGE AVX2
-static void lanes_to_rows(const int32_t *tmp, uint32_t n, int32_t *v, size_t stride) {
+static void lanes_to_rows_ls(const int32_t *tmp, uint32_t n, int32_t *v, size_t stride, size_t ls) {
     uint32_t k = 0;
     for (; k + 8 <= n; k += 8) {
         __m256i r[8];
-        for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_si256((const __m256i *)(tmp + (size_t)(k + i) * 8));
+        for (int i = 0; i < 8; i++) r[i] = _mm256_loadu_si256((const __m256i *)(tmp + (size_t)(k + i) * ls));
         transpose8(r);
         for (int i = 0; i < 8; i++) _mm256_storeu_si256((__m256i *)(v + (size_t)i * stride + k), r[i]);
     }
     for (; k < n; k++)
-        for (int i = 0; i < 8; i++) v[(size_t)i * stride + k] = tmp[(size_t)k * 8 + i];
+        for (int i = 0; i < 8; i++) v[(size_t)i * stride + k] = tmp[(size_t)k * ls + i];
+}
+
+AVX2 static void rows_to_lanes(const int32_t *v, size_t stride, uint32_t n, int32_t *tmp) {
+    rows_to_lanes_ls(v, stride, n, tmp, 8);
+}
+
+AVX2 static void lanes_to_rows(const int32_t *tmp, uint32_t n, int32_t *v, size_t stride) {
+    lanes_to_rows_ls(tmp, n, v, stride, 8);
 }
 
 /* The back-substitution of nb blocks of 8 lanes (tmp, block b at
@@ -280,9 +289,10 @@ static void to_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint3
 
 /* ---- analysis (encoder), double precision, 4 lanes -------------------------- */
 
-/* The analysis of tf_analyze_lanes for nv groups of 4 lanes (nv = 1 or 2:
- * two independent groups hide the latency of the solves' recurrences),
- * work g[j * 4 nv + k]: the same operations in the same order. */
+/* The analysis of tf_analyze_lanes for nv groups of 4 lanes (nv = 1, 2 or
+ * 4: independent groups hide the latency of the solves' recurrences, four
+ * of them fully), work g[j * 4 nv + k]: the same operations in the same
+ * order. */
 
 INLINE_AVX2 void ldl_solve_nv(const tf_ldl *f, double *g, const int nv) {
     const size_t W = 4 * (size_t)nv;
@@ -364,6 +374,12 @@ INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, in
 }
 
 SRSW_NO_COVERAGE AVX2
+static void analyze16(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                      ptrdiff_t es, double *g) {
+    analyze_nv(t, x, xs, c, cs, e, es, g, 4);
+}
+
+SRSW_NO_COVERAGE AVX2
 static void analyze8(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
                      ptrdiff_t es, double *g) {
     analyze_nv(t, x, xs, c, cs, e, es, g, 2);
@@ -375,23 +391,33 @@ static void analyze4(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *
     analyze_nv(t, x, xs, c, cs, e, es, g, 1);
 }
 
-/* Groups of 8 and 4 lanes, the rest through the reference (lanes are
+/* Groups of 16, 8 and 4 lanes, the rest through the reference (lanes are
  * independent, so the results are the same). */
 SRSW_NO_COVERAGE AVX2
 static void analyze_lanes_avx2(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs,
                                int32_t *e, ptrdiff_t es, size_t lanes, double *work) {
     size_t j = 0;
+    for (; j + 16 <= lanes; j += 16) analyze16(t, x + j, xs, c + j, cs, e + j, es, work);
     for (; j + 8 <= lanes; j += 8) analyze8(t, x + j, xs, c + j, cs, e + j, es, work);
     for (; j + 4 <= lanes; j += 4) analyze4(t, x + j, xs, c + j, cs, e + j, es, work);
     if (j < lanes) tf_analyze_lanes(t, x + j, xs, c + j, cs, e + j, es, lanes - j, work);
 }
 
-/* Rows: blocks of 8 transposed into lanes (tmp: (m + n + e) * 8 values). */
+/* Rows: blocks of 16, then 8, transposed into lanes (tmp: (m + n + e) * 16
+ * values). */
 SRSW_NO_COVERAGE AVX2
 static void analyze_rows_avx2(const tf_line *t, const int32_t *x, ptrdiff_t xs, uint32_t rows, int32_t *c,
                               ptrdiff_t cs, int32_t *e, ptrdiff_t es, double *work, int32_t *tmp) {
-    int32_t *tx = tmp, *tc = tmp + 8 * (size_t)t->m, *te = tc + 8 * (size_t)t->n;
+    int32_t *tx = tmp, *tc = tmp + 16 * (size_t)t->m, *te = tc + 16 * (size_t)t->n;
     uint32_t y = 0;
+    for (; y + 16 <= rows; y += 16) {
+        for (int b = 0; b < 2; b++) rows_to_lanes_ls(x + (y + 8 * b) * xs, (size_t)xs, t->m, tx + 8 * b, 16);
+        analyze_lanes_avx2(t, tx, 16, tc, 16, te, 16, 16, work);
+        for (int b = 0; b < 2; b++) {
+            lanes_to_rows_ls(tc + 8 * b, t->n, c + (y + 8 * b) * cs, (size_t)cs, 16);
+            lanes_to_rows_ls(te + 8 * b, t->e, e + (y + 8 * b) * es, (size_t)es, 16);
+        }
+    }
     for (; y + 8 <= rows; y += 8) {
         rows_to_lanes(x + y * xs, (size_t)xs, t->m, tx);
         analyze_lanes_avx2(t, tx, 8, tc, 8, te, 8, 8, work);
