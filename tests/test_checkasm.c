@@ -284,7 +284,7 @@ static void test_analyze(void **state) {
             int32_t range = tu_below(&r, 2) ? 255 << TF_FRAC : 65535 << TF_FRAC;
             int32_t *x = malloc(t->m * lanes * 4), *c0 = malloc(t->n * lanes * 4), *e0 = malloc(t->e * lanes * 4);
             int32_t *c1 = malloc(t->n * lanes * 4), *e1 = malloc(t->e * lanes * 4);
-            double *work = malloc(((size_t)t->n + t->e) * (lanes < 16 ? 16 : lanes) * sizeof *work);
+            double *work = malloc(((size_t)t->m + t->n + t->e) * (lanes < 16 ? 16 : lanes) * sizeof *work);
             int32_t *tmp = malloc(16 * ((size_t)t->m + t->n + t->e) * 4);
             assert_true(x && c0 && e0 && c1 && e1 && work && tmp);
             for (size_t i = 0; i < t->m * lanes; i++) x[i] = (int32_t)tu_range(&r, -range, range);

@@ -143,6 +143,28 @@ static void find_interior(tf_line *t) {
     }
 }
 
+/* The columns of a matrix given by rows; 0 when one is longer than
+ * TF_COL_MAX (not so for the rules built here). */
+static int build_cols(const tf_row *rows, uint32_t m, uint32_t ncols, tf_col *cols) {
+    for (uint32_t j = 0; j < ncols; j++) { cols[j].row = -1; cols[j].cnt = 0; }
+    for (uint32_t i = 0; i < m; i++)
+        for (int k = 0; k < 3; k++) {
+            if (!rows[i].w[k]) continue;
+            tf_col *c = &cols[rows[i].col + k];
+            if (c->row < 0) c->row = (int32_t)i;
+            c->cnt = (int32_t)i - c->row + 1;
+            if (c->cnt > TF_COL_MAX) return 0;
+        }
+    for (uint32_t j = 0; j < ncols; j++) {
+        memset(cols[j].w, 0, sizeof cols[j].w);
+        if (cols[j].row < 0) cols[j].row = 0;
+    }
+    for (uint32_t i = 0; i < m; i++)
+        for (int k = 0; k < 3; k++)
+            if (rows[i].w[k]) cols[rows[i].col + k].w[(int32_t)i - cols[rows[i].col + k].row] = rows[i].w[k];
+    return 1;
+}
+
 int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
     memset(t, 0, sizeof *t);
     if (m < TF_MIN_LEN || m % 2 == 0) return SRSW_EINVAL;
@@ -150,10 +172,15 @@ int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
     t->p48 = mem_alloc_array(mem, m, sizeof(tf_row));
     t->q48 = mem_alloc_array(mem, m, sizeof(tf_row));
     int64_t *g = mem_alloc_array(mem, 3 * (size_t)t->n, sizeof(int64_t));
-    int ok = t->p48 && t->q48 && g && ldl_alloc(&t->fp, t->n, mem) && ldl_alloc(&t->fq, t->e, mem);
+    t->p48t = mem_alloc_array(mem, t->n, sizeof(tf_col));
+    t->q48t = mem_alloc_array(mem, t->e, sizeof(tf_col));
+    int ok = t->p48 && t->q48 && t->p48t && t->q48t && g && ldl_alloc(&t->fp, t->n, mem) && ldl_alloc(&t->fq, t->e, mem);
     if (ok) {
         build_p(t->p48, m, t->n);
         build_q(t->q48, m, t->e);
+        ok = build_cols(t->p48, m, t->n, t->p48t) && build_cols(t->q48, m, t->e, t->q48t);
+    }
+    if (ok) {
         gram(t->p48, m, g, g + t->n, g + 2 * t->n);
         ldl(&t->fp, g, g + t->n, g + 2 * t->n);
         ldl_double(&t->fp, g, g + t->n, g + 2 * t->n);
@@ -170,8 +197,10 @@ int tf_line_build(tf_line *t, uint32_t m, srsw_mem *mem) {
 
 void tf_line_free(tf_line *t, srsw_mem *mem) {
     mem_free(mem, t->p48); mem_free(mem, t->q48);
+    mem_free(mem, t->p48t); mem_free(mem, t->q48t);
     ldl_free(&t->fp, mem); ldl_free(&t->fq, mem);
     t->p48 = t->q48 = NULL;
+    t->p48t = t->q48t = NULL;
 }
 
 void tf_cache_init(tf_cache *c, srsw_mem *mem) { memset(c, 0, sizeof *c); c->mem = mem; }

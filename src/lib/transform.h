@@ -41,6 +41,11 @@ static inline uint32_t tf_detail_len(uint32_t m) { return tf_splits(m) ? (tf_ext
 /* One nonzero run of a matrix row: up to 3 consecutive columns. */
 typedef struct tf_row { int32_t col; int32_t w[3]; } tf_row;
 
+/* A column of a matrix: its nonzero rows lie in row .. row + cnt - 1
+ * (cnt <= TF_COL_MAX), weights w (zeros allowed). */
+#define TF_COL_MAX 8
+typedef struct tf_col { int32_t row, cnt; int32_t w[TF_COL_MAX]; } tf_col;
+
 /* Banded unit lower factor L (sub-diagonals l1[j] = L[j+1][j],
  * l2[j] = L[j+2][j]) and diagonal d, all with TF_FB fractional bits. */
 /* inv[j] = round(2^46 / d[j]) serves the encoder's solve only. */
@@ -52,6 +57,7 @@ typedef struct tf_ldl { int64_t *l1, *l2, *d, *inv; double *l1f, *l2f, *invdf; u
 typedef struct tf_line {
     uint32_t m, n, e;        /* m odd >= 9 */
     tf_row *p48, *q48;       /* m rows of 48 P and 48 Q */
+    tf_col *p48t, *q48t;     /* their n and e columns (the encoder's analysis) */
     uint32_t int_lo, int_hi; /* rows 2j, 2j+1 for j in [int_lo, int_hi) follow the interior rule */
     tf_ldl fp, fq;           /* factors of P^T P (n) and Q^T Q (e) */
 } tf_line;

@@ -27,7 +27,7 @@ typedef struct srsw_dsp {
     /* dequantization of n values (spec 9.2), clamped to +-vmax */
     void (*dequant)(const int32_t *q, size_t n, uint64_t step, int rho, int32_t vmax, int32_t *out);
     /* encoder analysis (tf_analyze_lanes) of `lanes` lines stored as rows
-     * of lanes (strides xs, cs, es; work: (n + e) * max(lanes, 16) doubles)
+     * of lanes (strides xs, cs, es; work: (m + n + e) * max(lanes, 16) doubles)
      * / of `rows` contiguous lines stored xs apart (tmp: 16 (m + n + e)
      * values) */
     void (*analyze_lanes)(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,

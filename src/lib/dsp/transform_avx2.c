@@ -294,33 +294,6 @@ static void to_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint3
  * of them fully), work g[j * 4 nv + k]: the same operations in the same
  * order. */
 
-INLINE_AVX2 void ldl_solve_nv(const tf_ldl *f, double *g, const int nv) {
-    const size_t W = 4 * (size_t)nv;
-    uint32_t n = f->n;
-    for (uint32_t j = 1; j < n; j++) {
-        __m256d a = _mm256_set1_pd(f->l1f[j - 1]), b = _mm256_set1_pd(j >= 2 ? f->l2f[j - 2] : 0);
-        for (int v = 0; v < nv; v++) {
-            double *r = g + W * j + 4 * v;
-            __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, _mm256_loadu_pd(r - W)));
-            if (j >= 2) x = _mm256_sub_pd(x, _mm256_mul_pd(b, _mm256_loadu_pd(r - 2 * W)));
-            _mm256_storeu_pd(r, x);
-        }
-    }
-    for (uint32_t j = 0; j < n; j++) {
-        __m256d d = _mm256_set1_pd(f->invdf[j]);
-        for (int v = 0; v < nv; v++) _mm256_storeu_pd(g + W * j + 4 * v, _mm256_mul_pd(_mm256_loadu_pd(g + W * j + 4 * v), d));
-    }
-    for (uint32_t j = n - 1; j-- > 0;) {
-        __m256d a = _mm256_set1_pd(f->l1f[j]), b = _mm256_set1_pd(j + 2 < n ? f->l2f[j] : 0);
-        for (int v = 0; v < nv; v++) {
-            double *r = g + W * j + 4 * v;
-            __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, _mm256_loadu_pd(r + W)));
-            if (j + 2 < n) x = _mm256_sub_pd(x, _mm256_mul_pd(b, _mm256_loadu_pd(r + 2 * W)));
-            _mm256_storeu_pd(r, x);
-        }
-    }
-}
-
 INLINE_AVX2 __m256d load4(const int32_t *p) { return _mm256_cvtepi32_pd(_mm_loadu_si128((const __m128i *)p)); }
 
 /* floor(v * k + 0.5), as in the reference */
@@ -328,49 +301,105 @@ INLINE_AVX2 __m256d round4(__m256d v, double k) {
     return _mm256_floor_pd(_mm256_add_pd(_mm256_mul_pd(v, _mm256_set1_pd(k)), _mm256_set1_pd(0.5)));
 }
 
+/* The solve of ldl_solve_lanes for nv groups of 4 lanes (g[j * 4 nv + k]),
+ * each step's two predecessors kept in registers: the forward pass stores
+ * z[j] / d[j] and carries z[j]; the backward pass hands each final value
+ * to out(j, v) (rounded by the caller) instead of storing it.  The same
+ * operations in the same order as the reference. */
+#define LDL_SOLVE_NV(f, g, nv, OUT)                                                                           \
+    do {                                                                                                      \
+        const size_t W_ = 4 * (size_t)(nv);                                                                    \
+        const uint32_t n_ = (f)->n;                                                                           \
+        __m256d p1[4], p2[4];                                                                                 \
+        for (int v = 0; v < (nv); v++) {                                                                      \
+            p1[v] = _mm256_loadu_pd((g) + 4 * v);                                                             \
+            _mm256_storeu_pd((g) + 4 * v, _mm256_mul_pd(p1[v], _mm256_set1_pd((f)->invdf[0])));              \
+            p2[v] = p1[v];                                                                                    \
+        }                                                                                                     \
+        for (uint32_t j = 1; j < n_; j++) {                                                                   \
+            __m256d a = _mm256_set1_pd((f)->l1f[j - 1]), b = _mm256_set1_pd(j >= 2 ? (f)->l2f[j - 2] : 0);   \
+            __m256d d = _mm256_set1_pd((f)->invdf[j]);                                                        \
+            for (int v = 0; v < (nv); v++) {                                                                  \
+                double *r = (g) + W_ * j + 4 * v;                                                             \
+                __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, p1[v]));                       \
+                if (j >= 2) x = _mm256_sub_pd(x, _mm256_mul_pd(b, p2[v]));                                    \
+                _mm256_storeu_pd(r, _mm256_mul_pd(x, d));                                                     \
+                p2[v] = p1[v];                                                                                \
+                p1[v] = x;                                                                                    \
+            }                                                                                                 \
+        }                                                                                                     \
+        for (int v = 0; v < (nv); v++) {                                                                      \
+            p1[v] = _mm256_loadu_pd((g) + W_ * (n_ - 1) + 4 * v);                                             \
+            p2[v] = p1[v];                                                                                    \
+            OUT(n_ - 1, v, p1[v]);                                                                            \
+        }                                                                                                     \
+        for (uint32_t j = n_ - 1; j-- > 0;) {                                                                 \
+            __m256d a = _mm256_set1_pd((f)->l1f[j]), b = _mm256_set1_pd(j + 2 < n_ ? (f)->l2f[j] : 0);       \
+            for (int v = 0; v < (nv); v++) {                                                                  \
+                __m256d x = _mm256_sub_pd(_mm256_loadu_pd((g) + W_ * j + 4 * v), _mm256_mul_pd(a, p1[v]));   \
+                if (j + 2 < n_) x = _mm256_sub_pd(x, _mm256_mul_pd(b, p2[v]));                                \
+                p2[v] = p1[v];                                                                                \
+                p1[v] = x;                                                                                    \
+                OUT(j, v, x);                                                                                 \
+            }                                                                                                 \
+        }                                                                                                     \
+    } while (0)
+
+/* sum over a column's rows of weight x value (exact: integers in doubles,
+ * so the order of the terms does not matter) */
+INLINE_AVX2 __m256d col_sum_i32(const tf_col *col, const int32_t *x, ptrdiff_t xs) {
+    __m256d acc = _mm256_setzero_pd();
+    for (int r = 0; r < col->cnt; r++)
+        if (col->w[r])
+            acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(col->w[r]), load4(x + (col->row + r) * xs)));
+    return acc;
+}
+
+INLINE_AVX2 __m256d col_sum_f64(const tf_col *col, const double *x, size_t xs) {
+    __m256d acc = _mm256_setzero_pd();
+    for (int r = 0; r < col->cnt; r++)
+        if (col->w[r])
+            acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(col->w[r]), _mm256_loadu_pd(x + (size_t)(col->row + r) * xs)));
+    return acc;
+}
+
+/* work: g (n rows), h (e rows), res (m rows), each of 4 nv lanes */
 INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
                             ptrdiff_t es, double *g, const int nv) {
     const size_t W = 4 * (size_t)nv;
-    double *h = g + W * t->n;
-    memset(g, 0, W * ((size_t)t->n + t->e) * sizeof *g);
-    for (uint32_t i = 0; i < t->m; i++) {
-        const tf_row *p = &t->p48[i];
-        for (int v = 0; v < nv; v++) {
-            __m256d xv = load4(x + i * xs + 4 * v);
-            for (int k = 0; k < 3; k++) {
-                if (!p->w[k]) continue;
-                double *gr = g + W * (size_t)(p->col + k) + 4 * v;
-                _mm256_storeu_pd(gr, _mm256_add_pd(_mm256_loadu_pd(gr), _mm256_mul_pd(_mm256_set1_pd(p->w[k]), xv)));
-            }
-        }
-    }
-    ldl_solve_nv(&t->fp, g, nv);
-    for (uint32_t i = 0; i < t->n; i++)
-        for (int v = 0; v < nv; v++) {
-            __m256d r = round4(_mm256_loadu_pd(g + W * i + 4 * v), 1.0 / 48.0);
-            _mm_storeu_si128((__m128i *)(c + i * cs + 4 * v), _mm256_cvttpd_epi32(r));
-            _mm256_storeu_pd(g + W * i + 4 * v, r);
-        }
+    double *h = g + W * t->n, *res = h + W * t->e;
+    /* g = (48 P)^T x, column by column */
+    for (uint32_t j = 0; j < t->n; j++)
+        for (int v = 0; v < nv; v++) _mm256_storeu_pd(g + W * j + 4 * v, col_sum_i32(&t->p48t[j], x + 4 * v, xs));
+    /* g = 48 C, rounded to C as each value is final */
+#define OUT_C(j, v, val)                                                                       \
+    do {                                                                                      \
+        __m256d r_ = round4(val, 1.0 / 48.0);                                                 \
+        _mm_storeu_si128((__m128i *)(c + (ptrdiff_t)(j) * cs + 4 * (v)), _mm256_cvttpd_epi32(r_)); \
+        _mm256_storeu_pd(g + W * (j) + 4 * (v), r_);                                          \
+    } while (0)
+    LDL_SOLVE_NV(&t->fp, g, nv, OUT_C);
+#undef OUT_C
+    /* res = 48 x - (48 P) C, row by row (exact) */
     const __m256d k48 = _mm256_set1_pd(48.0);
     for (uint32_t i = 0; i < t->m; i++) {
-        const tf_row *p = &t->p48[i], *q = &t->q48[i];
+        const tf_row *p = &t->p48[i];
         for (int v = 0; v < nv; v++) {
             __m256d r = _mm256_mul_pd(k48, load4(x + i * xs + 4 * v));
             for (int k = 0; k < 3; k++)
                 if (p->w[k])
                     r = _mm256_sub_pd(r, _mm256_mul_pd(_mm256_set1_pd(p->w[k]), _mm256_loadu_pd(g + W * (size_t)(p->col + k) + 4 * v)));
-            for (int k = 0; k < 3; k++) {
-                if (!q->w[k]) continue;
-                double *hr = h + W * (size_t)(q->col + k) + 4 * v;
-                _mm256_storeu_pd(hr, _mm256_add_pd(_mm256_loadu_pd(hr), _mm256_mul_pd(_mm256_set1_pd(q->w[k]), r)));
-            }
+            _mm256_storeu_pd(res + W * i + 4 * v, r);
         }
     }
-    ldl_solve_nv(&t->fq, h, nv);
-    for (uint32_t i = 0; i < t->e; i++)
-        for (int v = 0; v < nv; v++)
-            _mm_storeu_si128((__m128i *)(e + i * es + 4 * v),
-                             _mm256_cvttpd_epi32(round4(_mm256_loadu_pd(h + W * i + 4 * v), 1.0 / 2304.0)));
+    /* h = (48 Q)^T res, column by column (exact) */
+    for (uint32_t j = 0; j < t->e; j++)
+        for (int v = 0; v < nv; v++) _mm256_storeu_pd(h + W * j + 4 * v, col_sum_f64(&t->q48t[j], res + 4 * v, W));
+    /* h = 2304 E, rounded to E */
+#define OUT_E(j, v, val) \
+    _mm_storeu_si128((__m128i *)(e + (ptrdiff_t)(j) * es + 4 * (v)), _mm256_cvttpd_epi32(round4(val, 1.0 / 2304.0)))
+    LDL_SOLVE_NV(&t->fq, h, nv, OUT_E);
+#undef OUT_E
 }
 
 SRSW_NO_COVERAGE AVX2
