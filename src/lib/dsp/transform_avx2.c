@@ -345,22 +345,31 @@ INLINE_AVX2 __m256d round4(__m256d v, double k) {
         }                                                                                                     \
     } while (0)
 
-/* sum over a column's rows of weight x value (exact: integers in doubles,
- * so the order of the terms does not matter) */
-INLINE_AVX2 __m256d col_sum_i32(const tf_col *col, const int32_t *x, ptrdiff_t xs) {
-    __m256d acc = _mm256_setzero_pd();
-    for (int r = 0; r < col->cnt; r++)
-        if (col->w[r])
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(col->w[r]), load4(x + (col->row + r) * xs)));
-    return acc;
+/* out[4 v + k] = sum over the column's rows r of w[r] x[r][4 v + k], for the
+ * nv groups (exact: integers in doubles, so the order of the terms does
+ * not matter) */
+INLINE_AVX2 void col_sums_i32(const tf_col *col, const int32_t *x, ptrdiff_t xs, double *out, const int nv) {
+    __m256d acc[4];
+    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_pd();
+    for (int r = 0; r < col->cnt; r++) {
+        if (!col->w[r]) continue;
+        const __m256d w = _mm256_set1_pd(col->w[r]);
+        const int32_t *xr = x + (col->row + r) * xs;
+        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_pd(acc[v], _mm256_mul_pd(w, load4(xr + 4 * v)));
+    }
+    for (int v = 0; v < nv; v++) _mm256_storeu_pd(out + 4 * v, acc[v]);
 }
 
-INLINE_AVX2 __m256d col_sum_f64(const tf_col *col, const double *x, size_t xs) {
-    __m256d acc = _mm256_setzero_pd();
-    for (int r = 0; r < col->cnt; r++)
-        if (col->w[r])
-            acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(col->w[r]), _mm256_loadu_pd(x + (size_t)(col->row + r) * xs)));
-    return acc;
+INLINE_AVX2 void col_sums_f64(const tf_col *col, const double *x, size_t xs, double *out, const int nv) {
+    __m256d acc[4];
+    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_pd();
+    for (int r = 0; r < col->cnt; r++) {
+        if (!col->w[r]) continue;
+        const __m256d w = _mm256_set1_pd(col->w[r]);
+        const double *xr = x + (size_t)(col->row + r) * xs;
+        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_pd(acc[v], _mm256_mul_pd(w, _mm256_loadu_pd(xr + 4 * v)));
+    }
+    for (int v = 0; v < nv; v++) _mm256_storeu_pd(out + 4 * v, acc[v]);
 }
 
 /* work: g (n rows), h (e rows), res (m rows), each of 4 nv lanes */
@@ -369,8 +378,7 @@ INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, in
     const size_t W = 4 * (size_t)nv;
     double *h = g + W * t->n, *res = h + W * t->e;
     /* g = (48 P)^T x, column by column */
-    for (uint32_t j = 0; j < t->n; j++)
-        for (int v = 0; v < nv; v++) _mm256_storeu_pd(g + W * j + 4 * v, col_sum_i32(&t->p48t[j], x + 4 * v, xs));
+    for (uint32_t j = 0; j < t->n; j++) col_sums_i32(&t->p48t[j], x, xs, g + W * j, nv);
     /* g = 48 C, rounded to C as each value is final */
 #define OUT_C(j, v, val)                                                                       \
     do {                                                                                      \
@@ -393,8 +401,7 @@ INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, in
         }
     }
     /* h = (48 Q)^T res, column by column (exact) */
-    for (uint32_t j = 0; j < t->e; j++)
-        for (int v = 0; v < nv; v++) _mm256_storeu_pd(h + W * j + 4 * v, col_sum_f64(&t->q48t[j], res + 4 * v, W));
+    for (uint32_t j = 0; j < t->e; j++) col_sums_f64(&t->q48t[j], res, W, h + W * j, nv);
     /* h = 2304 E, rounded to E */
 #define OUT_E(j, v, val) \
     _mm_storeu_si128((__m128i *)(e + (ptrdiff_t)(j) * es + 4 * (v)), _mm256_cvttpd_epi32(round4(val, 1.0 / 2304.0)))
