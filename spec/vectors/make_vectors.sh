@@ -387,7 +387,18 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
 } >"$OUT/SHA256SUMS"
 
 # ---- ERRORS ------------------------------------------------------------------------
-# errline FILE: the file must fail (rswdec exit 2).  "at" is the offset of
+# damaged FILE [BYTES]: true when rswdec reports the file (or its prefix of
+# BYTES bytes) as damaged: exit 5 with a "damaged input" warning (damage
+# after the header: it keeps what came before), or exit 2 (before the
+# header is complete).  A truncated prefix is exit 5 without that warning.
+damaged() {
+    local r=0 m args=()
+    [ -n "${2:-}" ] && args=(--bytes "$2")
+    m=$("$DEC" --threads 1 "${args[@]}" "$OUT/$1" -o "$W/dec.pam" 2>&1 >/dev/null) || r=$?
+    [ "$r" -eq 2 ] || { [ "$r" -eq 5 ] && [[ $m == *"damaged input"* ]]; }
+}
+
+# errline FILE: the file must fail (damaged, above).  "at" is the offset of
 # the byte whose arrival reveals the error: the shortest failing prefix is
 # at + 1 bytes (found by bisection; a prefix of at bytes decodes as a
 # truncated file, exit 5).  The hash is that of the prefix of at bytes:
@@ -395,7 +406,7 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
 errline() {
     local f=$1 rc=0 msg
     msg=$("$DEC" --threads 1 "$OUT/$f" -o "$W/dec.pam" 2>&1 >/dev/null) || rc=$?
-    [ "$rc" -eq 2 ] || { echo "make_vectors: $f: rswdec exit $rc, expected 2" >&2; exit 1; }
+    damaged "$f" || { echo "make_vectors: $f: rswdec exit $rc ($msg), expected damaged input" >&2; exit 1; }
     local code
     case "$msg" in
         *"corrupt .rsw data"*) code=SRSW_ECORRUPT ;;
@@ -408,9 +419,8 @@ errline() {
     size=$(wc -c <"$OUT/$f")
     hi=$size     # prefix of hi bytes fails, of lo bytes does not
     while [ $((hi - lo)) -gt 1 ]; do
-        local mid=$(( (lo + hi) / 2 )) r=0
-        "$DEC" --threads 1 --bytes "$mid" "$OUT/$f" -o "$W/dec.pam" 2>/dev/null || r=$?
-        if [ "$r" -eq 2 ]; then hi=$mid; else lo=$mid; fi
+        local mid=$(( (lo + hi) / 2 ))
+        if damaged "$f" "$mid"; then hi=$mid; else lo=$mid; fi
     done
     local at=$((hi - 1)) idx off
     read -r idx off < <("$G" chunks "$OUT/$f" | awk -v a="$at" '$3 <= a && a < $3 + 12 + $4 { print $1, $3 }')
