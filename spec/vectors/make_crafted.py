@@ -107,6 +107,24 @@ def stream_id(segs_in_file_order):
 
 
 # ---- §8 range encoder (LZMA style; the decoder of §8 inverts it) ----------------
+def adapt(st, b):
+    """§8.2: the update of a context state [fast, slow, n] after decision b;
+    n counts the decisions seen (up to 254) in version 2 and is None in
+    version 1 (rates 3 and 6)."""
+    if st[2] is None:
+        rf, rs = 3, 6
+    else:
+        k = (st[2] + 2).bit_length() - 1        # floor(log2(n + 2))
+        rf, rs = min(k, 4), min(k, 8)
+        st[2] = min(st[2] + 1, 254)
+    if b:
+        st[0] -= st[0] >> rf
+        st[1] -= st[1] >> rs
+    else:
+        st[0] += (65535 - st[0]) >> rf
+        st[1] += (65535 - st[1]) >> rs
+
+
 class RCEnc:
     def __init__(self):
         self.low, self.range, self.cache, self.cache_size = 0, M32, 0, 1
@@ -142,12 +160,9 @@ class RCEnc:
         if b:
             self.low += bound
             self.range -= bound
-            st[0] -= st[0] >> 3
-            st[1] -= st[1] >> 6
         else:
             self.range = bound
-            st[0] += (65535 - st[0]) >> 3
-            st[1] += (65535 - st[1]) >> 6
+        adapt(st, b)
         self.norm()
 
     def bypass(self, v, n):
@@ -167,11 +182,12 @@ class RCEnc:
 TAB = [0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9]
 
 
-def new_ctx():
-    s = lambda n: [[32768, 32768] for _ in range(n)]
+def new_ctx(version):  # §7.1
+    n0 = 0 if version >= 2 else None
+    s = lambda n: [[32768, 32768, n0] for _ in range(n)]
     return dict(zero=[s(30) for _ in range(10)], gt1=[s(30) for _ in range(10)], gt2=[s(30) for _ in range(10)],
                 sign=[s(9) for _ in range(10)], eg=[[s(16) for _ in range(5)] for _ in range(10)],
-                mant=[s(27) for _ in range(10)], group=[s(4) for _ in range(10)])
+                mant=[s(27) for _ in range(10)], group=[s(4) for _ in range(10)], first=[s(8) for _ in range(10)])
 
 
 def encode_band(rc, cx, cls, q, bw, bh, parent, v2):  # §7.6; v2: with zero groups
@@ -199,20 +215,24 @@ def encode_band(rc, cx, cls, q, bw, bh, parent, v2):  # §7.6; v2: with zero gro
                 gctx = 0
                 for i in range(8):
                     gctx |= pbucket(x + i, y)
-                anyv = any(q[y * bw + x + i] for i in range(8))
-                rc.bit(cx['group'][cls][gctx], anyv)
-                if not anyv:
-                    x += 8
-                    continue
-                for i in range(8):
-                    encode_value(rc, cx, cls, q, bw, x + i, y, pbucket)
+                nz = [i for i in range(8) if q[y * bw + x + i]]
+                rc.bit(cx['group'][cls][gctx], bool(nz))
+                if nz:
+                    k, node = nz[0], 1              # the first nonzero position: 3 decisions, MSB first
+                    for j in (2, 1, 0):
+                        b = (k >> j) & 1
+                        rc.bit(cx['first'][cls][node], b)
+                        node = 2 * node + b
+                    encode_value(rc, cx, cls, q, bw, x + k, y, pbucket, nonzero=True)
+                    for i in range(k + 1, 8):
+                        encode_value(rc, cx, cls, q, bw, x + i, y, pbucket)
                 x += 8
                 continue
             encode_value(rc, cx, cls, q, bw, x, y, pbucket)
             x += 1
 
 
-def encode_value(rc, cx, cls, q, bw, x, y, pbucket):  # §7.2-§7.5
+def encode_value(rc, cx, cls, q, bw, x, y, pbucket, nonzero=False):  # §7.2-§7.5; nonzero: no zero decision
     m = lambda v: min(abs(v), 15)
     sg = lambda v: (v > 0) - (v < 0)
     g = lambda x, y: q[y * bw + x] if 0 <= x < bw and 0 <= y else 0
@@ -222,9 +242,12 @@ def encode_value(rc, cx, cls, q, bw, x, y, pbucket):  # §7.2-§7.5
     pb = pbucket(x, y)
     zctx, egctx, sctx = 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sg(W) + 1) + (sg(N) + 1)
     v = q[y * bw + x]
-    rc.bit(cx['zero'][cls][zctx], v != 0)
-    if v == 0:
-        return
+    if nonzero:
+        assert v != 0
+    else:
+        rc.bit(cx['zero'][cls][zctx], v != 0)
+        if v == 0:
+            return
     rc.bit(cx['sign'][cls][sctx], v < 0)
     a = abs(v)
     assert a <= (1 << 27) + 1
@@ -267,7 +290,7 @@ def tile_segments(H, w, h, planes):
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
     segs = []
     for s in range(L + 1):
-        rc, cx = RCEnc(), new_ctx()
+        rc, cx = RCEnc(), new_ctx(H.get('version', 1))
         if s == 0:
             cw, ch = refdec.axis_len(w, L), refdec.axis_len(h, L)
             for p in range(C):

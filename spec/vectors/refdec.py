@@ -74,6 +74,28 @@ def band_size(w, h, l, o):
 
 
 # ---- §8 range decoder ----------------------------------------------------------
+V1 = None   # the count n of a version-1 context state: it has none (fixed rates)
+
+
+def rates(n):  # §8.2: the adaptation rates (shifts) of a state that has seen n decisions
+    if n is V1:
+        return 3, 6
+    k = (n + 2).bit_length() - 1                # floor(log2(n + 2)), 1..8
+    return min(k, 4), min(k, 8)
+
+
+def update(st, b):  # §8.2, with the state as it was when the decision was coded
+    rf, rs = rates(st[2])
+    if b:
+        st[0] -= st[0] >> rf
+        st[1] -= st[1] >> rs
+    else:
+        st[0] += (65535 - st[0]) >> rf
+        st[1] += (65535 - st[1]) >> rs
+    if st[2] is not V1 and st[2] < 254:
+        st[2] += 1
+
+
 class RC:
     def __init__(self, buf):
         self.buf, self.pos, self.overrun = buf, 0, 0
@@ -93,7 +115,7 @@ class RC:
             self.range = (self.range << 8) & M32
             self.code = ((self.code << 8) | self.next()) & M32
 
-    def bit(self, st):  # st = [fast, slow]
+    def bit(self, st):  # §8.2; st = [fast, slow, n], see Ctx
         p0 = min(max((st[0] + st[1]) >> 1, 64), 65536 - 64)
         bound = ((self.range >> 16) * p0) & M32
         if self.code < bound:
@@ -102,12 +124,7 @@ class RC:
             self.code -= bound
             self.range -= bound
             b = 1
-        if b:
-            st[0] -= st[0] >> 3
-            st[1] -= st[1] >> 6
-        else:
-            st[0] += (65535 - st[0]) >> 3
-            st[1] += (65535 - st[1]) >> 6
+        update(st, b)
         self.norm()
         return b
 
@@ -128,8 +145,11 @@ TAB = [0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9]
 
 
 class Ctx:
-    def __init__(self):
-        s = lambda: [32768, 32768]
+    """The context states of one segment (§7.1): [fast, slow, n], n the
+    number of decisions seen (up to 254) in version 2, V1 in version 1."""
+    def __init__(self, version):
+        n0 = 0 if version >= 2 else V1
+        s = lambda: [32768, 32768, n0]
         self.zero = [[s() for _ in range(30)] for _ in range(10)]
         self.gt1 = [[s() for _ in range(30)] for _ in range(10)]
         self.gt2 = [[s() for _ in range(30)] for _ in range(10)]
@@ -137,6 +157,7 @@ class Ctx:
         self.eg = [[[s() for _ in range(16)] for _ in range(5)] for _ in range(10)]
         self.mant = [[s() for _ in range(27)] for _ in range(10)]
         self.group = [[s() for _ in range(4)] for _ in range(10)]   # version 2 (§7.6)
+        self.first = [[s() for _ in range(8)] for _ in range(10)]   # version 2 (§7.6), nodes 1..7
 
 
 def mag(v): return min(abs(v), 15)
@@ -146,6 +167,10 @@ def sgn(v): return (v > 0) - (v < 0)
 def decode_value(rc, cx, cls, zctx, egctx, sctx):  # §7.5
     if not rc.bit(cx.zero[cls][zctx]):
         return 0
+    return decode_nonzero(rc, cx, cls, zctx, egctx, sctx)
+
+
+def decode_nonzero(rc, cx, cls, zctx, egctx, sctx):  # §7.5: a value known to be nonzero
     neg = rc.bit(cx.sign[cls][sctx])
     a = 1
     if rc.bit(cx.gt1[cls][zctx]):
@@ -179,11 +204,11 @@ def decode_band(rc, cx, cls, bw, bh, parent, v2):  # §7.6; v2: with zero groups
         if py + 1 < ph: p += mag(P[(py + 1) * pw + px])
         return 0 if p == 0 else 1 if p <= 3 else 2
 
-    def one(x, y):  # §7.2-§7.5
+    def one(x, y, dec=decode_value):  # §7.2-§7.5
         W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
         s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
         zb, pb = (TAB[s] if s < 24 else 9), pbucket(x, y)
-        q[y * bw + x] = decode_value(rc, cx, cls, 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1))
+        q[y * bw + x] = dec(rc, cx, cls, 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1))
 
     def quiet(x, y):  # §7.6: every neighbour the contexts of x .. x+7 read is zero
         return (g(x - 2, y) == 0 and g(x - 1, y) == 0 and all(g(i, y - 1) == 0 for i in range(x - 1, x + 9)) and
@@ -196,8 +221,13 @@ def decode_band(rc, cx, cls, bw, bh, parent, v2):  # §7.6; v2: with zero groups
                 gctx = 0
                 for i in range(8):
                     gctx |= pbucket(x + i, y)
-                if rc.bit(cx.group[cls][gctx]):     # 1: the group is coded value by value
-                    for i in range(8):
+                if rc.bit(cx.group[cls][gctx]):     # 1: not all zero
+                    node = 1                        # the position k of the first nonzero value,
+                    for _ in range(3):              # 3 decisions on a tree, most significant first
+                        node = 2 * node + rc.bit(cx.first[cls][node])
+                    k = node - 8                    # node = 8 + k after the three steps
+                    one(x + k, y, decode_nonzero)   # values x .. x+k-1 stay 0; x+k has no zero decision
+                    for i in range(k + 1, 8):       # the rest one by one
                         one(x + i, y)
                 x += 8                              # 0: eight zeros
                 continue
@@ -430,7 +460,7 @@ def tile_rect(H, t):
 
 
 def decode_segment(H, tile, s, data):  # §6.3
-    rc, cx = RC(data), Ctx()
+    rc, cx = RC(data), Ctx(H['version'])
     L, C, v2 = H['L'], H['C'], H['version'] >= 2
     w, h = tile['w'], tile['h']
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
