@@ -11,7 +11,7 @@ static int setup(void **state) { (void)state; mem_init(&g_mem, NULL, 0); return 
 /* Offsets in the HEAD payload (see header_write). */
 enum { H_VERSION = 0, H_WIDTH = 1, H_HEIGHT = 5, H_CHANNELS = 9, H_DEPTH = 10, H_COLOUR = 11,
        H_FILTER = 12, H_COORDS = 13, H_TILE = 14, H_LEVELS = 18, H_QUALITY = 19, H_RHO = 20,
-       H_FLAGS = 21, H_MAXERR = 22, H_RES0 = 26, H_RES1 = 27, H_STREAM = 28, H_STEPS = 32 };
+       H_FLAGS = 21, H_MAXERR = 22, H_RES0 = 26, H_REVISION = 27, H_STREAM = 28, H_STEPS = 32 };
 
 static rsw_header sample_header(int bounded) {
     rsw_header h;
@@ -181,11 +181,16 @@ static void test_header_errors(void **state) {
     assert_int_equal(parse_u32(&hb, H_MAXERR, 65536), SRSW_ECORRUPT);
     assert_int_equal(parse_u32(&hb, H_MAXERR, 65535), SRSW_OK);
     /* byte 26: the kind in version 2 (1 signal, 2 curve: not an image,
-     * header_parse refuses them; 3.. corrupt); byte 27 reserved */
+     * header_parse refuses them; 3.. corrupt); byte 27 the band coder's
+     * revision: 1; 0 (libsrsw 2.0.0's provisional coder) is a version this
+     * library does not read, anything else corrupt */
     assert_int_equal(parse_u8(&h, H_RES0, 1), SRSW_EUNSUPPORTED);
     assert_int_equal(parse_u8(&h, H_RES0, 2), SRSW_EUNSUPPORTED);
     assert_int_equal(parse_u8(&h, H_RES0, 3), SRSW_ECORRUPT);
-    assert_int_equal(parse_u8(&h, H_RES1, 0x80), SRSW_ECORRUPT);
+    assert_int_equal(parse_u8(&h, H_REVISION, 0x80), SRSW_ECORRUPT);
+    assert_int_equal(parse_u8(&h, H_REVISION, 2), SRSW_ECORRUPT);
+    assert_int_equal(parse_u8(&h, H_REVISION, 0), SRSW_EVERSION);
+    assert_int_equal(parse_u8(&h, H_REVISION, 1), SRSW_OK);
     /* step codes with an exponent above Q_MAX_EXP, in the first detail
      * step, and in the LL step of the last channel */
     uint8_t bad[2];

@@ -420,7 +420,10 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
              depth=d[10], colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
              quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
              D=struct.unpack('>i', d[22:26])[0])
-    if d[26] or d[27]: raise Corrupt("reserved")
+    if d[26]: raise Corrupt("kind %d (signal or curve, §15)" % d[26], 'EUNSUPPORTED' if d[0] >= 2 else 'ECORRUPT')
+    revision = 1 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
+    if d[27] != revision:
+        raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] == 0 else 'ECORRUPT')
     H['stream_id'] = struct.unpack('>I', d[28:32])[0] if d[0] >= 2 else None
     C, L = H['C'], H['L']
     if not 1 <= C <= 4 or L > 16: raise Corrupt("C/L")

@@ -550,6 +550,8 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *
                 double bits = value_cost(c, cls, n, v[k], rdo->cost);
                 if (first == k) bits -= bit_cost(&c->zero[cls][n.zctx], 1, rdo->cost);
                 jc += (a - r) * (a - r) + rdo->lambda * bits;
+            } else {
+                jc += a * a;   /* a zero before the first nonzero value: no bits, its error */
             }
         }
         pos[k] = clip15(v[k]);

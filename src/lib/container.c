@@ -74,7 +74,8 @@ void header_write(const rsw_header *h, uint8_t *o) {
     o[18] = (uint8_t)h->levels; o[19] = (uint8_t)h->quality;
     o[20] = (uint8_t)(int8_t)h->rho; o[21] = (uint8_t)h->flags;
     wr32(o + 22, (uint32_t)h->max_error);
-    o[HEAD_KIND_OFFSET] = (uint8_t)h->kind; o[27] = 0; /* kind (0 in version 1), reserved */
+    o[HEAD_KIND_OFFSET] = (uint8_t)h->kind;   /* 0 in version 1 */
+    o[HEAD_REVISION_OFFSET] = head_revision(h->version);
     if (h->version >= 2) wr32(o + 28, h->stream_id);
     uint8_t *p = o + head_fixed(h->version);
     for (uint32_t c = 0; c < h->channels; c++) {
@@ -120,7 +121,8 @@ int header_kind(const uint8_t *o, size_t n) {
     if (n < 1) return SRSW_ECORRUPT;
     if (o[0] < RSW_OLDEST_VERSION || o[0] > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
     if (n < head_fixed(o[0]) + 1) return SRSW_ECORRUPT;
-    if (o[HEAD_KIND_OFFSET + 1]) return SRSW_ECORRUPT;
+    if (o[HEAD_REVISION_OFFSET] != head_revision(o[0]))
+        return o[0] >= 2 && o[HEAD_REVISION_OFFSET] == 0 ? SRSW_EVERSION : SRSW_ECORRUPT;
     uint8_t kind = o[HEAD_KIND_OFFSET];
     if (o[0] < 2 ? kind != 0 : kind > SRSW_KIND_CURVE) return SRSW_ECORRUPT;
     return kind;

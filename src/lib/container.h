@@ -69,6 +69,14 @@ size_t header_size(const rsw_header *h);
 void header_write(const rsw_header *h, uint8_t *out);
 /* Offset of HEAD's kind byte (version 2; reserved, 0, in version 1). */
 #define HEAD_KIND_OFFSET 26
+/* Offset of HEAD's revision byte: 0 in version 1; in version 2 the
+ * revision of its band coder, RSW_V2_REVISION.  Revision 0 was the
+ * provisional coder of libsrsw 2.0.0 (no counted adaptation, no first
+ * positions), which this library does not decode: such files are
+ * SRSW_EVERSION rather than wrong pixels. */
+#define HEAD_REVISION_OFFSET 27
+#define RSW_V2_REVISION 1
+static inline uint8_t head_revision(uint32_t version) { return version >= 2 ? RSW_V2_REVISION : 0; }
 /* The SRSW_KIND_* of a HEAD payload, or SRSW_ECORRUPT / SRSW_EVERSION. */
 int header_kind(const uint8_t *p, size_t n);
 /* Parse and validate a HEAD payload; fills derived fields.  A signal or

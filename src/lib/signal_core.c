@@ -29,6 +29,7 @@ void sig_header_write(const sig_header *h, uint8_t *o) {
     o[20] = (uint8_t)(int8_t)h->rho; o[21] = (uint8_t)h->flags;
     wr32(o + 22, (uint32_t)h->max_error);
     o[HEAD_KIND_OFFSET] = (uint8_t)h->kind;
+    o[HEAD_REVISION_OFFSET] = head_revision(h->version);
     wr32(o + 28, h->stream_id);
     uint8_t *p = o + SIG_HEAD_FIXED;
     for (uint32_t l = 1; l <= h->levels; l++) { wr16(p, h->step[l]); p += 2; }
