@@ -263,6 +263,8 @@ static void test_multi_band_stream(void **state) {
             b[nb] = make_band(o == 1 ? 17 : 15, o == 0 ? 12 : 11, o + 3 * (p > 0));
             fill(&r, b[nb].q, (size_t)b[nb].w * b[nb].h, K_LAPLACE, 1.5);
             if (p == 0) { b[nb].has_par = 1; b[nb].par.data = par; b[nb].par.w = 9; b[nb].par.h = 6; b[nb].par.shift = 1; }
+            /* version 2: chroma bands read the luma band of their orientation */
+            if (p > 0 && g_v2) { b[nb].has_par = 1; b[nb].par.luma = b[nb - 3 * (size_t)p].q; }
             nb++;
         }
     roundtrip(b, nb, "multi-band stream");

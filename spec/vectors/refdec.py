@@ -150,10 +150,10 @@ class Ctx:
     def __init__(self, version):
         n0 = 0 if version >= 2 else V1
         s = lambda: [32768, 32768, n0]
-        self.zero = [[s() for _ in range(30)] for _ in range(10)]
-        self.gt1 = [[s() for _ in range(30)] for _ in range(10)]
-        self.gt2 = [[s() for _ in range(30)] for _ in range(10)]
-        self.sign = [[s() for _ in range(9)] for _ in range(10)]
+        self.zero = [[s() for _ in range(90)] for _ in range(10)]   # 30..89: version 2, with luma (§7.3)
+        self.gt1 = [[s() for _ in range(90)] for _ in range(10)]
+        self.gt2 = [[s() for _ in range(90)] for _ in range(10)]
+        self.sign = [[s() for _ in range(27)] for _ in range(10)]   # 9..26: version 2, with luma
         self.eg = [[[s() for _ in range(16)] for _ in range(5)] for _ in range(10)]
         self.mant = [[s() for _ in range(27)] for _ in range(10)]
         self.group = [[s() for _ in range(4)] for _ in range(10)]   # version 2 (§7.6)
@@ -188,7 +188,9 @@ def decode_nonzero(rc, cx, cls, zctx, egctx, sctx):  # §7.5: a value known to b
     return -a if neg else a
 
 
-def decode_band(rc, cx, cls, bw, bh, parent, v2):  # §7.6; v2: with zero groups
+def decode_band(rc, cx, cls, bw, bh, parent, v2, luma=None):  # §7.6; v2: with zero groups
+    # luma: version 2, chroma bands of YCoCg files: the luma band of the same
+    # level and orientation (bw x bh), already decoded (§7.3)
     q = [0] * (bw * bh)
     g = lambda xx, yy: q[yy * bw + xx] if 0 <= xx < bw and 0 <= yy else 0
 
@@ -208,7 +210,12 @@ def decode_band(rc, cx, cls, bw, bh, parent, v2):  # §7.6; v2: with zero groups
         W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
         s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
         zb, pb = (TAB[s] if s < 24 else 9), pbucket(x, y)
-        q[y * bw + x] = dec(rc, cx, cls, 3 * zb + pb, min((zb + pb) // 3, 4), 3 * (sgn(W) + 1) + (sgn(N) + 1))
+        zctx, sctx = 3 * zb + pb, 3 * (sgn(W) + 1) + (sgn(N) + 1)
+        if luma is not None:                        # §7.3: the luma value at (x, y)
+            Y = luma[y * bw + x]
+            zctx += 30 * min(abs(Y), 2)
+            sctx += 9 * (sgn(Y) + 1)
+        q[y * bw + x] = dec(rc, cx, cls, zctx, min((zb + pb) // 3, 4), sctx)
 
     def quiet(x, y):  # §7.6: every neighbour the contexts of x .. x+7 read is zero
         return (g(x - 2, y) == 0 and g(x - 1, y) == 0 and all(g(i, y - 1) == 0 for i in range(x - 1, x + 9)) and
@@ -482,7 +489,8 @@ def decode_segment(H, tile, s, data):  # §6.3
                     pw, ph = band_size(w, h, l + 1, o)
                     if pw:
                         parent = (tile['planes'][p][(l + 1, o)], pw, ph)
-                tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent, v2)
+                luma = tile['planes'][0][(l, o)] if v2 and chroma(p) else None
+                tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent, v2, luma)
     else:
         tile['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2) for c in range(C)]
     tile['segs'] = s + 1

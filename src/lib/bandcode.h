@@ -9,16 +9,16 @@
 
 #include "entropy.h"
 
-enum { BC_CLASSES = 10, BC_ZCTX = 30, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26, BC_GROUP = 8 };
+enum { BC_CLASSES = 10, BC_ZCTX = 90, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26, BC_GROUP = 8 };
 
 /* Context classes: detail orientation 0..2 (+3 for the Co and Cg planes;
  * alpha shares the classes of Y), LL of Y/alpha 6, of Co/Cg 7, residual of
  * channel 0 8, of the other channels 9. */
 typedef struct bc_ctx {
-    rc_prob zero[BC_CLASSES][BC_ZCTX];
+    rc_prob zero[BC_CLASSES][BC_ZCTX];   /* version 1 and luma planes use 0..29 */
     rc_prob gt1[BC_CLASSES][BC_ZCTX];
     rc_prob gt2[BC_CLASSES][BC_ZCTX];
-    rc_prob sign[BC_CLASSES][9];
+    rc_prob sign[BC_CLASSES][27];        /* 0..8 without a luma band */
     rc_prob eg[BC_CLASSES][BC_EGCTX][BC_EGLEN];
     rc_prob mant[BC_CLASSES][BC_MAXK + 1];
     rc_prob group[BC_CLASSES][4];   /* version 2: "this group of 8 is not all zero" */
@@ -32,9 +32,16 @@ void bc_ctx_init(bc_ctx *c, int version);
 /* The plane read by the parent context: the value at (y >> shift,
  * x >> shift), clipped to its size, and its four neighbours (the parent
  * band is complete, so this sees "future" positions too).  NULL data means
- * no parent.  (Co-located luma and sibling-band contexts were tried and
- * lost 2-5 %: more contexts adapt more slowly.) */
-typedef struct bc_parent { const int32_t *data; uint32_t w, h; int shift; } bc_parent;
+ * no parent.  (In version 1, co-located luma and sibling-band contexts
+ * were tried and lost 2-5 %: more contexts adapted more slowly.  With
+ * version 2's counted adaptation the luma value at the same position pays:
+ * about -0.9 % BD-rate on the photos, PSNR over RGB.) */
+typedef struct bc_parent {
+    const int32_t *data; uint32_t w, h; int shift;
+    /* version 2, chroma bands of YCoCg files: the luma plane's band of the
+     * same level and orientation (w x h like the band coded), else NULL */
+    const int32_t *luma;
+} bc_parent;
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
                     uint32_t w, uint32_t h, const bc_parent *parent);

@@ -46,6 +46,12 @@ static int plane_chroma(const rsw_header *h, uint32_t p) { return h->colour == 1
 
 static int seg_level(const rsw_header *h, uint32_t s) { return (int)h->levels + 1 - (int)s; }
 
+/* The parent band, and for chroma planes of version-2 YCoCg files the luma
+ * plane's band of the same level and orientation (coded before them in the
+ * segment). */
+static void band_parent_luma(const rsw_header *h, const tile_state *ts, uint32_t p, uint32_t l, int o,
+                             bc_parent *par);
+
 static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par) {
     memset(par, 0, sizeof *par);
     if (l >= tp->levels) return;
@@ -53,6 +59,12 @@ static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par)
     tile_band_size(tp->w, tp->h, l + 1, o, &pw, &ph);
     if (!pw) return;
     par->data = tp->band[l + 1][o]; par->w = pw; par->h = ph; par->shift = 1;
+}
+
+static void band_parent_luma(const rsw_header *h, const tile_state *ts, uint32_t p, uint32_t l, int o,
+                             bc_parent *par) {
+    band_parent(&ts->plane[p], l, o, par);
+    if (h->version >= 2 && plane_chroma(h, p)) par->luma = ts->plane[0].band[l][o];
 }
 
 /* One segment's coder: fresh contexts, and the version's band coder. */
@@ -108,7 +120,7 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
                 tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
                 if (!bw) continue;
                 bc_parent par;
-                band_parent(&ts->plane[p], l, o, &par);
+                band_parent_luma(h, ts, p, l, o, &par);
                 bc_rdo q = {.step = q_code_step(h->steps[p].detail[l][o]), .theta64 = rdo ? rdo->theta64 : 0,
                             .rho = h->rho, .lambda = rdo ? rdo->lambda : 0, .cost = rdo ? rdo->cost : NULL};
                 rc = enc_band(&sc, e, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par, rdo ? &q : NULL);
@@ -148,7 +160,7 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
                 tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
                 if (!bw) continue;
                 bc_parent par;
-                band_parent(&ts->plane[p], l, o, &par);
+                band_parent_luma(h, ts, p, l, o, &par);
                 rc = dec_band(&sc, &d, o + 3 * plane_chroma(h, p), ts->plane[p].band[l][o], bw, bh, &par);
             }
     } else if (!rc) {
