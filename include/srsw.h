@@ -161,14 +161,75 @@ SRSW_API int srsw_encode(const srsw_image *img, const srsw_encode_options *opt,
 SRSW_API void srsw_free(const srsw_allocator *alloc, void *ptr);
 
 /* Stream variant: the encoded file is handed to write(user, data, size) in
- * pieces, in order; a nonzero return from write stops with SRSW_EIO.  The
- * callback is called only once the whole file has been encoded (and, for
- * bounded files, verified), so a failing encode writes nothing. */
+ * pieces, in order, straight from the coded segments (no copy of the whole
+ * file); a nonzero return from write stops with SRSW_EIO.  The callback is
+ * called only once the whole file has been encoded (and, for bounded files,
+ * verified), so a failing encode writes nothing. */
 typedef int (*srsw_write_fn)(void *user, const uint8_t *data, size_t size);
 SRSW_API int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt,
                       const srsw_metadata *meta, size_t meta_count,
                       const srsw_allocator *alloc, srsw_write_fn write,
                       void *user, srsw_encode_stats *stats);
+
+/* ---- encoder fed by rows ---------------------------------------------- */
+/* An encoder that takes the image in rows, top to bottom, so that the image
+ * never has to be in memory: it holds one tile row of samples (tile_size
+ * rows of the image width) and, until the file is written, the coded
+ * segments of the tiles done (about the size of the file).  Once a tile
+ * row is complete its tiles are coded on the workers.  The file is written
+ * by srsw_encoder_finish, only once every tile is coded (and, for bounded
+ * files, verified): its header holds a digest of every segment, and a
+ * failing encode writes nothing.
+ *
+ * Lossy files (max_error < 0) are the bytes srsw_encode gives for the same
+ * image and options.  A bounded file's base step is chosen by trials on a
+ * sample of tiles; srsw_encode samples the whole image, this encoder the
+ * tiles of the first tile row (all of them up to 8, else 8 spread along
+ * it), so for an image of more than one tile row the base step, and the
+ * bytes, may differ from srsw_encode's (the bound holds either way).
+ * Bounded files are verified tile by tile as they are coded: each tile is
+ * decoded from its coded bytes with the decoder's arithmetic and every
+ * sample checked against the source rows (SRSW_EBOUND on a violation).
+ *
+ * Every function returns 0 or a negative SRSW_E* code.  After an error the
+ * encoder only gives that error again; destroy it. */
+typedef struct srsw_encoder srsw_encoder;
+
+/* An encoder of a width x height image of `channels` and `bit_depth`, as in
+ * srsw_image.  opt may be NULL (defaults), alloc NULL (malloc/free).  All
+ * the encoder's big buffers are allocated here. */
+SRSW_API int srsw_encoder_create(uint32_t width, uint32_t height, uint32_t channels,
+                        uint32_t bit_depth, const srsw_encode_options *opt,
+                        const srsw_allocator *alloc, srsw_encoder **out);
+/* A metadata item for the file (copied), at any time before
+ * srsw_encoder_finish: items that follow the image data in the input (PNG
+ * text after IDAT) can come after the rows. */
+SRSW_API int srsw_encoder_add_metadata(srsw_encoder *enc, const srsw_metadata *meta);
+/* The next `rows` rows, packed as in srsw_image, `stride` bytes apart (0:
+ * packed); any number of rows at a time.  The pixels are copied: the
+ * caller's buffer can be reused on return.  Samples above 2^bit_depth - 1
+ * are an error (SRSW_EINVAL), as are more rows than the image has. */
+SRSW_API int srsw_encoder_push_rows(srsw_encoder *enc, const void *pixels, size_t stride,
+                           uint32_t rows);
+/* After the last row: the file to write(user, data, size), in pieces in
+ * order (a nonzero return stops it with SRSW_EIO: the caller discards what
+ * it got).  SRSW_EINVAL when rows are missing.  stats may be NULL. */
+SRSW_API int srsw_encoder_finish(srsw_encoder *enc, srsw_write_fn write, void *user,
+                        srsw_encode_stats *stats);
+SRSW_API void srsw_encoder_destroy(srsw_encoder *enc);
+
+/* The same in one call, the rows pulled from read(user, y, rows, pixels,
+ * stride): it fills rows y .. y + rows - 1 into the encoder's strip
+ * (`stride` bytes apart, packed samples), called top to bottom with one tile
+ * row (tile_size rows, fewer at the bottom) at a time; a nonzero return
+ * stops the encode with SRSW_EIO and nothing is written. */
+typedef int (*srsw_read_rows_fn)(void *user, uint32_t y, uint32_t rows, uint8_t *pixels,
+                                 size_t stride);
+SRSW_API int srsw_encode_rows(uint32_t width, uint32_t height, uint32_t channels,
+                     uint32_t bit_depth, srsw_read_rows_fn read, void *read_user,
+                     const srsw_encode_options *opt, const srsw_metadata *meta,
+                     size_t meta_count, const srsw_allocator *alloc,
+                     srsw_write_fn write, void *write_user, srsw_encode_stats *stats);
 
 /* ---- decoder ---------------------------------------------------------- */
 /* Every limit: 0 means no limit. */

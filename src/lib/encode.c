@@ -38,17 +38,16 @@ static int check_image(const srsw_image *img) {
 /* Samples must fit the declared depth (a 16-bit buffer labelled 12-bit
  * with values above 4095 is a caller's mistake, not something to clip). */
 SRSW_NO_COVERAGE
-static int check_samples(const srsw_image *img) {
-    if (img->bit_depth == 8 || img->bit_depth == 16) return SRSW_OK;
-    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
-    size_t n = (size_t)img->width * img->channels;
-    uint32_t maxv = (1u << img->bit_depth) - 1, over = 0;
-    for (uint32_t y = 0; y < img->height; y++) {
-        const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
-        if (img->bit_depth > 8)
-            for (size_t i = 0; i < n; i++) { uint16_t u; memcpy(&u, row + 2 * i, 2); over |= u > maxv; }
+static int check_rows(const uint8_t *pixels, size_t stride, uint32_t rows, size_t samples_per_row,
+                      uint32_t bit_depth) {
+    if (bit_depth == 8 || bit_depth == 16) return SRSW_OK;
+    uint32_t maxv = (1u << bit_depth) - 1, over = 0;
+    for (uint32_t y = 0; y < rows; y++) {
+        const uint8_t *row = pixels + (size_t)y * stride;
+        if (bit_depth > 8)
+            for (size_t i = 0; i < samples_per_row; i++) { uint16_t u; memcpy(&u, row + 2 * i, 2); over |= u > maxv; }
         else
-            for (size_t i = 0; i < n; i++) over |= row[i] > maxv;
+            for (size_t i = 0; i < samples_per_row; i++) over |= row[i] > maxv;
     }
     return over ? SRSW_EINVAL : SRSW_OK;
 }
@@ -63,17 +62,6 @@ static int check_options(const srsw_encode_options *o) {
     if (o->effort != 0 && o->effort != SRSW_EFFORT_FAST) return SRSW_EINVAL;
     for (int i = 0; i < 8; i++) if (o->reserved[i]) return SRSW_EINVAL;
     return SRSW_OK;
-}
-
-static inline int32_t sample_at(const srsw_image *img, uint32_t x, uint32_t y, uint32_t c) {
-    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
-    const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
-    size_t i = (size_t)x * img->channels + c;
-    int32_t maxv = (int32_t)((1u << img->bit_depth) - 1);
-    int32_t v;
-    if (img->bit_depth > 8) { uint16_t u; memcpy(&u, row + 2 * i, 2); v = u; } /* any alignment */
-    else v = row[i];
-    return v > maxv ? maxv : v;  /* never clips: check_samples refused such images */
 }
 
 /* Automatic number of levels: split while a direction of the nominal tile
@@ -129,27 +117,72 @@ static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) 
     return SRSW_OK;
 }
 
+static double now_seconds(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* ---- the encoder ---------------------------------------------------------------
+ *
+ * Rows arrive top to bottom into a strip of one tile row (or, for
+ * srsw_encode, the caller's whole image stands in for the strip); once a
+ * strip is complete its tiles are coded on the workers and only their coded
+ * segments are kept.  The file is written when every row is in: its HEAD
+ * holds the stream id, a digest of every segment, so nothing can go out
+ * before the last tile is coded (and a failing encode writes nothing). */
+
+typedef struct enc_worker {
+    tf_cache tc;
+    tile_scratch scr;
+    mem_reuse coef, resid, rec;
+} enc_worker;
+
+struct srsw_encoder {
+    srsw_mem mem;               /* every allocation of the encode */
+    srsw_encode_options opt;
+    rsw_header h;               /* geometry from create; steps once the base step is known */
+    int steps_ready;
+    int err;                    /* first error: sticky, and nothing is written */
+    int nw;                     /* workers */
+    enc_worker workers[SRSW_MAX_THREADS];
+    obuf *segs;                 /* [s * ntiles + t] */
+    int32_t (*tile_bounds)[MAX_LEVELS + 2];   /* bounded files: per tile, per segment count */
+    float cost[BC_COST_TAB];    /* bits per decision, for the rate-distortion choices */
+    const srsw_image *whole;    /* srsw_encode: the caller's image, read in place */
+    srsw_image strip;           /* rows strip_y0 .. strip_y0 + strip.height - 1 (owned) */
+    uint32_t strip_y0, strip_fill;
+    uint32_t rows_in;           /* rows received */
+    srsw_metadata *meta;        /* copies */
+    size_t nmeta;
+    double t0;
+};
+
+/* One pass over some tiles: the header (its steps) and where the coded
+ * bytes go; trials have their own of both. */
 typedef struct enc_job {
+    srsw_encoder *e;
     const rsw_header *h;
-    const srsw_image *img;
+    const srsw_image *img;  /* the source rows ... */
+    uint32_t img_y0;        /* ... from this image row on */
     obuf *segs;             /* [s * ntiles + t] */
-    tf_cache *tcs;          /* one per worker */
-    tile_scratch *scrs;     /* one per worker */
-    mem_reuse coef[SRSW_MAX_THREADS], resid[SRSW_MAX_THREADS], rec[SRSW_MAX_THREADS];  /* per worker */
-    srsw_mem *mem;          /* shared by the workers */
-    int with_bounds;        /* measure the bound after every segment */
-    const uint32_t *only;   /* the tiles to code (job k: tile only[k]), NULL: all */
-    int32_t (*tile_bounds)[MAX_LEVELS + 2];  /* per tile, per segment count */
+    const uint32_t *only;   /* job k: tile only[k]; NULL: tile first + k */
+    uint32_t first;
+    int final;              /* the file's pass: bounds measured, tiles verified */
     int theta64;
     double lambda;
-    float cost[BC_COST_TAB];   /* bits per decision, for the rate-distortion choices */
 } enc_job;
 
-/* Row y, channel-interleaved, of the image as int32 samples. */
+/* The caller's hooks, as the encoder keeps them (coded segments are
+ * allocated with them directly, like srsw_encode's output). */
+static const srsw_allocator *enc_hooks(const srsw_encoder *e) { return e->mem.have_hooks ? &e->mem.hooks : NULL; }
+
+/* Row y (image coordinates), channel-interleaved, of the source as int32. */
 SRSW_NO_COVERAGE
-static void image_row(const srsw_image *img, uint32_t y, uint32_t x0, uint32_t w, int32_t *out) {
+static void image_row(const enc_job *j, uint32_t y, uint32_t x0, uint32_t w, int32_t *out) {
+    const srsw_image *img = j->img;
     size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
-    const uint8_t *row = (const uint8_t *)img->pixels + (size_t)y * stride;
+    const uint8_t *row = (const uint8_t *)img->pixels + (size_t)(y - j->img_y0) * stride;
     size_t n = (size_t)w * img->channels, i0 = (size_t)x0 * img->channels;
     if (img->bit_depth > 8) {
         for (size_t i = 0; i < n; i++) { uint16_t u; memcpy(&u, row + 2 * (i0 + i), 2); out[i] = u; } /* any alignment */
@@ -160,12 +193,12 @@ static void image_row(const srsw_image *img, uint32_t y, uint32_t x0, uint32_t w
 
 /* Planes of one tile from the image: YCoCg-R for colour, alpha as is. */
 SRSW_NO_COVERAGE
-static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_state *ts, int32_t *planes,
-                         int32_t *row) {
+static void tile_samples(const enc_job *j, const tile_state *ts, int32_t *planes, int32_t *row) {
+    const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
     uint32_t C = h->channels;
     for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
         int32_t *p0 = planes + (size_t)y * ts->w;
         for (uint32_t x = 0; x < ts->w; x++) {
             const int32_t *px = row + (size_t)x * C;
@@ -179,15 +212,18 @@ static void tile_samples(const rsw_header *h, const srsw_image *img, const tile_
     }
 }
 
+static obuf *job_seg(const enc_job *j, uint32_t s, uint32_t t) {
+    return &j->segs[(size_t)s * j->h->tiles_x * j->h->tiles_y + t];
+}
+
 static int code_segment(enc_job *j, tile_state *ts, uint32_t t, uint32_t s, srsw_mem *mem) {
     rc_enc e;
     rc_enc_init(&e, mem);
-    seg_rdo rdo = {j->theta64, j->lambda, j->cost};
+    seg_rdo rdo = {j->theta64, j->lambda, j->e->cost};
     int rc = seg_encode(j->h, ts, s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
     rc_enc_finish(&e);
     if (!rc && e.failed) rc = SRSW_ENOMEM;
-    obuf *o = &j->segs[(size_t)s * j->h->tiles_x * j->h->tiles_y + t];
-    if (!rc) rc = obuf_put(o, e.buf, e.len);
+    if (!rc) rc = obuf_put(job_seg(j, s, t), e.buf, e.len);
     rc_enc_free(&e);
     return rc;
 }
@@ -195,13 +231,13 @@ static int code_segment(enc_job *j, tile_state *ts, uint32_t t, uint32_t s, srsw
 /* Bounded files: the residual against the decoder's own reconstruction
  * (rec), quantized with step 2D + 1. */
 SRSW_NO_COVERAGE
-static void tile_residual(const rsw_header *h, const srsw_image *img, tile_state *ts, const int32_t *rec,
-                          int32_t *row) {
+static void tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row) {
+    const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
     uint32_t C = h->channels;
     int64_t step = 2 * (int64_t)h->max_error + 1;
     for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
         for (uint32_t x = 0; x < ts->w; x++)
             for (uint32_t c = 0; c < C; c++) {
                 size_t i = (size_t)y * ts->w + x;
@@ -214,11 +250,11 @@ static void tile_residual(const rsw_header *h, const srsw_image *img, tile_state
 
 /* Largest |source - rec| over the tile. */
 SRSW_NO_COVERAGE
-static int32_t tile_max_error(const srsw_image *img, const tile_state *ts, uint32_t C, const int32_t *rec,
-                              int32_t *row) {
+static int32_t tile_max_error(const enc_job *j, const tile_state *ts, const int32_t *rec, int32_t *row) {
+    uint32_t C = j->h->channels;
     int32_t m = 0;
     for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
         const int32_t *r = rec + (size_t)y * ts->w * C;
         for (size_t i = 0; i < (size_t)ts->w * C; i++) {
             int32_t d = iabs32(row[i] - r[i]);
@@ -231,15 +267,15 @@ static int32_t tile_max_error(const srsw_image *img, const tile_state *ts, uint3
 /* Largest error of the full decode, rec plus the residual (as the
  * decoder adds it: clamped to the sample range), without reconstructing. */
 SRSW_NO_COVERAGE
-static int32_t tile_final_error(const rsw_header *h, const srsw_image *img, const tile_state *ts, const int32_t *rec,
-                                int32_t *row) {
+static int32_t tile_final_error(const enc_job *j, const tile_state *ts, const int32_t *rec, int32_t *row) {
+    const rsw_header *h = j->h;
     size_t area = (size_t)ts->w * ts->h;
     uint32_t C = h->channels;
     const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
     int64_t step = 2 * (int64_t)h->max_error + 1;
     int32_t m = 0;
     for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(img, ts->y0 + y, ts->x0, ts->w, row);
+        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
         for (uint32_t x = 0; x < ts->w; x++)
             for (uint32_t c = 0; c < C; c++) {
                 size_t i = (size_t)y * ts->w + x;
@@ -251,149 +287,151 @@ static int32_t tile_final_error(const rsw_header *h, const srsw_image *img, cons
     return m;
 }
 
-/* Bounded files: residual segment, and (with_bounds) the bound after each
- * segment boundary, measured with the decoder's arithmetic.  The base
- * (L + 1 segments) is reconstructed once, for the residual and its bound;
- * the full decode's bound follows from it and the residual. */
-static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, int worker) {
+/* The tile as a decoder reads it from the bytes just coded, every sample
+ * checked against the source while its rows are still here: the bound
+ * holds for what is written, not only for the encoder's own values.  The
+ * worker's coefficient buffers are cleared and reused (the tile is coded). */
+static int verify_tile(enc_job *j, uint32_t t, enc_worker *w, int32_t *rec, int32_t *row) {
     const rsw_header *h = j->h;
-    tile_scratch *scr = &j->scrs[worker];
-    size_t area = (size_t)ts->w * ts->h;
-    int32_t *rec = mem_reuse_get(j->mem, &j->rec[worker], area * h->channels * sizeof *rec);
-    int32_t *row = mem_reuse_get(j->mem, &scr->buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
-    if (!rec || !row) return SRSW_ENOMEM;
-    int rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, h->levels + 1, rec, scr);
-    if (rc) return rc;
-    tile_residual(h, j->img, ts, rec, row);
-    ts->segs_done = h->levels + 2;
-    rc = code_segment(j, ts, t, h->levels + 1, j->mem);
-    if (rc || !j->with_bounds) return rc;
-    int32_t *b = j->tile_bounds[t];
-    b[h->levels] = tile_max_error(j->img, ts, h->channels, rec, row);
-    b[h->levels + 1] = tile_final_error(h, j->img, ts, rec, row);
-    for (uint32_t k = 1; k <= h->levels && !rc; k++) {
-        rc = tile_reconstruct(h, ts, &j->tcs[worker], 0, k, rec, scr);
-        if (!rc) b[k - 1] = tile_max_error(j->img, ts, h->channels, rec, row);
+    memset(w->coef.p, 0, w->coef.size);
+    if (w->resid.p) memset(w->resid.p, 0, w->resid.size);
+    tile_state ts;
+    tile_state_bind(&ts, h, t, 0, w->coef.p, w->resid.p);
+    for (uint32_t s = 0; s < h->nsegments; s++) {
+        const obuf *o = job_seg(j, s, t);
+        int rc = seg_decode(h, &ts, s, o->p, o->len, &j->e->mem, NULL);
+        if (rc) return rc == SRSW_ENOMEM ? rc : SRSW_EBOUND;
     }
+    int rc = tile_reconstruct(h, &ts, &w->tc, 0, h->nsegments, rec, &w->scr);
+    if (!rc && tile_max_error(j, &ts, rec, row) > h->max_error) rc = SRSW_EBOUND;
     return rc;
+}
+
+/* Bounded files: residual segment, and (final pass) the bound after each
+ * segment boundary, measured with the decoder's arithmetic, then the
+ * tile's verification.  The base (L + 1 segments) is reconstructed once,
+ * for the residual and its bound; the full decode's bound follows from it
+ * and the residual. */
+static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, enc_worker *w) {
+    const rsw_header *h = j->h;
+    srsw_mem *mem = &j->e->mem;
+    size_t area = (size_t)ts->w * ts->h;
+    int32_t *rec = mem_reuse_get(mem, &w->rec, area * h->channels * sizeof *rec);
+    int32_t *row = mem_reuse_get(mem, &w->scr.buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
+    if (!rec || !row) return SRSW_ENOMEM;
+    int rc = tile_reconstruct(h, ts, &w->tc, 0, h->levels + 1, rec, &w->scr);
+    if (rc) return rc;
+    tile_residual(j, ts, rec, row);
+    ts->segs_done = h->levels + 2;
+    rc = code_segment(j, ts, t, h->levels + 1, mem);
+    if (rc || !j->final) return rc;
+    int32_t *b = j->e->tile_bounds[t];
+    b[h->levels] = tile_max_error(j, ts, rec, row);
+    b[h->levels + 1] = tile_final_error(j, ts, rec, row);
+    for (uint32_t k = 1; k <= h->levels && !rc; k++) {
+        rc = tile_reconstruct(h, ts, &w->tc, 0, k, rec, &w->scr);
+        if (!rc) b[k - 1] = tile_max_error(j, ts, rec, row);
+    }
+    return rc ? rc : verify_tile(j, t, w, rec, row);
 }
 
 /* Worker: transform, quantize and code every segment of one tile, on the
  * worker's buffers (only the coded bytes outlive the job). */
 static int encode_tile(void *arg, uint32_t k, int worker) {
     enc_job *j = arg;
-    uint32_t t = j->only ? j->only[k] : k;
-    srsw_mem *mem = j->mem;
+    uint32_t t = j->only ? j->only[k] : j->first + k;
+    srsw_mem *mem = &j->e->mem;
     const rsw_header *h = j->h;
-    tile_scratch *scr = &j->scrs[worker];
+    enc_worker *w = &j->e->workers[worker];
+    tile_scratch *scr = &w->scr;
     tile_state ts;
-    tile_state_bind(&ts, h, t, 0, j->coef[worker].p, j->resid[worker].p);
+    tile_state_bind(&ts, h, t, 0, w->coef.p, w->resid.p);
     size_t area = (size_t)ts.w * ts.h;
     int32_t *planes = mem_reuse_get(mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
     int32_t *row = mem_reuse_get(mem, &scr->buf[TS_SAMPLES], (size_t)ts.w * h->channels * sizeof *row);
     if (!planes || !row) return SRSW_ENOMEM;
-    tile_samples(h, j->img, &ts, planes, row);
+    tile_samples(j, &ts, planes, row);
     tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
-        rc = tile_forward(&j->tcs[worker], planes + p * area, &h->steps[p], &tq, &ts.plane[p], scr);
+        rc = tile_forward(&w->tc, planes + p * area, &h->steps[p], &tq, &ts.plane[p], scr);
     for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, &ts, t, s, mem);
     ts.segs_done = h->levels + 1;
-    if (!rc && (h->flags & RSW_FLAG_RESIDUAL)) rc = tile_bounded(j, &ts, t, worker);
+    if (!rc && (h->flags & RSW_FLAG_RESIDUAL)) rc = tile_bounded(j, &ts, t, w);
     return rc;
 }
 
-/* Every worker's buffers for the largest tile, before any job runs. */
-static int workers_ready(enc_job *j, int nw) {
-    const rsw_header *h = j->h;
+/* Every worker's big buffers for the largest tile, before any job runs. */
+static int workers_ready(srsw_encoder *e) {
+    const rsw_header *h = &e->h;
     uint32_t ws[2], hs[2];
     header_tile_shapes(h, ws, hs);
-    uint32_t tw = ws[0], th = hs[0];
     uint64_t coef = 0;
     for (int a = 0; a < 2; a++)
         for (int b = 0; b < 2; b++) {
             uint64_t c = tile_state_coef_need(h, ws[a], hs[b], 0) * sizeof(int32_t);
             if (c > coef) coef = c;
         }
-    uint64_t resid = tile_state_resid_need(h, tw, th) * sizeof(int32_t);
+    uint64_t resid = tile_state_resid_need(h, ws[0], hs[0]) * sizeof(int32_t);
     if (coef > SIZE_MAX || resid > SIZE_MAX) return SRSW_ELIMIT;
-    for (int i = 0; i < nw; i++) {
-        if (!mem_reuse_get(j->mem, &j->coef[i], (size_t)coef)) return SRSW_ENOMEM;
-        if (resid && !mem_reuse_get(j->mem, &j->resid[i], (size_t)resid)) return SRSW_ENOMEM;
+    for (int i = 0; i < e->nw; i++) {
+        if (!mem_reuse_get(&e->mem, &e->workers[i].coef, (size_t)coef)) return SRSW_ENOMEM;
+        if (resid && !mem_reuse_get(&e->mem, &e->workers[i].resid, (size_t)resid)) return SRSW_ENOMEM;
     }
     return SRSW_OK;
 }
 
-/* CRC-32 over the CRC of every tile segment in file order: the stream id
- * that binds the LEVL chunks to this header. */
-static uint32_t stream_id(const rsw_header *h, const obuf *segs) {
-    size_t n = (size_t)h->nsegments * h->tiles_x * h->tiles_y;
-    uint32_t c = 0;
-    for (size_t i = 0; i < n; i++) {
-        uint8_t b[4];
-        wr32(b, srsw_crc32(0, segs[i].p, segs[i].len));
-        c = srsw_crc32(c, b, 4);
-    }
-    return c;
+/* Code `count` tiles (tiles[k], or first + k) of rows held by img from
+ * image row img_y0 on, with the steps of h, into segs. */
+static int run_tiles(srsw_encoder *e, const rsw_header *h, obuf *segs, const uint32_t *tiles, uint32_t first,
+                     uint32_t count, const srsw_image *img, uint32_t img_y0, int final) {
+    enc_job j = {e, h, img, img_y0, segs, tiles, first, final, THETA64, LAMBDA};
+    int nw = (uint32_t)e->nw < count ? e->nw : (int)count;
+    return srsw_parallel_for(nw, count, encode_tile, &j);
 }
 
-static int assemble(rsw_header *h, const srsw_metadata *meta, size_t nmeta, obuf *segs,
-                    obuf *out, srsw_mem *mem) {
-    uint32_t nt = h->tiles_x * h->tiles_y;
-    h->stream_id = stream_id(h, segs);
-    obuf_put(out, rsw_signature, RSW_SIG_LEN);
-    uint8_t head[HEADER_MAX_BYTES];
-    header_write(h, head);
-    int rc = obuf_chunk(out, "HEAD", head, header_size(h));
-    for (size_t i = 0; i < nmeta && !rc; i++) rc = meta_chunk_write(out, &meta[i], mem);
-    for (uint32_t s = 0; s < h->nsegments && !rc; s++) {
-        size_t hl = levl_header_size(h);
-        size_t total = hl + 8 * (size_t)nt;
-        for (uint32_t t = 0; t < nt; t++) total += segs[(size_t)s * nt + t].len;
-        if (total > RSW_MAX_CHUNK) return SRSW_ELIMIT;
-        uint8_t *buf = mem_alloc(mem, total);
-        if (!buf) return SRSW_ENOMEM;
-        levl_header_write(h, s, buf);
-        size_t pos = hl + 8 * (size_t)nt;
-        for (uint32_t t = 0; t < nt; t++) {
-            obuf *sg = &segs[(size_t)s * nt + t];
-            wr32(buf + hl + 8 * (size_t)t, (uint32_t)sg->len);
-            wr32(buf + hl + 4 + 8 * (size_t)t, srsw_crc32(0, sg->p, sg->len));
-            if (sg->len) memcpy(buf + pos, sg->p, sg->len);
-            pos += sg->len;
-        }
-        rc = obuf_chunk(out, "LEVL", buf, total);
-        mem_free(mem, buf);
-    }
-    if (!rc) rc = obuf_chunk(out, "IEND", NULL, 0);
-    return rc ? rc : out->failed ? SRSW_ENOMEM : SRSW_OK;
+/* ---- set-up ------------------------------------------------------------------- */
+
+/* The header of an image of this shape with these options (no steps yet). */
+static int header_for(rsw_header *h, uint32_t width, uint32_t height, uint32_t channels, uint32_t bit_depth,
+                      const srsw_encode_options *opt) {
+    memset(h, 0, sizeof *h);
+    h->version = SRSW_FORMAT_VERSION;
+    h->width = width; h->height = height;
+    h->channels = channels; h->bit_depth = bit_depth;
+    h->colour = channels >= 3 ? 1 : 0;
+    h->filter = RSW_FILTER_CUBIC_BSPLINE;
+    h->coords = (uint32_t)opt->coords;
+    h->tile_size = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
+    uint32_t tw = h->width < h->tile_size ? h->width : h->tile_size;
+    uint32_t th = h->height < h->tile_size ? h->height : h->tile_size;
+    /* Levels where no direction of the nominal tile splits would be empty:
+     * a request for more is clamped to the useful number. */
+    h->levels = useful_levels(tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
+    h->quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
+    h->rho = RHO64;
+    h->max_error = opt->max_error;
+    h->flags = opt->max_error >= 0 ? RSW_FLAG_RESIDUAL : 0;
+    h->nbounds = opt->max_error >= 0 ? h->levels + 2 : 0;
+    int rc = header_finish(h);
+    return rc == SRSW_ECORRUPT ? SRSW_EINVAL : rc;
 }
 
-/* Decode what was written and check the bound on every sample. */
-SRSW_NO_COVERAGE
-static int verify_bound(const srsw_image *img, const uint8_t *data, size_t n, int32_t bound,
-                        const srsw_encode_options *opt, const srsw_allocator *alloc) {
-    srsw_image dec;
-    srsw_decode_options dopt;
-    srsw_decode_options_default(&dopt);
-    dopt.threads = opt->threads;
-    dopt.cpu = opt->cpu;
-    int rc = srsw_decode(data, n, &dopt, alloc, 0, &dec);
-    if (rc) return rc;
-    if (dec.width != img->width || dec.height != img->height || dec.channels != img->channels) rc = SRSW_EBOUND;
-    for (uint32_t y = 0; y < img->height && !rc; y++)
-        for (uint32_t x = 0; x < img->width && !rc; x++)
-            for (uint32_t c = 0; c < img->channels; c++)
-                if (iabs32(sample_at(img, x, y, c) - sample_at(&dec, x, y, c)) > bound) { rc = SRSW_EBOUND; break; }
-    srsw_free(alloc, dec.pixels);
-    return rc;
+/* The file's header with the steps of pixel-domain step delta into *out. */
+static int header_with_step(srsw_encoder *e, double delta, rsw_header *out) {
+    *out = e->h;
+    /* Quality steps are in 8-bit units and follow the depth; a bound's
+     * base step is in sample units already. */
+    const srsw_encode_options *o = &e->opt;
+    double depth_scale = o->max_error >= 0 ? 1.0 : ldexp(1.0, (int)out->bit_depth - 8);
+    return make_steps(out, &e->workers[0].tc, delta * depth_scale, chroma_factor(o->quality, o->max_error >= 0));
 }
 
-static double now_seconds(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+static void segs_release(obuf *segs, size_t n) {
+    for (size_t i = 0; segs && i < n; i++) obuf_release(&segs[i]);
 }
+
+static size_t seg_slots(const rsw_header *h) { return (size_t)h->nsegments * h->tiles_x * h->tiles_y; }
 
 /* Base step of a bounded file: the residual against the base is coded
  * with step 2D + 1, so the base only needs to be good enough that the
@@ -405,153 +443,416 @@ static double bounded_step(int32_t D, int k) {
     return (D == 0 ? 1.5 * 2.0 : 1.2 * (2.0 * D + 1.0)) * bounded_mul[k];
 }
 
-/* A trial: only some tiles are coded, and only their bytes are counted. */
-typedef struct enc_trial { const uint32_t *tiles; uint32_t count; size_t bytes; } enc_trial;
-
-/* The base step's trials code a sample of the tiles: all of them up to
- * TRIAL_TILES, else TRIAL_TILES spread evenly over the image (the three
- * steps are compared on the same tiles, so only their order matters). */
+/* The base step's trials code a sample of the tiles the encoder can read:
+ * all of them up to TRIAL_TILES, else TRIAL_TILES spread evenly (the three
+ * steps are compared on the same tiles, so only their order matters).
+ * With the whole image (srsw_encode) that is every tile; with rows by
+ * strips, the tiles of the first tile row. */
 #define TRIAL_TILES 8
 
-static void trial_tiles(const srsw_image *img, const srsw_encode_options *opt, uint32_t *sample, enc_trial *t) {
-    uint32_t T = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
-    uint32_t nt = ((img->width + T - 1) / T) * ((img->height + T - 1) / T);
-    t->tiles = NULL;
-    t->count = nt;
-    if (nt <= TRIAL_TILES) return;
-    for (uint32_t i = 0; i < TRIAL_TILES; i++) sample[i] = (uint32_t)(((2 * (uint64_t)i + 1) * nt) / (2 * TRIAL_TILES));
-    t->tiles = sample;
-    t->count = TRIAL_TILES;
+static uint32_t trial_sample(uint32_t avail, uint32_t sample[TRIAL_TILES]) {
+    uint32_t n = avail < TRIAL_TILES ? avail : TRIAL_TILES;
+    for (uint32_t i = 0; i < n; i++)
+        sample[i] = avail <= TRIAL_TILES ? i : (uint32_t)(((2 * (uint64_t)i + 1) * avail) / (2 * TRIAL_TILES));
+    return n;
 }
 
-/* One encode at pixel-domain step delta.  with_bounds: measure the bound
- * after every segment (bounded files; a trial run can skip it).  trial:
- * code only its tiles and count their bytes (nothing is assembled). */
-
-static int encode_with(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
-                       size_t nmeta, const srsw_allocator *alloc, double delta, int with_bounds,
-                       enc_trial *trial, obuf *out, rsw_header *hout) {
+/* Bytes of the trial tiles coded at the base step of trial k. */
+static int trial_bytes(srsw_encoder *e, int k, const uint32_t *tiles, uint32_t count, const srsw_image *img,
+                       uint32_t img_y0, size_t *bytes) {
     rsw_header h;
-    memset(&h, 0, sizeof h);
-    h.version = SRSW_FORMAT_VERSION;
-    h.width = img->width; h.height = img->height;
-    h.channels = img->channels; h.bit_depth = img->bit_depth;
-    h.colour = img->channels >= 3 ? 1 : 0;
-    h.filter = RSW_FILTER_CUBIC_BSPLINE;
-    h.coords = (uint32_t)opt->coords;
-    h.tile_size = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
-    uint32_t tw = h.width < h.tile_size ? h.width : h.tile_size;
-    uint32_t th = h.height < h.tile_size ? h.height : h.tile_size;
-    /* Levels where no direction of the nominal tile splits would be empty:
-     * a request for more is clamped to the useful number. */
-    h.levels = useful_levels(tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
-    h.quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
-    h.rho = RHO64;
-    h.max_error = opt->max_error;
-    h.flags = opt->max_error >= 0 ? RSW_FLAG_RESIDUAL : 0;
-    h.nbounds = opt->max_error >= 0 ? h.levels + 2 : 0;
-    int rc = header_finish(&h);
-    if (rc) return rc == SRSW_ECORRUPT ? SRSW_EINVAL : rc;
-    uint32_t nt = h.tiles_x * h.tiles_y;
-    int nw = srsw_worker_count(opt->threads, nt);
-
-    enc_job j;
-    memset(&j, 0, sizeof j);
-    j.h = &h; j.img = img; j.theta64 = THETA64;
-    j.lambda = LAMBDA;
-    bc_cost_table(j.cost);
-    /* one accounting context for the whole encode, shared by the workers */
-    srsw_mem mem;
-    mem_init(&mem, alloc, 0);
-    tf_cache tcs[SRSW_MAX_THREADS];
-    tile_scratch scrs[SRSW_MAX_THREADS];
-    for (int i = 0; i < nw; i++) {
-        tf_cache_init(&tcs[i], &mem);
-        tile_scratch_init(&scrs[i], &mem);
-        scrs[i].dsp = srsw_dsp_get(opt->cpu);
-    }
-    j.mem = &mem; j.tcs = tcs; j.scrs = scrs;
-    srsw_mem *m0 = &mem;
-    /* Quality steps are in 8-bit units and follow the depth; a bound's
-     * base step is in sample units already. */
-    double depth_scale = opt->max_error >= 0 ? 1.0 : ldexp(1.0, (int)h.bit_depth - 8);
-    rc = make_steps(&h, &tcs[0], delta * depth_scale, chroma_factor(opt->quality, opt->max_error >= 0));
-    size_t nslots = (size_t)h.nsegments * nt;
-    j.segs = mem_alloc_array(m0, nslots, sizeof *j.segs);
-    j.with_bounds = with_bounds;
-    if (h.flags & RSW_FLAG_RESIDUAL) j.tile_bounds = mem_alloc_array(m0, nt, sizeof *j.tile_bounds);
-    if (!rc) rc = (j.segs && (j.tile_bounds || !(h.flags & RSW_FLAG_RESIDUAL))) ? SRSW_OK : SRSW_ENOMEM;
-    for (size_t i = 0; j.segs && i < nslots; i++) obuf_init(&j.segs[i], alloc);
-    if (!rc) rc = workers_ready(&j, nw);
-    j.only = trial ? trial->tiles : NULL;
-    if (!rc) rc = srsw_parallel_for(nw, j.only ? trial->count : nt, encode_tile, &j);
-    if (!rc && trial) {
-        trial->bytes = 0;
-        for (size_t i = 0; i < nslots; i++) trial->bytes += j.segs[i].len;
-    }
-    for (uint32_t k = 0; k < h.nbounds && !rc && !trial; k++) {
-        int32_t m = 0;
-        for (uint32_t t = 0; t < nt; t++) if (j.tile_bounds[t][k] > m) m = j.tile_bounds[t][k];
-        h.bounds[k] = m;
-    }
-    if (!rc && h.nbounds && h.bounds[h.nsegments - 1] > h.max_error) rc = SRSW_EBOUND;
-    if (!rc && !trial) rc = assemble(&h, meta, nmeta, j.segs, out, m0);
-    if (j.segs) for (size_t i = 0; i < nslots; i++) obuf_release(&j.segs[i]);
-    mem_free(m0, j.segs); mem_free(m0, j.tile_bounds);
-    for (int i = 0; i < nw; i++) {
-        mem_reuse_free(m0, &j.coef[i]); mem_reuse_free(m0, &j.resid[i]); mem_reuse_free(m0, &j.rec[i]);
-    }
-    for (int i = 0; i < nw; i++) { tf_cache_free(&tcs[i]); tile_scratch_free(&scrs[i]); }
-    if (hout) *hout = h;
+    int rc = header_with_step(e, bounded_step(e->opt.max_error, k), &h);
+    size_t n = seg_slots(&h);
+    obuf *segs = rc ? NULL : mem_alloc_array(&e->mem, n, sizeof *segs);
+    if (!rc && !segs) rc = SRSW_ENOMEM;
+    for (size_t i = 0; segs && i < n; i++) obuf_init(&segs[i], enc_hooks(e));
+    if (!rc) rc = run_tiles(e, &h, segs, tiles, 0, count, img, img_y0, 0);
+    *bytes = 0;
+    for (size_t i = 0; !rc && i < n; i++) *bytes += segs[i].len;
+    segs_release(segs, n);
+    mem_free(&e->mem, segs);
     return rc;
 }
 
-int srsw_encode(const srsw_image *img, const srsw_encode_options *opt_in, const srsw_metadata *meta,
+/* The file's steps: from the quality, or for a bounded file the base step
+ * whose trials gave the fewest bytes (the fast effort takes the first, the
+ * one that wins most often).  An allocation failure in a trial fails the
+ * encode: it would give a worse file, not an error. */
+static int choose_steps(srsw_encoder *e, const uint32_t *tiles, uint32_t count, const srsw_image *img,
+                        uint32_t img_y0) {
+    double delta = quality_step(e->opt.quality);
+    if (e->opt.max_error >= 0) {
+        int best = 0;
+        size_t best_len = SIZE_MAX;
+        for (int k = 0; k < 3 && e->opt.effort != SRSW_EFFORT_FAST; k++) {
+            size_t bytes;
+            int rc = trial_bytes(e, k, tiles, count, img, img_y0, &bytes);
+            if (rc) return rc;
+            if (bytes < best_len) { best_len = bytes; best = k; }
+        }
+        delta = bounded_step(e->opt.max_error, best);
+    }
+    rsw_header h;
+    int rc = header_with_step(e, delta, &h);
+    if (rc) return rc;
+    e->h = h;
+    e->steps_ready = 1;
+    return SRSW_OK;
+}
+
+static void encoder_free(srsw_encoder *e) {
+    srsw_mem *m = &e->mem;
+    segs_release(e->segs, seg_slots(&e->h));
+    mem_free(m, e->segs);
+    mem_free(m, e->tile_bounds);
+    for (int i = 0; i < e->nw; i++) {
+        enc_worker *w = &e->workers[i];
+        mem_reuse_free(m, &w->coef); mem_reuse_free(m, &w->resid); mem_reuse_free(m, &w->rec);
+        tf_cache_free(&w->tc); tile_scratch_free(&w->scr);
+    }
+    for (size_t i = 0; i < e->nmeta; i++) mem_free(m, (void *)(uintptr_t)e->meta[i].data);
+    mem_free(m, e->meta);
+    if (!e->whole) mem_free(m, e->strip.pixels);
+}
+
+void srsw_encoder_destroy(srsw_encoder *e) {
+    if (!e) return;
+    encoder_free(e);
+    srsw_mem m = e->mem;
+    mem_free(&m, e);
+}
+
+/* An encoder of width x height; with `whole`, the rows are read from it in
+ * place (no strip buffer). */
+static int encoder_open(uint32_t width, uint32_t height, uint32_t channels, uint32_t bit_depth,
+                        const srsw_encode_options *opt_in, const srsw_allocator *alloc, const srsw_image *whole,
+                        srsw_encoder **out) {
+    if (!out) return SRSW_EINVAL;
+    *out = NULL;
+    srsw_encode_options opt;
+    if (opt_in) opt = *opt_in; else srsw_encode_options_default(&opt);
+    if (!mem_hooks_valid(alloc)) return SRSW_EINVAL;
+    if (width < 1 || height < 1 || width > SRSW_MAX_DIMENSION || height > SRSW_MAX_DIMENSION) return SRSW_EINVAL;
+    size_t row_bytes = srsw_image_row_bytes(width, channels, bit_depth);
+    int rc = row_bytes ? check_options(&opt) : SRSW_EINVAL;
+    rsw_header h;
+    if (!rc) rc = header_for(&h, width, height, channels, bit_depth, &opt);
+    if (rc) return rc;
+    srsw_mem m;
+    mem_init(&m, alloc, 0);
+    srsw_encoder *e = mem_alloc(&m, sizeof *e);
+    if (!e) return SRSW_ENOMEM;
+    e->mem = m;
+    e->opt = opt;
+    e->h = h;
+    e->whole = whole;
+    e->t0 = now_seconds();
+    uint32_t nt = h.tiles_x * h.tiles_y;
+    e->nw = srsw_worker_count(opt.threads, whole ? nt : h.tiles_x);
+    for (int i = 0; i < e->nw; i++) {
+        tf_cache_init(&e->workers[i].tc, &e->mem);
+        tile_scratch_init(&e->workers[i].scr, &e->mem);
+        e->workers[i].scr.dsp = srsw_dsp_get(opt.cpu);
+    }
+    bc_cost_table(e->cost);
+    e->segs = mem_alloc_array(&e->mem, seg_slots(&h), sizeof *e->segs);
+    if (!e->segs) rc = SRSW_ENOMEM;
+    for (size_t i = 0; !rc && i < seg_slots(&h); i++) obuf_init(&e->segs[i], enc_hooks(e));
+    if (!rc && (h.flags & RSW_FLAG_RESIDUAL)) {
+        e->tile_bounds = mem_alloc_array(&e->mem, nt, sizeof *e->tile_bounds);
+        if (!e->tile_bounds) rc = SRSW_ENOMEM;
+    }
+    if (!rc && !whole) {
+        e->strip = (srsw_image){width, height < h.tile_size ? height : h.tile_size, channels, bit_depth, row_bytes, NULL};
+        size_t bytes;
+        if (!size_mul(row_bytes, e->strip.height, &bytes)) rc = SRSW_ELIMIT;
+        else if (!(e->strip.pixels = mem_alloc_scratch(&e->mem, bytes))) rc = SRSW_ENOMEM;
+    }
+    if (!rc) rc = workers_ready(e);
+    /* lossy files know their steps now; bounded ones after their trials */
+    if (!rc && opt.max_error < 0) rc = choose_steps(e, NULL, 0, NULL, 0);
+    if (rc) { srsw_encoder_destroy(e); return rc; }
+    *out = e;
+    return SRSW_OK;
+}
+
+int srsw_encoder_create(uint32_t width, uint32_t height, uint32_t channels, uint32_t bit_depth,
+                        const srsw_encode_options *opt, const srsw_allocator *alloc, srsw_encoder **out) {
+    return encoder_open(width, height, channels, bit_depth, opt, alloc, NULL, out);
+}
+
+int srsw_encoder_add_metadata(srsw_encoder *e, const srsw_metadata *m) {
+    if (!e || !m || (!m->data && m->size)) return SRSW_EINVAL;
+    if (e->err) return e->err;
+    srsw_metadata *nm = mem_alloc_array(&e->mem, e->nmeta + 1, sizeof *nm);
+    uint8_t *data = nm ? mem_alloc_scratch(&e->mem, m->size ? m->size : 1) : NULL;
+    if (!data) { mem_free(&e->mem, nm); return e->err = SRSW_ENOMEM; }
+    if (m->size) memcpy(data, m->data, m->size);
+    if (e->nmeta) memcpy(nm, e->meta, e->nmeta * sizeof *nm);
+    nm[e->nmeta] = *m;
+    nm[e->nmeta].name[sizeof nm->name - 1] = 0;
+    nm[e->nmeta].data = data;
+    mem_free(&e->mem, e->meta);
+    e->meta = nm;
+    e->nmeta++;
+    return SRSW_OK;
+}
+
+/* ---- rows in ------------------------------------------------------------------ */
+
+/* The strip is complete: choose the steps if the trials were waiting for
+ * its tiles, then code its tile row. */
+static int strip_done(srsw_encoder *e) {
+    const rsw_header *h = &e->h;
+    uint32_t ty = e->strip_y0 / h->tile_size;
+    int rc = SRSW_OK;
+    if (!e->steps_ready) {
+        uint32_t sample[TRIAL_TILES];
+        rc = choose_steps(e, sample, trial_sample(h->tiles_x, sample), &e->strip, e->strip_y0);
+    }
+    if (!rc) rc = run_tiles(e, &e->h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
+    e->strip_y0 += e->strip_fill;
+    e->strip_fill = 0;
+    return rc;
+}
+
+/* Rows of the strip still to come. */
+static uint32_t strip_room(const srsw_encoder *e) {
+    uint32_t want = e->h.height - e->strip_y0 < e->h.tile_size ? e->h.height - e->strip_y0 : e->h.tile_size;
+    return want - e->strip_fill;
+}
+
+int srsw_encoder_push_rows(srsw_encoder *e, const void *pixels, size_t stride, uint32_t rows) {
+    if (!e || (!pixels && rows)) return SRSW_EINVAL;
+    if (e->err) return e->err;
+    if (e->whole || rows > e->h.height - e->rows_in) return SRSW_EINVAL;
+    size_t rb = e->strip.stride;
+    if (stride == 0) stride = rb;
+    if (stride < rb) return SRSW_EINVAL;
+    int rc = check_rows(pixels, stride, rows, (size_t)e->h.width * e->h.channels, e->h.bit_depth);
+    const uint8_t *src = pixels;
+    while (!rc && rows > 0) {
+        uint32_t k = rows < strip_room(e) ? rows : strip_room(e);
+        uint8_t *dst = (uint8_t *)e->strip.pixels + (size_t)e->strip_fill * rb;
+        for (uint32_t y = 0; y < k; y++) memcpy(dst + (size_t)y * rb, src + (size_t)y * stride, rb);
+        src += (size_t)k * stride;
+        rows -= k;
+        e->strip_fill += k;
+        e->rows_in += k;
+        if (strip_room(e) == 0) rc = strip_done(e);
+    }
+    return rc ? (e->err = rc) : SRSW_OK;
+}
+
+/* ---- the file out ----------------------------------------------------------------- */
+
+/* Output through write(), in pieces gathered up to SINK_PIECE bytes. */
+#define SINK_PIECE 65536
+typedef struct sink {
+    srsw_write_fn write;
+    void *user;
+    uint8_t buf[SINK_PIECE];
+    size_t fill;
+    int rc;
+} sink;
+
+static void sink_flush(sink *k) {
+    if (!k->rc && k->fill && k->write(k->user, k->buf, k->fill)) k->rc = SRSW_EIO;
+    k->fill = 0;
+}
+
+static void sink_put(sink *k, const uint8_t *p, size_t n) {
+    if (k->rc || n == 0) return;
+    if (n > SINK_PIECE - k->fill) sink_flush(k);
+    if (n >= SINK_PIECE) {
+        if (!k->rc && k->write(k->user, p, n)) k->rc = SRSW_EIO;
+        return;
+    }
+    memcpy(k->buf + k->fill, p, n);
+    k->fill += n;
+}
+
+/* A chunk whose payload is given piece by piece: sink_chunk_begin, pieces
+ * through sink_chunk_data, sink_chunk_end (the CRC covers type + data). */
+static uint32_t sink_chunk_begin(sink *k, const char type[4], size_t n) {
+    uint8_t hdr[8];
+    wr32(hdr, (uint32_t)n);
+    memcpy(hdr + 4, type, 4);
+    sink_put(k, hdr, 8);
+    return srsw_crc32(0, hdr + 4, 4);
+}
+static void sink_chunk_data(sink *k, uint32_t *crc, const uint8_t *p, size_t n) {
+    *crc = srsw_crc32(*crc, p, n);
+    sink_put(k, p, n);
+}
+static void sink_chunk_end(sink *k, uint32_t crc) {
+    uint8_t b[4];
+    wr32(b, crc);
+    sink_put(k, b, 4);
+}
+
+/* CRC-32 over the CRC of every tile segment in file order: the stream id
+ * that binds the LEVL chunks to this header. */
+static uint32_t stream_id(const rsw_header *h, const obuf *segs) {
+    size_t n = seg_slots(h);
+    uint32_t c = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint8_t b[4];
+        wr32(b, srsw_crc32(0, segs[i].p, segs[i].len));
+        c = srsw_crc32(c, b, 4);
+    }
+    return c;
+}
+
+/* Signature, HEAD and the metadata chunks, into a buffer. */
+static int file_start(const srsw_encoder *e, srsw_mem *mem, obuf *out) {
+    obuf_put(out, rsw_signature, RSW_SIG_LEN);
+    uint8_t head[HEADER_MAX_BYTES];
+    header_write(&e->h, head);
+    int rc = obuf_chunk(out, "HEAD", head, header_size(&e->h));
+    for (size_t i = 0; i < e->nmeta && !rc; i++) rc = meta_chunk_write(out, &e->meta[i], mem);
+    return rc ? rc : out->failed ? SRSW_ENOMEM : SRSW_OK;
+}
+
+/* Payload bytes of the LEVL chunk of segment s. */
+static uint64_t levl_size(const rsw_header *h, const obuf *segs, uint32_t s) {
+    uint32_t nt = h->tiles_x * h->tiles_y;
+    uint64_t total = levl_header_size(h) + 8 * (uint64_t)nt;
+    for (uint32_t t = 0; t < nt; t++) total += segs[(size_t)s * nt + t].len;
+    return total;
+}
+
+/* The LEVL chunk of segment s, from the tiles' segments as they are. */
+static void levl_write(sink *k, const rsw_header *h, const obuf *segs, uint32_t s) {
+    uint32_t nt = h->tiles_x * h->tiles_y;
+    const obuf *sg = segs + (size_t)s * nt;
+    uint32_t crc = sink_chunk_begin(k, "LEVL", (size_t)levl_size(h, segs, s));
+    uint8_t hdr[8];
+    levl_header_write(h, s, hdr);
+    sink_chunk_data(k, &crc, hdr, levl_header_size(h));
+    for (uint32_t t = 0; t < nt; t++) {
+        uint8_t entry[8];
+        wr32(entry, (uint32_t)sg[t].len);
+        wr32(entry + 4, srsw_crc32(0, sg[t].p, sg[t].len));
+        sink_chunk_data(k, &crc, entry, 8);
+    }
+    for (uint32_t t = 0; t < nt; t++) sink_chunk_data(k, &crc, sg[t].p, sg[t].len);
+    sink_chunk_end(k, crc);
+}
+
+/* Every tile is coded: the bounds, then the whole file to k (nothing is
+ * written when something is wrong). */
+static int write_file(srsw_encoder *e, sink *k, uint64_t *bytes) {
+    rsw_header *h = &e->h;
+    uint32_t nt = h->tiles_x * h->tiles_y;
+    for (uint32_t b = 0; b < h->nbounds; b++) {
+        int32_t m = 0;
+        for (uint32_t t = 0; t < nt; t++) if (e->tile_bounds[t][b] > m) m = e->tile_bounds[t][b];
+        h->bounds[b] = m;
+    }
+    if (h->nbounds && h->bounds[h->nsegments - 1] > h->max_error) return SRSW_EBOUND;
+    for (uint32_t s = 0; s < h->nsegments; s++)
+        if (levl_size(h, e->segs, s) > RSW_MAX_CHUNK) return SRSW_ELIMIT;
+    h->stream_id = stream_id(h, e->segs);
+    obuf start;
+    obuf_init(&start, enc_hooks(e));
+    int rc = file_start(e, &e->mem, &start);
+    if (!rc) {
+        *bytes = start.len + 12;   /* ... + IEND */
+        for (uint32_t s = 0; s < h->nsegments; s++) *bytes += 12 + levl_size(h, e->segs, s);
+        sink_put(k, start.p, start.len);
+        for (uint32_t s = 0; s < h->nsegments; s++) levl_write(k, h, e->segs, s);
+        sink_chunk_end(k, sink_chunk_begin(k, "IEND", 0));
+        sink_flush(k);
+        rc = k->rc;
+    }
+    obuf_release(&start);
+    return rc;
+}
+
+int srsw_encoder_finish(srsw_encoder *e, srsw_write_fn write, void *user, srsw_encode_stats *stats) {
+    if (!e || !write) return SRSW_EINVAL;
+    if (e->err) return e->err;
+    if (e->rows_in != e->h.height) return e->err = SRSW_EINVAL;   /* rows missing */
+    sink *k = mem_alloc_scratch(&e->mem, sizeof *k);
+    if (!k) return e->err = SRSW_ENOMEM;
+    k->write = write; k->user = user; k->fill = 0; k->rc = SRSW_OK;
+    uint64_t bytes = 0;
+    int rc = write_file(e, k, &bytes);
+    mem_free(&e->mem, k);
+    if (rc) return e->err = rc;
+    if (stats) {
+        memset(stats, 0, sizeof *stats);
+        stats->seconds = now_seconds() - e->t0;
+        stats->bytes = (size_t)bytes;
+        stats->certified_bound = e->h.nbounds ? e->h.bounds[e->h.nsegments - 1] : -1;
+    }
+    e->err = SRSW_EINVAL;   /* finished: no more rows, no second file */
+    return SRSW_OK;
+}
+
+/* ---- one call ---------------------------------------------------------------------- */
+
+int srsw_encode_rows(uint32_t width, uint32_t height, uint32_t channels, uint32_t bit_depth,
+                     srsw_read_rows_fn read, void *read_user, const srsw_encode_options *opt,
+                     const srsw_metadata *meta, size_t meta_count, const srsw_allocator *alloc,
+                     srsw_write_fn write, void *write_user, srsw_encode_stats *stats) {
+    if (!read || !write || (meta_count && !meta)) return SRSW_EINVAL;
+    srsw_encoder *e;
+    int rc = srsw_encoder_create(width, height, channels, bit_depth, opt, alloc, &e);
+    for (size_t i = 0; i < meta_count && !rc; i++) rc = srsw_encoder_add_metadata(e, &meta[i]);
+    /* the rows are read straight into the encoder's strip */
+    while (!rc && e->rows_in < height) {
+        uint32_t k = strip_room(e);
+        uint8_t *dst = (uint8_t *)e->strip.pixels + (size_t)e->strip_fill * e->strip.stride;
+        if (read(read_user, e->rows_in, k, dst, e->strip.stride)) { rc = SRSW_EIO; break; }
+        rc = check_rows(dst, e->strip.stride, k, (size_t)width * channels, bit_depth);
+        e->strip_fill += k;
+        e->rows_in += k;
+        if (!rc) rc = strip_done(e);
+    }
+    if (!rc) rc = srsw_encoder_finish(e, write, write_user, stats);
+    srsw_encoder_destroy(e);
+    return rc;
+}
+
+/* The caller's image in place: the trials sample tiles over all of it, and
+ * all its tiles are coded in one pass. */
+static int encode_image(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
+                        size_t meta_count, const srsw_allocator *alloc, srsw_write_fn write, void *user,
+                        srsw_encode_stats *stats) {
+    int rc = check_image(img);
+    if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
+    size_t stride = rc ? 0 : img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    if (!rc) rc = check_rows(img->pixels, stride, img->height, (size_t)img->width * img->channels, img->bit_depth);
+    srsw_encoder *e = NULL;
+    if (!rc) rc = encoder_open(img->width, img->height, img->channels, img->bit_depth, opt, alloc, img, &e);
+    for (size_t i = 0; i < meta_count && !rc; i++) rc = srsw_encoder_add_metadata(e, &meta[i]);
+    if (!rc && !e->steps_ready) {
+        uint32_t sample[TRIAL_TILES];
+        rc = choose_steps(e, sample, trial_sample(e->h.tiles_x * e->h.tiles_y, sample), img, 0);
+    }
+    if (!rc) rc = run_tiles(e, &e->h, e->segs, NULL, 0, e->h.tiles_x * e->h.tiles_y, img, 0, 1);
+    if (!rc) { e->rows_in = img->height; rc = srsw_encoder_finish(e, write, user, stats); }
+    srsw_encoder_destroy(e);
+    return rc;
+}
+
+/* srsw_encode's output: one buffer from the caller's allocator. */
+static int obuf_write(void *user, const uint8_t *data, size_t size) { return obuf_put(user, data, size); }
+
+int srsw_encode(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
                 size_t meta_count, const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                 srsw_encode_stats *stats) {
     if (!out || !out_size) return SRSW_EINVAL;
     *out = NULL; *out_size = 0;
-    srsw_encode_options opt;
-    if (opt_in) opt = *opt_in; else srsw_encode_options_default(&opt);
-    int rc = check_image(img);
-    if (!rc) rc = check_options(&opt);
-    if (!rc && !mem_hooks_valid(alloc)) rc = SRSW_EINVAL;
-    if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
-    for (size_t i = 0; i < meta_count && !rc; i++)
-        if (!meta[i].data && meta[i].size) rc = SRSW_EINVAL;
-    if (!rc) rc = check_samples(img);
-    if (rc) return rc;
-    double t0 = now_seconds();
+    if (!mem_hooks_valid(alloc)) return SRSW_EINVAL;
     obuf o;
     obuf_init(&o, alloc);
-    rsw_header h;
-    if (opt.max_error < 0) {
-        rc = encode_with(img, &opt, meta, meta_count, alloc, quality_step(opt.quality), 0, NULL, &o, &h);
-    } else {
-        /* trials without the per-segment bounds, then the best one with
-         * (the fast effort takes the first, the one that wins most often) */
-        size_t best_len = SIZE_MAX;
-        int best = opt.effort == SRSW_EFFORT_FAST ? 0 : -1;
-        uint32_t sample[TRIAL_TILES];
-        enc_trial trial = {NULL, 0, 0};
-        trial_tiles(img, &opt, sample, &trial);
-        for (int k = 0; k < 3 && opt.effort != SRSW_EFFORT_FAST; k++) {
-            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, k), 0, &trial, NULL, &h);
-            if (rc == SRSW_OK && trial.bytes < best_len) { best_len = trial.bytes; best = k; }
-            if (rc && rc != SRSW_EBOUND) break;   /* out of memory: fail, not a worse file */
-        }
-        if (rc && rc != SRSW_EBOUND) best = -1;
-        if (best >= 0)
-            rc = encode_with(img, &opt, meta, meta_count, alloc, bounded_step(opt.max_error, best), 1, NULL, &o, &h);
-    }
-    if (!rc && opt.max_error >= 0) rc = verify_bound(img, o.p, o.len, opt.max_error, &opt, alloc);
+    int rc = encode_image(img, opt, meta, meta_count, alloc, obuf_write, &o, stats);
+    if (rc == SRSW_EIO) rc = SRSW_ENOMEM;   /* the only way obuf_write fails */
     if (rc) { obuf_release(&o); return rc; }
     *out = o.p; *out_size = o.len;
-    if (stats) {
-        stats->seconds = now_seconds() - t0;
-        stats->bytes = o.len;
-        stats->certified_bound = opt.max_error >= 0 ? h.bounds[h.nsegments - 1] : -1;
-    }
     return SRSW_OK;
 }
 
@@ -559,15 +860,5 @@ int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt, con
                       size_t meta_count, const srsw_allocator *alloc, srsw_write_fn write, void *user,
                       srsw_encode_stats *stats) {
     if (!write) return SRSW_EINVAL;
-    uint8_t *buf;
-    size_t n;
-    int rc = srsw_encode(img, opt, meta, meta_count, alloc, &buf, &n, stats);
-    if (rc) return rc;
-    for (size_t pos = 0; pos < n && !rc;) {
-        size_t piece = n - pos < ((size_t)1 << 20) ? n - pos : ((size_t)1 << 20);
-        if (write(user, buf + pos, piece)) rc = SRSW_EIO;
-        pos += piece;
-    }
-    srsw_free(alloc, buf);
-    return rc;
+    return encode_image(img, opt, meta, meta_count, alloc, write, user, stats);
 }
