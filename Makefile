@@ -57,7 +57,7 @@ LIBS_CLI := -lpng -lz -lm -pthread
 # ---- sources ------------------------------------------------------------
 LIB_SRC := $(sort $(wildcard src/lib/*.c src/lib/*/*.c))
 LIB_OBJ := $(LIB_SRC:%.c=build/%.o)
-CLI_COMMON := build/src/cli/image_io.o build/src/cli/png_io.o build/src/cli/pnm_io.o build/src/cli/sample_layout.o build/src/cli/cli_util.o build/src/cli/signal_io.o build/src/cli/wav_io.o build/src/cli/csv_io.o
+CLI_COMMON := build/src/cli/image_io.o build/src/cli/image_reader.o build/src/cli/png_io.o build/src/cli/pnm_io.o build/src/cli/sample_layout.o build/src/cli/cli_util.o build/src/cli/signal_io.o build/src/cli/wav_io.o build/src/cli/csv_io.o
 CLI_OBJ := $(CLI_COMMON) build/src/cli/rswenc.o build/src/cli/rswdec.o
 
 TEST_SRC := $(sort $(wildcard tests/test_*.c))

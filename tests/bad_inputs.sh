@@ -60,7 +60,7 @@ LIBSRC=(src/lib/*.c)
 for f in src/lib/*/*.c; do [ -f "$f" ] && LIBSRC+=("$f"); done
 san_note=""
 SAN_DEC=""
-if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/png_io.c \
+if $SCC $SANF $CPPF -o "$B/rswdec_asan" src/cli/rswdec.c src/cli/image_io.c src/cli/image_reader.c src/cli/png_io.c \
     src/cli/pnm_io.c src/cli/sample_layout.c src/cli/cli_util.c \
     "${LIBSRC[@]}" -lpng -lz -lm -pthread >"$B/build.log" 2>&1; then
     SAN_DEC="$B/rswdec_asan"

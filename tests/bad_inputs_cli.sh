@@ -21,7 +21,7 @@ W=$(mktemp -d "$ROOT/build/bad_inputs_cli.XXXXXX") || exit 2
 trap 'rm -rf "$W"' EXIT
 H="$W/helper"
 cc -O1 -std=c11 -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc/cli -o "$H" tests/cli_helper.c \
-    src/cli/image_io.c src/cli/png_io.c src/cli/pnm_io.c src/cli/sample_layout.c \
+    src/cli/image_io.c src/cli/image_reader.c src/cli/png_io.c src/cli/pnm_io.c src/cli/sample_layout.c \
     src/cli/cli_util.c libsrsw.a -lpng -lz -lm -pthread || exit 2
 
 ROWS="$W/rows"

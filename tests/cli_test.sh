@@ -61,7 +61,7 @@ H="$T/helper"
 # be a sanitizer build, whose runtime the helper must link too
 # shellcheck disable=SC2086
 if ! $HCC -O1 ${CFLAGS:-} -std=c11 -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc/cli \
-        -o "$H" tests/cli_helper.c src/cli/image_io.c src/cli/png_io.c src/cli/pnm_io.c \
+        -o "$H" tests/cli_helper.c src/cli/image_io.c src/cli/image_reader.c src/cli/png_io.c src/cli/pnm_io.c \
         src/cli/sample_layout.c src/cli/cli_util.c \
         libsrsw.a ${LDFLAGS:-} -lpng -lz -lm -pthread 2>"$T/err"; then
     bad "compile tests/cli_helper.c"

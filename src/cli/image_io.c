@@ -123,24 +123,20 @@ void io_warn(const char *fmt, ...)
 
 /* ---- reading ------------------------------------------------------------- */
 
-int io_read_image_mem(const uint8_t *data, size_t size, const char *name,
-                      io_image *out, char *err, size_t errlen)
+int io_detect_format(const uint8_t *data, size_t size, const char *name,
+                     char *err, size_t errlen)
 {
     static const uint8_t png_sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a,
                                        '\n'};
-    int r = -1;
-    if (!name)
-        name = "input";
-    io_image_init(out);
     if (size == 0)
         cli_set_err(err, errlen, "%s: empty input", name);
     else if (size >= 8 && memcmp(data, png_sig, 8) == 0)
-        r = io_read_png(data, size, name, out, err, errlen);
+        return IO_FORMAT_PNG;
     else if (size >= 2 && data[0] == 'P' && (data[1] == '5' || data[1] == '6'))
-        r = io_read_pnm(data, size, name, out, err, errlen);
+        return IO_FORMAT_PNM;
     else if (size >= 3 && data[0] == 'P' && data[1] == '7' &&
              (data[2] == '\n' || data[2] == '\r' || data[2] == ' '))
-        r = io_read_pnm(data, size, name, out, err, errlen);
+        return IO_FORMAT_PNM;
     else if (size >= 2 && data[0] == 'P' && data[1] >= '1' && data[1] <= '4')
         cli_set_err(err, errlen, "%s: PNM type P%c is not supported (use P5, "
                     "P6 or P7)", name, data[1]);
@@ -148,6 +144,21 @@ int io_read_image_mem(const uint8_t *data, size_t size, const char *name,
         cli_set_err(err, errlen, "%s: damaged PNG signature", name);
     else
         cli_set_err(err, errlen, "%s: not a PNG or PNM image", name);
+    return -1;
+}
+
+int io_read_image_mem(const uint8_t *data, size_t size, const char *name,
+                      io_image *out, char *err, size_t errlen)
+{
+    int r = -1, format;
+    if (!name)
+        name = "input";
+    io_image_init(out);
+    format = io_detect_format(data, size, name, err, errlen);
+    if (format == IO_FORMAT_PNG)
+        r = io_read_png(data, size, name, out, err, errlen);
+    else if (format == IO_FORMAT_PNM)
+        r = io_read_pnm(data, size, name, out, err, errlen);
     if (r)
         io_image_free(out);
     return r;

@@ -103,6 +103,39 @@ int io_read_image_mem(const uint8_t *data, size_t size, const char *name,
 int io_read_image_path(const char *path, io_image *out, char *err,
                        size_t errlen);
 
+/* ---- reading row by row -------------------------------------------------
+ * A reader gives an image's rows top to bottom, so that a big image never
+ * has to be in memory: it holds the bytes of one row (PNG: libpng's state
+ * of one row; PNM: one row of the file's samples).  The shape, format and
+ * layout are known once it is open.  Metadata comes from the chunks before
+ * the image data at open and from those after it at io_reader_finish (PNG
+ * text may follow IDAT), in the order io_read_image_path gives them.
+ * Some inputs are read whole at open, as io_read_image_path does, and then
+ * handed out row by row: interlaced PNG (its passes need every row) and PNG
+ * with an sBIT below the sample depth (whether the samples reduce exactly
+ * is known only once all of them are in); io_reader_whole() says so.  So is
+ * everything when `whole` is asked for (rswenc --psnr).  Errors found in
+ * the rows (truncation, a sample above maxval, a bad CRC in IDAT) come
+ * from io_reader_rows: the caller must not use what it had before as an
+ * image. */
+typedef struct io_reader io_reader;
+
+int io_reader_open(io_reader **r, const char *path, int whole, char *err,
+                   size_t errlen);
+/* The image: shape (img.width, height, channels, bit_depth of the coded
+ * samples), format, layout, metadata so far; img.pixels is set only when the
+ * image is held whole (io_reader_whole). */
+const io_image *io_reader_image(const io_reader *r);
+int io_reader_whole(const io_reader *r);
+/* The next `rows` rows of the coded samples, packed as in srsw_image, into
+ * pixels (`stride` bytes apart). */
+int io_reader_rows(io_reader *r, void *pixels, size_t stride, uint32_t rows,
+                   char *err, size_t errlen);
+/* After the last row: the end of the file (PNG: its chunks after the image
+ * data, their metadata added to the image). */
+int io_reader_finish(io_reader *r, char *err, size_t errlen);
+void io_reader_free(io_reader *r);
+
 /* The output format for a path (IO_FORMAT_PNG for "-" and unknown names). */
 int io_format_for_path(const char *path);
 const char *io_format_name(int format);

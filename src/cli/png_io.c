@@ -122,6 +122,7 @@ typedef struct png_read_ctx {
     char msg[200];
     char ihdr_reason[200]; /* libpng warns why IHDR is bad, then fails */
     png_bytep *rows;
+    io_source *src;        /* reading row by row: the bytes come from here */
 } png_read_ctx;
 
 static void png_read_error_fn(png_structp png, png_const_charp msg)
@@ -150,6 +151,21 @@ static void png_mem_read_fn(png_structp png, png_bytep out, size_t n)
     }
     memcpy(out, ctx->data + ctx->pos, n);
     ctx->pos += n;
+}
+
+static void png_source_read_fn(png_structp png, png_bytep out, size_t n)
+{
+    png_read_ctx *ctx = png_get_io_ptr(png);
+    char err[200];
+    size_t got = io_source_read(ctx->src, out, n, err, sizeof err);
+    ctx->pos = (size_t)ctx->src->consumed;
+    if (got == (size_t)-1)
+        png_error(png, err);
+    if (got < n) {
+        ctx->truncated = 1;
+        ctx->size = ctx->pos;
+        png_error(png, "truncated");
+    }
 }
 
 static void png_read_failure(const png_read_ctx *ctx, char *err, size_t errlen)
@@ -374,6 +390,136 @@ int io_read_png(const uint8_t *data, size_t size, const char *name,
     free(ctx->rows);
     free(ctx);
     return ret;
+}
+
+/* ---- reading row by row ---------------------------------------------------- */
+
+typedef struct png_rows {
+    png_read_ctx ctx;
+    png_structp png;
+    png_infop info;
+} png_rows;
+
+static void png_rows_release(void *state)
+{
+    png_rows *p = state;
+    if (!p)
+        return;
+    png_destroy_read_struct(&p->png, p->info ? &p->info : NULL, NULL);
+    free(p);
+}
+
+/* Up to the first IDAT (may longjmp): the shape, or 1 when the image must
+ * be read whole (interlaced; an sBIT to try to reduce the samples to). */
+static int png_rows_head(png_rows *p, io_image *im, char *err, size_t errlen)
+{
+    png_structp png = p->png;
+    png_infop info = p->info;
+    png_uint_32 w, h;
+    int depth, ctype, interlace;
+    uint32_t sample_depth, sbit;
+    png_set_read_fn(png, &p->ctx, png_source_read_fn);
+    png_set_user_limits(png, IO_MAX_DIMENSION, IO_MAX_DIMENSION);
+    png_set_chunk_malloc_max(png, IO_MAX_CHUNK_BYTES);
+    png_set_benign_errors(png, 1);
+    png_read_info(png, info);
+    png_get_IHDR(png, info, &w, &h, &depth, &ctype, &interlace, NULL, NULL);
+    if (interlace != PNG_INTERLACE_NONE)
+        return 1;
+    sample_depth = png_setup_transforms(png, info, depth, ctype, interlace);
+    sbit = png_uniform_sbit(png, info, ctype);
+    if (sbit != 0 && sbit < sample_depth)
+        return 1;
+    png_read_update_info(png, info);
+    im->img = (srsw_image){w, h, png_get_channels(png, info), sample_depth, 0,
+                           NULL};
+    im->img.stride = srsw_image_row_bytes(w, im->img.channels, sample_depth);
+    if (png_get_rowbytes(png, info) != im->img.stride) {
+        cli_set_err(err, errlen, "%s: unexpected PNG row size", p->ctx.name);
+        return -1;
+    }
+    io_layout_plain(&im->layout, sample_depth);
+    im->format = IO_FORMAT_PNG;
+    return 0;
+}
+
+static void png_rows_read(png_rows *p, uint8_t *pixels, size_t stride,
+                          uint32_t rows)
+{
+    uint32_t y;
+    for (y = 0; y < rows; y++)
+        png_read_row(p->png, pixels + (size_t)y * stride, NULL);
+}
+
+static int png_rows_next(void *state, uint8_t *pixels, size_t stride,
+                         uint32_t rows, char *err, size_t errlen)
+{
+    png_rows *p = state;
+    if (setjmp(p->ctx.jmp)) {
+        png_read_failure(&p->ctx, err, errlen);
+        return -1;
+    }
+    png_rows_read(p, pixels, stride, rows);
+    return 0;
+}
+
+/* The chunks after the image data, and the metadata of all of them (in
+ * the order io_read_png gives it). */
+static int png_rows_end(png_rows *p, io_image *im, char *err, size_t errlen)
+{
+    png_read_end(p->png, p->info);
+    if (png_collect_metadata(p->png, p->info, im, p->ctx.name)) {
+        cli_set_err(err, errlen, "%s: out of memory reading metadata",
+                    p->ctx.name);
+        return -1;
+    }
+    return 0;
+}
+
+static int png_rows_finish(void *state, io_image *im, char *err,
+                           size_t errlen)
+{
+    png_rows *p = state;
+    if (setjmp(p->ctx.jmp)) {
+        png_read_failure(&p->ctx, err, errlen);
+        return -1;
+    }
+    return png_rows_end(p, im, err, errlen);
+}
+
+int io_png_open_rows(io_source *src, io_image *im, io_row_decoder *dec,
+                     char *err, size_t errlen)
+{
+    png_rows *p = calloc(1, sizeof *p);
+    int rc;
+    if (!p) {
+        cli_set_err(err, errlen, "%s: out of memory", src->name);
+        return -1;
+    }
+    p->ctx.name = src->name;
+    p->ctx.src = src;
+    p->png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &p->ctx,
+                                    png_read_error_fn, png_read_warning_fn);
+    if (p->png)
+        p->info = png_create_info_struct(p->png);
+    if (!p->info) {
+        cli_set_err(err, errlen, "%s: cannot initialise libpng", src->name);
+        png_rows_release(p);
+        return -1;
+    }
+    if (setjmp(p->ctx.jmp)) {
+        png_read_failure(&p->ctx, err, errlen);
+        png_rows_release(p);
+        return -1;
+    }
+    rc = png_rows_head(p, im, err, errlen);
+    if (rc) {
+        png_rows_release(p);
+        return rc;
+    }
+    *dec = (io_row_decoder){png_rows_next, png_rows_finish, png_rows_release,
+                            p};
+    return 0;
 }
 
 /* ---- writing ------------------------------------------------------------ */

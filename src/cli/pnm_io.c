@@ -94,47 +94,74 @@ static int check_dims(long w, long h, const char *name, char *err,
     return -1;
 }
 
-/* Samples from data[pos..]: big-endian 16-bit when maxval > 255.  The
- * maxval goes into the layout (coded as they are, written back as it is). */
-static int pnm_read_samples(const uint8_t *data, size_t size, size_t pos,
-                            long w, long h, uint32_t ch, long maxval,
-                            io_image *out, const char *name, char *err,
-                            size_t errlen)
+/* count samples from src (big-endian 16-bit when maxval > 255) into dst
+ * (packed, as in srsw_image); src holds samples first .. first + count - 1
+ * of the file, whose samples start at byte `base` (for messages). */
+static int pnm_convert(const uint8_t *src, size_t count, long maxval,
+                       void *dst, size_t first, size_t base, const char *name,
+                       char *err, size_t errlen)
 {
-    uint32_t depth = depth_for_maxval(maxval);
-    size_t count, need, i;
     int wide = maxval >= 256;
-    if (io_alloc_pixels(&out->img, (uint32_t)w, (uint32_t)h, ch, depth, name,
-                        err, errlen))
-        return -1;
-    count = (size_t)w * (size_t)h * ch;
-    need = count * (wide ? 2u : 1u); /* fits: io_alloc_pixels checked it */
-    if (size - pos < need) {
-        cli_set_err(err, errlen, "%s: truncated PNM data (%zu of %zu bytes of "
-                    "samples)", name, size - pos, need);
-        return -1;
-    }
+    size_t i;
     for (i = 0; i < count; i++) {
-        const uint8_t *s = data + pos + (wide ? 2 * i : i);
+        const uint8_t *s = src + (wide ? 2 * i : i);
         uint32_t v = wide ? (uint32_t)(s[0] << 8 | s[1]) : s[0];
         if (v > (uint32_t)maxval) {
             cli_set_err(err, errlen, "%s: sample %zu (at byte %zu) is %u, "
-                        "above maxval %ld", name, i, (size_t)(s - data), v,
-                        maxval);
+                        "above maxval %ld", name, first + i,
+                        base + (first + i) * (wide ? 2u : 1u), v, maxval);
             return -1;
         }
         if (wide)
-            ((uint16_t *)out->img.pixels)[i] = (uint16_t)v;
+            ((uint16_t *)dst)[i] = (uint16_t)v;
         else
-            ((uint8_t *)out->img.pixels)[i] = (uint8_t)v;
+            ((uint8_t *)dst)[i] = (uint8_t)v;
     }
-    io_layout_plain(&out->layout, depth);
-    out->layout.maxval = (uint32_t)maxval;
     return 0;
 }
 
-static int read_pnm_p56(const uint8_t *data, size_t size, const char *name,
-                        io_image *out, char *err, size_t errlen)
+/* What a PNM header says: shape, format, and where the samples start. */
+typedef struct pnm_shape {
+    long w, h, maxval;
+    uint32_t ch;
+    int format;
+    size_t pos;
+} pnm_shape;
+
+static void pnm_set_layout(const pnm_shape *sh, io_image *out)
+{
+    io_layout_plain(&out->layout, depth_for_maxval(sh->maxval));
+    out->layout.maxval = (uint32_t)sh->maxval;
+    out->format = sh->format;
+}
+
+/* Samples from data[sh->pos..]: the maxval goes into the layout (coded as
+ * they are, written back as it is). */
+static int pnm_read_samples(const uint8_t *data, size_t size,
+                            const pnm_shape *sh, io_image *out,
+                            const char *name, char *err, size_t errlen)
+{
+    size_t count, need;
+    int wide = sh->maxval >= 256;
+    if (io_alloc_pixels(&out->img, (uint32_t)sh->w, (uint32_t)sh->h, sh->ch,
+                        depth_for_maxval(sh->maxval), name, err, errlen))
+        return -1;
+    count = (size_t)sh->w * (size_t)sh->h * sh->ch;
+    need = count * (wide ? 2u : 1u); /* fits: io_alloc_pixels checked it */
+    if (size - sh->pos < need) {
+        cli_set_err(err, errlen, "%s: truncated PNM data (%zu of %zu bytes of "
+                    "samples)", name, size - sh->pos, need);
+        return -1;
+    }
+    if (pnm_convert(data + sh->pos, count, sh->maxval, out->img.pixels, 0,
+                    sh->pos, name, err, errlen))
+        return -1;
+    pnm_set_layout(sh, out);
+    return 0;
+}
+
+static int parse_pnm_p56(const uint8_t *data, size_t size, const char *name,
+                         pnm_shape *sh, char *err, size_t errlen)
 {
     pnm_reader r = {data, size, 2};
     uint32_t ch = data[1] == '5' ? 1 : 3;
@@ -156,9 +183,9 @@ static int read_pnm_p56(const uint8_t *data, size_t size, const char *name,
         return -1;
     }
     r.pos++; /* the single whitespace after maxval */
-    out->format = ch == 1 ? IO_FORMAT_PGM : IO_FORMAT_PPM;
-    return pnm_read_samples(data, size, r.pos, w, h, ch, maxval, out, name,
-                            err, errlen);
+    *sh = (pnm_shape){w, h, maxval, ch, ch == 1 ? IO_FORMAT_PGM : IO_FORMAT_PPM,
+                      r.pos};
+    return 0;
 }
 
 /* Read one header line of a PAM into buf (without newline); 0 at the end of
@@ -265,8 +292,8 @@ static int check_pam(const pam_header *hd, const char *name, char *err,
     return -1;
 }
 
-static int read_pam(const uint8_t *data, size_t size, const char *name,
-                    io_image *out, char *err, size_t errlen)
+static int parse_pam(const uint8_t *data, size_t size, const char *name,
+                     pnm_shape *sh, char *err, size_t errlen)
 {
     pnm_reader r = {data, size, 3};
     pam_header hd = {-1, -1, -1, -1, ""};
@@ -284,17 +311,121 @@ static int read_pam(const uint8_t *data, size_t size, const char *name,
     }
     if (f < 0 || check_pam(&hd, name, err, errlen))
         return -1;
-    out->format = IO_FORMAT_PAM;
-    return pnm_read_samples(data, size, r.pos, hd.w, hd.h, (uint32_t)hd.depth,
-                            hd.maxval, out, name, err, errlen);
+    *sh = (pnm_shape){hd.w, hd.h, hd.maxval, (uint32_t)hd.depth, IO_FORMAT_PAM,
+                      r.pos};
+    return 0;
+}
+
+static int parse_pnm(const uint8_t *data, size_t size, const char *name,
+                     pnm_shape *sh, char *err, size_t errlen)
+{
+    if (size >= 2 && (data[1] == '5' || data[1] == '6'))
+        return parse_pnm_p56(data, size, name, sh, err, errlen);
+    return parse_pam(data, size, name, sh, err, errlen);
 }
 
 int io_read_pnm(const uint8_t *data, size_t size, const char *name,
                 io_image *out, char *err, size_t errlen)
 {
-    if (size >= 2 && (data[1] == '5' || data[1] == '6'))
-        return read_pnm_p56(data, size, name, out, err, errlen);
-    return read_pam(data, size, name, out, err, errlen);
+    pnm_shape sh;
+    if (parse_pnm(data, size, name, &sh, err, errlen))
+        return -1;
+    return pnm_read_samples(data, size, &sh, out, name, err, errlen);
+}
+
+/* ---- reading row by row ---------------------------------------------------- */
+
+/* Largest PNM header read (comments included). */
+#define PNM_MAX_HEADER ((size_t)1 << 20)
+
+typedef struct pnm_rows {
+    io_source *src;
+    pnm_shape sh;
+    uint8_t *row;          /* one row of the file's bytes */
+    size_t row_bytes;
+    size_t done;           /* samples given so far */
+} pnm_rows;
+
+static int pnm_rows_next(void *state, uint8_t *pixels, size_t stride,
+                         uint32_t rows, char *err, size_t errlen)
+{
+    pnm_rows *p = state;
+    const char *name = p->src->name;
+    size_t per_row = (size_t)p->sh.w * p->sh.ch, bps = p->sh.maxval >= 256 ? 2 : 1;
+    uint32_t y;
+    for (y = 0; y < rows; y++) {
+        size_t got = io_source_read(p->src, p->row, p->row_bytes, err, errlen);
+        if (got == (size_t)-1)
+            return -1;
+        if (got < p->row_bytes) {
+            cli_set_err(err, errlen, "%s: truncated PNM data (%zu of %zu bytes "
+                        "of samples)", name, p->done * bps + got,
+                        (size_t)p->sh.w * (size_t)p->sh.h * p->sh.ch * bps);
+            return -1;
+        }
+        if (pnm_convert(p->row, per_row, p->sh.maxval,
+                        pixels + (size_t)y * stride, p->done, p->sh.pos, name,
+                        err, errlen))
+            return -1;
+        p->done += per_row;
+    }
+    return 0;
+}
+
+static void pnm_rows_release(void *state)
+{
+    pnm_rows *p = state;
+    if (p)
+        free(p->row);
+    free(p);
+}
+
+/* The header from the bytes peeked: a longer look while it fails to parse
+ * and the input goes on (comments may be long). */
+static int pnm_peek_header(io_source *src, pnm_shape *sh, char *err,
+                           size_t errlen)
+{
+    size_t want = 4096;
+    for (;;) {
+        size_t got;
+        const uint8_t *p = io_source_peek(src, want, &got, err, errlen);
+        if (!p)
+            return -1;
+        if (parse_pnm(p, got, src->name, sh, err, errlen) == 0)
+            return 0;
+        if (got < want || want >= PNM_MAX_HEADER)
+            return -1;
+        want *= 2;
+    }
+}
+
+int io_pnm_open_rows(io_source *src, io_image *im, io_row_decoder *dec,
+                     char *err, size_t errlen)
+{
+    pnm_shape sh;
+    pnm_rows *p;
+    if (pnm_peek_header(src, &sh, err, errlen) ||
+        io_source_read(src, NULL, sh.pos, err, errlen) != sh.pos)
+        return -1;
+    p = calloc(1, sizeof *p);
+    if (p) {
+        p->src = src;
+        p->sh = sh;
+        p->row_bytes = (size_t)sh.w * sh.ch * (sh.maxval >= 256 ? 2 : 1);
+        p->row = malloc(p->row_bytes);
+    }
+    if (!p || !p->row) {
+        pnm_rows_release(p);
+        cli_set_err(err, errlen, "%s: out of memory", src->name);
+        return -1;
+    }
+    im->img = (srsw_image){(uint32_t)sh.w, (uint32_t)sh.h, sh.ch,
+                           depth_for_maxval(sh.maxval), 0, NULL};
+    im->img.stride = srsw_image_row_bytes(im->img.width, sh.ch,
+                                          im->img.bit_depth);
+    pnm_set_layout(&sh, im);
+    *dec = (io_row_decoder){pnm_rows_next, NULL, pnm_rows_release, p};
+    return 0;
 }
 
 /* ---- writing ------------------------------------------------------------ */

@@ -21,6 +21,9 @@ enum {
 
 static const char *prog = "rswenc";
 
+/* Rows read and handed to the encoder at a time: about this many bytes. */
+#define ROWS_BYTES ((size_t)1 << 20)
+
 enum {
     O_OUTPUT, O_QUALITY, O_MAX_ERROR, O_LOSSLESS, O_LEVELS, O_TILE,
     O_THREADS, O_CPU, O_FAST, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
@@ -80,6 +83,13 @@ static void usage(FILE *f)
 "Metadata of a PNG input (ICC profile, EXIF, XMP, text) is stored in the\n"
 ".rsw file.  So is how the samples map to the input's (PNG sBIT, 16-bit\n"
 "containers, PNM maxval), so that rswdec writes them back exactly.\n"
+"\n"
+"The input is read row by row and coded one tile row at a time, so it\n"
+"never has to be in memory whole (PNM, non-interlaced PNG, standard input\n"
+"too): memory is about one tile row of samples plus the coded file.\n"
+"Interlaced PNG, PNG with an sBIT below the sample depth (whether the\n"
+"samples reduce exactly needs all of them) and --psnr read the whole image\n"
+"first.  The file is written only once every tile is coded.\n"
 "\n"
 "A regular OUTPUT is replaced only once the whole new file has been\n"
 "written (a symbolic link is followed to the regular file it names, which\n"
@@ -241,34 +251,144 @@ static void set_encode_options(const enc_args *a, const io_image *in,
     opt->effort = a->fast ? SRSW_EFFORT_FAST : 0;
 }
 
-static int encode(const enc_args *a, const io_image *in, uint8_t **rsw,
-                  size_t *rsw_size, srsw_encode_stats *stats)
+/* Where the coded file goes: the output file as it comes (replaced only
+ * once complete), and for --psnr a copy in memory. */
+typedef struct enc_sink {
+    cli_outfile *out;    /* NULL: not written as it comes */
+    uint8_t *copy;       /* --psnr: the whole file */
+    size_t size, cap;
+    int failed;          /* a message is in err */
+    char err[512];
+} enc_sink;
+
+static int sink_write(void *user, const uint8_t *data, size_t size)
 {
-    srsw_encode_options opt;
+    enc_sink *k = user;
+    if (k->out && cli_out_write(k->out, data, size, k->err, sizeof k->err)) {
+        k->failed = 1;
+        return -1;
+    }
+    if (k->cap) {
+        if (size > k->cap - k->size) {
+            size_t nc = k->cap;
+            uint8_t *nb;
+            while (nc - k->size < size)
+                nc *= 2;
+            nb = realloc(k->copy, nc);
+            if (!nb) {
+                snprintf(k->err, sizeof k->err, "out of memory");
+                k->failed = 1;
+                return -1;
+            }
+            k->copy = nb;
+            k->cap = nc;
+        }
+        memcpy(k->copy + k->size, data, size);
+    }
+    k->size += size;
+    return 0;
+}
+
+/* Every row of the input into the encoder, a few at a time.  0, or an exit
+ * status after a message (the input's, or the encoder's). */
+static int push_image(const enc_args *a, io_reader *rd, srsw_encoder *enc)
+{
+    const srsw_image *shape = &io_reader_image(rd)->img;
+    size_t rb = srsw_image_row_bytes(shape->width, shape->channels,
+                                     shape->bit_depth);
+    uint32_t step = rb < ROWS_BYTES ? (uint32_t)(ROWS_BYTES / rb) : 1, y;
+    uint8_t *rows = malloc(rb * (step < shape->height ? step : shape->height));
+    char err[512];
+    int st = 0, r;
+    if (!rows) {
+        fprintf(stderr, "%s: out of memory\n", prog);
+        return EXIT_ENCODE;
+    }
+    for (y = 0; y < shape->height && !st; y += step) {
+        uint32_t k = shape->height - y < step ? shape->height - y : step;
+        if (io_reader_rows(rd, rows, rb, k, err, sizeof err)) {
+            fprintf(stderr, "%s: %s\n", prog, err);
+            st = EXIT_INPUT;
+        } else if ((r = srsw_encoder_push_rows(enc, rows, rb, k)) != SRSW_OK) {
+            fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
+                    cli_input_name(a->input), srsw_strerror(r));
+            st = EXIT_ENCODE;
+        }
+    }
+    free(rows);
+    if (!st && io_reader_finish(rd, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        st = EXIT_INPUT;
+    }
+    return st;
+}
+
+/* The metadata the input carried (all of it is known once its last rows
+ * are read) and the layout item, into the encoder. */
+static int add_metadata(const enc_args *a, const io_image *in,
+                        srsw_encoder *enc)
+{
     srsw_metadata *meta;
-    size_t count;
+    size_t count, i;
     char text[96];
+    int r = SRSW_OK;
+    if (meta_to_store(in, a->strip, text, sizeof text, &meta, &count))
+        r = SRSW_ENOMEM;
+    for (i = 0; i < count && r == SRSW_OK; i++)
+        r = srsw_encoder_add_metadata(enc, &meta[i]);
+    free(meta);
+    if (r != SRSW_OK)
+        fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
+                cli_input_name(a->input), srsw_strerror(r));
+    return r == SRSW_OK ? 0 : EXIT_ENCODE;
+}
+
+/* The file, once every tile is coded, into the sink. */
+static int finish(const enc_args *a, srsw_encoder *enc, enc_sink *sink,
+                  srsw_encode_stats *stats)
+{
     int r;
+    memset(stats, 0, sizeof *stats);
+    stats->certified_bound = -1;
+    r = srsw_encoder_finish(enc, sink_write, sink, stats);
+    if (r == SRSW_OK)
+        return 0;
+    if (sink->failed) {
+        fprintf(stderr, "%s: %s\n", prog, sink->err);
+        return EXIT_OUTPUT;
+    }
+    fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
+            cli_input_name(a->input), srsw_strerror(r));
+    return EXIT_ENCODE;
+}
+
+/* Read, encode and write, the rows going through as they are read. */
+static int encode(const enc_args *a, io_reader *rd, enc_sink *sink,
+                  srsw_encode_stats *stats)
+{
+    const io_image *in = io_reader_image(rd);
+    srsw_encode_options opt;
+    srsw_encoder *enc;
+    int r, st;
     set_encode_options(a, in, &opt);
     if (a->verbose && a->max_error > 0 && opt.max_error != a->max_error)
         fprintf(stderr, "%s: --max-error %d in the input's units is %d in "
                 "the coded %u-bit samples\n", prog, a->max_error,
                 opt.max_error, in->img.bit_depth);
-    if (meta_to_store(in, a->strip, text, sizeof text, &meta, &count)) {
-        free(meta);
-        fprintf(stderr, "%s: out of memory\n", prog);
-        return EXIT_ENCODE;
-    }
-    memset(stats, 0, sizeof *stats);
-    stats->certified_bound = -1;
-    r = srsw_encode(&in->img, &opt, meta, count, NULL, rsw, rsw_size, stats);
-    free(meta);
+    r = srsw_encoder_create(in->img.width, in->img.height, in->img.channels,
+                            in->img.bit_depth, &opt, NULL, &enc);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: encoding %s failed: %s\n", prog,
                 cli_input_name(a->input), srsw_strerror(r));
         return EXIT_ENCODE;
     }
-    return 0;
+    st = push_image(a, rd, enc);
+    if (!st)
+        st = add_metadata(a, in, enc);
+    if (!st)
+        st = finish(a, enc, sink, stats);
+    srsw_encoder_destroy(enc);
+    return st;
 }
 
 /* ---- --psnr ---------------------------------------------------------------- */
@@ -331,18 +451,19 @@ static int report_psnr(const enc_args *a, const io_image *in,
 
 /* ---- main ------------------------------------------------------------------ */
 
-static int read_input(const enc_args *a, io_image *in)
+static int open_input(const enc_args *a, io_reader **rd)
 {
     char err[512];
     io_set_warning_handler(print_warning);
-    if (io_read_image_path(a->input, in, err, sizeof err)) {
+    /* --psnr compares with the samples read: it holds the image */
+    if (io_reader_open(rd, a->input, a->want_psnr, err, sizeof err)) {
         fprintf(stderr, "%s: %s\n", prog, err);
         return EXIT_INPUT;
     }
     /* fail before encoding when the output cannot be written */
     if (a->output && cli_check_output(a->output, err, sizeof err)) {
         fprintf(stderr, "%s: %s\n", prog, err);
-        io_image_free(in);
+        io_reader_free(*rd);
         return EXIT_OUTPUT;
     }
     return 0;
@@ -381,36 +502,67 @@ static void report_output(const enc_args *a, const io_image *in,
                 stats->certified_bound);
 }
 
+/* --psnr: the file is kept in memory, checked, then written whole; else it
+ * goes to the output as it is produced (a regular file is replaced only
+ * once it is complete). */
+static int run(const enc_args *a, io_reader *rd, srsw_encode_stats *stats,
+               size_t *rsw_size)
+{
+    enc_sink sink;
+    cli_outfile out;
+    char err[512];
+    int st;
+    memset(&sink, 0, sizeof sink);
+    if (a->want_psnr) {
+        sink.cap = 65536;
+        sink.copy = malloc(sink.cap);
+        if (!sink.copy) {
+            fprintf(stderr, "%s: out of memory\n", prog);
+            return EXIT_ENCODE;
+        }
+    } else if (cli_out_open(&out, a->output, err, sizeof err)) {
+        fprintf(stderr, "%s: %s\n", prog, err);
+        return EXIT_OUTPUT;
+    } else {
+        sink.out = &out;
+    }
+    st = encode(a, rd, &sink, stats);
+    *rsw_size = sink.size;
+    if (!st && a->want_psnr)
+        st = report_psnr(a, io_reader_image(rd), sink.copy, sink.size);
+    if (!st && a->want_psnr && a->output &&
+        cli_write_file_atomic(a->output, sink.copy, sink.size, err, sizeof err))
+        st = EXIT_OUTPUT;
+    else if (!st && sink.out && cli_out_commit(&out, err, sizeof err))
+        st = EXIT_OUTPUT;
+    if (st == EXIT_OUTPUT && !sink.failed)
+        fprintf(stderr, "%s: %s\n", prog, err);
+    if (sink.out)
+        cli_out_abort(&out);
+    free(sink.copy);
+    return st;
+}
+
 int main(int argc, char **argv)
 {
     enc_args a;
-    io_image in;
+    io_reader *rd;
     srsw_encode_stats stats;
-    uint8_t *rsw = NULL;
     size_t rsw_size = 0;
-    char err[512];
     double t0;
     int status = parse_args(argc, argv, &a);
 
     if (status)
         return status == DONE ? EXIT_OK : status;
-    if ((status = read_input(&a, &in)) != 0)
+    if ((status = open_input(&a, &rd)) != 0)
         return status;
-    if (a.verbose)
-        report_input(&a, &in);
     t0 = cli_now();
-    status = encode(&a, &in, &rsw, &rsw_size, &stats);
+    status = run(&a, rd, &stats, &rsw_size);
     t0 = cli_now() - t0;
-    if (!status && a.want_psnr)
-        status = report_psnr(&a, &in, rsw, rsw_size);
-    if (!status && a.output &&
-        cli_write_file_atomic(a.output, rsw, rsw_size, err, sizeof err)) {
-        fprintf(stderr, "%s: %s\n", prog, err);
-        status = EXIT_OUTPUT;
+    if (!status && a.verbose) {
+        report_input(&a, io_reader_image(rd));
+        report_output(&a, io_reader_image(rd), rsw_size, &stats, t0);
     }
-    if (!status && a.verbose)
-        report_output(&a, &in, rsw_size, &stats, t0);
-    srsw_free(NULL, rsw);
-    io_image_free(&in);
+    io_reader_free(rd);
     return status;
 }
