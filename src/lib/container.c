@@ -13,6 +13,17 @@ static void *raw_alloc(const srsw_allocator *a, size_t n) {
     return (a && a->alloc) ? a->alloc(a->opaque, n) : malloc(n);
 }
 
+int obuf_reserve(obuf *b, size_t cap) {
+    if (b->failed) return SRSW_ENOMEM;
+    if (cap <= b->cap) return SRSW_OK;
+    uint8_t *np = raw_alloc(b->alloc, cap);
+    if (!np) { b->failed = 1; return SRSW_ENOMEM; }
+    if (b->len) memcpy(np, b->p, b->len);
+    srsw_free(b->alloc, b->p);
+    b->p = np; b->cap = cap;
+    return SRSW_OK;
+}
+
 int obuf_put(obuf *b, const void *data, size_t n) {
     if (b->failed) return SRSW_ENOMEM;
     if (n > SIZE_MAX - b->len) { b->failed = 1; return SRSW_ENOMEM; }

@@ -40,6 +40,9 @@ typedef struct obuf {
 } obuf;
 void obuf_init(obuf *b, const srsw_allocator *alloc);
 int obuf_put(obuf *b, const void *data, size_t n);
+/* Room for `cap` bytes in all, allocated exactly (no doubling): for a
+ * buffer whose final size is known, such as a coded tile segment. */
+int obuf_reserve(obuf *b, size_t cap);
 int obuf_chunk(obuf *b, const char type[4], const uint8_t *data, size_t n);
 void obuf_release(obuf *b);
 

@@ -150,6 +150,7 @@ struct srsw_encoder {
     int32_t (*tile_bounds)[MAX_LEVELS + 2];   /* bounded files: per tile, per segment count */
     float cost[BC_COST_TAB];    /* bits per decision, for the rate-distortion choices */
     const srsw_image *whole;    /* srsw_encode: the caller's image, read in place */
+    obuf *out_buf;              /* srsw_encode: the output, reserved at its size */
     srsw_image strip;           /* rows strip_y0 .. strip_y0 + strip.height - 1 (owned) */
     uint32_t strip_y0, strip_fill;
     uint32_t rows_in;           /* rows received */
@@ -223,7 +224,10 @@ static int code_segment(enc_job *j, tile_state *ts, uint32_t t, uint32_t s, srsw
     int rc = seg_encode(j->h, ts, s, (s >= 1 && s <= j->h->levels) ? &rdo : NULL, &e, mem);
     rc_enc_finish(&e);
     if (!rc && e.failed) rc = SRSW_ENOMEM;
-    if (!rc) rc = obuf_put(job_seg(j, s, t), e.buf, e.len);
+    /* segments are kept until the file is written: exactly their size */
+    obuf *o = job_seg(j, s, t);
+    if (!rc && e.len) rc = obuf_reserve(o, o->len + e.len);
+    if (!rc) rc = obuf_put(o, e.buf, e.len);
     rc_enc_free(&e);
     return rc;
 }
@@ -760,6 +764,9 @@ static int write_file(srsw_encoder *e, sink *k, uint64_t *bytes) {
     if (!rc) {
         *bytes = start.len + 12;   /* ... + IEND */
         for (uint32_t s = 0; s < h->nsegments; s++) *bytes += 12 + levl_size(h, e->segs, s);
+        if (e->out_buf && (*bytes > SIZE_MAX || obuf_reserve(e->out_buf, (size_t)*bytes))) rc = SRSW_ENOMEM;
+    }
+    if (!rc) {
         sink_put(k, start.p, start.len);
         for (uint32_t s = 0; s < h->nsegments; s++) levl_write(k, h, e->segs, s);
         sink_chunk_end(k, sink_chunk_begin(k, "IEND", 0));
@@ -820,13 +827,14 @@ int srsw_encode_rows(uint32_t width, uint32_t height, uint32_t channels, uint32_
  * all its tiles are coded in one pass. */
 static int encode_image(const srsw_image *img, const srsw_encode_options *opt, const srsw_metadata *meta,
                         size_t meta_count, const srsw_allocator *alloc, srsw_write_fn write, void *user,
-                        srsw_encode_stats *stats) {
+                        obuf *out_buf, srsw_encode_stats *stats) {
     int rc = check_image(img);
     if (!rc && meta_count && !meta) rc = SRSW_EINVAL;
     size_t stride = rc ? 0 : img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
     if (!rc) rc = check_rows(img->pixels, stride, img->height, (size_t)img->width * img->channels, img->bit_depth);
     srsw_encoder *e = NULL;
     if (!rc) rc = encoder_open(img->width, img->height, img->channels, img->bit_depth, opt, alloc, img, &e);
+    if (!rc) e->out_buf = out_buf;
     for (size_t i = 0; i < meta_count && !rc; i++) rc = srsw_encoder_add_metadata(e, &meta[i]);
     if (!rc && !e->steps_ready) {
         uint32_t sample[TRIAL_TILES];
@@ -849,7 +857,7 @@ int srsw_encode(const srsw_image *img, const srsw_encode_options *opt, const srs
     if (!mem_hooks_valid(alloc)) return SRSW_EINVAL;
     obuf o;
     obuf_init(&o, alloc);
-    int rc = encode_image(img, opt, meta, meta_count, alloc, obuf_write, &o, stats);
+    int rc = encode_image(img, opt, meta, meta_count, alloc, obuf_write, &o, &o, stats);
     if (rc == SRSW_EIO) rc = SRSW_ENOMEM;   /* the only way obuf_write fails */
     if (rc) { obuf_release(&o); return rc; }
     *out = o.p; *out_size = o.len;
@@ -860,5 +868,5 @@ int srsw_encode_write(const srsw_image *img, const srsw_encode_options *opt, con
                       size_t meta_count, const srsw_allocator *alloc, srsw_write_fn write, void *user,
                       srsw_encode_stats *stats) {
     if (!write) return SRSW_EINVAL;
-    return encode_image(img, opt, meta, meta_count, alloc, write, user, stats);
+    return encode_image(img, opt, meta, meta_count, alloc, write, user, NULL, stats);
 }
