@@ -1044,6 +1044,32 @@ static int cmd_sbitpng(int argc, char **argv)
     return 0;
 }
 
+/* interlace IN OUT.png: an 8-bit RGB image as an interlaced (Adam7) PNG. */
+static int cmd_interlace(int argc, char **argv)
+{
+    io_image a;
+    char err[512];
+    mbuf m;
+    FILE *f;
+    if (argc != 4)
+        return 2;
+    if (io_read_image_path(argv[2], &a, err, sizeof err) ||
+        a.img.channels != 3 || a.img.bit_depth != 8) {
+        fprintf(stderr, "interlace: %s: needs an 8-bit RGB image\n", argv[2]);
+        return 2;
+    }
+    m = make_png(a.img.width, a.img.height, 8, PNG_COLOR_TYPE_RGB, 1,
+                 a.img.pixels, a.img.stride, NULL, 0, NULL, 0, NULL, NULL, 0);
+    io_image_free(&a);
+    f = m.p ? fopen(argv[3], "wb") : NULL;
+    if (!f || fwrite(m.p, 1, m.n, f) != m.n || fclose(f)) {
+        fprintf(stderr, "interlace: cannot make %s\n", argv[3]);
+        return 2;
+    }
+    free(m.p);
+    return 0;
+}
+
 /* Copy IN (a PNG or an .rsw file: both are signature + length/type/data/CRC
  * chunks) to OUT with one bit of the CRC of its first TYPE chunk flipped. */
 static int cmd_badcrc(int argc, char **argv)
@@ -1072,6 +1098,7 @@ int main(int argc, char **argv)
     if (argc < 2) {
         fprintf(stderr, "usage: cli_helper gen|genmax|sbitpng|cmp|cmpcoded|"
                         "dims|layout|convert|meta|badcrc|box|crop|wholedec|"
+                        "interlace|"
                         "selftest "
                         "...\n");
         return 2;
@@ -1100,6 +1127,8 @@ int main(int argc, char **argv)
         return cmd_crop(argc, argv);
     if (strcmp(argv[1], "wholedec") == 0)
         return cmd_wholedec(argc, argv);
+    if (strcmp(argv[1], "interlace") == 0)
+        return cmd_interlace(argc, argv);
     if (strcmp(argv[1], "selftest") == 0)
         return selftest();
     fprintf(stderr, "cli_helper: unknown command %s\n", argv[1]);

@@ -277,6 +277,55 @@ expect 0 "--info on truncated input" "$DEC" --info "$T/trunc.rsw"
 if grep -q "TRUNCATED" "$T/out"; then ok; else bad "--info reports truncation"; fi
 expect 2 "--info on garbage" "$DEC" --info "$T/junk.png"
 
+# ---- the input read in strips ------------------------------------------------
+# rswenc reads PNM and non-interlaced PNG row by row and codes one tile row
+# at a time; --psnr reads the image whole first.  Both, and standard input,
+# must give the same file (lossy and bounded), over several tile rows.
+for c in 1 2 3 4; do
+    for d in 8 16; do
+        e=$(ext_for $c)
+        for f in "$T/strip_${c}_$d.$e" "$T/strip_${c}_$d.png"; do
+            "$H" gen 150 97 $c $d $((c + d)) "$f" || bad "gen strip $c $d"
+            for o in "-q 60" "--max-error 2"; do
+                expect 0 "strips: encode ${f##*/} $o" "$ENC" $o --tile 32 "$f" -o "$T/s1.rsw"
+                expect 0 "whole (--psnr): encode ${f##*/} $o" "$ENC" $o --tile 32 --psnr "$f" -o "$T/s2.rsw"
+                if cmp -s "$T/s1.rsw" "$T/s2.rsw"; then ok; else bad "strips and whole image differ: ${f##*/} $o"; fi
+                expect 0 "strips from stdin: ${f##*/} $o" sh -c "'$ENC' $o --tile 32 - -o '$T/s3.rsw' < '$f'"
+                if cmp -s "$T/s1.rsw" "$T/s3.rsw"; then ok; else bad "stdin and file differ: ${f##*/} $o"; fi
+            done
+            expect 0 "strips: lossless ${f##*/}" "$ENC" --lossless --tile 32 "$f" -o "$T/s4.rsw"
+            expect 0 "strips: decode lossless ${f##*/}" "$DEC" "$T/s4.rsw" -o "$T/s4.$e"
+            expect 0 "strips: lossless ${f##*/} identical" "$H" cmp "$f" "$T/s4.$e" 0
+        done
+    done
+done
+# interlaced PNG is read whole: same file as its non-interlaced twin
+"$H" interlace "$T/strip_3_8.ppm" "$T/strip_adam7.png" || bad "make interlaced PNG"
+expect 0 "interlaced PNG encodes" "$ENC" -q 60 --tile 32 "$T/strip_adam7.png" -o "$T/s5.rsw"
+expect 0 "non-interlaced twin encodes" "$ENC" -q 60 --tile 32 "$T/strip_3_8.ppm" -o "$T/s6.rsw"
+if cmp -s "$T/s5.rsw" "$T/s6.rsw"; then ok; else bad "interlaced PNG and its PPM give different files"; fi
+# damage found in the last rows: exit 2, and nothing at the output
+"$H" gen 150 97 3 8 5 "$T/whole.ppm" || bad "gen whole.ppm"
+head -c $(( $(stat -c %s "$T/whole.ppm") - 1000 )) "$T/whole.ppm" > "$T/cut.ppm"
+rm -f "$T/cut.rsw"
+expect 2 "PPM cut in its last rows" "$ENC" --tile 32 "$T/cut.ppm" -o "$T/cut.rsw"
+if grep -q "truncated PNM data" "$T/err"; then ok; else bad "truncated PPM: message"; fi
+if [ ! -e "$T/cut.rsw" ]; then ok; else bad "truncated PPM: an output was left"; fi
+expect 2 "PPM cut, from stdin" sh -c "'$ENC' --tile 32 - -o '$T/cut.rsw' < '$T/cut.ppm'"
+if [ ! -e "$T/cut.rsw" ]; then ok; else bad "truncated PPM from stdin: an output was left"; fi
+echo keep > "$T/old.rsw"
+expect 2 "PPM cut: an existing output" "$ENC" --tile 32 "$T/cut.ppm" -o "$T/old.rsw"
+if [ "$(cat "$T/old.rsw")" = keep ]; then ok; else bad "truncated PPM: the existing output was replaced"; fi
+# a sample above maxval in the last row
+"$H" genmax 40 70 1 200 3 "$T/max.pgm" || bad "genmax"
+printf '\377' | dd of="$T/max.pgm" bs=1 seek=$(( $(stat -c %s "$T/max.pgm") - 1 )) conv=notrunc 2>/dev/null
+expect 2 "sample above maxval in the last row" "$ENC" --tile 16 "$T/max.pgm" -o "$T/max.rsw"
+if grep -q "above maxval" "$T/err" && [ ! -e "$T/max.rsw" ]; then ok; else bad "sample above maxval: message or output left"; fi
+# a truncated PNG, cut in IDAT
+head -c $(( $(stat -c %s "$T/strip_3_8.png") - 200 )) "$T/strip_3_8.png" > "$T/cut.png"
+expect 2 "PNG cut in IDAT" "$ENC" --tile 32 "$T/cut.png" -o "$T/cutp.rsw"
+if [ ! -e "$T/cutp.rsw" ]; then ok; else bad "truncated PNG: an output was left"; fi
+
 # ---- metadata from PNG through .rsw to PNG -----------------------------------
 check "make PNG with text metadata" "$H" convert "$T/srcpng_3_8.png" "$T/meta.png" \
     "Title=rsw test" "Author=Jos\303\251" "XMP=<x:xmpmeta/>"
