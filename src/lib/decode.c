@@ -691,8 +691,11 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
             if (c > coef) coef = c;
             if (r > resid) resid = r;
             if (sm > samples) samples = sm;
-            /* everything a tile of this shape needs, before any tile runs */
-            int rc = tile_scratch_reserve(&w->scr, ws[a], hs[b], level, h->nplanes);
+            /* everything a tile of this shape needs, before any tile runs:
+             * planes are reconstructed over their own coefficients
+             * (tile_reconstruct_into), and need a buffer of their own only
+             * to add a residual */
+            int rc = tile_scratch_reserve(&w->scr, ws[a], hs[b], level, r ? h->nplanes : 0);
             if (rc) return rc;
         }
     if (coef > SIZE_MAX || resid > SIZE_MAX || samples > SIZE_MAX) return SRSW_ELIMIT;
@@ -703,9 +706,25 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
     return SRSW_OK;
 }
 
+/* Bytes of a worker's coefficient buffer for a render at `level`. */
+static uint64_t worker_coef_bytes(const srsw_decoder *d, uint32_t level) {
+    uint32_t ws[2], hs[2];
+    header_tile_shapes(&d->h, ws, hs);
+    uint64_t coef = 0;
+    for (int a = 0; a < 2; a++)
+        for (int b = 0; b < 2; b++) {
+            uint64_t c = tile_state_coef_need(&d->h, ws[a], hs[b], level) * sizeof(int32_t);
+            if (c > coef) coef = c;
+        }
+    return coef;
+}
+
 /* As many workers as threads allow and memory holds (at least one): the
- * result does not depend on how many. */
-static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, int *count) {
+ * result does not depend on how many.  A region whose output is smaller
+ * than one worker's coefficients (a 1024 x 1024 crop of an image of 1024
+ * tiles: 3 MiB of output, 42 MiB of working set a worker) takes one: a
+ * second would double the memory for a render that is quick anyway. */
+static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, uint64_t region_bytes, int *count) {
     if (!d->pool_made) {
         int rc = srsw_pool_create(&d->pool, srsw_worker_count(d->opt.threads, SRSW_MAX_THREADS), &d->mem);
         if (rc) return rc;
@@ -713,6 +732,7 @@ static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, int *co
     }
     int nw = srsw_worker_count(d->opt.threads, jobs);
     if (nw > srsw_pool_size(d->pool)) nw = srsw_pool_size(d->pool);
+    if (region_bytes && region_bytes < worker_coef_bytes(d, level)) nw = 1;
     for (int i = 0; i < nw; i++) {
         int rc = worker_ready(d, i, level);
         if (rc == SRSW_ENOMEM && i > 0) {
@@ -765,6 +785,11 @@ static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
     return rc;
 }
 
+/* Output bytes of a region render (0 for the whole image). */
+static uint64_t region_output_bytes(const srsw_decoder *d, uint32_t w, uint32_t ow, uint32_t oh) {
+    return w ? (uint64_t)ow * oh * d->h.channels * (d->h.bit_depth > 8 ? 2 : 1) : 0;
+}
+
 int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                         srsw_image *out) {
     uint32_t ow, oh;
@@ -779,7 +804,7 @@ int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y,
     rc = job_init(d, &j, level, x, y, w, h);
     uint32_t ncols = j.sx.t1 - j.sx.t0 + 1, nrows = j.sy.t1 - j.sy.t0 + 1;
     int nw = 1;
-    if (!rc) rc = workers_ready(d, ncols * nrows, level, &nw);
+    if (!rc) rc = workers_ready(d, ncols * nrows, level, region_output_bytes(d, w, ow, oh), &nw);
     if (!rc) {
         j.out = out;
         rc = render_pass(&j, 0, nrows, &nw);
@@ -799,7 +824,7 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
     rc = job_init(d, &j, level, x, y, w, h);
     uint32_t ncols = j.sx.t1 - j.sx.t0 + 1, nrows = j.sy.t1 - j.sy.t0 + 1;
     int nw = 1;
-    if (!rc) rc = workers_ready(d, ncols, level, &nw);
+    if (!rc) rc = workers_ready(d, ncols, level, region_output_bytes(d, w, ow, oh), &nw);
     /* one strip holds the tallest tile row */
     uint32_t tall = 0;
     for (uint32_t r = 0; r < nrows && !rc; r++)

@@ -205,21 +205,26 @@ void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
     planes_to_samples(h, zero, 1, 1, px);
 }
 
-/* The planes of the tile at `level` from nsegs >= 1 segments (no residual). */
+/* The planes of the tile at `level` from nsegs >= 1 segments (no residual)
+ * into out[p]: in the scratch, or (consume) each over its own
+ * coefficients, which tile_inverse allows, so that nothing but the
+ * coefficients holds a tile (the caller must decode it again to reuse it). */
 static int tile_planes(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level, uint32_t nsegs,
-                       tile_scratch *scr, int32_t **planes_out) {
+                       tile_scratch *scr, int consume, int32_t *out[MAX_PLANES]) {
     uint32_t ow = tile_axis_len(ts->w, level), oh = tile_axis_len(ts->h, level);
     size_t area = (size_t)ow * oh;
-    int32_t *planes = mem_reuse_get(scr->mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
-    if (!planes) return SRSW_ENOMEM;
+    int in_place = consume && tile_coef_count_above(ts->w, ts->h, h->levels, level) >= area;
+    int32_t *planes = in_place ? NULL
+                               : mem_reuse_get(scr->mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
+    if (!in_place && !planes) return SRSW_ENOMEM;
     uint8_t have[MAX_LEVELS + 1] = {0};
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
     tile_quant tq = {(int)h->coords, h->rho, 0, 0, header_vmax(h)};
     for (uint32_t p = 0; p < h->nplanes; p++) {
-        int rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, planes + p * area, scr);
+        out[p] = in_place ? ts->plane[p].ll : planes + p * area;
+        int rc = tile_inverse(tc, &ts->plane[p], &h->steps[p], &tq, level, have, out[p], scr);
         if (rc) return rc;
     }
-    *planes_out = planes;
     return SRSW_OK;
 }
 
@@ -227,17 +232,16 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
                           tile_scratch *scr, srsw_image *o, uint32_t x0, uint32_t x1, uint32_t y0, uint32_t y1,
                           uint32_t ox, uint32_t oy) {
     if (nsegs == 0 || (level == 0 && ts->resid && nsegs > h->levels + 1)) return SRSW_EINVAL;
-    int32_t *planes;
-    int rc = tile_planes(h, ts, tc, level, nsegs, scr, &planes);
+    int32_t *planes[MAX_PLANES];
+    int rc = tile_planes(h, ts, tc, level, nsegs, scr, 1, planes);
     if (rc) return rc;
     uint32_t ow = tile_axis_len(ts->w, level);
-    size_t area = (size_t)ow * tile_axis_len(ts->h, level);
     size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
     size_t pix = (size_t)o->channels * (o->bit_depth > 8 ? 2 : 1);
     int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
     for (uint32_t y = y0; y < y1; y++) {
         const int32_t *rows[4] = {NULL, NULL, NULL, NULL};
-        for (uint32_t p = 0; p < h->nplanes; p++) rows[p] = planes + p * area + (size_t)y * ow + x0;
+        for (uint32_t p = 0; p < h->nplanes; p++) rows[p] = planes[p] + (size_t)y * ow + x0;
         uint8_t *dst = (uint8_t *)o->pixels + (size_t)(oy + y - y0) * stride + (size_t)ox * pix;
         scr->dsp->store_row(rows, x1 - x0, h->channels, h->colour == 1, maxv, dst);
     }
@@ -253,10 +257,10 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
         for (size_t i = 0; i < area; i++) memcpy(out + i * h->channels, px, h->channels * sizeof *px);
         return SRSW_OK;
     }
-    int32_t *planes;
-    int rc = tile_planes(h, ts, tc, level, nsegs, scr, &planes);
+    int32_t *planes[MAX_PLANES];
+    int rc = tile_planes(h, ts, tc, level, nsegs, scr, 0, planes);  /* not consumed */
     if (rc) return rc;
-    planes_to_samples(h, planes, area, 0, out);
+    planes_to_samples(h, planes[0], area, 0, out);
     if (level == 0 && ts->resid && nsegs > h->levels + 1) add_residual(h, ts->resid, area, out);
     return SRSW_OK;
 }

@@ -58,7 +58,10 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc,
                      uint32_t level, uint32_t nsegs, int32_t *out, tile_scratch *scr);
 /* The same result for 1 <= nsegs without the residual, written straight
  * into an image: rows y0..y1-1, columns x0..x1-1 of the tile's level-K
- * samples at (ox, oy) of o (o->channels and bit_depth those of the file). */
+ * samples at (ox, oy) of o (o->channels and bit_depth those of the file).
+ * It uses up the tile's coefficients (each plane is reconstructed over its
+ * own, so that a worker needs no plane buffer): decode the segments again
+ * before another reconstruction. */
 int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level, uint32_t nsegs,
                           tile_scratch *scr, srsw_image *o, uint32_t x0, uint32_t x1, uint32_t y0, uint32_t y1,
                           uint32_t ox, uint32_t oy);

@@ -76,7 +76,9 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
 /* Decoder (normative): reconstruct the level-`level` signal of the tile
  * plane using detail levels > `level` for which have_level[l] is set (others
  * count as zero), rounded to integer samples, into out
- * (tile_axis_len(w,level) x tile_axis_len(h,level)). */
+ * (tile_axis_len(w,level) x tile_axis_len(h,level)).  out may be tp's own
+ * storage (when it is that large): it is written after the last read of
+ * tp, and the decoder reconstructs planes over their coefficients. */
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr);
