@@ -286,6 +286,16 @@ SRSW_API void srsw_decoder_destroy(srsw_decoder *dec);
  * was returned, the decoder keeps what it had decoded before it. */
 SRSW_API int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t size);
 
+/* Keep only the coded segments of the tiles that the region (x, y, w, h)
+ * (full-size coordinates) touches: the others are checked against their
+ * CRC as they stream past and dropped, so that a decoder of a big file for
+ * one region holds only that region's bytes.  Renders then see the tiles
+ * outside as not received (the empty tile, mid-grey); progress and errors
+ * are reported as without it.  w = h = 0 keeps every tile (the default).
+ * Call it before the first tile data is fed (SRSW_EINVAL after). */
+SRSW_API int srsw_decoder_keep_region(srsw_decoder *dec, uint32_t x, uint32_t y, uint32_t w,
+                             uint32_t h);
+
 /* Header and progress; SRSW_ENEEDMORE while the header is not complete. */
 SRSW_API int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
 

@@ -279,6 +279,80 @@ static void test_render_rows_memory(void **state) {
     srsw_free(NULL, f);
 }
 
+/* srsw_decoder_keep_region: the region's renders are those of a decoder
+ * that kept everything, fed in any pieces; the tiles outside are empty;
+ * their bytes are still checked (a flipped byte in a dropped tile is a CRC
+ * error); the decoder holds about the region's share of the file; it must
+ * be asked before the tile data. */
+static void test_keep_region(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(640, 384, 3, 8, 17, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        size_t n;
+        uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
+        const uint32_t rx = 70, ry = 60, rw = 100, rh = 50;   /* tiles 1..2 x 0..1 of 10 x 6 */
+        const size_t pieces[] = {n, 1000, 7};
+        for (size_t pi = 0; pi < sizeof pieces / sizeof pieces[0]; pi++) {
+            counting c = {0, 0, 0}, ca = {0, 0, 0};
+            srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+            srsw_decoder *all, *kept;
+            assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
+            assert_int_equal(srsw_decoder_create(NULL, &a, &kept), SRSW_OK);
+            assert_int_equal(srsw_decoder_keep_region(kept, 1, 2, 3, 0), SRSW_EINVAL);
+            assert_int_equal(srsw_decoder_keep_region(kept, rx, ry, rw, rh), SRSW_OK);
+            assert_int_equal(srsw_decoder_feed(all, f, n), SRSW_OK);
+            for (size_t pos = 0; pos < n; pos += pieces[pi]) {
+                size_t k = n - pos < pieces[pi] ? n - pos : pieces[pi];
+                assert_int_equal(srsw_decoder_feed(kept, f + pos, k), SRSW_OK);
+            }
+            assert_int_equal(srsw_decoder_keep_region(kept, 0, 0, 0, 0), SRSW_EINVAL);
+            srsw_info ia, ik;
+            assert_int_equal(srsw_decoder_info(all, &ia), SRSW_OK);
+            assert_int_equal(srsw_decoder_info(kept, &ik), SRSW_OK);
+            assert_int_equal(ik.complete, 1);
+            assert_int_equal(ik.levels_complete, ia.levels_complete);
+            /* 4 of 60 tiles kept: the bytes held are a fraction of the file */
+            if (pi == 0)
+                print_message("keep_region, %s: %zu of %zu bytes held (file %zu)\n", mode ? "max_error 1" : "q80",
+                              c.peak, ca.peak, n);
+            assert_true(c.peak + n / 2 < ca.peak);
+            for (uint32_t level = 0; level <= 2; level++) {
+                uint32_t ow, oh;
+                assert_int_equal(srsw_decoder_render_size(kept, level, rx, ry, rw, rh, &ow, &oh), SRSW_OK);
+                srsw_image x = tu_image_alloc(ow, oh, 3, 8, 0, 1), y = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+                assert_int_equal(srsw_decoder_render(all, level, rx, ry, rw, rh, &x), SRSW_OK);
+                assert_int_equal(srsw_decoder_render(kept, level, rx, ry, rw, rh, &y), SRSW_OK);
+                assert_int_equal(tu_max_abs_diff(&x, &y), 0);
+                tu_image_free(&x);
+                tu_image_free(&y);
+            }
+            /* a tile outside (the first) renders as the empty tile */
+            srsw_image e = tu_image_alloc(10, 10, 3, 8, 0, 1);
+            assert_int_equal(srsw_decoder_render(kept, 0, 0, 0, 10, 10, &e), SRSW_OK);
+            for (uint32_t i = 0; i < 300; i++) assert_int_equal(((uint8_t *)e.pixels)[i], 128);
+            tu_image_free(&e);
+            srsw_decoder_destroy(all);
+            srsw_decoder_destroy(kept);
+            assert_int_equal(c.live, 0);
+        }
+        /* a flipped byte in the last tile's finest segment (a dropped tile) */
+        uint8_t *g = malloc(n);
+        memcpy(g, f, n);
+        g[n - 12 - 4 - 1] ^= 0x10;   /* before IEND (12 bytes) and the LEVL CRC: the last tile's last byte */
+        srsw_decoder *kept;
+        assert_int_equal(srsw_decoder_create(NULL, NULL, &kept), SRSW_OK);
+        assert_int_equal(srsw_decoder_keep_region(kept, rx, ry, rw, rh), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(kept, g, n), SRSW_ECRC);
+        srsw_error_info ei;
+        assert_int_equal(srsw_decoder_error(kept, &ei), SRSW_OK);
+        assert_int_equal(ei.tile, 59);
+        srsw_decoder_destroy(kept);
+        free(g);
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&im);
+}
+
 /* ---- the encoder under failing allocations ---------------------------------------- */
 
 typedef struct failing { counting c; unsigned long n, fail_at; } failing;
@@ -460,6 +534,7 @@ int main(void) {
         cmocka_unit_test(test_limits_hold),
         cmocka_unit_test(test_render_rows),
         cmocka_unit_test(test_render_rows_memory),
+        cmocka_unit_test(test_keep_region),
         cmocka_unit_test(test_api_edges),
         cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),

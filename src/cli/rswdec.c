@@ -93,6 +93,9 @@ static void usage(FILE *f)
 "\n"
 "Rows are written as they are decoded (memory: the compressed file plus\n"
 "one tile row of the image, and per thread the working set of one tile).\n"
+"The compressed bytes are read in order, from a file or a pipe alike, and\n"
+"held; with --region only those of the tiles the region touches are kept\n"
+"(the others are checked and dropped), and a small region uses one thread.\n"
 "\n"
 "A regular OUTPUT is replaced only once the whole new file has been\n"
 "written (a symbolic link is followed to the regular file it names, which\n"
@@ -886,6 +889,10 @@ int main(int argc, char **argv)
         dopt.threads = run.a.threads;
     dopt.cpu = run.a.cpu;
     r = srsw_decoder_create(&dopt, NULL, &run.dec);
+    /* a region needs the bytes of its tiles only */
+    if (r == SRSW_OK && run.a.rq.rw)
+        r = srsw_decoder_keep_region(run.dec, run.a.rq.rx, run.a.rq.ry,
+                                     run.a.rq.rw, run.a.rq.rh);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,
                 srsw_strerror(r));

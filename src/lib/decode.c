@@ -26,8 +26,13 @@ typedef struct levl_store {
     uint8_t *owned;        /* == data when copied */
     size_t fill, cap;      /* bytes of tile data received; capacity of owned */
     size_t total;          /* bytes of tile data the index announces */
+    size_t stored;         /* of them, those of the tiles kept (all, unless keep_region) */
     uint8_t *table;        /* 8 bytes per tile: length, CRC-32 */
-    uint64_t *end;         /* end of each tile's segment in data */
+    uint64_t *end;         /* end of each tile's segment in the chunk's tile data */
+    uint64_t *at;          /* where each kept tile's segment starts in data
+                              (srsw_decoder_keep_region), NULL: at end[t - 1] */
+    uint64_t got;          /* bytes of tile data received (== fill unless some are dropped) */
+    uint32_t crc_run;      /* CRC so far of the tile being received (keep_region) */
     uint32_t tiles_ok;     /* leading tiles whose segment is in and checked */
     uint32_t chunk_index;  /* where the chunk is, for error reports */
     uint64_t chunk_off;
@@ -75,6 +80,10 @@ struct srsw_decoder {
     render_worker *workers[SRSW_MAX_THREADS];
     srsw_pool *pool;        /* render threads, started at the first render */
     int pool_made;
+    /* srsw_decoder_keep_region: the region, and per tile whether it is kept */
+    int keep_set;
+    uint32_t keep_x, keep_y, keep_w, keep_h;
+    uint8_t *keep;
 };
 
 void srsw_decode_options_default(srsw_decode_options *o) {
@@ -123,7 +132,9 @@ void srsw_decoder_destroy(srsw_decoder *d) {
         mem_free(&d->mem, d->levl[s].owned);
         mem_free(&d->mem, d->levl[s].table);
         mem_free(&d->mem, d->levl[s].end);
+        mem_free(&d->mem, d->levl[s].at);
     }
+    mem_free(&d->mem, d->keep);
     srsw_pool_destroy(d->pool);
     for (int i = 0; i < SRSW_MAX_THREADS; i++) if (d->workers[i]) worker_free(d, d->workers[i]);
     for (size_t i = 0; i < d->nmeta; i++) mem_free(&d->mem, (void *)(uintptr_t)d->meta[i].data);
@@ -241,6 +252,21 @@ static int chunk_begin(srsw_decoder *d) {
     return d->cbuf ? SRSW_OK : SRSW_ENOMEM;
 }
 
+/* Which tiles srsw_decoder_keep_region keeps (once, with the header). */
+static int keep_tiles(srsw_decoder *d) {
+    if (d->keep) return SRSW_OK;
+    const rsw_header *h = &d->h;
+    d->keep = mem_alloc_array(&d->mem, d->ntiles, 1);
+    if (!d->keep) return SRSW_ENOMEM;
+    if (d->keep_x >= h->width || d->keep_y >= h->height) return SRSW_OK;   /* none */
+    uint32_t T = h->tile_size;
+    uint32_t x1 = d->keep_w > h->width - d->keep_x ? h->width : d->keep_x + d->keep_w;
+    uint32_t y1 = d->keep_h > h->height - d->keep_y ? h->height : d->keep_y + d->keep_h;
+    for (uint32_t ty = d->keep_y / T; ty <= (y1 - 1) / T; ty++)
+        for (uint32_t tx = d->keep_x / T; tx <= (x1 - 1) / T; tx++) d->keep[ty * h->tiles_x + tx] = 1;
+    return SRSW_OK;
+}
+
 /* The index of the current LEVL chunk is complete: lay out where each
  * tile's segment ends. */
 static int levl_index_done(srsw_decoder *d, levl_store *lv) {
@@ -250,7 +276,16 @@ static int levl_index_done(srsw_decoder *d, levl_store *lv) {
     uint64_t pos = 0;
     for (uint32_t t = 0; t < nt; t++) { pos += rd32(lv->table + 8 * (size_t)t); lv->end[t] = pos; }
     if (pos + d->lv_hdr_len + 8 * (uint64_t)nt != d->clen) return SRSW_ECORRUPT;
-    lv->total = (size_t)pos;
+    lv->total = lv->stored = (size_t)pos;
+    if (d->keep_set) {
+        int rc = keep_tiles(d);
+        if (rc) return rc;
+        lv->at = mem_alloc_array(&d->mem, nt, sizeof *lv->at);
+        if (!lv->at) return SRSW_ENOMEM;
+        lv->stored = 0;
+        for (uint32_t t = 0; t < nt; t++)
+            if (d->keep[t]) lv->stored += (size_t)(lv->end[t] - (t ? lv->end[t - 1] : 0));
+    }
     return SRSW_OK;
 }
 
@@ -273,16 +308,11 @@ static int levl_check_tiles(srsw_decoder *d, levl_store *lv, int32_t *bad_tile) 
  * buffer that outlives the decoder, else copied into a buffer that grows
  * with the bytes that arrive (not with the length the index claims: a short
  * file cannot make the decoder allocate a large one). */
-static int levl_data(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n) {
-    if (d->borrow && lv->fill == 0 && n == lv->total) {
-        lv->data = p;
-        lv->fill = n;
-        return SRSW_OK;
-    }
+static int levl_store_bytes(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n) {
     if (lv->fill + n > lv->cap) {
         size_t cap = lv->cap ? 2 * lv->cap : 65536;
         if (cap < lv->fill + n) cap = lv->fill + n;
-        if (cap > lv->total) cap = lv->total;
+        if (cap > lv->stored) cap = lv->stored;
         uint8_t *nb = mem_alloc_scratch(&d->mem, cap);
         if (!nb) return SRSW_ENOMEM;
         if (lv->fill) memcpy(nb, lv->data, lv->fill);
@@ -294,6 +324,43 @@ static int levl_data(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n
     memcpy(lv->owned + lv->fill, p, n);
     lv->fill += n;
     return SRSW_OK;
+}
+
+static int levl_data(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n) {
+    if (d->borrow && lv->fill == 0 && n == lv->total) {
+        lv->data = p;
+        lv->fill = n;
+    } else {
+        int rc = levl_store_bytes(d, lv, p, n);
+        if (rc) return rc;
+    }
+    lv->got = lv->fill;
+    return SRSW_OK;
+}
+
+/* Tile data bytes when only some tiles are kept: each tile's CRC is taken
+ * as its bytes stream past, and only the kept tiles' bytes are stored, one
+ * after the other (lv->at says where). */
+static int levl_data_kept(srsw_decoder *d, levl_store *lv, const uint8_t *p, size_t n, int32_t *bad_tile) {
+    for (;;) {
+        /* tiles whose bytes are all in (zero-length ones too) */
+        while (lv->tiles_ok < d->ntiles && lv->end[lv->tiles_ok] == lv->got) {
+            uint32_t t = lv->tiles_ok;
+            if (lv->crc_run != rd32(lv->table + 8 * (size_t)t + 4)) { *bad_tile = (int32_t)t; return SRSW_ECRC; }
+            lv->crc_run = 0;
+            lv->tiles_ok++;
+            if (lv->tiles_ok < d->ntiles) lv->at[lv->tiles_ok] = lv->fill;
+        }
+        if (n == 0 || lv->tiles_ok == d->ntiles) return SRSW_OK;
+        uint32_t t = lv->tiles_ok;
+        size_t k = lv->end[t] - lv->got < n ? (size_t)(lv->end[t] - lv->got) : n;
+        lv->crc_run = srsw_crc32(lv->crc_run, p, k);
+        if (d->keep[t]) {
+            int rc = levl_store_bytes(d, lv, p, k);
+            if (rc) return rc;
+        }
+        lv->got += k; p += k; n -= k;
+    }
 }
 
 /* LEVL payload bytes, consumed as they come. */
@@ -320,11 +387,15 @@ static int levl_bytes(srsw_decoder *d, const uint8_t *p, size_t n, int32_t *bad_
             if (rc) return rc;
             d->lv_state = LV_DATA;
         } else {
-            size_t k = lv->total - lv->fill < n ? lv->total - lv->fill : n;
-            int rc = k ? levl_data(d, lv, p, k) : SRSW_OK;
-            if (rc) return rc;
+            size_t k = lv->total - lv->got < n ? (size_t)(lv->total - lv->got) : n;
+            int rc;
+            if (lv->at) {
+                rc = levl_data_kept(d, lv, p, k, bad_tile);
+            } else {
+                rc = k ? levl_data(d, lv, p, k) : SRSW_OK;
+                if (!rc) rc = levl_check_tiles(d, lv, bad_tile);
+            }
             p += k; n -= k;
-            rc = levl_check_tiles(d, lv, bad_tile);
             if (rc || n == 0) return rc;
             return SRSW_ECORRUPT;   /* more bytes than the index announced */
         }
@@ -412,10 +483,18 @@ int srsw_decoder_feed(srsw_decoder *d, const uint8_t *p, size_t n) {
     return SRSW_OK;
 }
 
+int srsw_decoder_keep_region(srsw_decoder *d, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
+    if (!d || (w == 0) != (h == 0) || d->nlevl > 0) return SRSW_EINVAL;
+    d->keep_set = w != 0;
+    d->keep_x = x; d->keep_y = y; d->keep_w = w; d->keep_h = h;
+    return SRSW_OK;
+}
+
 /* ---- progress and info ------------------------------------------------------- */
 
 /* Segments of tile t that are in and checked. */
 static uint32_t tile_segments(const srsw_decoder *d, uint32_t t) {
+    if (d->keep && !d->keep[t]) return 0;   /* dropped by srsw_decoder_keep_region */
     uint32_t s = 0;
     while (s < d->nlevl && d->levl[s].tiles_ok > t) s++;
     return s;
@@ -617,8 +696,8 @@ static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, ui
     uint32_t s = 0;
     for (; s < nsegs; s++) {
         const levl_store *lv = &d->levl[s];
-        uint64_t start = t ? lv->end[t - 1] : 0;
-        int rc = seg_decode(&d->h, ts, s, lv->data + start, (size_t)(lv->end[t] - start), &d->mem, &w->bcw);
+        uint64_t start = t ? lv->end[t - 1] : 0, at = lv->at ? lv->at[t] : start;
+        int rc = seg_decode(&d->h, ts, s, lv->data + at, (size_t)(lv->end[t] - start), &d->mem, &w->bcw);
         if (rc == SRSW_ENOMEM) return rc;
         if (rc) {
             if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }
