@@ -299,6 +299,13 @@ for c in 1 2 3 4; do
         done
     done
 done
+# --max-pixels: the decoder's pixel limit (0: none)
+expect 0 "strips: encode for --max-pixels" "$ENC" -q 60 "$T/strip_3_8.ppm" -o "$T/mp.rsw"
+expect 2 "--max-pixels below the image" "$DEC" --max-pixels 14549 "$T/mp.rsw" -o "$T/mp.ppm"
+if grep -q "limit" "$T/err"; then ok; else bad "--max-pixels: message"; fi
+expect 0 "--max-pixels at the image" "$DEC" --max-pixels 14550 "$T/mp.rsw" -o "$T/mp.ppm"
+expect 0 "--max-pixels 0" "$DEC" --max-pixels 0 "$T/mp.rsw" -o "$T/mp.ppm"
+expect 1 "--max-pixels bad value" "$DEC" --max-pixels -3 "$T/mp.rsw" -o "$T/mp.ppm"
 # interlaced PNG is read whole: same file as its non-interlaced twin
 "$H" interlace "$T/strip_3_8.ppm" "$T/strip_adam7.png" || bad "make interlaced PNG"
 expect 0 "interlaced PNG encodes" "$ENC" -q 60 --tile 32 "$T/strip_adam7.png" -o "$T/s5.rsw"

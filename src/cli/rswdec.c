@@ -32,7 +32,7 @@ static const char *prog = "rswdec";
 
 enum {
     O_OUTPUT, O_LEVEL, O_BYTES, O_REGION, O_FRAMES, O_STRICT, O_INFO,
-    O_THREADS, O_CPU, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
+    O_MAX_PIXELS, O_THREADS, O_CPU, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
 };
 
 static const cli_option options[O_COUNT] = {
@@ -60,6 +60,10 @@ static const cli_option options[O_COUNT] = {
     [O_INFO] = {"info", 0, NULL,
                 "print the header, certified bounds, metadata and the\n"
                 "chunk list to standard output; no -o needed"},
+    [O_MAX_PIXELS] = {"max-pixels", 0, "N",
+                      "refuse images of more than N pixels (default\n"
+                      "268435456 = 2^28, the library's; 0 = no limit): a\n"
+                      "small file can claim a huge image"},
     [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
     [O_CPU] = CLI_CPU_OPTION,
     [O_VERBOSE] = {"verbose", 'v', NULL,
@@ -124,7 +128,7 @@ typedef struct render_req {
 typedef struct dec_args {
     const char *input, *output, *frames_dir;
     int verbose, strict, want_info, threads, cpu;
-    long bytes_limit;
+    long bytes_limit, max_pixels;
     render_req rq;
 } dec_args;
 
@@ -177,6 +181,12 @@ static int on_option(void *user, int opt, const char *v)
                                    "'%s'", v);
         a->bytes_limit = n;
         return 0;
+    case O_MAX_PIXELS:
+        if (cli_parse_long(v, 0, LONG_MAX, &n))
+            return cli_usage_error(prog, "max-pixels must be an integer >= 0, "
+                                   "not '%s'", v);
+        a->max_pixels = n;
+        return 0;
     case O_THREADS:
         if (cli_parse_long(v, 0, 1024, &n))
             return cli_usage_error(prog, "threads must be an integer 0..1024, "
@@ -196,6 +206,7 @@ static int parse_args(int argc, char **argv, dec_args *a)
     memset(a, 0, sizeof *a);
     a->threads = -1;
     a->bytes_limit = -1;
+    a->max_pixels = -1;
     a->cpu = SRSW_CPU_AUTO;
     r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
     if (r == DONE)
@@ -887,6 +898,8 @@ int main(int argc, char **argv)
     srsw_decode_options_default(&dopt);
     if (run.a.threads >= 0)
         dopt.threads = run.a.threads;
+    if (run.a.max_pixels >= 0)
+        dopt.max_pixels = (uint64_t)run.a.max_pixels;
     dopt.cpu = run.a.cpu;
     r = srsw_decoder_create(&dopt, NULL, &run.dec);
     /* a region needs the bytes of its tiles only */

@@ -137,7 +137,8 @@ if [ "$HUGE" = 1 ]; then
             TK=$(( (512 << 10) + (CB >> 10) )) TT="<= 512 MiB + compressed ($(cmib $(( (512 << 20) + CB ))) MiB)"
             IFS='|' read -r a b c d _ _ g _ <<< "${ROWS[$ei]}"
             ROWS[$ei]="$a|$b|$c|$d|$TK|$TT|$g|$(cmib $CB) MiB ($(bl_bpp "$SCR/x.rsw" $((N * N))) bpp)"
-            mrun "${N}x$N" "decode to PPM" "$TK" "$TT" "$RSWDEC" "$SCR/x.rsw" -o "$SCR/out.ppm"
+            # (above 2^28 pixels rswdec needs --max-pixels)
+            mrun "${N}x$N" "decode to PPM" "$TK" "$TT" "$RSWDEC" "$SCR/x.rsw" --max-pixels 0 -o "$SCR/out.ppm"
             HT[dec$N]=$([ $LAST_RC = 0 ] && echo "$LAST_T")
             ROWS[${#ROWS[@]}-1]=${ROWS[${#ROWS[@]}-1]%|*}"|$(outdesc "$SCR/out.ppm")"
         fi
