@@ -13,7 +13,9 @@
 #     a 1024x1024 --region at the centre (<= 32 MiB)
 #   BENCH_HUGE=1, also 16384x16384 and 32768x32768 (3 GiB raw): encode from
 #     PPM and decode to PPM, peak RSS <= 512 MiB + compressed size, and the
-#     32768 time / the 16384 time <= 4.4 (4x the pixels)
+#     32768 time / the 16384 time <= 4.4 (4x the pixels; CPU seconds, user +
+#     sys: wall time on a shared machine, with files on disk or tmpfs as room
+#     allows, is noise)
 # Big files go where there is room (/dev/shm, /tmp, BENCH_OUT/tmp; see
 # df -h in the report) and are deleted as soon as they are used.
 #
@@ -81,9 +83,11 @@ mrun() {
     BL_VLIMIT_KB=$BL_VLIMIT_KB bl_run "$SCR/run" "$@"
     local rc=$TM_RC
     [ $rc = 0 ] || note "$img $work: exit $rc (address space capped at $((BL_VLIMIT_KB >> 10)) MiB, MEM_CAP_MIB): $(grep -v '^Command' "$SCR/run.err" | head -c 300 | tr '\n' ' ')"
-    LAST_T=$TM_WALL LAST_RC=$rc
-    addrow "$img" "$work" "$TM_WALL" "${TM_RSS:-}" "$tk" "$tt" "$rc" ""
-    bl_log "  $TM_WALL s, peak RSS $(( ${TM_RSS:-0} >> 10 )) MiB, exit $rc"
+    # the time ratio is taken on CPU seconds: on a shared machine, and with
+    # the big files on disk or in RAM as room allows, wall time is noise
+    LAST_T=${TM_CPU:-$TM_WALL} LAST_RC=$rc
+    addrow "$img" "$work" "$TM_WALL (${TM_CPU:-?})" "${TM_RSS:-}" "$tk" "$tt" "$rc" ""
+    bl_log "  $TM_WALL s (CPU ${TM_CPU:-?} s), peak RSS $(( ${TM_RSS:-0} >> 10 )) MiB, exit $rc"
 }
 outdesc() { # PPM -> "WxH" of the output, or "none"
     local s; s=$( [ -s "$1" ] && bl_ppm_size "$1")
@@ -158,7 +162,7 @@ mib() { [ -n "$1" ] && awk -v k="$1" 'BEGIN{printf "%.1f", k / 1024}' || echo â€
         "(RAM-backed /dev/shm files are not counted in it)"
     echo "- BENCH_HUGE=$HUGE$([ "$HUGE" = 1 ] || echo " ($HA and $HB not run)")"
     echo
-    echo "| image | work | time s | peak RSS MiB | target | result | output |"
+    echo "| image | work | time s: wall (CPU) | peak RSS MiB | target | result | output |"
     echo "|---|---|---|---|---|---|---|"
     for r in "${ROWS[@]}"; do
         IFS='|' read -r img work t rss tk tt rc outd <<< "$r"
@@ -171,7 +175,7 @@ mib() { [ -n "$1" ] && awk -v k="$1" 'BEGIN{printf "%.1f", k / 1024}' || echo â€
     done
     echo
     if [ "$HUGE" = 1 ]; then
-        echo "| time ratio $HB / $HA (4x the pixels) | measured | target | result |"
+        echo "| CPU time ratio $HB / $HA (4x the pixels) | measured | target | result |"
         echo "|---|---|---|---|"
         for k in enc dec; do
             a=${HT[$k$HB]:-} b=${HT[$k$HA]:-}
