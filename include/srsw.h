@@ -314,8 +314,10 @@ SRSW_API int srsw_decoder_render_size(const srsw_decoder *dec, uint32_t level,
  * The decoder keeps the coded segments and reconstructs tiles when a render
  * needs them, on worker buffers that are reused from render to render: the
  * memory it needs is the compressed bytes plus a working set per thread
- * (about 16 bytes per sample of one tile, for all channels), and a reduced
- * level or a region decodes only the segments and tiles it needs.  Returns
+ * (4 bytes per sample of one tile for its coefficients, over which the
+ * planes are reconstructed, and about 16 bytes per pixel of it for the
+ * transform: some 30 MiB for a 1024 x 1024 RGB tile), and a reduced level
+ * or a region decodes only the segments and tiles it needs.  Returns
  * SRSW_ECORRUPT when a segment that passed its CRC check turns out to be
  * undecodable: the image is then complete, with the tiles concerned
  * rendered from the segments before the damaged one
