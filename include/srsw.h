@@ -191,6 +191,12 @@ SRSW_API int srsw_encode_write(const srsw_image *img, const srsw_encode_options 
  * decoded from its coded bytes with the decoder's arithmetic and every
  * sample checked against the source rows (SRSW_EBOUND on a violation).
  *
+ * Memory: the strip (width x tile_size samples), the coded segments, and
+ * per worker thread the working set of one tile (about 40 bytes per pixel
+ * of it, 64 for bounded files: 42 / 67 MiB for a 1024 x 1024 RGB tile).
+ * The encoder has no memory limit of its own (srsw_encode_options has no
+ * max_memory); every allocation goes through the allocator given.
+ *
  * Every function returns 0 or a negative SRSW_E* code.  After an error the
  * encoder only gives that error again; destroy it. */
 typedef struct srsw_encoder srsw_encoder;
