@@ -353,6 +353,43 @@ static void test_keep_region(void **state) {
     tu_image_free(&im);
 }
 
+/* Peak bytes of a decoder with `threads` that renders (x, y, w, h). */
+static size_t render_peak(const uint8_t *f, size_t n, int threads, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
+    counting c = {0, 0, 0};
+    srsw_allocator a = {cnt_alloc, cnt_release, &c};
+    srsw_decode_options o;
+    srsw_decode_options_default(&o);
+    o.threads = threads;
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(&o, &a, &d), SRSW_OK);
+    assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+    uint32_t ow, oh;
+    assert_int_equal(srsw_decoder_render_size(d, 0, x, y, w, h, &ow, &oh), SRSW_OK);
+    srsw_image out = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+    assert_int_equal(srsw_decoder_render(d, 0, x, y, w, h, &out), SRSW_OK);
+    tu_image_free(&out);
+    srsw_decoder_destroy(d);
+    return c.peak;
+}
+
+/* A region smaller than a worker's coefficients renders on one worker
+ * whatever the threads (a second would double the working set); the whole
+ * image takes two. */
+static void test_small_region_one_worker(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(1024, 512, 3, 8, 23, TU_SMOOTH);
+    size_t n;
+    uint8_t *f = encode(&im, 75, -1, 256, &n);
+    /* 256 x 256 over 4 tiles: 192 KiB of output, 768 KiB of coefficients a worker */
+    size_t one = render_peak(f, n, 1, 128, 128, 256, 256), two = render_peak(f, n, 2, 128, 128, 256, 256);
+    size_t whole1 = render_peak(f, n, 1, 0, 0, 0, 0), whole2 = render_peak(f, n, 2, 0, 0, 0, 0);
+    print_message("region peak %zu / %zu bytes (1 / 2 threads), whole image %zu / %zu\n", one, two, whole1, whole2);
+    assert_true(two < one + (one >> 3));       /* the pool's stack at most */
+    assert_true(whole2 > whole1 + (512 << 10)); /* a second worker's buffers */
+    srsw_free(NULL, f);
+    tu_image_free(&im);
+}
+
 /* ---- the encoder under failing allocations ---------------------------------------- */
 
 typedef struct failing { counting c; unsigned long n, fail_at; } failing;
@@ -535,6 +572,7 @@ int main(void) {
         cmocka_unit_test(test_render_rows),
         cmocka_unit_test(test_render_rows_memory),
         cmocka_unit_test(test_keep_region),
+        cmocka_unit_test(test_small_region_one_worker),
         cmocka_unit_test(test_api_edges),
         cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),
