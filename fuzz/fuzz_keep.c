@@ -1,5 +1,6 @@
-/* fuzz_keep.c - srsw_decoder_keep_region against a decoder that keeps
- * everything: two decoders fed the same bytes in the same pieces.
+/* fuzz_keep.c - srsw_decoder_keep_region and srsw_decoder_set_tile_reader
+ * against a decoder that keeps everything: three decoders fed the same
+ * bytes in the same pieces (the reader's reads come from the input).
  *
  * Input: 9 bytes of parameters, then the .rsw bytes.
  *   byte 0 bit 0   threads 1 (0) or 2 (1)
@@ -7,18 +8,26 @@
  *   bytes 1-8      the region kept: x, y, w, h as 16-bit big-endian
  *                  (w = h = 0 keeps everything; w or h alone 0 is refused)
  *
- * Checked: keep_region takes exactly the valid regions; the two decoders
+ * Checked: keep_region takes exactly the valid regions; the decoders
  * return the same code for every feed (unless one ran out of memory, after
  * which nothing more is compared), report the same progress and the same
- * error (code, tile, segment); renders of the kept region at every level
- * the file has (up to 3) give the same code and the same pixels; nothing
- * is left allocated. */
+ * error (code, tile, segment); renders of the kept region (and, for the
+ * reader, of the whole image) at every level the file has (up to 3) give
+ * the same code and the same pixels; nothing is left allocated. */
 #include "fuzz_common.h"
 
 #define FUZZ_MAX_RENDER ((uint64_t)4 << 20)   /* output samples per render */
 #define FUZZ_KEEP_CAP ((size_t)256 << 20)
 
 static uint32_t be16(const uint8_t *p) { return (uint32_t)p[0] << 8 | p[1]; }
+
+typedef struct file_src { const uint8_t *p; size_t n; } file_src;
+static int read_at(void *user, uint64_t off, uint8_t *buf, size_t size) {
+    const file_src *fs = user;
+    if (off > fs->n || size > fs->n - off) return 1;
+    memcpy(buf, fs->p + off, size);
+    return 0;
+}
 
 /* Render the region with d into a new buffer; pixels NULL when skipped. */
 static int render(srsw_decoder *d, uint32_t level, const uint32_t r[4], srsw_image *img) {
@@ -74,24 +83,29 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     const uint32_t r[4] = {be16(data + 1), be16(data + 3), be16(data + 5), be16(data + 7)};
     const uint8_t *f = data + 9;
     size_t n = size - 9;
-    fuzz_alloc_state sa, sk;
-    srsw_allocator aa = fuzz_allocator(&sa, FUZZ_KEEP_CAP, 0), ak = fuzz_allocator(&sk, FUZZ_KEEP_CAP, 0);
+    fuzz_alloc_state sa, sk, sr;
+    srsw_allocator aa = fuzz_allocator(&sa, FUZZ_KEEP_CAP, 0), ak = fuzz_allocator(&sk, FUZZ_KEEP_CAP, 0),
+                   ar = fuzz_allocator(&sr, FUZZ_KEEP_CAP, 0);
     srsw_decode_options o;
     srsw_decode_options_default(&o);
     o.max_pixels = (uint64_t)16 << 20;
     o.threads = threads;
-    srsw_decoder *all, *kept;
+    srsw_decoder *all, *kept, *reader;
     FUZZ_CHECK(srsw_decoder_create(&o, &aa, &all) == SRSW_OK);
     FUZZ_CHECK(srsw_decoder_create(&o, &ak, &kept) == SRSW_OK);
+    FUZZ_CHECK(srsw_decoder_create(&o, &ar, &reader) == SRSW_OK);
+    file_src fs = {f, n};
+    FUZZ_CHECK(srsw_decoder_set_tile_reader(reader, read_at, &fs) == SRSW_OK);
     int rc = srsw_decoder_keep_region(kept, r[0], r[1], r[2], r[3]);
     FUZZ_CHECK(rc == ((r[2] == 0) == (r[3] == 0) ? SRSW_OK : SRSW_EINVAL));
     int out_of_memory = 0;
     for (size_t pos = 0; pos < n && !out_of_memory; pos += piece) {
         size_t k = n - pos < piece ? n - pos : piece;
         int ra = srsw_decoder_feed(all, f + pos, k), rk = srsw_decoder_feed(kept, f + pos, k);
-        FUZZ_CHECK(fuzz_known_error(ra) && fuzz_known_error(rk));
-        out_of_memory = ra == SRSW_ENOMEM || rk == SRSW_ENOMEM;
-        if (!out_of_memory) FUZZ_CHECK(ra == rk);
+        int rr = srsw_decoder_feed(reader, f + pos, k);
+        FUZZ_CHECK(fuzz_known_error(ra) && fuzz_known_error(rk) && fuzz_known_error(rr));
+        out_of_memory = ra == SRSW_ENOMEM || rk == SRSW_ENOMEM || rr == SRSW_ENOMEM;
+        if (!out_of_memory) FUZZ_CHECK(ra == rk && ra == rr);
         if (ra && !out_of_memory) break;
     }
     if (!out_of_memory) {
@@ -101,9 +115,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         if (rc == SRSW_OK && srsw_decoder_info(kept, &in) == SRSW_OK && in.levels_complete + in.tiles_complete_next)
             FUZZ_CHECK(srsw_decoder_keep_region(kept, 0, 0, 0, 0) == SRSW_EINVAL);
         if (rc == SRSW_OK && r[2]) compare_renders(all, kept, r);
+        compare_state(all, reader);
+        const uint32_t whole[4] = {0, 0, 0, 0};
+        compare_renders(all, reader, rc == SRSW_OK && r[2] ? r : whole);
     }
     srsw_decoder_destroy(all);
     srsw_decoder_destroy(kept);
-    FUZZ_CHECK(sa.live == 0 && sk.live == 0);
+    srsw_decoder_destroy(reader);
+    FUZZ_CHECK(sa.live == 0 && sk.live == 0 && sr.live == 0);
     return 0;
 }

@@ -302,6 +302,20 @@ SRSW_API int srsw_decoder_feed(srsw_decoder *dec, const uint8_t *data, size_t si
 SRSW_API int srsw_decoder_keep_region(srsw_decoder *dec, uint32_t x, uint32_t y, uint32_t w,
                              uint32_t h);
 
+/* Read tile data again instead of keeping it, for an input the caller can
+ * read at any offset (a seekable file): the decoder still checks the tile
+ * data as it is fed (every CRC, as without it) but keeps only its index (16
+ * bytes per tile and segment), and a render reads the segments of the tiles
+ * it needs through read_at(user, offset, buf, size), offset counted from the
+ * first byte fed; read_at returns 0 when it filled buf, and is called from
+ * the render threads, several at once.  A read that fails, or gives other
+ * bytes than those fed, makes the render fail with SRSW_EIO.  With
+ * srsw_decoder_keep_region too, the region's tiles are kept and only the
+ * others read again.  NULL read_at: keep everything (the default).  Call it
+ * before the first tile data is fed (SRSW_EINVAL after). */
+typedef int (*srsw_read_at_fn)(void *user, uint64_t offset, uint8_t *buf, size_t size);
+SRSW_API int srsw_decoder_set_tile_reader(srsw_decoder *dec, srsw_read_at_fn read_at, void *user);
+
 /* Header and progress; SRSW_ENEEDMORE while the header is not complete. */
 SRSW_API int srsw_decoder_info(const srsw_decoder *dec, srsw_info *info);
 

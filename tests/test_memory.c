@@ -353,6 +353,79 @@ static void test_keep_region(void **state) {
     tu_image_free(&im);
 }
 
+/* srsw_decoder_set_tile_reader: the file read again at render time. */
+typedef struct file_src { const uint8_t *p; size_t n; int fail, calls; } file_src;
+
+static int read_file_at(void *user, uint64_t off, uint8_t *buf, size_t size) {
+    file_src *fs = user;
+    __atomic_add_fetch(&fs->calls, 1, __ATOMIC_SEQ_CST);
+    if (fs->fail || off > fs->n || size > fs->n - off) return 1;
+    memcpy(buf, fs->p + off, size);
+    return 0;
+}
+
+/* With a tile reader the decoder holds the index, not the tile data: its
+ * renders (every level, regions, rows) are those of a decoder that kept
+ * everything; a failing reader, or a file changed since it was fed, makes
+ * the render fail with SRSW_EIO. */
+static void test_tile_reader(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(640, 384, 3, 8, 29, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        size_t n;
+        uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
+        counting c = {0, 0, 0}, ca = {0, 0, 0};
+        srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+        file_src fs = {f, n, 0, 0};
+        srsw_decoder *all, *rd;
+        assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
+        assert_int_equal(srsw_decoder_create(NULL, &a, &rd), SRSW_OK);
+        assert_int_equal(srsw_decoder_set_tile_reader(rd, read_file_at, &fs), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(all, f, n), SRSW_OK);
+        size_t all_fed = ca.peak;
+        for (size_t pos = 0; pos < n; pos += 999)
+            assert_int_equal(srsw_decoder_feed(rd, f + pos, n - pos < 999 ? n - pos : 999), SRSW_OK);
+        assert_int_equal(srsw_decoder_set_tile_reader(rd, NULL, NULL), SRSW_EINVAL);
+        size_t fed_peak = c.peak;
+        assert_int_equal(fs.calls, 0);
+        const uint32_t reg[][4] = {{0, 0, 0, 0}, {70, 60, 100, 50}, {600, 300, 40, 84}};
+        for (size_t k = 0; k < sizeof reg / sizeof reg[0]; k++)
+            for (uint32_t level = 0; level <= 2; level++) {
+                uint32_t ow, oh;
+                assert_int_equal(srsw_decoder_render_size(rd, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &ow, &oh),
+                                 SRSW_OK);
+                srsw_image x = tu_image_alloc(ow, oh, 3, 8, 0, 1), y = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+                assert_int_equal(srsw_decoder_render(all, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &x), SRSW_OK);
+                assert_int_equal(srsw_decoder_render(rd, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &y), SRSW_OK);
+                assert_int_equal(tu_max_abs_diff(&x, &y), 0);
+                tu_image_free(&x);
+                tu_image_free(&y);
+            }
+        assert_true(fs.calls > 0);
+        print_message("tile reader, %s: %zu bytes held once fed, %zu for a decoder that keeps the data (file %zu)\n",
+                      mode ? "max_error 1" : "q80", fed_peak, all_fed, n);
+        assert_true(fed_peak + n / 2 < all_fed);
+        srsw_image out = tu_image_alloc(640, 384, 3, 8, 0, 1);
+        fs.fail = 1;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_EIO);
+        fs.fail = 0;
+        uint8_t *g = malloc(n);
+        memcpy(g, f, n);
+        g[n - 12 - 4 - 1] ^= 1;   /* the file changed under the decoder */
+        fs.p = g;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_EIO);
+        fs.p = f;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_OK);
+        free(g);
+        tu_image_free(&out);
+        srsw_decoder_destroy(all);
+        srsw_decoder_destroy(rd);
+        assert_int_equal(c.live, 0);
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&im);
+}
+
 /* Peak bytes of a decoder with `threads` that renders (x, y, w, h). */
 static size_t render_peak(const uint8_t *f, size_t n, int threads, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
     counting c = {0, 0, 0};
@@ -573,6 +646,7 @@ int main(void) {
         cmocka_unit_test(test_render_rows_memory),
         cmocka_unit_test(test_keep_region),
         cmocka_unit_test(test_small_region_one_worker),
+        cmocka_unit_test(test_tile_reader),
         cmocka_unit_test(test_api_edges),
         cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),

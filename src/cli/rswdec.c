@@ -1,11 +1,13 @@
 /* rswdec - decode an .rsw file (or any prefix of one) into PNG or PNM. */
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <unistd.h>
 
 #include "cli_util.h"
 #include "image_io.h"
@@ -97,9 +99,11 @@ static void usage(FILE *f)
 "\n"
 "Rows are written as they are decoded (memory: the compressed file plus\n"
 "one tile row of the image, and per thread the working set of one tile).\n"
-"The compressed bytes are read in order, from a file or a pipe alike, and\n"
-"held; with --region only those of the tiles the region touches are kept\n"
-"(the others are checked and dropped), and a small region uses one thread.\n"
+"The compressed bytes are read in order and checked as they come.  From a\n"
+"regular file none of the tile data is kept: a tile row's segments are\n"
+"read again through the file's segment index when they are rendered.  From\n"
+"a pipe the compressed bytes are held; with --region only those of the\n"
+"tiles the region touches.  A small region uses one thread.\n"
 "\n"
 "A regular OUTPUT is replaced only once the whole new file has been\n"
 "written (a symbolic link is followed to the regular file it names, which\n"
@@ -843,6 +847,42 @@ static void report_output(const dec_run *run, double seconds)
 }
 
 /* Everything after parsing: an exit status. */
+/* The decoder's tile reader: n bytes at off of the input file. */
+static int read_tile_bytes(void *user, uint64_t off, uint8_t *buf, size_t n)
+{
+    int fd = *(const int *)user;
+    while (n > 0) {
+        ssize_t k = pread(fd, buf, n, (off_t)off);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k <= 0)
+            return -1;
+        buf += k;
+        n -= (size_t)k;
+        off += (uint64_t)k;
+    }
+    return 0;
+}
+
+/* From a regular file the decoder keeps no tile data: it reads a tile's
+ * segments again when a render needs them (a pipe's bytes are held). */
+static int reread_tiles(dec_run *run, int *fd)
+{
+    struct stat st;
+    *fd = -1;
+    if (strcmp(run->a.input, "-") == 0)
+        return SRSW_OK;
+    *fd = open(run->a.input, O_RDONLY);
+    if (*fd < 0)
+        return SRSW_OK; /* reading the input says why */
+    if (fstat(*fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(*fd);
+        *fd = -1;
+        return SRSW_OK;
+    }
+    return srsw_decoder_set_tile_reader(run->dec, read_tile_bytes, fd);
+}
+
 static int run_decode(dec_run *run)
 {
     double t0 = cli_now();
@@ -887,7 +927,7 @@ int main(int argc, char **argv)
 {
     dec_run run;
     srsw_decode_options dopt;
-    int r, st;
+    int r, st, tile_fd = -1;
 
     memset(&run, 0, sizeof run);
     st = parse_args(argc, argv, &run.a);
@@ -906,6 +946,8 @@ int main(int argc, char **argv)
     if (r == SRSW_OK && run.a.rq.rw)
         r = srsw_decoder_keep_region(run.dec, run.a.rq.rx, run.a.rq.ry,
                                      run.a.rq.rw, run.a.rq.rh);
+    if (r == SRSW_OK)
+        r = reread_tiles(&run, &tile_fd);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,
                 srsw_strerror(r));
@@ -913,6 +955,8 @@ int main(int argc, char **argv)
     }
     st = run_decode(&run);
     srsw_decoder_destroy(run.dec);
+    if (tile_fd >= 0)
+        close(tile_fd);
     free(run.data);
     return st;
 }

@@ -43,6 +43,7 @@ typedef struct render_worker {
     tf_cache tc;
     tile_scratch scr;
     mem_reuse coef, resid, samples;
+    mem_reuse seg;          /* a segment read again (srsw_decoder_set_tile_reader) */
     bc_work bcw;
     /* first undecodable segment this worker met in the current render */
     int fail_rc;
@@ -84,6 +85,9 @@ struct srsw_decoder {
     int keep_set;
     uint32_t keep_x, keep_y, keep_w, keep_h;
     uint8_t *keep;
+    /* srsw_decoder_set_tile_reader: tiles not kept are read again */
+    srsw_read_at_fn read_at;
+    void *read_user;
 };
 
 void srsw_decode_options_default(srsw_decode_options *o) {
@@ -122,6 +126,7 @@ static void worker_free(srsw_decoder *d, render_worker *w) {
     mem_reuse_free(&d->mem, &w->coef);
     mem_reuse_free(&d->mem, &w->resid);
     mem_reuse_free(&d->mem, &w->samples);
+    mem_reuse_free(&d->mem, &w->seg);
     bc_work_free(&w->bcw);
     mem_free(&d->mem, w);
 }
@@ -252,13 +257,14 @@ static int chunk_begin(srsw_decoder *d) {
     return d->cbuf ? SRSW_OK : SRSW_ENOMEM;
 }
 
-/* Which tiles srsw_decoder_keep_region keeps (once, with the header). */
+/* Which tiles srsw_decoder_keep_region keeps (once, with the header);
+ * with a tile reader and no region, none. */
 static int keep_tiles(srsw_decoder *d) {
     if (d->keep) return SRSW_OK;
     const rsw_header *h = &d->h;
     d->keep = mem_alloc_array(&d->mem, d->ntiles, 1);
     if (!d->keep) return SRSW_ENOMEM;
-    if (d->keep_x >= h->width || d->keep_y >= h->height) return SRSW_OK;   /* none */
+    if (!d->keep_set || d->keep_x >= h->width || d->keep_y >= h->height) return SRSW_OK;   /* none */
     uint32_t T = h->tile_size;
     uint32_t x1 = d->keep_w > h->width - d->keep_x ? h->width : d->keep_x + d->keep_w;
     uint32_t y1 = d->keep_h > h->height - d->keep_y ? h->height : d->keep_y + d->keep_h;
@@ -277,7 +283,7 @@ static int levl_index_done(srsw_decoder *d, levl_store *lv) {
     for (uint32_t t = 0; t < nt; t++) { pos += rd32(lv->table + 8 * (size_t)t); lv->end[t] = pos; }
     if (pos + d->lv_hdr_len + 8 * (uint64_t)nt != d->clen) return SRSW_ECORRUPT;
     lv->total = lv->stored = (size_t)pos;
-    if (d->keep_set) {
+    if (d->keep_set || d->read_at) {
         int rc = keep_tiles(d);
         if (rc) return rc;
         lv->at = mem_alloc_array(&d->mem, nt, sizeof *lv->at);
@@ -483,6 +489,13 @@ int srsw_decoder_feed(srsw_decoder *d, const uint8_t *p, size_t n) {
     return SRSW_OK;
 }
 
+int srsw_decoder_set_tile_reader(srsw_decoder *d, srsw_read_at_fn read_at, void *user) {
+    if (!d || d->nlevl > 0) return SRSW_EINVAL;
+    d->read_at = read_at;
+    d->read_user = user;
+    return SRSW_OK;
+}
+
 int srsw_decoder_keep_region(srsw_decoder *d, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
     if (!d || (w == 0) != (h == 0) || d->nlevl > 0) return SRSW_EINVAL;
     d->keep_set = w != 0;
@@ -494,7 +507,7 @@ int srsw_decoder_keep_region(srsw_decoder *d, uint32_t x, uint32_t y, uint32_t w
 
 /* Segments of tile t that are in and checked. */
 static uint32_t tile_segments(const srsw_decoder *d, uint32_t t) {
-    if (d->keep && !d->keep[t]) return 0;   /* dropped by srsw_decoder_keep_region */
+    if (d->keep && !d->keep[t] && !d->read_at) return 0;   /* dropped by srsw_decoder_keep_region */
     uint32_t s = 0;
     while (s < d->nlevl && d->levl[s].tiles_ok > t) s++;
     return s;
@@ -691,13 +704,35 @@ static uint32_t segments_for_level(const rsw_header *h, uint32_t level) {
 
 /* Entropy-decode the first nsegs segments of tile t into ts; returns how
  * many decoded (a damaged one stops it and is noted for the worker). */
+/* Segment s of tile t, kept or read again: *p, or SRSW_EIO when the
+ * reader fails or gives other bytes than those checked when fed. */
+static int segment_bytes(srsw_decoder *d, render_worker *w, uint32_t s, uint32_t t, const uint8_t **p, size_t *n) {
+    const levl_store *lv = &d->levl[s];
+    uint64_t start = t ? lv->end[t - 1] : 0;
+    *n = (size_t)(lv->end[t] - start);
+    if (!lv->at || d->keep[t]) {
+        *p = lv->data + (lv->at ? lv->at[t] : start);
+        return SRSW_OK;
+    }
+    uint8_t *buf = mem_reuse_get(&d->mem, &w->seg, *n ? *n : 1);
+    if (!buf) return SRSW_ENOMEM;
+    /* the chunk's tile data starts after its header, LEVL index and table */
+    uint64_t off = lv->chunk_off + 8 + levl_header_size(&d->h) + 8 * (uint64_t)d->ntiles + start;
+    if (*n && d->read_at(d->read_user, off, buf, *n)) return SRSW_EIO;
+    if (srsw_crc32(0, buf, *n) != rd32(lv->table + 8 * (size_t)t + 4)) return SRSW_EIO;
+    *p = buf;
+    return SRSW_OK;
+}
+
 static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, uint32_t t, uint32_t nsegs,
                            uint32_t *decoded) {
     uint32_t s = 0;
     for (; s < nsegs; s++) {
-        const levl_store *lv = &d->levl[s];
-        uint64_t start = t ? lv->end[t - 1] : 0, at = lv->at ? lv->at[t] : start;
-        int rc = seg_decode(&d->h, ts, s, lv->data + at, (size_t)(lv->end[t] - start), &d->mem, &w->bcw);
+        const uint8_t *p;
+        size_t n;
+        int rc = segment_bytes(d, w, s, t, &p, &n);
+        if (rc) return rc;
+        rc = seg_decode(&d->h, ts, s, p, n, &d->mem, &w->bcw);
         if (rc == SRSW_ENOMEM) return rc;
         if (rc) {
             if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }
