@@ -279,6 +279,190 @@ static void test_render_rows_memory(void **state) {
     srsw_free(NULL, f);
 }
 
+/* srsw_decoder_keep_region: the region's renders are those of a decoder
+ * that kept everything, fed in any pieces; the tiles outside are empty;
+ * their bytes are still checked (a flipped byte in a dropped tile is a CRC
+ * error); the decoder holds about the region's share of the file; it must
+ * be asked before the tile data. */
+static void test_keep_region(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(640, 384, 3, 8, 17, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        size_t n;
+        uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
+        const uint32_t rx = 70, ry = 60, rw = 100, rh = 50;   /* tiles 1..2 x 0..1 of 10 x 6 */
+        const size_t pieces[] = {n, 1000, 7};
+        for (size_t pi = 0; pi < sizeof pieces / sizeof pieces[0]; pi++) {
+            counting c = {0, 0, 0}, ca = {0, 0, 0};
+            srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+            srsw_decoder *all, *kept;
+            assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
+            assert_int_equal(srsw_decoder_create(NULL, &a, &kept), SRSW_OK);
+            assert_int_equal(srsw_decoder_keep_region(kept, 1, 2, 3, 0), SRSW_EINVAL);
+            assert_int_equal(srsw_decoder_keep_region(kept, rx, ry, rw, rh), SRSW_OK);
+            assert_int_equal(srsw_decoder_feed(all, f, n), SRSW_OK);
+            for (size_t pos = 0; pos < n; pos += pieces[pi]) {
+                size_t k = n - pos < pieces[pi] ? n - pos : pieces[pi];
+                assert_int_equal(srsw_decoder_feed(kept, f + pos, k), SRSW_OK);
+            }
+            assert_int_equal(srsw_decoder_keep_region(kept, 0, 0, 0, 0), SRSW_EINVAL);
+            srsw_info ia, ik;
+            assert_int_equal(srsw_decoder_info(all, &ia), SRSW_OK);
+            assert_int_equal(srsw_decoder_info(kept, &ik), SRSW_OK);
+            assert_int_equal(ik.complete, 1);
+            assert_int_equal(ik.levels_complete, ia.levels_complete);
+            /* 4 of 60 tiles kept: the bytes held are a fraction of the file */
+            if (pi == 0)
+                print_message("keep_region, %s: %zu of %zu bytes held (file %zu)\n", mode ? "max_error 1" : "q80",
+                              c.peak, ca.peak, n);
+            assert_true(c.peak + n / 2 < ca.peak);
+            for (uint32_t level = 0; level <= 2; level++) {
+                uint32_t ow, oh;
+                assert_int_equal(srsw_decoder_render_size(kept, level, rx, ry, rw, rh, &ow, &oh), SRSW_OK);
+                srsw_image x = tu_image_alloc(ow, oh, 3, 8, 0, 1), y = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+                assert_int_equal(srsw_decoder_render(all, level, rx, ry, rw, rh, &x), SRSW_OK);
+                assert_int_equal(srsw_decoder_render(kept, level, rx, ry, rw, rh, &y), SRSW_OK);
+                assert_int_equal(tu_max_abs_diff(&x, &y), 0);
+                tu_image_free(&x);
+                tu_image_free(&y);
+            }
+            /* a tile outside (the first) renders as the empty tile */
+            srsw_image e = tu_image_alloc(10, 10, 3, 8, 0, 1);
+            assert_int_equal(srsw_decoder_render(kept, 0, 0, 0, 10, 10, &e), SRSW_OK);
+            for (uint32_t i = 0; i < 300; i++) assert_int_equal(((uint8_t *)e.pixels)[i], 128);
+            tu_image_free(&e);
+            srsw_decoder_destroy(all);
+            srsw_decoder_destroy(kept);
+            assert_int_equal(c.live, 0);
+        }
+        /* a flipped byte in the last tile's finest segment (a dropped tile) */
+        uint8_t *g = malloc(n);
+        memcpy(g, f, n);
+        g[n - 12 - 4 - 1] ^= 0x10;   /* before IEND (12 bytes) and the LEVL CRC: the last tile's last byte */
+        srsw_decoder *kept;
+        assert_int_equal(srsw_decoder_create(NULL, NULL, &kept), SRSW_OK);
+        assert_int_equal(srsw_decoder_keep_region(kept, rx, ry, rw, rh), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(kept, g, n), SRSW_ECRC);
+        srsw_error_info ei;
+        assert_int_equal(srsw_decoder_error(kept, &ei), SRSW_OK);
+        assert_int_equal(ei.tile, 59);
+        srsw_decoder_destroy(kept);
+        free(g);
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&im);
+}
+
+/* srsw_decoder_set_tile_reader: the file read again at render time. */
+typedef struct file_src { const uint8_t *p; size_t n; int fail, calls; } file_src;
+
+static int read_file_at(void *user, uint64_t off, uint8_t *buf, size_t size) {
+    file_src *fs = user;
+    __atomic_add_fetch(&fs->calls, 1, __ATOMIC_SEQ_CST);
+    if (fs->fail || off > fs->n || size > fs->n - off) return 1;
+    memcpy(buf, fs->p + off, size);
+    return 0;
+}
+
+/* With a tile reader the decoder holds the index, not the tile data: its
+ * renders (every level, regions, rows) are those of a decoder that kept
+ * everything; a failing reader, or a file changed since it was fed, makes
+ * the render fail with SRSW_EIO. */
+static void test_tile_reader(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(640, 384, 3, 8, 29, TU_MIXED);
+    for (int mode = 0; mode < 2; mode++) {
+        size_t n;
+        uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
+        counting c = {0, 0, 0}, ca = {0, 0, 0};
+        srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+        file_src fs = {f, n, 0, 0};
+        srsw_decoder *all, *rd;
+        assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
+        assert_int_equal(srsw_decoder_create(NULL, &a, &rd), SRSW_OK);
+        assert_int_equal(srsw_decoder_set_tile_reader(rd, read_file_at, &fs), SRSW_OK);
+        assert_int_equal(srsw_decoder_feed(all, f, n), SRSW_OK);
+        size_t all_fed = ca.peak;
+        for (size_t pos = 0; pos < n; pos += 999)
+            assert_int_equal(srsw_decoder_feed(rd, f + pos, n - pos < 999 ? n - pos : 999), SRSW_OK);
+        assert_int_equal(srsw_decoder_set_tile_reader(rd, NULL, NULL), SRSW_EINVAL);
+        size_t fed_peak = c.peak;
+        assert_int_equal(fs.calls, 0);
+        const uint32_t reg[][4] = {{0, 0, 0, 0}, {70, 60, 100, 50}, {600, 300, 40, 84}};
+        for (size_t k = 0; k < sizeof reg / sizeof reg[0]; k++)
+            for (uint32_t level = 0; level <= 2; level++) {
+                uint32_t ow, oh;
+                assert_int_equal(srsw_decoder_render_size(rd, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &ow, &oh),
+                                 SRSW_OK);
+                srsw_image x = tu_image_alloc(ow, oh, 3, 8, 0, 1), y = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+                assert_int_equal(srsw_decoder_render(all, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &x), SRSW_OK);
+                assert_int_equal(srsw_decoder_render(rd, level, reg[k][0], reg[k][1], reg[k][2], reg[k][3], &y), SRSW_OK);
+                assert_int_equal(tu_max_abs_diff(&x, &y), 0);
+                tu_image_free(&x);
+                tu_image_free(&y);
+            }
+        assert_true(fs.calls > 0);
+        print_message("tile reader, %s: %zu bytes held once fed, %zu for a decoder that keeps the data (file %zu)\n",
+                      mode ? "max_error 1" : "q80", fed_peak, all_fed, n);
+        assert_true(fed_peak + n / 2 < all_fed);
+        srsw_image out = tu_image_alloc(640, 384, 3, 8, 0, 1);
+        fs.fail = 1;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_EIO);
+        fs.fail = 0;
+        uint8_t *g = malloc(n);
+        memcpy(g, f, n);
+        g[n - 12 - 4 - 1] ^= 1;   /* the file changed under the decoder */
+        fs.p = g;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_EIO);
+        fs.p = f;
+        assert_int_equal(srsw_decoder_render(rd, 0, 0, 0, 0, 0, &out), SRSW_OK);
+        free(g);
+        tu_image_free(&out);
+        srsw_decoder_destroy(all);
+        srsw_decoder_destroy(rd);
+        assert_int_equal(c.live, 0);
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&im);
+}
+
+/* Peak bytes of a decoder with `threads` that renders (x, y, w, h). */
+static size_t render_peak(const uint8_t *f, size_t n, int threads, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
+    counting c = {0, 0, 0};
+    srsw_allocator a = {cnt_alloc, cnt_release, &c};
+    srsw_decode_options o;
+    srsw_decode_options_default(&o);
+    o.threads = threads;
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(&o, &a, &d), SRSW_OK);
+    assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+    uint32_t ow, oh;
+    assert_int_equal(srsw_decoder_render_size(d, 0, x, y, w, h, &ow, &oh), SRSW_OK);
+    srsw_image out = tu_image_alloc(ow, oh, 3, 8, 0, 1);
+    assert_int_equal(srsw_decoder_render(d, 0, x, y, w, h, &out), SRSW_OK);
+    tu_image_free(&out);
+    srsw_decoder_destroy(d);
+    return c.peak;
+}
+
+/* A region smaller than a worker's coefficients renders on one worker
+ * whatever the threads (a second would double the working set); the whole
+ * image takes two. */
+static void test_small_region_one_worker(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(1024, 512, 3, 8, 23, TU_SMOOTH);
+    size_t n;
+    uint8_t *f = encode(&im, 75, -1, 256, &n);
+    /* 256 x 256 over 4 tiles: 192 KiB of output, 768 KiB of coefficients a worker */
+    size_t one = render_peak(f, n, 1, 128, 128, 256, 256), two = render_peak(f, n, 2, 128, 128, 256, 256);
+    size_t whole1 = render_peak(f, n, 1, 0, 0, 0, 0), whole2 = render_peak(f, n, 2, 0, 0, 0, 0);
+    print_message("region peak %zu / %zu bytes (1 / 2 threads), whole image %zu / %zu\n", one, two, whole1, whole2);
+    assert_true(two < one + (one >> 3));       /* the pool's stack at most */
+    assert_true(whole2 > whole1 + (512 << 10)); /* a second worker's buffers */
+    srsw_free(NULL, f);
+    tu_image_free(&im);
+}
+
 /* ---- the encoder under failing allocations ---------------------------------------- */
 
 typedef struct failing { counting c; unsigned long n, fail_at; } failing;
@@ -460,6 +644,9 @@ int main(void) {
         cmocka_unit_test(test_limits_hold),
         cmocka_unit_test(test_render_rows),
         cmocka_unit_test(test_render_rows_memory),
+        cmocka_unit_test(test_keep_region),
+        cmocka_unit_test(test_small_region_one_worker),
+        cmocka_unit_test(test_tile_reader),
         cmocka_unit_test(test_api_edges),
         cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),

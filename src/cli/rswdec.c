@@ -1,11 +1,13 @@
 /* rswdec - decode an .rsw file (or any prefix of one) into PNG or PNM. */
 #include <errno.h>
+#include <fcntl.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <unistd.h>
 
 #include "cli_util.h"
 #include "signal_cli.h"
@@ -33,7 +35,7 @@ static const char *prog = "rswdec";
 
 enum {
     O_OUTPUT, O_LEVEL, O_BYTES, O_REGION, O_FRAMES, O_STRICT, O_INFO,
-    O_THREADS, O_CPU, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
+    O_MAX_PIXELS, O_THREADS, O_CPU, O_VERBOSE, O_HELP, O_VERSION, O_COUNT
 };
 
 static const cli_option options[O_COUNT] = {
@@ -61,6 +63,10 @@ static const cli_option options[O_COUNT] = {
     [O_INFO] = {"info", 0, NULL,
                 "print the header, certified bounds, metadata and the\n"
                 "chunk list to standard output; no -o needed"},
+    [O_MAX_PIXELS] = {"max-pixels", 0, "N",
+                      "refuse images of more than N pixels (default\n"
+                      "268435456 = 2^28, the library's; 0 = no limit): a\n"
+                      "small file can claim a huge image"},
     [O_THREADS] = {"threads", 0, "N", "worker threads, 0 = all cores (default)"},
     [O_CPU] = CLI_CPU_OPTION,
     [O_VERBOSE] = {"verbose", 'v', NULL,
@@ -94,6 +100,11 @@ static void usage(FILE *f)
 "\n"
 "Rows are written as they are decoded (memory: the compressed file plus\n"
 "one tile row of the image, and per thread the working set of one tile).\n"
+"The compressed bytes are read in order and checked as they come.  From a\n"
+"regular file none of the tile data is kept: a tile row's segments are\n"
+"read again through the file's segment index when they are rendered.  From\n"
+"a pipe the compressed bytes are held; with --region only those of the\n"
+"tiles the region touches.  A small region uses one thread.\n"
 "\n"
 "A regular OUTPUT is replaced only once the whole new file has been\n"
 "written (a symbolic link is followed to the regular file it names, which\n"
@@ -122,7 +133,7 @@ typedef struct render_req {
 typedef struct dec_args {
     const char *input, *output, *frames_dir;
     int verbose, strict, want_info, threads, cpu;
-    long bytes_limit;
+    long bytes_limit, max_pixels;
     render_req rq;
 } dec_args;
 
@@ -175,6 +186,12 @@ static int on_option(void *user, int opt, const char *v)
                                    "'%s'", v);
         a->bytes_limit = n;
         return 0;
+    case O_MAX_PIXELS:
+        if (cli_parse_long(v, 0, LONG_MAX, &n))
+            return cli_usage_error(prog, "max-pixels must be an integer >= 0, "
+                                   "not '%s'", v);
+        a->max_pixels = n;
+        return 0;
     case O_THREADS:
         if (cli_parse_long(v, 0, 1024, &n))
             return cli_usage_error(prog, "threads must be an integer 0..1024, "
@@ -194,6 +211,7 @@ static int parse_args(int argc, char **argv, dec_args *a)
     memset(a, 0, sizeof *a);
     a->threads = -1;
     a->bytes_limit = -1;
+    a->max_pixels = -1;
     a->cpu = SRSW_CPU_AUTO;
     r = cli_parse_args(argc, argv, prog, options, O_COUNT, on_option, a);
     if (r == DONE)
@@ -830,6 +848,42 @@ static void report_output(const dec_run *run, double seconds)
 }
 
 /* Everything after parsing: an exit status. */
+/* The decoder's tile reader: n bytes at off of the input file. */
+static int read_tile_bytes(void *user, uint64_t off, uint8_t *buf, size_t n)
+{
+    int fd = *(const int *)user;
+    while (n > 0) {
+        ssize_t k = pread(fd, buf, n, (off_t)off);
+        if (k < 0 && errno == EINTR)
+            continue;
+        if (k <= 0)
+            return -1;
+        buf += k;
+        n -= (size_t)k;
+        off += (uint64_t)k;
+    }
+    return 0;
+}
+
+/* From a regular file the decoder keeps no tile data: it reads a tile's
+ * segments again when a render needs them (a pipe's bytes are held). */
+static int reread_tiles(dec_run *run, int *fd)
+{
+    struct stat st;
+    *fd = -1;
+    if (strcmp(run->a.input, "-") == 0)
+        return SRSW_OK;
+    *fd = open(run->a.input, O_RDONLY);
+    if (*fd < 0)
+        return SRSW_OK; /* reading the input says why */
+    if (fstat(*fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(*fd);
+        *fd = -1;
+        return SRSW_OK;
+    }
+    return srsw_decoder_set_tile_reader(run->dec, read_tile_bytes, fd);
+}
+
 static int run_decode(dec_run *run)
 {
     double t0 = cli_now();
@@ -909,7 +963,7 @@ int main(int argc, char **argv)
 {
     dec_run run;
     srsw_decode_options dopt;
-    int r, st;
+    int r, st, tile_fd = -1;
 
     memset(&run, 0, sizeof run);
     if ((st = signal_dispatch(argc, argv)) >= 0)
@@ -922,8 +976,16 @@ int main(int argc, char **argv)
     srsw_decode_options_default(&dopt);
     if (run.a.threads >= 0)
         dopt.threads = run.a.threads;
+    if (run.a.max_pixels >= 0)
+        dopt.max_pixels = (uint64_t)run.a.max_pixels;
     dopt.cpu = run.a.cpu;
     r = srsw_decoder_create(&dopt, NULL, &run.dec);
+    /* a region needs the bytes of its tiles only */
+    if (r == SRSW_OK && run.a.rq.rw)
+        r = srsw_decoder_keep_region(run.dec, run.a.rq.rx, run.a.rq.ry,
+                                     run.a.rq.rw, run.a.rq.rh);
+    if (r == SRSW_OK)
+        r = reread_tiles(&run, &tile_fd);
     if (r != SRSW_OK) {
         fprintf(stderr, "%s: cannot create decoder: %s\n", prog,
                 srsw_strerror(r));
@@ -931,6 +993,8 @@ int main(int argc, char **argv)
     }
     st = run_decode(&run);
     srsw_decoder_destroy(run.dec);
+    if (tile_fd >= 0)
+        close(tile_fd);
     free(run.data);
     return st;
 }
