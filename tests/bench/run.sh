@@ -3,8 +3,10 @@
 #
 # Sections: rate-distortion sweep per image class with BD-rate vs OpenJPEG,
 # lossless / near-lossless table, speed and peak memory on a >= 16 MP image,
-# progressive decoding (bytes and time per pyramid level), tile seams.
-# Output: tests/bench/RESULTS.md and tests/bench/rd_<class>.png; all
+# progressive decoding (bytes and time per pyramid level), tile seams,
+# signals and curves (signal.sh, appended as the last section).
+# Output: tests/bench/RESULTS.md, tests/bench/rd_<class>.png and
+# tests/bench/curve_levels.svg; all
 # intermediate files under build/bench/.
 #
 # Environment:
@@ -13,6 +15,8 @@
 #   BENCH_SKIP_SPEED=1   no speed/memory and no progressive timing section
 #   BENCH_SKIP_MEMORY=1  no memory.sh section (big-image peak RSS)
 #   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
+#   BENCH_SKIP_SIGNAL=1  no signals-and-curves section (signal.sh, issue 16;
+#                        it skips itself without ../shared/corpus/signal|curve)
 #   CHECKASM=PATH        checkasm binary for the per-kernel table
 #                        (default build/tests/test_checkasm, if built)
 #   BENCH_JOBS=N         parallel jobs in the sweeps (default: nproc)
@@ -757,6 +761,23 @@ if is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
 fi
 
 # ======================================================================
+# Signals and curves (issue 16): signal.sh, appended to RESULTS.md
+# ======================================================================
+rm -f "$BENCH_OUT/results/signal.md"
+if [ "${BENCH_SKIP_SIGNAL:-0}" != 1 ]; then
+    T_SG=$EPOCHREALTIME
+    log "signals and curves: lossless audio, bounded signals, curves, rules (signal.sh)"
+    BENCH_DIR=$BENCH_DIR SIGNAL_MD=$BENCH_OUT/results/signal.md \
+        SIGNAL_SVG=$(dirname "$RESULTS_MD")/curve_levels.svg SIGNAL_SVG_REL=curve_levels.svg \
+        bash "$HERE/signal.sh" > /dev/null 2> "$BENCH_OUT/tmp/signal.log" ||
+        fail "signal.sh: $(tail -c 300 "$BENCH_OUT/tmp/signal.log" | tr '\n' ' ')"
+    grep -q 'FAILED:' "$BENCH_OUT/results/signal.md" 2> /dev/null && fail "signal.sh: failures listed in its section"
+    section_time signal "$T_SG"
+else
+    note "signals and curves skipped (BENCH_SKIP_SIGNAL=1)"
+fi
+
+# ======================================================================
 # Report and plots
 # ======================================================================
 section_time total "$T_START"
@@ -774,6 +795,9 @@ if python3 "$HERE/report.py" "$BENCH_OUT/results" "$RESULTS_MD" "$BENCH_OUT/plot
     fi
 else
     fail "report.py"
+fi
+if [ -s "$BENCH_OUT/results/signal.md" ] && [ -s "$RESULTS_MD" ]; then
+    { echo; cat "$BENCH_OUT/results/signal.md"; } >> "$RESULTS_MD"
 fi
 nf=$(wc -l < "$FAILLOG")
 log "done in $(( ($(usec "$EPOCHREALTIME") - $(usec "$T_START")) / 1000000 )) s; $nf failure(s) (see $FAILLOG); report: $RESULTS_MD"
