@@ -146,7 +146,12 @@ typedef struct srsw_encode_stats {
     double seconds;
     size_t bytes;
     double certified_bound; /* -1 when the file is not error-bounded */
-    double reserved[4];     /* zero */
+    /* seconds of the worker threads, summed over them: analysis (the
+     * transform into bands), coding (quantization with rate-distortion
+     * choices, and the range coder), and for bounded files the residual
+     * and its verification (base-step trials included in all three) */
+    double transform_seconds, entropy_seconds, bound_seconds;
+    double reserved[1];     /* zero */
 } srsw_encode_stats;
 
 /* Encode img into a newly allocated buffer (*out, *out_size), freed with
@@ -372,6 +377,18 @@ typedef struct srsw_error_info {
     uint32_t reserved[4];  /* zero */
 } srsw_error_info;
 SRSW_API int srsw_decoder_error(const srsw_decoder *dec, srsw_error_info *info);
+
+/* Where a decoder's time went since it was created: seconds of its worker
+ * threads in each stage, summed over the threads (with several threads the
+ * sum can pass the wall time).  Feeding (CRC checks) and the caller's
+ * callbacks are not in them. */
+typedef struct srsw_decode_times {
+    double entropy;    /* band decoding: the range decoder and its contexts */
+    double transform;  /* dequantization, coordinate change, synthesis */
+    double output;     /* planes to samples: colour, clamp, packing, residual */
+    double reserved[5];   /* zero */
+} srsw_decode_times;
+SRSW_API int srsw_decoder_times(const srsw_decoder *dec, srsw_decode_times *times);
 
 /* Metadata chunks received so far; pointers stay valid until destroy. */
 SRSW_API size_t srsw_decoder_metadata_count(const srsw_decoder *dec);

@@ -290,7 +290,10 @@ static void test_keep_region(void **state) {
     for (int mode = 0; mode < 2; mode++) {
         size_t n;
         uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
-        const uint32_t rx = 70, ry = 60, rw = 100, rh = 50;   /* tiles 1..2 x 0..1 of 10 x 6 */
+        /* tiles 5..6 x 2..3 of 10 x 6: away from the test image's detailed
+         * top-left corner, whose six tiles hold well over half of the file
+         * (so that "4 tiles of 60" means a small part of it) */
+        const uint32_t rx = 330, ry = 170, rw = 100, rh = 50;
         const size_t pieces[] = {n, 1000, 7};
         for (size_t pi = 0; pi < sizeof pieces / sizeof pieces[0]; pi++) {
             counting c = {0, 0, 0}, ca = {0, 0, 0};
@@ -515,6 +518,48 @@ static void test_encoder_allocation_failures(void **state) {
 
 /* ---- API edges ----------------------------------------------------------------------- */
 
+/* Stage times: the encoder's stats and srsw_decoder_times account for the
+ * work done (zero before it, positive after, the bound stage only for
+ * bounded files), sum over the workers, and refuse NULL. */
+static void test_stage_times(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(300, 200, 3, 8, 5, TU_MIXED);
+    for (int bounded = 0; bounded < 2; bounded++) {
+        srsw_encode_options o = tu_opts(80, bounded ? 2 : -1, -2, 64, 2);
+        srsw_encode_stats st;
+        uint8_t *f = NULL;
+        size_t n;
+        assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &f, &n, &st), SRSW_OK);
+        assert_true(st.transform_seconds > 0 && st.entropy_seconds > 0);
+        assert_true(bounded ? st.bound_seconds > 0 : st.bound_seconds == 0);
+        assert_true(st.reserved[0] == 0);
+        srsw_decoder *d;
+        srsw_decode_options dopt;
+        srsw_decode_options_default(&dopt);
+        assert_int_equal(srsw_decoder_create(&dopt, NULL, &d), SRSW_OK);
+        srsw_decode_times t;
+        assert_int_equal(srsw_decoder_times(d, &t), SRSW_OK);
+        assert_true(t.entropy == 0 && t.transform == 0 && t.output == 0);
+        assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+        srsw_image out = tu_image_alloc(im.width, im.height, im.channels, im.bit_depth, 0, 1);
+        assert_int_equal(srsw_decoder_render(d, 0, 0, 0, 0, 0, &out), SRSW_OK);
+        assert_int_equal(srsw_decoder_times(d, &t), SRSW_OK);
+        assert_true(t.entropy > 0 && t.transform > 0 && t.output > 0);
+        for (int i = 0; i < 5; i++) assert_true(t.reserved[i] == 0);
+        /* a second render adds to them */
+        srsw_decode_times t2;
+        assert_int_equal(srsw_decoder_render(d, 0, 0, 0, 0, 0, &out), SRSW_OK);
+        assert_int_equal(srsw_decoder_times(d, &t2), SRSW_OK);
+        assert_true(t2.entropy > t.entropy && t2.transform > t.transform);
+        assert_int_equal(srsw_decoder_times(NULL, &t), SRSW_EINVAL);
+        assert_int_equal(srsw_decoder_times(d, NULL), SRSW_EINVAL);
+        srsw_decoder_destroy(d);
+        tu_image_free(&out);
+        free(f);
+    }
+    tu_image_free(&im);
+}
+
 static void test_api_edges(void **state) {
     (void)state;
     srsw_image im = tu_image_make(40, 30, 1, 7, 3, TU_SMOOTH);
@@ -648,6 +693,7 @@ int main(void) {
         cmocka_unit_test(test_small_region_one_worker),
         cmocka_unit_test(test_tile_reader),
         cmocka_unit_test(test_api_edges),
+        cmocka_unit_test(test_stage_times),
         cmocka_unit_test(test_encoder_allocation_failures),
         cmocka_unit_test(test_spliced_chunks),
     };

@@ -845,6 +845,10 @@ static void report_output(const dec_run *run, double seconds)
         fprintf(stderr, "%s: --level %u: damage after the part it needs, not "
                 "used: %s\n", prog, run->a.rq.level, run->ignored.message);
     fprintf(stderr, "%s: decode time %.3f s\n", prog, seconds);
+    srsw_decode_times t;
+    if (srsw_decoder_times(run->dec, &t) == SRSW_OK)
+        fprintf(stderr, "%s: thread time: entropy %.3f s, transform %.3f s, output %.3f s\n", prog, t.entropy,
+                t.transform, t.output);
 }
 
 /* Everything after parsing: an exit status. */

@@ -494,6 +494,8 @@ static void report_output(const enc_args *a, const io_image *in,
             rsw_size, pixels > 0 ? (double)rsw_size * 8.0 / pixels : 0.0);
     fprintf(stderr, "%s: encode time %.3f s\n", prog,
             stats->seconds > 0 ? stats->seconds : seconds);
+    fprintf(stderr, "%s: thread time: transform %.3f s, entropy %.3f s, bound %.3f s\n", prog,
+            stats->transform_seconds, stats->entropy_seconds, stats->bound_seconds);
     cli_report_kernels(prog, a->cpu);
     if (stats->certified_bound >= 0)
         fprintf(stderr, "%s: certified bound: every sample within %u of the "

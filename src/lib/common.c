@@ -1,5 +1,6 @@
 /* common.c - version, error strings, allocation accounting. */
 #include <stdlib.h>
+#include <time.h>
 #include <zlib.h>
 #include "common.h"
 
@@ -113,4 +114,10 @@ uint32_t srsw_crc32(uint32_t crc, const uint8_t *p, size_t n) {
         p += chunk; n -= chunk;
     }
     return crc;
+}
+
+double clock_seconds(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }

@@ -16,6 +16,9 @@ typedef char srsw_assert_arith_shift[((-3LL) >> 1) == -2LL ? 1 : -1];
 
 static inline int64_t fx_floor_shift(int64_t a, int s) { return a >> s; }
 /* round(a / 2^s), halves towards +infinity */
+/* Seconds of a monotonic clock (differences only). */
+double clock_seconds(void);
+
 static inline int64_t fx_round_shift(int64_t a, int s) { return (a + ((int64_t)1 << (s - 1))) >> s; }
 /* floor(a / b) for b > 0 */
 static inline int64_t fx_floor_div(int64_t a, int64_t b) {

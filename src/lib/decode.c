@@ -45,6 +45,7 @@ typedef struct render_worker {
     mem_reuse coef, resid, samples;
     mem_reuse seg;          /* a segment read again (srsw_decoder_set_tile_reader) */
     bc_work bcw;
+    double t_entropy;       /* seconds in seg_decode (its scr has the others) */
     /* first undecodable segment this worker met in the current render */
     int fail_rc;
     uint32_t fail_tile, fail_seg;
@@ -79,6 +80,7 @@ struct srsw_decoder {
     srsw_metadata *meta;
     size_t nmeta;
     render_worker *workers[SRSW_MAX_THREADS];
+    srsw_decode_times times_freed;   /* of workers freed so far */
     srsw_pool *pool;        /* render threads, started at the first render */
     int pool_made;
     /* srsw_decoder_keep_region: the region, and per tile whether it is kept */
@@ -120,7 +122,15 @@ int srsw_decoder_create(const srsw_decode_options *opt, const srsw_allocator *al
     return SRSW_OK;
 }
 
+/* A worker's stage times added to *t. */
+static void worker_times(const render_worker *w, srsw_decode_times *t) {
+    t->entropy += w->t_entropy;
+    t->transform += w->scr.t_transform;
+    t->output += w->scr.t_output;
+}
+
 static void worker_free(srsw_decoder *d, render_worker *w) {
+    worker_times(w, &d->times_freed);
     tf_cache_free(&w->tc);
     tile_scratch_free(&w->scr);
     mem_reuse_free(&d->mem, &w->coef);
@@ -178,6 +188,15 @@ static int fail(srsw_decoder *d, int err, int32_t tile) {
     error_note(&d->errinfo, err, in_chunk ? d->ctype : NULL, d->chunk_index, in_chunk ? d->chunk_off : d->pos,
                tile, tile >= 0 ? (int32_t)d->nlevl - 1 : -1);
     return err;
+}
+
+int srsw_decoder_times(const srsw_decoder *dec, srsw_decode_times *times) {
+    if (!dec || !times) return SRSW_EINVAL;
+    *times = dec->times_freed;
+    for (int i = 0; i < SRSW_MAX_THREADS; i++)
+        if (dec->workers[i]) worker_times(dec->workers[i], times);
+    memset(times->reserved, 0, sizeof times->reserved);
+    return SRSW_OK;
 }
 
 int srsw_decoder_error(const srsw_decoder *d, srsw_error_info *info) {
@@ -732,7 +751,9 @@ static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, ui
         size_t n;
         int rc = segment_bytes(d, w, s, t, &p, &n);
         if (rc) return rc;
+        double t0 = clock_seconds();
         rc = seg_decode(&d->h, ts, s, p, n, &d->mem, &w->bcw);
+        w->t_entropy += clock_seconds() - t0;
         if (rc == SRSW_ENOMEM) return rc;
         if (rc) {
             if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }

@@ -117,11 +117,6 @@ static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) 
     return SRSW_OK;
 }
 
-static double now_seconds(void) {
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
-}
 
 /* ---- the encoder ---------------------------------------------------------------
  *
@@ -136,6 +131,7 @@ typedef struct enc_worker {
     tf_cache tc;
     tile_scratch scr;
     mem_reuse coef, resid, rec;
+    double t_transform, t_entropy, t_bound;   /* seconds in encode_tile's stages */
 } enc_worker;
 
 struct srsw_encoder {
@@ -357,11 +353,19 @@ static int encode_tile(void *arg, uint32_t k, int worker) {
     tile_samples(j, &ts, planes, row);
     tile_quant tq = {(int)h->coords, h->rho, j->theta64, 1, TF_VMAX};
     int rc = SRSW_OK;
+    double t0 = clock_seconds();
     for (uint32_t p = 0; p < h->nplanes && !rc; p++)
         rc = tile_forward(&w->tc, planes + p * area, &h->steps[p], &tq, &ts.plane[p], scr);
+    double t1 = clock_seconds();
     for (uint32_t s = 0; s <= h->levels && !rc; s++) rc = code_segment(j, &ts, t, s, mem);
     ts.segs_done = h->levels + 1;
-    if (!rc && (h->flags & RSW_FLAG_RESIDUAL)) rc = tile_bounded(j, &ts, t, w);
+    double t2 = clock_seconds();
+    w->t_transform += t1 - t0;
+    w->t_entropy += t2 - t1;
+    if (!rc && (h->flags & RSW_FLAG_RESIDUAL)) {
+        rc = tile_bounded(j, &ts, t, w);
+        w->t_bound += clock_seconds() - t2;
+    }
     return rc;
 }
 
@@ -550,7 +554,7 @@ static int encoder_open(uint32_t width, uint32_t height, uint32_t channels, uint
     e->opt = opt;
     e->h = h;
     e->whole = whole;
-    e->t0 = now_seconds();
+    e->t0 = clock_seconds();
     uint32_t nt = h.tiles_x * h.tiles_y;
     e->nw = srsw_worker_count(opt.threads, whole ? nt : h.tiles_x);
     for (int i = 0; i < e->nw; i++) {
@@ -790,7 +794,12 @@ int srsw_encoder_finish(srsw_encoder *e, srsw_write_fn write, void *user, srsw_e
     if (rc) return e->err = rc;
     if (stats) {
         memset(stats, 0, sizeof *stats);
-        stats->seconds = now_seconds() - e->t0;
+        stats->seconds = clock_seconds() - e->t0;
+        for (int i = 0; i < e->nw; i++) {
+            stats->transform_seconds += e->workers[i].t_transform;
+            stats->entropy_seconds += e->workers[i].t_entropy;
+            stats->bound_seconds += e->workers[i].t_bound;
+        }
         stats->bytes = (size_t)bytes;
         stats->certified_bound = e->h.nbounds ? e->h.bounds[e->h.nsegments - 1] : -1;
     }

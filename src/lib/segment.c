@@ -245,7 +245,10 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
                           uint32_t ox, uint32_t oy) {
     if (nsegs == 0 || (level == 0 && ts->resid && nsegs > h->levels + 1)) return SRSW_EINVAL;
     int32_t *planes[MAX_PLANES];
+    double t0 = clock_seconds();
     int rc = tile_planes(h, ts, tc, level, nsegs, scr, 1, planes);
+    double t1 = clock_seconds();
+    scr->t_transform += t1 - t0;
     if (rc) return rc;
     uint32_t ow = tile_axis_len(ts->w, level);
     size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
@@ -257,6 +260,7 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
         uint8_t *dst = (uint8_t *)o->pixels + (size_t)(oy + y - y0) * stride + (size_t)ox * pix;
         scr->dsp->store_row(rows, x1 - x0, h->channels, h->colour == 1, maxv, dst);
     }
+    scr->t_output += clock_seconds() - t1;
     return SRSW_OK;
 }
 
@@ -270,9 +274,13 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
         return SRSW_OK;
     }
     int32_t *planes[MAX_PLANES];
+    double t0 = clock_seconds();
     int rc = tile_planes(h, ts, tc, level, nsegs, scr, 0, planes);  /* not consumed */
+    double t1 = clock_seconds();
+    scr->t_transform += t1 - t0;
     if (rc) return rc;
     planes_to_samples(h, planes[0], area, 0, out);
     if (level == 0 && ts->resid && nsegs > h->levels + 1) add_residual(h, ts->resid, area, out);
+    scr->t_output += clock_seconds() - t1;
     return SRSW_OK;
 }

@@ -47,7 +47,13 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
 
 /* Work buffers of one worker, reused from tile to tile. */
 enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_WORK, TS_COUNT };
-typedef struct tile_scratch { srsw_mem *mem; const srsw_dsp *dsp; mem_reuse buf[TS_COUNT]; } tile_scratch;
+typedef struct tile_scratch {
+    srsw_mem *mem;
+    const srsw_dsp *dsp;
+    mem_reuse buf[TS_COUNT];
+    /* seconds spent by its owner in the decoder's stages (tile_reconstruct*) */
+    double t_transform, t_output;
+} tile_scratch;
 /* With the best kernels of this processor; set s->dsp to choose others. */
 static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) {
     memset(s, 0, sizeof *s);
