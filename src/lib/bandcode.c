@@ -654,4 +654,5 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
 void bc_work_free(bc_work *wk) {
     mem_reuse_free(wk->mem, &wk->plane);
     mem_reuse_free(wk->mem, &wk->pmap);
+    mem_reuse_free(wk->mem, &wk->ctx);
 }

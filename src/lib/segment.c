@@ -75,15 +75,14 @@ static int coder_open(seg_coder *sc, const rsw_header *h, bc_work *wk, srsw_mem 
     sc->v2 = h->version >= 2;
     bc_work_init(&sc->own, mem);
     sc->wk = wk ? wk : &sc->own;
-    sc->ctx = mem_alloc_scratch(mem, sizeof *sc->ctx);
+    sc->ctx = mem_reuse_get(sc->wk->mem, &sc->wk->ctx, sizeof *sc->ctx);
     if (!sc->ctx) return SRSW_ENOMEM;
     bc_ctx_init(sc->ctx, (int)h->version);
     return SRSW_OK;
 }
 
 static void coder_close(seg_coder *sc) {
-    mem_free(sc->mem, sc->ctx);
-    bc_work_free(&sc->own);
+    bc_work_free(&sc->own);   /* the contexts too, unless they are the caller's wk's */
 }
 
 static int enc_band(seg_coder *sc, rc_enc *e, int cls, int32_t *q, uint32_t w, uint32_t h, const bc_parent *par,
