@@ -12,30 +12,6 @@
 #include "test_util.h"
 #include "container.h"
 
-/* ---- a thread-safe counting allocator -------------------------------------- */
-
-typedef struct counting { size_t live, peak, calls; } counting;
-
-static void *cnt_alloc(void *opaque, size_t n) {
-    counting *c = opaque;
-    size_t *p = malloc(n + 16);
-    if (!p) return NULL;
-    p[0] = n;
-    size_t live = __atomic_add_fetch(&c->live, n, __ATOMIC_SEQ_CST);
-    size_t pk = __atomic_load_n(&c->peak, __ATOMIC_SEQ_CST);
-    while (live > pk && !__atomic_compare_exchange_n(&c->peak, &pk, live, 1, __ATOMIC_SEQ_CST, __ATOMIC_SEQ_CST)) {}
-    __atomic_add_fetch(&c->calls, 1, __ATOMIC_SEQ_CST);
-    return (uint8_t *)p + 16;
-}
-
-static void cnt_release(void *opaque, void *ptr) {
-    counting *c = opaque;
-    if (!ptr) return;
-    size_t *p = (size_t *)(void *)((uint8_t *)ptr - 16);
-    __atomic_sub_fetch(&c->live, p[0], __ATOMIC_SEQ_CST);
-    free(p);
-}
-
 /* ---- the bomb of the hardening report ----------------------------------------- */
 
 static void put_chunk(uint8_t *out, size_t *pos, const char *type, const uint8_t *data, uint32_t n) {
@@ -87,8 +63,8 @@ static void test_bomb_is_bounded(void **state) {
         assert_int_equal(n, version == 1 ? 428 : 436);
         const uint64_t limit = (uint64_t)1200 << 20;
         for (int threads = 1; threads <= 2; threads++) {
-            counting c = {0, 0, 0};
-            srsw_allocator a = {cnt_alloc, cnt_release, &c};
+            tu_counting c = {0, 0, 0};
+            srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
             srsw_decode_options o;
             srsw_decode_options_default(&o);
             o.max_memory = limit;
@@ -139,8 +115,8 @@ static void test_limits_hold(void **state) {
         int ok_seen[3] = {0, 0, 0};
         for (uint64_t limit = 4096; limit <= ((uint64_t)64 << 20); limit = limit * 3 / 2) {
             for (int threads = 1; threads <= 2; threads++) {
-                counting c = {0, 0, 0};
-                srsw_allocator a = {cnt_alloc, cnt_release, &c};
+                tu_counting c = {0, 0, 0};
+                srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
                 srsw_decode_options o;
                 srsw_decode_options_default(&o);
                 o.max_memory = limit;
@@ -254,8 +230,8 @@ static void test_render_rows_memory(void **state) {
     srsw_image im = tu_image_make(2048, 1024, 3, 8, 5, TU_SMOOTH);
     size_t n;
     uint8_t *f = encode(&im, 75, -1, 128, &n);
-    counting c = {0, 0, 0};
-    srsw_allocator a = {cnt_alloc, cnt_release, &c};
+    tu_counting c = {0, 0, 0};
+    srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
     srsw_decode_options o;
     srsw_decode_options_default(&o);
     o.threads = 1;
@@ -296,8 +272,8 @@ static void test_keep_region(void **state) {
         const uint32_t rx = 330, ry = 170, rw = 100, rh = 50;
         const size_t pieces[] = {n, 1000, 7};
         for (size_t pi = 0; pi < sizeof pieces / sizeof pieces[0]; pi++) {
-            counting c = {0, 0, 0}, ca = {0, 0, 0};
-            srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+            tu_counting c = {0, 0, 0}, ca = {0, 0, 0};
+            srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c}, aa = {tu_cnt_alloc, tu_cnt_release, &ca};
             srsw_decoder *all, *kept;
             assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
             assert_int_equal(srsw_decoder_create(NULL, &a, &kept), SRSW_OK);
@@ -369,7 +345,7 @@ static int read_file_at(void *user, uint64_t off, uint8_t *buf, size_t size) {
 
 /* With a tile reader the decoder holds the index, not the tile data: its
  * renders (every level, regions, rows) are those of a decoder that kept
- * everything; a failing reader, or a file changed since it was fed, makes
+ * everything; a tu_failing reader, or a file changed since it was fed, makes
  * the render fail with SRSW_EIO. */
 static void test_tile_reader(void **state) {
     (void)state;
@@ -377,8 +353,8 @@ static void test_tile_reader(void **state) {
     for (int mode = 0; mode < 2; mode++) {
         size_t n;
         uint8_t *f = encode(&im, 80, mode ? 1 : -1, 64, &n);
-        counting c = {0, 0, 0}, ca = {0, 0, 0};
-        srsw_allocator a = {cnt_alloc, cnt_release, &c}, aa = {cnt_alloc, cnt_release, &ca};
+        tu_counting c = {0, 0, 0}, ca = {0, 0, 0};
+        srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c}, aa = {tu_cnt_alloc, tu_cnt_release, &ca};
         file_src fs = {f, n, 0, 0};
         srsw_decoder *all, *rd;
         assert_int_equal(srsw_decoder_create(NULL, &aa, &all), SRSW_OK);
@@ -431,8 +407,8 @@ static void test_tile_reader(void **state) {
 
 /* Peak bytes of a decoder with `threads` that renders (x, y, w, h). */
 static size_t render_peak(const uint8_t *f, size_t n, int threads, uint32_t x, uint32_t y, uint32_t w, uint32_t h) {
-    counting c = {0, 0, 0};
-    srsw_allocator a = {cnt_alloc, cnt_release, &c};
+    tu_counting c = {0, 0, 0};
+    srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
     srsw_decode_options o;
     srsw_decode_options_default(&o);
     o.threads = threads;
@@ -466,16 +442,8 @@ static void test_small_region_one_worker(void **state) {
     tu_image_free(&im);
 }
 
-/* ---- the encoder under failing allocations ---------------------------------------- */
+/* ---- the encoder under tu_failing allocations ---------------------------------------- */
 
-typedef struct failing { counting c; unsigned long n, fail_at; } failing;
-
-static void *fail_alloc(void *opaque, size_t size) {
-    failing *f = opaque;
-    if (__atomic_add_fetch(&f->n, 1, __ATOMIC_SEQ_CST) == f->fail_at) return NULL;
-    return cnt_alloc(&f->c, size);
-}
-static void fail_release(void *opaque, void *ptr) { cnt_release(&((failing *)opaque)->c, ptr); }
 
 /* Every allocation of an encode may fail: the encode then reports
  * SRSW_ENOMEM, or (when that allocation had a way around it) gives exactly
@@ -492,10 +460,10 @@ static void test_encoder_allocation_failures(void **state) {
         assert_int_equal(srsw_encode(&im, &o, NULL, 0, NULL, &ref, &nref, NULL), SRSW_OK);
         unsigned long total = 0;
         for (unsigned long k = 1;; k++) {
-            failing f;
+            tu_failing f;
             memset(&f, 0, sizeof f);
             f.fail_at = k;
-            srsw_allocator a = {fail_alloc, fail_release, &f};
+            srsw_allocator a = {tu_fail_alloc, tu_fail_release, &f};
             uint8_t *out = NULL;
             size_t n = 0;
             int rc = srsw_encode(&im, &o, NULL, 0, &a, &out, &n, NULL);
@@ -567,8 +535,8 @@ static void test_api_edges(void **state) {
     uint8_t *f;
     size_t n;
     /* an allocator with one hook of two */
-    counting c = {0, 0, 0};
-    srsw_allocator half = {cnt_alloc, NULL, &c}, other = {NULL, cnt_release, &c};
+    tu_counting c = {0, 0, 0};
+    srsw_allocator half = {tu_cnt_alloc, NULL, &c}, other = {NULL, tu_cnt_release, &c};
     srsw_decoder *d;
     assert_int_equal(srsw_decoder_create(NULL, &half, &d), SRSW_EINVAL);
     assert_int_equal(srsw_decoder_create(NULL, &other, &d), SRSW_EINVAL);

@@ -256,27 +256,6 @@ static void test_rows_bad_calls(void **state) {
 
 /* ---- allocations ---------------------------------------------------------------- */
 
-typedef struct failing { size_t live, peak; unsigned long n, fail_at; } failing;
-
-static void *fail_alloc(void *opaque, size_t size) {
-    failing *f = opaque;
-    if (__atomic_add_fetch(&f->n, 1, __ATOMIC_SEQ_CST) == f->fail_at) return NULL;
-    size_t *p = malloc(size + 16);
-    if (!p) return NULL;
-    p[0] = size;
-    size_t live = __atomic_add_fetch(&f->live, size, __ATOMIC_SEQ_CST);
-    size_t pk = __atomic_load_n(&f->peak, __ATOMIC_SEQ_CST);
-    while (live > pk && !__atomic_compare_exchange_n(&f->peak, &pk, live, 1, __ATOMIC_SEQ_CST, __ATOMIC_SEQ_CST)) {}
-    return (uint8_t *)p + 16;
-}
-
-static void fail_release(void *opaque, void *ptr) {
-    failing *f = opaque;
-    if (!ptr) return;
-    size_t *p = (size_t *)((uint8_t *)ptr - 16);
-    __atomic_sub_fetch(&f->live, p[0], __ATOMIC_SEQ_CST);
-    free(p);
-}
 
 /* Every allocation of a row encode may fail: SRSW_ENOMEM and nothing
  * written, or the undisturbed bytes. */
@@ -289,17 +268,17 @@ static void test_rows_allocation_failures(void **state) {
         uint8_t *ref = whole_encode(&im, &o, &nref);
         unsigned long total = 0;
         for (unsigned long k = 1;; k++) {
-            failing f;
+            tu_failing f;
             memset(&f, 0, sizeof f);
             f.fail_at = k;
-            srsw_allocator a = {fail_alloc, fail_release, &f};
+            srsw_allocator a = {tu_fail_alloc, tu_fail_release, &f};
             outbuf out = {0};
             int rc = push_encode(&im, &o, 7, &a, &out);
             if (rc == SRSW_OK) assert_same_file(ref, nref, &out, "an allocation failed");
             else if (rc != SRSW_ENOMEM) fail_msg("mode %d: allocation %lu failed: %s", mode, k, srsw_strerror(rc));
             else assert_int_equal(out.calls, 0);
             free(out.p);
-            assert_int_equal(f.live, 0);
+            assert_int_equal(f.c.live, 0);
             if (f.n < k) { total = k - 1; break; }
         }
         print_message("row encode %s: each of its %lu allocations failed in turn\n", mode ? "max_error 1" : "q75",
@@ -315,17 +294,17 @@ static void test_rows_memory(void **state) {
     (void)state;
     srsw_image im = tu_image_make(1024, 2048, 3, 8, 5, TU_SMOOTH);
     srsw_encode_options o = tu_opts(75, -1, -2, 128, 1);
-    failing f;
+    tu_failing f;
     memset(&f, 0, sizeof f);
-    srsw_allocator a = {fail_alloc, fail_release, &f};
+    srsw_allocator a = {tu_fail_alloc, tu_fail_release, &f};
     outbuf out = {0};
     assert_int_equal(push_encode(&im, &o, 16, &a, &out), SRSW_OK);
     size_t raw = (size_t)1024 * 2048 * 3;
     print_message("1024x2048 RGB, tile 128, rows: encoder peak %.2f MiB (image %.2f MiB, file %.2f MiB)\n",
-                  f.peak / 1048576.0, raw / 1048576.0, out.n / 1048576.0);
+                  f.c.peak / 1048576.0, raw / 1048576.0, out.n / 1048576.0);
     /* strip 1024 x 128 x 3 (1/16 of the image), one tile's working set
      * (~1.2 MiB), the coded bytes: a third of the image at most */
-    assert_true(f.peak < out.n + raw / 3);
+    assert_true(f.c.peak < out.n + raw / 3);
     free(out.p);
     tu_image_free(&im);
 }

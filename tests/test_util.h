@@ -326,4 +326,40 @@ static inline srsw_encode_options tu_opts(int quality, int max_error, int levels
     return o;
 }
 
+
+/* ---- a thread-safe counting allocator, and one that fails at call k ------- */
+
+typedef struct tu_counting { size_t live, peak, calls; } tu_counting;
+
+static inline void *tu_cnt_alloc(void *opaque, size_t n) {
+    tu_counting *c = opaque;
+    size_t *p = malloc(n + 16);
+    if (!p) return NULL;
+    p[0] = n;
+    size_t live = __atomic_add_fetch(&c->live, n, __ATOMIC_SEQ_CST);
+    size_t pk = __atomic_load_n(&c->peak, __ATOMIC_SEQ_CST);
+    while (live > pk && !__atomic_compare_exchange_n(&c->peak, &pk, live, 1, __ATOMIC_SEQ_CST, __ATOMIC_SEQ_CST)) {}
+    __atomic_add_fetch(&c->calls, 1, __ATOMIC_SEQ_CST);
+    return (uint8_t *)p + 16;
+}
+
+static inline void tu_cnt_release(void *opaque, void *ptr) {
+    tu_counting *c = opaque;
+    if (!ptr) return;
+    size_t *p = (size_t *)(void *)((uint8_t *)ptr - 16);
+    __atomic_sub_fetch(&c->live, p[0], __ATOMIC_SEQ_CST);
+    free(p);
+}
+
+/* n counts the calls; call number fail_at (from 1) returns NULL */
+typedef struct tu_failing { tu_counting c; unsigned long n, fail_at; } tu_failing;
+
+static inline void *tu_fail_alloc(void *opaque, size_t size) {
+    tu_failing *f = opaque;
+    if (__atomic_add_fetch(&f->n, 1, __ATOMIC_SEQ_CST) == f->fail_at) return NULL;
+    return tu_cnt_alloc(&f->c, size);
+}
+
+static inline void tu_fail_release(void *opaque, void *ptr) { tu_cnt_release(&((tu_failing *)opaque)->c, ptr); }
+
 #endif
