@@ -309,8 +309,10 @@ static void test_estimator_states(void **state) {
     for (int st = 0; st < 256; st++) {
         int k = 0;
         while ((2 << k) <= st + 2) k++;
-        int want = st == RC_STATE_V1 ? (3 | 6 << 4) : ((k < 4 ? k : 4) | (k < 8 ? k : 8) << 4);
-        if (rc_rates[st] != want) fail_msg("state %d: rates 0x%02x, want 0x%02x", st, rc_rates[st], want);
+        int fast = st == RC_STATE_V1 ? 3 : k < 4 ? k : 4, slow = st == RC_STATE_V1 ? 6 : k < 8 ? k : 8;
+        if (rc_mul_fast[st] != 1 << (16 - fast) || rc_mul_slow[st] != 1 << (16 - slow))
+            fail_msg("state %d: multipliers %u %u, want rates %d %d", st, rc_mul_fast[st], rc_mul_slow[st], fast,
+                     slow);
     }
     rc_prob p;
     rc_prob_init(&p, 1, 2);

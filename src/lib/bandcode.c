@@ -567,7 +567,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *
             jz += a * a;
             /* values before the first nonzero one are implied by its position,
              * and it needs no zero decision */
-            if (first < k || (first == k && v[k])) {
+            if (first <= k) {
                 double bits = value_cost(c, cls, n, v[k], rdo->cost);
                 if (first == k) bits -= bit_cost(&c->zero[cls][n.zctx], 1, rdo->cost);
                 jc += (a - r) * (a - r) + rdo->lambda * bits;
@@ -649,6 +649,12 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
         }
     }
     return SRSW_OK;
+}
+
+bc_ctx *bc_work_ctx(bc_work *wk, int version) {
+    bc_ctx *c = mem_reuse_get(wk->mem, &wk->ctx, sizeof *c);
+    if (c) bc_ctx_init(c, version);
+    return c;
 }
 
 void bc_work_free(bc_work *wk) {

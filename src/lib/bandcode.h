@@ -81,6 +81,9 @@ int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t
 typedef struct bc_work { srsw_mem *mem; mem_reuse plane, pmap, ctx; } bc_work;
 static inline void bc_work_init(bc_work *wk, srsw_mem *mem) { memset(wk, 0, sizeof *wk); wk->mem = mem; }
 void bc_work_free(bc_work *wk);
+/* wk's context set, fresh for a segment of format `version` (NULL: out of
+ * memory); it stays wk's. */
+bc_ctx *bc_work_ctx(bc_work *wk, int version);
 
 /* Version 2 of bc_encode_band / bc_encode_band_rdo (rdo NULL: q holds the
  * values) and bc_decode_band: the same values with zero groups (see

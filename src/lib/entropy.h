@@ -10,7 +10,7 @@
 #include "common.h"
 
 /* P(bit = 0) in 1/65536, as the mean of a fast and a slow estimate.
- * state picks their adaptation rates (rc_rates): version 1 keeps 1/8 and
+ * state picks their adaptation rates (rc_mul_*): version 1 keeps 1/8 and
  * 1/64 (state RC_STATE_V1, which never changes); from version 2 a context
  * starts at state 0 and counts its decisions, so that a fresh context
  * learns as a running average (rate 1/2, 1/4, ... of the decisions seen)
@@ -60,10 +60,9 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
  * tens of millions of times per image. */
 #define RC_TOP (1u << 24)
 
-/* Rates of state s as shifts, fast | slow << 4: for s <= RC_STATE_V2_LAST
- * both are min(floor(log2(s + 2)), 4 and 8); RC_STATE_V1: 3 and 6. */
-extern const uint8_t rc_rates[256];
-/* 2^(16 - rate) of each state's fast and slow estimate (from rc_rates) */
+/* 2^(16 - rate) of each state's fast and slow estimate: for s <=
+ * RC_STATE_V2_LAST the rates (shifts) are min(floor(log2(s + 2)), 4 and 8);
+ * RC_STATE_V1: 3 and 6. */
 extern const uint16_t rc_mul_fast[256], rc_mul_slow[256];
 
 static inline uint32_t prob0(const rc_prob *p) {

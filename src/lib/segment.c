@@ -68,17 +68,14 @@ static void band_parent_luma(const rsw_header *h, const tile_state *ts, uint32_t
 }
 
 /* One segment's coder: fresh contexts, and the version's band coder. */
-typedef struct seg_coder { bc_ctx *ctx; bc_work *wk, own; int v2; srsw_mem *mem; } seg_coder;
+typedef struct seg_coder { bc_ctx *ctx; bc_work *wk, own; int v2; } seg_coder;
 
 static int coder_open(seg_coder *sc, const rsw_header *h, bc_work *wk, srsw_mem *mem) {
-    sc->mem = mem;
     sc->v2 = h->version >= 2;
     bc_work_init(&sc->own, mem);
     sc->wk = wk ? wk : &sc->own;
-    sc->ctx = mem_reuse_get(sc->wk->mem, &sc->wk->ctx, sizeof *sc->ctx);
-    if (!sc->ctx) return SRSW_ENOMEM;
-    bc_ctx_init(sc->ctx, (int)h->version);
-    return SRSW_OK;
+    sc->ctx = bc_work_ctx(sc->wk, (int)h->version);
+    return sc->ctx ? SRSW_OK : SRSW_ENOMEM;
 }
 
 static void coder_close(seg_coder *sc) {

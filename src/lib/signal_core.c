@@ -202,9 +202,8 @@ static void detail_parent(const sig_piece *p, uint32_t c, uint32_t l, bc_parent 
 }
 
 int sig_seg_encode(const sig_header *h, sig_piece *p, uint32_t s, rc_enc *e, bc_work *wk, srsw_mem *mem) {
-    bc_ctx *ctx = mem_alloc_scratch(mem, sizeof *ctx);
+    bc_ctx *ctx = bc_work_ctx(wk, 2);  /* signal files exist from format version 2 on */
     int rc = ctx ? SRSW_OK : SRSW_ENOMEM;
-    if (ctx) bc_ctx_init(ctx, 2);  /* signal files exist from format version 2 on */
     for (uint32_t c = 0; c < h->channels && !rc; c++) {
         if (s == 0) {
             int32_t *scr = mem_alloc_scratch(mem, (size_t)p->axis[h->levels] * sizeof(int32_t) + 4);
@@ -219,17 +218,14 @@ int sig_seg_encode(const sig_header *h, sig_piece *p, uint32_t s, rc_enc *e, bc_
             rc = bc2_encode_band(e, ctx, c == 0 ? SIG_CLS_RESID0 : SIG_CLS_RESID, p->resid[c], p->len, 1, NULL, NULL, wk);
         }
     }
-    mem_free(mem, ctx);
     if (!rc) rc_enc_finish(e);
     return rc ? rc : e->failed ? SRSW_ENOMEM : SRSW_OK;
 }
 
-int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t *data, size_t n, bc_work *wk,
-                   srsw_mem *mem) {
+int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t *data, size_t n, bc_work *wk) {
     if (s != p->segs_done || s >= h->nsegments) return SRSW_ECORRUPT;
-    bc_ctx *ctx = mem_alloc_scratch(mem, sizeof *ctx);
+    bc_ctx *ctx = bc_work_ctx(wk, 2);
     if (!ctx) return SRSW_ENOMEM;
-    bc_ctx_init(ctx, 2);
     rc_dec d;
     rc_dec_init(&d, data, n);
     int rc = SRSW_OK;
@@ -245,7 +241,6 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
             rc = bc2_decode_band(&d, ctx, c == 0 ? SIG_CLS_RESID0 : SIG_CLS_RESID, p->resid[c], p->len, 1, NULL, wk);
         }
     }
-    mem_free(mem, ctx);
     if (!rc && rc_dec_overrun(&d)) rc = SRSW_ECORRUPT;
     if (!rc) p->segs_done = s + 1;
     return rc;

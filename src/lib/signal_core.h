@@ -77,8 +77,7 @@ void sig_piece_free(sig_piece *p, srsw_mem *mem);
 int64_t sig_dequant(int32_t q, uint16_t code, int rho);
 
 int sig_seg_encode(const sig_header *h, sig_piece *p, uint32_t s, rc_enc *e, bc_work *wk, srsw_mem *mem);
-int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t *data, size_t n, bc_work *wk,
-                   srsw_mem *mem);
+int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t *data, size_t n, bc_work *wk);
 
 /* The piece after `level` splits from its first nsegs segments, as final
  * samples (interleaved, channels x p->axis[level]).  work: 3 * (len + 2)

@@ -197,7 +197,7 @@ static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_r
         if (nsegs > need) nsegs = need;
         for (uint32_t s = 0; s < nsegs && !rc; s++) {
             const seg_ref *r = &ds->segs[(size_t)s * h->pieces + k];
-            int drc = sig_seg_decode(h, &p, s, r->p, r->len, &wk, ds->mem);
+            int drc = sig_seg_decode(h, &p, s, r->p, r->len, &wk);
             if (drc == SRSW_ECORRUPT) { *render_rc = drc; nsegs = s; break; }
             rc = drc;
         }
