@@ -5,6 +5,8 @@
  *     on sizes that are not multiples of the tile;
  *   - max_error 1, 2, 5: every sample within the bound, and the certified
  *     bound reported is within it too;
+ *   - graphics (ramps, flat blocks) bounded at 0 and 2 cost under half a bit
+ *     per sample: the residual's prediction works;
  *   - lossy -q 90 on smooth synthetic images: PSNR > 30 dB, right dims;
  *   - input stride != packed, output stride != packed;
  *   - option and image validation (SRSW_EINVAL);
@@ -137,6 +139,46 @@ static void test_bounded(void **state) {
     srsw_encode_options o = tu_opts(-2, 1, -2, -2, -2);
     roundtrip(&img, &o, 1, "max_error 1 depth 1");
     tu_image_free(&img);
+}
+
+/* Graphics: a ramp and blocks of flat colour with sharp edges, which the
+ * predicted residual (version 2) codes almost for free.  Without it
+ * (libsrsw 2.1.0: 0.6 to 9.4 bits per sample here) the base's rounding
+ * noise and ringing cost more than half a bit per sample, so the bound of
+ * 0.5 fails if the prediction breaks. */
+static void test_bounded_prediction(void **state) {
+    (void)state;
+    static const uint32_t depths[] = {8, 16};
+    static const int bounds[] = {0, 2};
+    for (uint32_t c = 1; c <= 3; c += 2)
+        for (size_t di = 0; di < 2; di++)
+            for (size_t bi = 0; bi < 2; bi++)
+                for (int kind = 0; kind < 2; kind++) {
+                    uint32_t w = 203, h = 157, maxv = (1u << depths[di]) - 1;
+                    srsw_image img = tu_image_alloc(w, h, c, depths[di], 0, 1);
+                    assert_non_null(img.pixels);
+                    for (uint32_t y = 0; y < h; y++)
+                        for (uint32_t x = 0; x < w; x++)
+                            for (uint32_t k = 0; k < c; k++) {
+                                uint32_t v = kind == 0 ? (x + 2 * y + 40 * k) % 256
+                                                       : ((x / 29 + y / 17 + k) % 3) * 100 + 20;
+                                tu_set(&img, x, y, k, v * maxv / 255);
+                            }
+                    srsw_encode_options o = tu_opts(-2, bounds[bi], -2, -2, -2);
+                    char what[96];
+                    snprintf(what, sizeof what, "%s c%u d%u max_error %d", kind ? "blocks" : "ramp", c,
+                             depths[di], bounds[bi]);
+                    size_t n;
+                    uint8_t *f = encode_ok(&img, &o, &n, NULL, what);
+                    double bps = 8.0 * (double)n / ((double)w * h * c);
+                    /* (a 16-bit ramp rises by 257 per sample: MED, with no bias
+                     * correction, is off by a constant there; the base wins) */
+                    if (!(kind == 0 && depths[di] == 16) && bps > 0.5)
+                        fail_msg("%s: %.3f bits per sample", what, bps);
+                    srsw_free(NULL, f);
+                    roundtrip(&img, &o, bounds[bi], what);
+                    tu_image_free(&img);
+                }
 }
 
 /* The decoder reports the certified bound of bounded files. */
@@ -581,6 +623,7 @@ int main(void) {
         cmocka_unit_test(test_lossless_matrix),
         cmocka_unit_test(test_lossless_tiles),
         cmocka_unit_test(test_bounded),
+        cmocka_unit_test(test_bounded_prediction),
         cmocka_unit_test(test_bounded_info),
         cmocka_unit_test(test_lossy),
         cmocka_unit_test(test_strides),

@@ -428,9 +428,9 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
              quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
              D=struct.unpack('>i', d[22:26])[0])
     if d[26]: raise Corrupt("kind %d (signal or curve, §15)" % d[26], 'EUNSUPPORTED' if d[0] >= 2 else 'ECORRUPT')
-    revision = 1 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
+    revision = 2 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
     if d[27] != revision:
-        raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] == 0 else 'ECORRUPT')
+        raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] < 2 else 'ECORRUPT')
     H['stream_id'] = struct.unpack('>I', d[28:32])[0] if d[0] >= 2 else None
     C, L = H['C'], H['L']
     if not 1 <= C <= 4 or L > 16: raise Corrupt("C/L")
@@ -492,7 +492,10 @@ def decode_segment(H, tile, s, data):  # §6.3
                 luma = tile['planes'][0][(l, o)] if v2 and chroma(p) else None
                 tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent, v2, luma)
     else:
-        tile['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2) for c in range(C)]
+        tile['resid'], tile['pred'] = [], []
+        for c in range(C):  # §13.1: version 2 codes a prediction flag first
+            tile['pred'].append(rc.bypass(1) if v2 else 0)
+            tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2))
     tile['segs'] = s + 1
 
 
@@ -652,11 +655,32 @@ def render_tile(H, tile, K):
             v[C - 1] = maxv  # a tile no segment reached is opaque
         out.append([clamp(s, 0, maxv) for s in v])
     if K == 0 and H['flags'] & 1 and k == H['nseg']:
-        st = 2 * H['D'] + 1
-        for i in range(ow * oh):
-            for c in range(C):
-                out[i][c] = clamp(out[i][c] + st * tile['resid'][c][i], 0, maxv)
+        for c in range(C):
+            add_residual(out, c, tile['resid'][c], tile['pred'][c], ow, oh, H['D'], maxv)
     return out, ow, oh
+
+
+def add_residual(out, c, r, pred, w, h, D, maxv):  # §13.1, channel c of the tile's samples, in place
+    st = 2 * D + 1
+    if not pred:
+        for i in range(w * h):
+            out[i][c] = clamp(out[i][c] + st * r[i], 0, maxv)
+        return
+    eb, em = [0] * (w * h), [0] * (w * h)  # |final - base|, |final - MED|
+    for y in range(h):
+        for x in range(w):
+            i = y * w + x
+            base = M = P = out[i][c]
+            if x or y:
+                W = out[i - 1][c] if x else out[i - w][c]
+                N = out[i - w][c] if y else W
+                NW = out[i - w - 1][c] if x and y else N
+                hi, lo = max(W, N), min(W, N)
+                P = M = lo if NW >= hi else hi if NW <= lo else W + N - NW
+                if x and y and eb[i - 1] + eb[i - w] <= em[i - 1] + em[i - w]:
+                    P = base
+            f = clamp(P + st * r[i], 0, maxv)
+            out[i][c], eb[i], em[i] = f, abs(f - base), abs(f - M)
 
 
 def axis_part(full, T, K, a, b, i):

@@ -133,7 +133,7 @@ int header_kind(const uint8_t *o, size_t n) {
     if (o[0] < RSW_OLDEST_VERSION || o[0] > SRSW_FORMAT_VERSION) return SRSW_EVERSION;
     if (n < head_fixed(o[0]) + 1) return SRSW_ECORRUPT;
     if (o[HEAD_REVISION_OFFSET] != head_revision(o[0]))
-        return o[0] >= 2 && o[HEAD_REVISION_OFFSET] == 0 ? SRSW_EVERSION : SRSW_ECORRUPT;
+        return o[0] >= 2 && o[HEAD_REVISION_OFFSET] < RSW_V2_REVISION ? SRSW_EVERSION : SRSW_ECORRUPT;
     uint8_t kind = o[HEAD_KIND_OFFSET];
     if (o[0] < 2 ? kind != 0 : kind > SRSW_KIND_CURVE) return SRSW_ECORRUPT;
     return kind;

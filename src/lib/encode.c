@@ -130,7 +130,7 @@ static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) 
 typedef struct enc_worker {
     tf_cache tc;
     tile_scratch scr;
-    mem_reuse coef, resid, rec;
+    mem_reuse coef, resid, rec, pred;
     double t_transform, t_entropy, t_bound;   /* seconds in encode_tile's stages */
 } enc_worker;
 
@@ -228,24 +228,61 @@ static int code_segment(enc_job *j, tile_state *ts, uint32_t t, uint32_t s, srsw
     return rc;
 }
 
-/* Bounded files: the residual against the decoder's own reconstruction
- * (rec), quantized with step 2D + 1. */
-SRSW_NO_COVERAGE
-static void tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row) {
-    const rsw_header *h = j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    uint32_t C = h->channels;
-    int64_t step = 2 * (int64_t)h->max_error + 1;
-    for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
-        for (uint32_t x = 0; x < ts->w; x++)
-            for (uint32_t c = 0; c < C; c++) {
-                size_t i = (size_t)y * ts->w + x;
-                int64_t r = (int64_t)row[(size_t)x * C + c] - rec[i * C + c];
-                int64_t q = (llabs(r) + h->max_error) / step;
-                ts->resid[c * area + i] = (int32_t)(r < 0 ? -q : q);
-            }
+static int32_t max_i32(int32_t a, int32_t b) { return a > b ? a : b; }
+
+/* About the bits the band coder spends on v: the sum of the values' bit
+ * lengths (a sum of magnitudes would let a few large values outweigh
+ * thousands of small ones). */
+static uint64_t sum_bits(const int32_t *v, size_t n) {
+    uint64_t s = 0;
+    for (size_t i = 0; i < n; i++) {
+        uint32_t a = (uint32_t)iabs32(v[i]);
+        s += a ? 33u - (uint32_t)__builtin_clz(a) : 0u;
     }
+    return s;
+}
+
+/* Bounded files: the residual of every channel against the decoder's own
+ * reconstruction rec (step 2D + 1), both as it is and predicted
+ * (resid_row), keeping the one of fewer bits (ts->resid_pred says which).
+ * Returns the largest error of the full decode, measured on the final
+ * samples as the decoder computes them.  pred: an area of scratch, then
+ * 2 rows of C-interleaved final samples and 4 rows of predictor state. */
+SRSW_NO_COVERAGE
+static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row, int32_t *pred) {
+    const rsw_header *h = j->h;
+    const uint32_t w = ts->w, C = h->channels;
+    const size_t area = (size_t)w * ts->h, wc = (size_t)w * C;
+    const int32_t D = h->max_error, maxv = (int32_t)((1u << h->bit_depth) - 1);
+    const int64_t step = 2 * (int64_t)D + 1;
+    int32_t *q = pred, *fin = pred + area, *rows = fin + 2 * wc;
+    int32_t worst = 0;
+    ts->resid_pred = 0;
+    for (uint32_t c = 0; c < C; c++) {
+        int32_t *e = ts->resid + c * area, err_e = 0, err_q = 0;
+        resid_line ln = {w, C, c, D, maxv};
+        for (uint32_t y = 0; y < ts->h; y++) {
+            image_row(j, ts->y0 + y, ts->x0, w, row);
+            const int32_t *base = rec + y * wc;
+            int32_t *f = fin + (y & 1) * wc;
+            for (uint32_t x = 0; x < w; x++) {
+                size_t o = (size_t)x * C + c;
+                int32_t r = resid_units((int64_t)row[o] - base[o], D);
+                e[(size_t)y * w + x] = r;
+                err_e = max_i32(err_e, iabs32(row[o] - clamp_i32(base[o] + step * r, 0, maxv)));
+            }
+            if (h->version < 2) continue;
+            resid_row(&ln, y, base, y ? fin + ((y - 1) & 1) * wc : NULL, f, q + (size_t)y * w, row, rows);
+            for (uint32_t x = 0; x < w; x++) err_q = max_i32(err_q, iabs32(row[x * C + c] - f[x * C + c]));
+        }
+        if (h->version >= 2 && sum_bits(q, area) < sum_bits(e, area)) {
+            memcpy(e, q, area * sizeof *e);
+            ts->resid_pred |= 1u << c;
+            err_e = err_q;
+        }
+        worst = max_i32(worst, err_e);
+    }
+    return worst;
 }
 
 /* Largest |source - rec| over the tile. */
@@ -260,29 +297,6 @@ static int32_t tile_max_error(const enc_job *j, const tile_state *ts, const int3
             int32_t d = iabs32(row[i] - r[i]);
             if (d > m) m = d;
         }
-    }
-    return m;
-}
-
-/* Largest error of the full decode, rec plus the residual (as the
- * decoder adds it: clamped to the sample range), without reconstructing. */
-SRSW_NO_COVERAGE
-static int32_t tile_final_error(const enc_job *j, const tile_state *ts, const int32_t *rec, int32_t *row) {
-    const rsw_header *h = j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    uint32_t C = h->channels;
-    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
-    int64_t step = 2 * (int64_t)h->max_error + 1;
-    int32_t m = 0;
-    for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
-        for (uint32_t x = 0; x < ts->w; x++)
-            for (uint32_t c = 0; c < C; c++) {
-                size_t i = (size_t)y * ts->w + x;
-                int32_t v = clamp_i32(rec[i * C + c] + step * ts->resid[c * area + i], 0, maxv);
-                int32_t d = iabs32(row[(size_t)x * C + c] - v);
-                if (d > m) m = d;
-            }
     }
     return m;
 }
@@ -318,16 +332,18 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, enc_worker *w) {
     size_t area = (size_t)ts->w * ts->h;
     int32_t *rec = mem_reuse_get(mem, &w->rec, area * h->channels * sizeof *rec);
     int32_t *row = mem_reuse_get(mem, &w->scr.buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
-    if (!rec || !row) return SRSW_ENOMEM;
+    size_t npred = area + (2 * (size_t)h->channels + 4) * ts->w;
+    int32_t *pred = mem_reuse_get(mem, &w->pred, npred * sizeof *pred);
+    if (!rec || !row || !pred) return SRSW_ENOMEM;
     int rc = tile_reconstruct(h, ts, &w->tc, 0, h->levels + 1, rec, &w->scr);
     if (rc) return rc;
-    tile_residual(j, ts, rec, row);
+    int32_t final_error = tile_residual(j, ts, rec, row, pred);
     ts->segs_done = h->levels + 2;
     rc = code_segment(j, ts, t, h->levels + 1, mem);
     if (rc || !j->final) return rc;
     int32_t *b = j->e->tile_bounds[t];
     b[h->levels] = tile_max_error(j, ts, rec, row);
-    b[h->levels + 1] = tile_final_error(j, ts, rec, row);
+    b[h->levels + 1] = final_error;
     for (uint32_t k = 1; k <= h->levels && !rc; k++) {
         rc = tile_reconstruct(h, ts, &w->tc, 0, k, rec, &w->scr);
         if (!rc) b[k - 1] = tile_max_error(j, ts, rec, row);
@@ -446,7 +462,8 @@ static size_t seg_slots(const rsw_header *h) { return (size_t)h->nsegments * h->
  * residual is cheap.  The encoder tries a few and keeps the smallest file
  * (measured on the corpus: 6 suits D = 0, 1.2 (2D + 1) photos at D >= 1,
  * up to 4x that for graphics and depth maps). */
-static const double bounded_mul[3] = {1.0, 2.0, 4.0};
+static const double bounded_mul[] = {1.0, 2.0, 4.0, 16777216.0};
+#define BOUNDED_TRIALS (int)(sizeof bounded_mul / sizeof bounded_mul[0])
 static double bounded_step(int32_t D, int k) {
     return (D == 0 ? 1.5 * 2.0 : 1.2 * (2.0 * D + 1.0)) * bounded_mul[k];
 }
@@ -492,7 +509,7 @@ static int choose_steps(srsw_encoder *e, const uint32_t *tiles, uint32_t count, 
     if (e->opt.max_error >= 0) {
         int best = 0;
         size_t best_len = SIZE_MAX;
-        for (int k = 0; k < 3 && e->opt.effort != SRSW_EFFORT_FAST; k++) {
+        for (int k = 0; k < BOUNDED_TRIALS && e->opt.effort != SRSW_EFFORT_FAST; k++) {
             size_t bytes;
             int rc = trial_bytes(e, k, tiles, count, img, img_y0, &bytes);
             if (rc) return rc;
@@ -516,6 +533,7 @@ static void encoder_free(srsw_encoder *e) {
     for (int i = 0; i < e->nw; i++) {
         enc_worker *w = &e->workers[i];
         mem_reuse_free(m, &w->coef); mem_reuse_free(m, &w->resid); mem_reuse_free(m, &w->rec);
+        mem_reuse_free(m, &w->pred);
         tf_cache_free(&w->tc); tile_scratch_free(&w->scr);
     }
     for (size_t i = 0; i < e->nmeta; i++) mem_free(m, (void *)(uintptr_t)e->meta[i].data);

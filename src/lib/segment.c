@@ -94,6 +94,47 @@ static int dec_band(seg_coder *sc, rc_dec *d, int cls, int32_t *q, uint32_t w, u
     return sc->v2 ? bc2_decode_band(d, sc->ctx, cls, q, w, h, par, sc->wk) : bc_decode_band(d, sc->ctx, cls, q, w, h, par);
 }
 
+/* ---- residual prediction (version 2) ---------------------------------- */
+
+static inline int32_t med3(int32_t W, int32_t N, int32_t NW) {
+    int32_t mx = W > N ? W : N, mn = W > N ? N : W;
+    return NW >= mx ? mn : NW <= mn ? mx : W + N - NW;
+}
+
+static inline int32_t abs_diff(int32_t a, int32_t b) { return a > b ? a - b : b - a; }
+
+int32_t resid_units(int64_t t, int32_t D) {
+    int64_t q = ((t < 0 ? -t : t) + D) / (2 * (int64_t)D + 1);
+    return (int32_t)(t < 0 ? -q : q);
+}
+
+SRSW_NO_COVERAGE
+void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
+               const int32_t *src, int32_t *rows) {
+    const uint32_t w = ln->w, C = ln->C, c = ln->c;
+    const int64_t step = 2 * (int64_t)ln->D + 1;
+    /* |f - base| and |f - MED| of rows y - 1 and y */
+    int32_t *eb_up = rows + (size_t)((y + 1) & 1) * w, *eb = rows + (size_t)(y & 1) * w;
+    int32_t *em_up = eb_up + 2 * (size_t)w, *em = eb + 2 * (size_t)w;
+    for (uint32_t x = 0; x < w; x++) {
+        size_t o = (size_t)x * C + c;
+        int32_t R = base[o], M = R, P = R;
+        if (x || up) {
+            int32_t W = x ? fin[o - C] : up[o];
+            int32_t N = up ? up[o] : W;
+            int32_t NW = x && up ? up[o - C] : N;
+            P = M = med3(W, N, NW);
+            if (x && up && (int64_t)eb[x - 1] + eb_up[x] <= (int64_t)em[x - 1] + em_up[x]) P = R;
+        }
+        if (src) q[x] = resid_units((int64_t)src[o] - P, ln->D);
+        int64_t v = P + step * q[x];   /* |q| < 2^27 (bandcode.h), step <= 2^17 */
+        int32_t f = (int32_t)(v < 0 ? 0 : v > ln->maxv ? ln->maxv : v);
+        fin[o] = f;   /* after base[o] was read: the decoder's fin is its base */
+        eb[x] = abs_diff(f, R);
+        em[x] = abs_diff(f, M);
+    }
+}
+
 int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
                srsw_mem *mem) {
     seg_coder sc;
@@ -123,8 +164,10 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
             }
     } else if (!rc) {
         size_t area = (size_t)ts->w * ts->h;
-        for (uint32_t c = 0; c < h->channels && !rc; c++)
+        for (uint32_t c = 0; c < h->channels && !rc; c++) {
+            if (sc.v2) rc_enc_bypass(e, ts->resid_pred >> c & 1, 1);
             rc = enc_band(&sc, e, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL, NULL);
+        }
     }
     coder_close(&sc);
     return rc;
@@ -164,8 +207,11 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
         /* the decoder's workers bring their own */
         if (!ts->resid) ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
         if (!ts->resid) rc = SRSW_ENOMEM;
-        for (uint32_t c = 0; c < h->channels && !rc; c++)
+        ts->resid_pred = 0;
+        for (uint32_t c = 0; c < h->channels && !rc; c++) {
+            if (sc.v2) ts->resid_pred |= rc_dec_bypass(&d, 1) << c;
             rc = dec_band(&sc, &d, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
+        }
         /* on failure the residual stays allocated (it is not used: segs_done
          * stays below) and is freed with the tile */
     }
@@ -198,14 +244,28 @@ static void planes_to_samples(const rsw_header *h, const int32_t *planes, size_t
     }
 }
 
+/* The final samples: base plus residual, each channel as its flag says
+ * (rows: 4 w values of scratch). */
 SRSW_NO_COVERAGE
-static void add_residual(const rsw_header *h, const int32_t *resid, size_t area, int32_t *out) {
+static void add_residual(const rsw_header *h, const tile_state *ts, int32_t *out, int32_t *rows) {
     const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
     int64_t step = 2 * (int64_t)h->max_error + 1;
     uint32_t C = h->channels;
-    for (uint32_t c = 0; c < C; c++)
+    size_t area = (size_t)ts->w * ts->h;
+    for (uint32_t c = 0; c < C; c++) {
+        const int32_t *resid = ts->resid + c * area;
+        if (ts->resid_pred >> c & 1) {
+            resid_line ln = {ts->w, C, c, h->max_error, maxv};
+            for (uint32_t y = 0; y < ts->h; y++) {
+                int32_t *r = out + (size_t)y * ts->w * C;
+                resid_row(&ln, y, r, y ? r - (size_t)ts->w * C : NULL, r, (int32_t *)resid + (size_t)y * ts->w, NULL,
+                          rows);
+            }
+            continue;
+        }
         for (size_t i = 0; i < area; i++)
-            out[i * C + c] = clamp_i32(out[i * C + c] + step * resid[c * area + i], 0, maxv);
+            out[i * C + c] = clamp_i32(out[i * C + c] + step * resid[i], 0, maxv);
+    }
 }
 
 void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
@@ -276,7 +336,12 @@ int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, ui
     scr->t_transform += t1 - t0;
     if (rc) return rc;
     planes_to_samples(h, planes[0], area, 0, out);
-    if (level == 0 && ts->resid && nsegs > h->levels + 1) add_residual(h, ts->resid, area, out);
+    if (level == 0 && ts->resid && nsegs > h->levels + 1) {
+        /* TS_X holds 16 rows of the tile's width (tile_scratch_reserve) */
+        int32_t *rows = mem_reuse_get(scr->mem, &scr->buf[TS_X], 4 * (size_t)ts->w * sizeof *rows);
+        if (!rows) return SRSW_ENOMEM;
+        add_residual(h, ts, out, rows);
+    }
     scr->t_output += clock_seconds() - t1;
     return SRSW_OK;
 }

@@ -13,7 +13,10 @@
 typedef struct tile_state {
     uint32_t x0, y0, w, h;
     tile_plane plane[MAX_PLANES];
-    int32_t *resid;       /* channels x w x h quantized residual, or NULL */
+    int32_t *resid;       /* channels x w x h quantized residual, or NULL: as
+                             coded, so d = e - prediction where resid_pred has
+                             the channel's bit (version 2) */
+    uint32_t resid_pred;  /* bit c: channel c's residual is predicted (resid_row) */
     int bound;            /* storage belongs to a worker (tile_state_bind) */
     uint32_t segs_done;   /* segments 0..segs_done-1 are present */
 } tile_state;
@@ -32,6 +35,25 @@ uint64_t tile_state_resid_need(const rsw_header *h, uint32_t w, uint32_t ht);
  * 1..level have no storage: their segments must not be decoded). */
 void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t level, int32_t *coef,
                      int32_t *resid);
+
+/* Residual of an error-bounded file.  Unpredicted (version 1, and version 2
+ * without the channel's flag): final = clamp(base + (2D + 1) e).  Predicted
+ * (version 2 with the flag): the prediction P is the MED (LOCO-I) of the
+ * final samples W, N, NW, or the base sample where the base was at least as
+ * close as MED to the final samples at W and N; the coded value is
+ * q = units(src - P) and final = clamp(P + (2D + 1) q).  So the base is a
+ * predictor among two: a coarse or empty base leaves JPEG-LS-like
+ * predictive coding, a fine one is used where it predicts well. */
+typedef struct resid_line { uint32_t w, C, c; int32_t D, maxv; } resid_line;
+/* v in residual units: sign(v) floor((|v| + D) / (2D + 1)). */
+int32_t resid_units(int64_t v, int32_t D);
+/* Row y of channel ln->c (rows C-interleaved, w samples): base its base
+ * samples, up the final samples of row y - 1 (NULL for y = 0), fin gets
+ * the final samples (may be base itself).  src NULL: q holds the coded
+ * values (decoder); else q gets them from the source row src.  rows: 4 w
+ * values of state kept between the rows of the channel. */
+void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
+               const int32_t *src, int32_t *rows);
 
 /* Encoder's quantization choices for detail segments. */
 typedef struct seg_rdo { int theta64; double lambda; const float *cost; } seg_rdo;
