@@ -495,7 +495,8 @@ def decode_segment(H, tile, s, data):  # §6.3
         tile['resid'], tile['pred'] = [], []
         for c in range(C):  # §13.1: version 2 codes a prediction flag first
             tile['pred'].append(rc.bypass(1) if v2 else 0)
-            tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2))
+            luma = tile['resid'][0] if v2 and c > 0 else None  # §13.1: channel 0's residual as side
+            tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2, luma))
     tile['segs'] = s + 1
 
 

@@ -135,6 +135,17 @@ void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int3
     }
 }
 
+/* Version 2: the residual of channel c >= 1 reads channel 0's at the same
+ * position into its contexts, as chroma bands read luma (§7.3): the
+ * channels' residuals share the base's luma error, and their signs agree
+ * more often than not. */
+static const bc_parent *resid_side(const seg_coder *sc, const tile_state *ts, uint32_t c, bc_parent *par) {
+    if (!sc->v2 || c == 0) return NULL;
+    memset(par, 0, sizeof *par);
+    par->luma = ts->resid;
+    return par;
+}
+
 int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *rdo, rc_enc *e,
                srsw_mem *mem) {
     seg_coder sc;
@@ -165,8 +176,10 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
     } else if (!rc) {
         size_t area = (size_t)ts->w * ts->h;
         for (uint32_t c = 0; c < h->channels && !rc; c++) {
+            bc_parent par;
             if (sc.v2) rc_enc_bypass(e, ts->resid_pred >> c & 1, 1);
-            rc = enc_band(&sc, e, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL, NULL);
+            rc = enc_band(&sc, e, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, resid_side(&sc, ts, c, &par),
+                          NULL);
         }
     }
     coder_close(&sc);
@@ -209,8 +222,9 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
         if (!ts->resid) rc = SRSW_ENOMEM;
         ts->resid_pred = 0;
         for (uint32_t c = 0; c < h->channels && !rc; c++) {
+            bc_parent par;
             if (sc.v2) ts->resid_pred |= rc_dec_bypass(&d, 1) << c;
-            rc = dec_band(&sc, &d, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, NULL);
+            rc = dec_band(&sc, &d, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, resid_side(&sc, ts, c, &par));
         }
         /* on failure the residual stays allocated (it is not used: segs_done
          * stays below) and is freed with the tile */
