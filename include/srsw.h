@@ -132,9 +132,10 @@ typedef struct srsw_encode_options {
     int threads;        /* worker threads, 0 = all cores (default) */
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
     int cpu;            /* SRSW_CPU_AUTO (default) or SRSW_CPU_C (same bytes) */
-    int effort;         /* 0 (default): bounded files try three base steps
+    int effort;         /* 0 (default): bounded files try four base steps
                            and keep the smallest; SRSW_EFFORT_FAST: one, the
-                           usual best (about 3x faster, files a little larger) */
+                           usual best (about 2x faster; files larger, most of
+                           all for graphics, where an empty base wins) */
     int reserved[8];    /* must be zero (as srsw_encode_options_default sets
                            them): fields to come, 0 meaning today's behaviour */
 } srsw_encode_options;

@@ -5,6 +5,7 @@
 #include "test_util.h"
 #include "quant.h"
 #include "transform.h"
+#include "segment.h"
 
 /* The exact real value of a code, (2048 + mantissa) 2^exponent / 2048. */
 static double code_exact(uint16_t v) { return ldexp(2048.0 + (v & 2047), (int)(v >> 11)) / 2048.0; }
@@ -162,10 +163,31 @@ static void test_dead_zone(void **state) {
     assert_true(q_dequant(Q_MAX_MAG, q_code_step((Q_MAX_EXP << 11) | 2047), 63) == INT32_MAX / 4);
 }
 
+/* The residual quantizer's division by 2D + 1 as a multiplication
+ * (resid_line_divider) equals the division for every dividend below 2^20
+ * and every D the format allows (0 .. 65535: here a spread of them, with
+ * the extremes), and the slow path above 2^20 too. */
+static void test_resid_divider(void **state) {
+    (void)state;
+    static const int32_t Ds[] = {0, 1, 2, 3, 4, 5, 7, 8, 15, 16, 17, 100, 255, 1000, 4095, 32767, 65534, 65535};
+    for (size_t k = 0; k < sizeof Ds / sizeof Ds[0]; k++) {
+        resid_line ln = {1, 1, 0, Ds[k], 65535, 0, 0};
+        resid_line_divider(&ln);
+        int64_t step = 2 * (int64_t)Ds[k] + 1;
+        for (int64_t v = -(1 << 20); v <= (1 << 20) + 5; v++) {
+            int64_t a = (v < 0 ? -v : v) + Ds[k], want = a / step;
+            if (v < 0) want = -want;
+            if (resid_units(&ln, v) != want)
+                fail_msg("D %d v %lld: %d, want %lld", Ds[k], (long long)v, resid_units(&ln, v), (long long)want);
+        }
+    }
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_code_step_monotone),
+        cmocka_unit_test(test_resid_divider),
         cmocka_unit_test(test_step_code),
         cmocka_unit_test(test_roundtrip_error),
         cmocka_unit_test(test_dead_zone),

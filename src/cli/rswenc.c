@@ -51,7 +51,7 @@ static const cli_option options[O_COUNT] = {
     [O_CPU] = CLI_CPU_OPTION,
     [O_FAST] = {"fast", 0, NULL,
                 "bounded files (--max-error, --lossless): one base step\n"
-                "instead of a search among three: about 3x faster,\n"
+                "instead of a search among four: about 2x faster,\n"
                 "files a little larger"},
     [O_COORDS] = {"coords", 0, "C",
                   "'ortho' (orthonormal, default) or 'paper' coordinates"},

@@ -246,8 +246,8 @@ static uint64_t sum_bits(const int32_t *v, size_t n) {
  * reconstruction rec (step 2D + 1), both as it is and predicted
  * (resid_row), keeping the one of fewer bits (ts->resid_pred says which).
  * Returns the largest error of the full decode, measured on the final
- * samples as the decoder computes them.  pred: an area of scratch, then
- * 2 rows of C-interleaved final samples and 4 rows of predictor state. */
+ * samples as the decoder computes them.  pred: C areas of scratch, then 2
+ * rows of C-interleaved final samples and 4 C rows of predictor state. */
 SRSW_NO_COVERAGE
 static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row, int32_t *pred) {
     const rsw_header *h = j->h;
@@ -255,32 +255,44 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
     const size_t area = (size_t)w * ts->h, wc = (size_t)w * C;
     const int32_t D = h->max_error, maxv = (int32_t)((1u << h->bit_depth) - 1);
     const int64_t step = 2 * (int64_t)D + 1;
-    int32_t *q = pred, *fin = pred + area, *rows = fin + 2 * wc;
+    int32_t *fin = pred + area * C, *rows = fin + 2 * wc;
+    int32_t err_e[MAX_PLANES] = {0}, err_q[MAX_PLANES] = {0};
+    resid_line ln[MAX_PLANES];
+    for (uint32_t c = 0; c < C; c++) {
+        ln[c] = (resid_line){w, C, c, D, maxv, 0, 0};
+        resid_line_divider(&ln[c]);
+    }
+    for (uint32_t y = 0; y < ts->h; y++) {
+        image_row(j, ts->y0 + y, ts->x0, w, row);
+        const int32_t *base = rec + y * wc;
+        int32_t *f = fin + (y & 1) * wc;
+        for (uint32_t c = 0; c < C; c++) {
+            int32_t *e = ts->resid + c * area + (size_t)y * w, m = err_e[c];
+            for (uint32_t x = 0; x < w; x++) {
+                size_t o = (size_t)x * C + c;
+                int32_t r = resid_units(&ln[c], (int64_t)row[o] - base[o]);
+                e[x] = r;
+                m = max_i32(m, iabs32(row[o] - clamp_i32(base[o] + step * r, 0, maxv)));
+            }
+            err_e[c] = m;
+            if (h->version < 2) continue;
+            resid_row(&ln[c], y, base, y ? fin + ((y - 1) & 1) * wc : NULL, f, pred + c * area + (size_t)y * w, row,
+                      rows + 4 * (size_t)w * c);
+            m = err_q[c];
+            for (uint32_t x = 0; x < w; x++) m = max_i32(m, iabs32(row[x * C + c] - f[x * C + c]));
+            err_q[c] = m;
+        }
+    }
     int32_t worst = 0;
     ts->resid_pred = 0;
     for (uint32_t c = 0; c < C; c++) {
-        int32_t *e = ts->resid + c * area, err_e = 0, err_q = 0;
-        resid_line ln = {w, C, c, D, maxv};
-        for (uint32_t y = 0; y < ts->h; y++) {
-            image_row(j, ts->y0 + y, ts->x0, w, row);
-            const int32_t *base = rec + y * wc;
-            int32_t *f = fin + (y & 1) * wc;
-            for (uint32_t x = 0; x < w; x++) {
-                size_t o = (size_t)x * C + c;
-                int32_t r = resid_units((int64_t)row[o] - base[o], D);
-                e[(size_t)y * w + x] = r;
-                err_e = max_i32(err_e, iabs32(row[o] - clamp_i32(base[o] + step * r, 0, maxv)));
-            }
-            if (h->version < 2) continue;
-            resid_row(&ln, y, base, y ? fin + ((y - 1) & 1) * wc : NULL, f, q + (size_t)y * w, row, rows);
-            for (uint32_t x = 0; x < w; x++) err_q = max_i32(err_q, iabs32(row[x * C + c] - f[x * C + c]));
-        }
+        int32_t *e = ts->resid + c * area, *q = pred + c * area;
         if (h->version >= 2 && sum_bits(q, area) < sum_bits(e, area)) {
             memcpy(e, q, area * sizeof *e);
             ts->resid_pred |= 1u << c;
-            err_e = err_q;
+            err_e[c] = err_q[c];
         }
-        worst = max_i32(worst, err_e);
+        worst = max_i32(worst, err_e[c]);
     }
     return worst;
 }
@@ -332,7 +344,7 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, enc_worker *w) {
     size_t area = (size_t)ts->w * ts->h;
     int32_t *rec = mem_reuse_get(mem, &w->rec, area * h->channels * sizeof *rec);
     int32_t *row = mem_reuse_get(mem, &w->scr.buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
-    size_t npred = area + (2 * (size_t)h->channels + 4) * ts->w;
+    size_t npred = (area + 6 * (size_t)ts->w) * h->channels;
     int32_t *pred = mem_reuse_get(mem, &w->pred, npred * sizeof *pred);
     if (!rec || !row || !pred) return SRSW_ENOMEM;
     int rc = tile_reconstruct(h, ts, &w->tc, 0, h->levels + 1, rec, &w->scr);

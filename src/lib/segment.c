@@ -103,11 +103,6 @@ static inline int32_t med3(int32_t W, int32_t N, int32_t NW) {
 
 static inline int32_t abs_diff(int32_t a, int32_t b) { return a > b ? a - b : b - a; }
 
-int32_t resid_units(int64_t t, int32_t D) {
-    int64_t q = ((t < 0 ? -t : t) + D) / (2 * (int64_t)D + 1);
-    return (int32_t)(t < 0 ? -q : q);
-}
-
 SRSW_NO_COVERAGE
 void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
                const int32_t *src, int32_t *rows) {
@@ -126,7 +121,7 @@ void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int3
             P = M = med3(W, N, NW);
             if (x && up && (int64_t)eb[x - 1] + eb_up[x] <= (int64_t)em[x - 1] + em_up[x]) P = R;
         }
-        if (src) q[x] = resid_units((int64_t)src[o] - P, ln->D);
+        if (src) q[x] = resid_units(ln, (int64_t)src[o] - P);
         int64_t v = P + step * q[x];   /* |q| < 2^27 (bandcode.h), step <= 2^17 */
         int32_t f = (int32_t)(v < 0 ? 0 : v > ln->maxv ? ln->maxv : v);
         fin[o] = f;   /* after base[o] was read: the decoder's fin is its base */
@@ -269,7 +264,7 @@ static void add_residual(const rsw_header *h, const tile_state *ts, int32_t *out
     for (uint32_t c = 0; c < C; c++) {
         const int32_t *resid = ts->resid + c * area;
         if (ts->resid_pred >> c & 1) {
-            resid_line ln = {ts->w, C, c, h->max_error, maxv};
+            resid_line ln = {ts->w, C, c, h->max_error, maxv, 0, 0};
             for (uint32_t y = 0; y < ts->h; y++) {
                 int32_t *r = out + (size_t)y * ts->w * C;
                 resid_row(&ln, y, r, y ? r - (size_t)ts->w * C : NULL, r, (int32_t *)resid + (size_t)y * ts->w, NULL,

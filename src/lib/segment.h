@@ -44,9 +44,28 @@ void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t l
  * q = units(src - P) and final = clamp(P + (2D + 1) q).  So the base is a
  * predictor among two: a coarse or empty base leaves JPEG-LS-like
  * predictive coding, a fine one is used where it predicts well. */
-typedef struct resid_line { uint32_t w, C, c; int32_t D, maxv; } resid_line;
-/* v in residual units: sign(v) floor((|v| + D) / (2D + 1)). */
-int32_t resid_units(int64_t v, int32_t D);
+typedef struct resid_line {
+    uint32_t w, C, c; int32_t D, maxv;
+    uint64_t div_mul; int div_shift;   /* encoder: resid_line_divider */
+} resid_line;
+/* The encoder's division by 2D + 1 as a multiplication and a shift, exact
+ * for dividends below 2^20 (every |src - P| + D of samples below 2^17 with
+ * D < 2^17): floor(a / d) = (a M) >> (20 + l), l = ceil(log2 d), M =
+ * ceil(2^(20 + l) / d) (Granlund-Montgomery), a product below 2^41. */
+static inline void resid_line_divider(resid_line *ln) {
+    uint64_t d = 2 * (uint64_t)ln->D + 1;
+    int l = 0;
+    while ((1ull << l) < d) l++;
+    ln->div_shift = 20 + l;
+    ln->div_mul = ((1ull << ln->div_shift) + d - 1) / d;
+}
+/* v in residual units: sign(v) floor((|v| + D) / (2D + 1)), by ln's
+ * divider (resid_line_divider) when the dividend allows it. */
+static inline int32_t resid_units(const resid_line *ln, int64_t v) {
+    uint64_t a = (uint64_t)(v < 0 ? -v : v) + (uint64_t)ln->D;
+    uint64_t q = a < (1u << 20) ? (a * ln->div_mul) >> ln->div_shift : a / (2 * (uint64_t)ln->D + 1);
+    return (int32_t)(v < 0 ? -(int64_t)q : (int64_t)q);
+}
 /* Row y of channel ln->c (rows C-interleaved, w samples): base its base
  * samples, up the final samples of row y - 1 (NULL for y = 0), fin gets
  * the final samples (may be base itself).  src NULL: q holds the coded
