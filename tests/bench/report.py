@@ -339,58 +339,181 @@ def rd_section(data, out, plot_dir, plot_out):
 # ---------------------------------------------------------------------------
 # lossless
 # ---------------------------------------------------------------------------
-def ll_section(path):
+LL_PEERS = [("opj", "ll", "OpenJPEG 5/3"), ("jxl", "ll", "JPEG XL e7")]  # lossless-only peers in the main table
+LL_NAMES = {"rsw": "rsw", "jls": "JPEG-LS", "opj": "OpenJPEG 5/3", "jxl": "JPEG XL", "png": "PNG",
+            "ojph": "OpenJPH", "webp": "WebP"}
+
+
+def ll_bound(codec, param):
+    """The max error a lossless / near-lossless job promises: D of eD / nD, 0 otherwise."""
+    if codec in ("rsw", "jls") and param[1:].isdigit():
+        return int(param[1:])
+    return 0
+
+
+def ll_section(path, skipped_path=None):
     rows = read_tsv(path)
-    agg = {}  # (class, codec, param) -> [bytes, pixels, maxerr, n, failed]
+    per = {}  # (class, codec, param) -> {image: (bytes, pixels, maxerr)}
+    failed = {}  # (class, codec, param) -> [image, ...] (FAIL_enc / _dec / _metrics)
     nimg = {}
     for r in rows:
         if len(r) < 5:
             continue
         cls, img, codec, param, st = r[0], r[1], r[2], r[3], r[4]
         nimg.setdefault(cls, set()).add(img)
-        a = agg.setdefault((cls, codec, param), [0, 0, 0, 0, 0])
         if st != "ok" or len(r) < 13:
-            a[4] += 1
+            failed.setdefault((cls, codec, param), []).append(img)
             continue
-        a[0] += int(r[5])
-        a[1] += int(r[11]) * int(r[12])
         me = fnum(r[10])
-        a[2] = max(a[2], int(me) if me is not None else 0)
-        a[3] += 1
-    lines = ["## Lossless and near-lossless (issue 4)\n",
-             "Original images (alpha and 16 bits kept). bpp = 8 x total bytes / total pixels of the "
-             "class; 'max' is the largest absolute sample error measured after decoding. rsw uses "
-             "`--max-error D`, JPEG-LS NEAR=D (CharLS, no colour transform). A cell marked k/N "
-             "covers only k of the N images (the codec cannot code the others, e.g. WebP has no "
-             "16-bit, the OpenJPH tools no alpha).\n"]
+        per.setdefault((cls, codec, param), {})[img] = (int(r[5]), int(r[11]) * int(r[12]),
+                                                        int(me) if me is not None else None)
+    skipped = {}  # (class, codec) -> [(image, reason)]
+    for r in read_tsv(skipped_path) if skipped_path else []:
+        if len(r) >= 4:
+            skipped.setdefault((r[0], r[2]), []).append((r[1], r[3]))
+
+    def total(cls, codec, param, imgs=None):
+        """(bpp, max error, images) over the class, or over imgs only"""
+        d = per.get((cls, codec, param), {})
+        ks = [k for k in d if imgs is None or k in imgs]
+        if not ks:
+            return None
+        by = sum(d[k][0] for k in ks)
+        px = sum(d[k][1] for k in ks)
+        mes = [d[k][2] for k in ks]
+        return 8.0 * by / px, (None if None in mes else max(mes)), len(ks)
 
     def cell(cls, codec, param):
-        a = agg.get((cls, codec, param))
-        if not a or a[3] == 0:
+        t = total(cls, codec, param)
+        if t is None:
             return "–"
-        s = "%.3f (max %d)" % (8.0 * a[0] / a[1], a[2])
+        s = "%.3f (max %s)" % (t[0], "?" if t[1] is None else t[1])
         n = len(nimg.get(cls, ()))
-        if a[3] != n:
-            s += " %d/%d" % (a[3], n)
+        if t[2] != n:
+            s += " %d/%d" % (t[2], n)
         return s
 
+    def held(cls, codec, param):
+        """None (no result), True or the largest error when it exceeds the bound"""
+        d = per.get((cls, codec, param), {})
+        if not d:
+            return None
+        mes = [v[2] for v in d.values()]
+        if None in mes:
+            return "?"
+        m = max(mes)
+        return True if m <= ll_bound(codec, param) else m
+
     classes = [c for c in CLASSES if c in nimg]
-    lines.append("| class | D | rsw | JPEG-LS | rsw bound held |")
-    lines.append("|---|---|---|---|---|")
+    peers = [(c, p, n) for c, p, n in LL_PEERS if any((cls, c, p) in per for cls in classes)]
+    lines = ["## Lossless and near-lossless (issues 4, 18)\n",
+             "Original images (alpha and 16 bits kept). bpp = 8 x total bytes / total pixels of the "
+             "class; 'max' is the largest absolute sample error measured after decoding. rsw uses "
+             "`--max-error D`, JPEG-LS NEAR=D (CharLS, no colour transform). OpenJPEG 5/3 is "
+             "`opj_compress` without `-I` (reversible 5/3 wavelet, reversible colour transform on RGB, "
+             "6 resolutions, .j2k) decoded by `opj_decompress`; JPEG XL is `cjxl -d 0 -e 7` decoded by "
+             "`djxl` (issue 18); both have no near-lossless mode, so their cells are empty for D > 0. "
+             "Every round trip is measured: 'bound held' says whether rsw's max error is <= D, 'peers "
+             "exact' whether JPEG-LS kept NEAR=D and the lossless peers (this table's and the D = 0 "
+             "table's below) decoded with max error 0. A cell marked k/N covers only k of the N "
+             "images (the codec cannot code the others, e.g. WebP has no 16-bit, the OpenJPH tools "
+             "no alpha).\n"]
+    # coverage of this run, from ll_skipped.tsv and the failed jobs
+    cov = []
+    for codec, param, name in [("rsw", "e0", "rsw"), ("jls", "n0", "JPEG-LS")] + [(c, p, n) for c, p, n in peers] + \
+            [("png", "o2", "PNG"), ("ojph", "ll", "OpenJPH"), ("webp", "ll", "WebP")]:
+        if not any((cls, codec, param) in per or (cls, codec, param) in failed for cls in classes):
+            continue
+        miss = []
+        for cls in classes:
+            for img, why in skipped.get((cls, codec), []):
+                miss.append("%s/%s (%s)" % (cls, img, why))
+            for img in failed.get((cls, codec, param), []):
+                miss.append("%s/%s (failed, see Notes and failures)" % (cls, img))
+        if miss:
+            cov.append("%s did not code %s." % (name, ", ".join(miss)))
+        elif codec in ("opj", "jxl"):
+            cov.append("%s coded every image (alpha and 16-bit included)." % name)
+    if cov:
+        lines.append("Coverage in this run: " + " ".join(cov) + "\n")
+
+    hdr = ["class", "D", "rsw", "JPEG-LS"] + [n for _, _, n in peers] + ["rsw bound held", "peers exact"]
+    lines.append("| " + " | ".join(hdr) + " |")
+    lines.append("|" + "---|" * len(hdr))
+    viol = nrsw = nfail = 0
+    bad_peers = []
     for cls in classes:
         for d in (0, 1, 2, 4, 8):
-            a = agg.get((cls, "rsw", "e%d" % d))
-            held = "–" if not a or a[3] == 0 else ("yes" if a[2] <= d and a[4] == 0 else "NO (max %d)" % a[2])
-            lines.append("| %s | %d | %s | %s | %s |" % (cls, d, cell(cls, "rsw", "e%d" % d),
-                                                         cell(cls, "jls", "n%d" % d), held))
+            rp = "e%d" % d
+            d_rsw = per.get((cls, "rsw", rp), {})
+            f_rsw = failed.get((cls, "rsw", rp), [])
+            nrsw += len(d_rsw)
+            nfail += len(f_rsw)
+            v = [k for k, x in d_rsw.items() if x[2] is None or x[2] > d]
+            viol += len(v)
+            h = held(cls, "rsw", rp)
+            hs = "–" if h is None else ("yes" if h is True else "NO (max %s)" % h)
+            if f_rsw:
+                hs += " (%d failed)" % len(f_rsw)
+            # peers' round trips: JPEG-LS at this D, the lossless peers at D = 0
+            chk = [("jls", "n%d" % d)]
+            if d == 0:
+                chk += [(c, p) for c, p, _ in peers] + [("png", "o2"), ("ojph", "ll"), ("webp", "ll")]
+            res = [(c, held(cls, c, p)) for c, p in chk]
+            res = [(c, x) for c, x in res if x is not None]
+            bad = ["%s max %s" % (LL_NAMES[c], x) for c, x in res if x is not True]
+            bad_peers += ["%s D=%d: %s" % (cls, d, b) for b in bad]
+            ps = "–" if not res else ("yes" if not bad else "NO: " + ", ".join(bad))
+            pc = [cell(cls, c, p) if d == 0 else "" for c, p, _ in peers]
+            lines.append("| " + " | ".join([cls, str(d), cell(cls, "rsw", rp), cell(cls, "jls", "n%d" % d)] + pc + [hs, ps]) + " |")
     lines.append("")
     lines.append("Lossless (D = 0), bpp:\n")
     cols = [("rsw", "e0"), ("jls", "n0"), ("png", "o2"), ("opj", "ll"), ("ojph", "ll"), ("jxl", "ll"), ("webp", "ll")]
-    lines.append("| class | " + " | ".join(NAMES[c] for c, _ in cols) + " |")
+    names = dict(NAMES, opj="OpenJPEG 5/3")
+    lines.append("| class | " + " | ".join(names[c] for c, _ in cols) + " |")
     lines.append("|---|" + "---|" * len(cols))
     for cls in classes:
         lines.append("| %s | %s |" % (cls, " | ".join(cell(cls, c, p) for c, p in cols)))
     lines.append("")
+
+    # issue 18's targets, from the numbers above (same run)
+    lines.append("### Lossless and error-bounded targets (issue 18)\n")
+    lines.append("Class totals in bpp from the tables above (one run); each comparison is over the images "
+                 "both codecs coded (marked k/N when that is not the whole class). rsw / peer < 1 is "
+                 "smaller.\n")
+    lines.append("| class | D | target | rsw | peer | rsw / peer | |")
+    lines.append("|---|---|---|---|---|---|---|")
+    npass = nmiss = 0
+    for cls in classes:
+        goals = [(0, "e0", "opj", "ll", "OpenJPEG 5/3 lossless")]
+        if cls == "photo":
+            goals.append((0, "e0", "jxl", "ll", "JPEG XL lossless (`-d 0 -e 7`)"))
+        goals += [(d, "e%d" % d, "jls", "n%d" % d, "JPEG-LS NEAR=%d" % d) for d in (1, 2, 4, 8)]
+        n = len(nimg.get(cls, ()))
+        for d, rp, pc, pp, pname in goals:
+            tname = "rsw <= %s" % pname
+            common = set(per.get((cls, "rsw", rp), {})) & set(per.get((cls, pc, pp), {}))
+            a, b = total(cls, "rsw", rp, common), total(cls, pc, pp, common)
+            if not a or not b:
+                lines.append("| %s | %d | %s | – | – | not measured | – |" % (cls, d, tname))
+                continue
+            ok = a[0] <= b[0]
+            npass += ok
+            nmiss += not ok
+            sub = "" if len(common) == n else " %d/%d" % (len(common), n)
+            lines.append("| %s | %d | %s | %.3f%s | %.3f%s | %.4f | %s |" % (cls, d, tname, a[0], sub, b[0], sub,
+                                                                        a[0] / b[0], "PASS" if ok else "MISS"))
+    if nrsw or nfail:
+        okb = viol == 0 and nfail == 0
+        lines.append("| all | all | 0 bound violations over the corpus | %d of %d rsw round trips over D%s | | | %s |" % (
+            viol, nrsw, ", %d encodes failed" % nfail if nfail else "", "PASS" if okb else "MISS"))
+        npass += okb
+        nmiss += not okb
+    else:
+        lines.append("| all | all | 0 bound violations over the corpus | not measured | | | – |")
+    lines.append("")
+    lines.append("%d PASS, %d MISS.%s\n" % (npass, nmiss, (" Peer round trips off their bound: " + "; ".join(bad_peers) + ".")
+                                           if bad_peers else " Every peer round trip kept its bound (max error 0 for the lossless peers)."))
     return lines
 
 
@@ -444,7 +567,8 @@ def main():
            "| date | %s |" % meta.get("date", "?"),
            "| machine | %s, %s cores (nproc), %s RAM, %s |" % (meta.get("cpu", "?"), meta.get("nproc", "?"),
                                                              meta.get("mem", "?"), meta.get("os", "?")),
-           "| mode | %s |" % ("QUICK (BENCH_QUICK=1: few images and points)" if meta.get("quick") == "1" else "full"),
+           "| mode | %s%s |" % ("QUICK (BENCH_QUICK=1: few images and points)" if meta.get("quick") == "1" else "full",
+                                "; only %s (BENCH_ONLY)" % meta["only"] if meta.get("only") else ""),
            "| corpus | %s |" % meta.get("corpus", "?"),
            "| compiler (helpers) | %s |" % meta.get("cc", "?"),
            "| run time | %s s total (rd sweep %s s, lossless %s s, speed %s s, memory %s s, progressive %s s, seams %s s) |" % (
@@ -480,7 +604,7 @@ def main():
         if bad:
             out.append("%d sweep points failed (see Failures).\n" % bad)
 
-    out += ll_section(os.path.join(res, "ll.tsv"))
+    out += ll_section(os.path.join(res, "ll.tsv"), os.path.join(res, "ll_skipped.tsv"))
 
     # speed
     sp = read_tsv(os.path.join(res, "speed.tsv"))

@@ -17,6 +17,10 @@
 #   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
 #   BENCH_SKIP_SIGNAL=1  no signals-and-curves section (signal.sh, issue 16;
 #                        it skips itself without ../shared/corpus/signal|curve)
+#   BENCH_ONLY="PART..." run only these sections (rd ll speed memory prog seam
+#                        signal), e.g. BENCH_ONLY=ll: the lossless section
+#                        alone; the report then goes to BENCH_OUT/RESULTS.<parts>.md
+#                        unless BENCH_RESULTS is set (RESULTS.md stays whole)
 #   CHECKASM=PATH        checkasm binary for the per-kernel table
 #                        (default build/tests/test_checkasm, if built)
 #   BENCH_JOBS=N         parallel jobs in the sweeps (default: nproc)
@@ -47,7 +51,18 @@ export NOTES=$BENCH_OUT/notes.txt
 QUICK=${BENCH_QUICK:-0}
 [ "$QUICK" = 0 ] || QUICK=1
 NJOBS=${BENCH_JOBS:-$(nproc 2>/dev/null || echo 2)}
-RESULTS_MD=${BENCH_RESULTS:-$HERE/RESULTS.md}
+BENCH_ONLY=$(echo ${BENCH_ONLY:-}) # trimmed, single spaces
+for p in $BENCH_ONLY; do
+    case $p in rd|ll|speed|memory|prog|seam|signal) ;;
+        *) echo "run.sh: unknown part '$p' in BENCH_ONLY (rd ll speed memory prog seam signal)" >&2; exit 2 ;;
+    esac
+done
+want() { [ -z "$BENCH_ONLY" ] || [[ " $BENCH_ONLY " == *" $1 "* ]]; } # want PART
+if [ -n "$BENCH_ONLY" ]; then
+    RESULTS_MD=${BENCH_RESULTS:-$BENCH_OUT/RESULTS.${BENCH_ONLY// /-}.md}
+else
+    RESULTS_MD=${BENCH_RESULTS:-$HERE/RESULTS.md}
+fi
 
 log() { printf '[bench %s] %s\n' "$(date +%H:%M:%S)" "$*" >&2; }
 note() { printf '%s\n' "$*" >> "$NOTES"; log "note: $*"; }
@@ -254,6 +269,8 @@ meta nproc "$(nproc)"
 meta mem "$(free -g 2>/dev/null | awk '/^Mem:/{print $2 " GiB"}')"
 meta os "$(. /etc/os-release 2>/dev/null; echo "${PRETTY_NAME:-unknown}")"
 meta quick "$QUICK"
+meta only "$BENCH_ONLY"
+[ -z "$BENCH_ONLY" ] || note "only these sections run: $BENCH_ONLY (BENCH_ONLY; the others are left out of the report)"
 meta corpus "$BENCH_DIR"
 for c in "${AVAIL[@]}"; do meta "ver_$c" "${VER[$c]}"; done
 meta cc "$(cc --version | head -1)"
@@ -358,6 +375,7 @@ collect() {
     echo $k
 }
 
+if want rd; then
 T_RD=$EPOCHREALTIME
 JF=$BENCH_OUT/results/rd.jobs
 : > "$JF"
@@ -376,12 +394,21 @@ awk '{o = ($4=="avif")?0:($4=="jxl")?1:($4=="webp")?2:3; print o "\t" $0}' "$JF"
 run_jobs rd "$JF"
 n=$(collect "$JF" "$BENCH_OUT/results/rd.tsv")
 log "rd: $n results in $BENCH_OUT/results/rd.tsv"
+fi
 
 # ======================================================================
 # Lossless / near-lossless
 # ======================================================================
+# Originals (alpha and 16 bits kept).  rsw --max-error D and JPEG-LS NEAR=D
+# at every D; the lossless-only peers (issue 18: OpenJPEG 5/3 = opj_compress
+# without -I, JPEG XL cjxl -d 0 -e 7; and PNG, WebP, OpenJPH) at D = 0.  An
+# image a tool cannot code is listed in ll_skipped.tsv (class image codec
+# reason) for the report's k/N cells; every round trip's max error is
+# measured (metrics) and checked by report.py (0 for the lossless peers).
+if want ll; then
 JF=$BENCH_OUT/results/ll.jobs
-: > "$JF"
+SKF=$BENCH_OUT/results/ll_skipped.tsv
+: > "$JF"; : > "$SKF"
 for class in $CLASSES; do
     for n in ${IMGS[$class]:-}; do
         read -r W H C BD < "$BENCH_OUT/orig/$class/$n.info"
@@ -392,8 +419,8 @@ for class in $CLASSES; do
         for c in png opj jxl webp ojph; do
             is_avail $c || continue
             # WebP is 8-bit; OpenJPH's tools read PGM/PPM only (no alpha)
-            [ $c = webp ] && [ "$BD" -gt 8 ] && continue
-            [ $c = ojph ] && { [ "$C" = 2 ] || [ "$C" = 4 ]; } && continue
+            if [ $c = webp ] && [ "$BD" -gt 8 ]; then printf '%s\t%s\t%s\t%s\n' $class $n $c "$BD-bit" >> "$SKF"; continue; fi
+            if [ $c = ojph ] && { [ "$C" = 2 ] || [ "$C" = 4 ]; }; then printf '%s\t%s\t%s\t%s\n' $class $n $c alpha >> "$SKF"; continue; fi
             p=ll; [ $c = png ] && p=o2
             echo "ll $class $n $c $p" >> "$JF"
         done
@@ -403,6 +430,7 @@ awk '{o = ($4=="jxl"||$4=="png")?0:1; print o "\t" $0}' "$JF" | sort -k1,1n -s |
 run_jobs ll "$JF"
 n=$(collect "$JF" "$BENCH_OUT/results/ll.tsv")
 log "lossless: $n results"
+fi
 
 # ======================================================================
 # Speed and memory on a large image
@@ -529,6 +557,8 @@ speed_row() {
 declare -A LPARAM
 if [ "${BENCH_SKIP_SPEED:-0}" = 1 ]; then
     note "speed, memory and progressive timing skipped (BENCH_SKIP_SPEED=1)"
+elif ! want speed; then
+    :
 else
     T_SP=$EPOCHREALTIME
     mkscratch
@@ -591,7 +621,7 @@ fi
 # Memory on big images (issue 14): memory.sh, BENCH_HUGE=1 for 32768x32768
 # ======================================================================
 rm -f "$BENCH_OUT/results/memory.md"
-if [ "${BENCH_SKIP_SPEED:-0}" != 1 ] && [ "${BENCH_SKIP_MEMORY:-0}" != 1 ] && is_avail rsw && [ $HAVE_TIME = 1 ]; then
+if [ "${BENCH_SKIP_SPEED:-0}" != 1 ] && [ "${BENCH_SKIP_MEMORY:-0}" != 1 ] && want memory && is_avail rsw && [ $HAVE_TIME = 1 ]; then
     T_ME=$EPOCHREALTIME
     ms=8192; [ $QUICK = 1 ] && ms=4096
     log "memory: ${ms}x$ms decode, --level 3, --region$([ "${BENCH_HUGE:-0}" = 1 ] && echo '; 16384 and 32768 encode + decode')"
@@ -679,7 +709,7 @@ prog_row() {
     printf "$row\t%s\t%s\n" "$TTFI" "$tf" >> "$BENCH_OUT/results/prog.tsv"
 }
 
-if [ "${BENCH_SKIP_SPEED:-0}" != 1 ] && is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
+if [ "${BENCH_SKIP_SPEED:-0}" != 1 ] && want prog && is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
     T_PR=$EPOCHREALTIME
     [ -n "$SCRATCH" ] || mkscratch
     qp=${LPARAM[rsw]:-q75}
@@ -741,7 +771,7 @@ seam_one() {
         fail "seam opj -t $t $label: $(head -c 200 "$SCRATCH/err" | tr '\n' ' ')"
     fi
 }
-if is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
+if want seam && is_avail rsw && [ -n "${IMGS[photo]:-}" ]; then
     T_SE=$EPOCHREALTIME
     [ -n "$SCRATCH" ] || mkscratch
     log "tile seams"
@@ -764,7 +794,7 @@ fi
 # Signals and curves (issue 16): signal.sh, appended to RESULTS.md
 # ======================================================================
 rm -f "$BENCH_OUT/results/signal.md"
-if [ "${BENCH_SKIP_SIGNAL:-0}" != 1 ]; then
+if [ "${BENCH_SKIP_SIGNAL:-0}" != 1 ] && want signal; then
     T_SG=$EPOCHREALTIME
     log "signals and curves: lossless audio, bounded signals, curves, rules (signal.sh)"
     BENCH_DIR=$BENCH_DIR SIGNAL_MD=$BENCH_OUT/results/signal.md \
@@ -773,7 +803,7 @@ if [ "${BENCH_SKIP_SIGNAL:-0}" != 1 ]; then
         fail "signal.sh: $(tail -c 300 "$BENCH_OUT/tmp/signal.log" | tr '\n' ' ')"
     grep -q 'FAILED:' "$BENCH_OUT/results/signal.md" 2> /dev/null && fail "signal.sh: failures listed in its section"
     section_time signal "$T_SG"
-else
+elif want signal; then
     note "signals and curves skipped (BENCH_SKIP_SIGNAL=1)"
 fi
 
