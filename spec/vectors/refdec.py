@@ -188,10 +188,19 @@ def decode_nonzero(rc, cx, cls, zctx, egctx, sctx):  # §7.5: a value known to b
     return -a if neg else a
 
 
-def decode_band(rc, cx, cls, bw, bh, parent, v2, luma=None):  # §7.6; v2: with zero groups
+def wide_bucket(s):  # §7.4, wide bands: half steps of log2 s
+    if s == 0:
+        return 0
+    k = s.bit_length() - 1
+    return 1 + 2 * k + (1 if 128 * s >= 181 << k else 0)
+
+
+def decode_band(rc, cx, cls, bw, bh, parent, v2, luma=None, wide=False):  # §7.6; v2: with zero groups
     # luma: version 2, chroma bands of YCoCg files: the luma band of the same
-    # level and orientation (bw x bh), already decoded (§7.3)
+    # level and orientation (bw x bh), already decoded (§7.3); wide: version
+    # 2, residual bands of images (§7.3-§7.4)
     q = [0] * (bw * bh)
+    nmag = (lambda v: min(abs(v), 127)) if wide else mag   # neighbours' magnitudes
     g = lambda xx, yy: q[yy * bw + xx] if 0 <= xx < bw and 0 <= yy else 0
 
     def pbucket(x, y):  # §7.3-§7.4
@@ -208,14 +217,19 @@ def decode_band(rc, cx, cls, bw, bh, parent, v2, luma=None):  # §7.6; v2: with 
 
     def one(x, y, dec=decode_value):  # §7.2-§7.5
         W, WW, N, NN, NW, NE = g(x - 1, y), g(x - 2, y), g(x, y - 1), g(x, y - 2), g(x - 1, y - 1), g(x + 1, y - 1)
-        s = 2 * mag(W) + 2 * mag(N) + mag(NW) + mag(NE) + mag(WW) + mag(NN)
-        zb, pb = (TAB[s] if s < 24 else 9), pbucket(x, y)
-        zctx, sctx = 3 * zb + pb, 3 * (sgn(W) + 1) + (sgn(N) + 1)
+        s = 2 * nmag(W) + 2 * nmag(N) + nmag(NW) + nmag(NE) + nmag(WW) + nmag(NN)
+        if wide:                                    # §7.4: no parent, log2 buckets
+            zb = wide_bucket(s)
+            zctx, egctx = zb, min(zb // 5, 4)
+        else:
+            zb, pb = (TAB[s] if s < 24 else 9), pbucket(x, y)
+            zctx, egctx = 3 * zb + pb, min((zb + pb) // 3, 4)
+        sctx = 3 * (sgn(W) + 1) + (sgn(N) + 1)
         if luma is not None:                        # §7.3: the luma value at (x, y)
             Y = luma[y * bw + x]
             zctx += 30 * min(abs(Y), 2)
             sctx += 9 * (sgn(Y) + 1)
-        q[y * bw + x] = dec(rc, cx, cls, zctx, min((zb + pb) // 3, 4), sctx)
+        q[y * bw + x] = dec(rc, cx, cls, zctx, egctx, sctx)
 
     def quiet(x, y):  # §7.6: every neighbour the contexts of x .. x+7 read is zero
         return (g(x - 2, y) == 0 and g(x - 1, y) == 0 and all(g(i, y - 1) == 0 for i in range(x - 1, x + 9)) and
@@ -496,7 +510,7 @@ def decode_segment(H, tile, s, data):  # §6.3
         for c in range(C):  # §13.1: version 2 codes a prediction flag first
             tile['pred'].append(rc.bypass(1) if v2 else 0)
             luma = tile['resid'][0] if v2 and c > 0 else None  # §13.1: channel 0's residual as side
-            tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2, luma))
+            tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2, luma, wide=v2))
     tile['segs'] = s + 1
 
 

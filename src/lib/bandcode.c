@@ -361,20 +361,38 @@ static const uint8_t zb_tab[121] = {
     9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9};
 /* Bucket of the neighbourhood sum of the value at plane position c: all the
  * zero decision needs, with the parent bucket. */
-static inline int bc2_zbucket(const int8_t *c, size_t S) {
+static inline int bc2_zbucket(const int8_t *c, size_t S, int side) {
     const ptrdiff_t s1 = (ptrdiff_t)S;
-    return zb_tab[2 * abs8(c[-1]) + 2 * abs8(c[-s1]) + abs8(c[-s1 - 1]) + abs8(c[-s1 + 1]) + abs8(c[-2]) +
-                  abs8(c[-2 * s1])];
+    uint32_t s = 2 * abs8(c[-1]) + 2 * abs8(c[-s1]) + abs8(c[-s1 - 1]) + abs8(c[-s1 + 1]) + abs8(c[-2]) +
+                 abs8(c[-2 * s1]);
+    if (!(side & BC2_WIDE)) return zb_tab[s];
+    /* wide: half steps of log2 s, 0..20 for s <= 8 * 127 */
+    if (s == 0) return 0;
+    int k = 31 - __builtin_clz(s);
+    return 1 + 2 * k + (128 * s >= (181u << k));
+}
+
+/* Plane value of v: clipped to +-15, or +-127 in a wide band. */
+static inline int8_t bc2_clip(int32_t v, int side) {
+    int32_t m = side & BC2_WIDE ? 127 : 15;
+    return (int8_t)(v > m ? m : v < -m ? -m : v);
 }
 
 /* What the other bands say about a position ("side"), packed in an int:
  * bits 0-1 the parent bucket pb (0..2); bits 2-3 the luma bucket lb, the
  * co-located luma value's magnitude clipped to 2 (chroma bands of YCoCg
- * files; else 0); bits 4-5 the luma sign + 2 (1..3; 0: no luma band). */
-static inline int bc2_side(const uint8_t *prow, const int32_t *lrow, uint32_t x) {
-    int side = prow ? prow[x >> 1] : 0;
-    if (lrow) {
-        int32_t v = lrow[x];
+ * files; else 0); bits 4-5 the luma sign + 2 (1..3; 0: no luma band); bit
+ * 6 (BC2_WIDE, the band's `wide`) the contexts of large values. */
+typedef struct bc2_sides {
+    const uint8_t *prow;   /* parent buckets of the row (bc2_parent_row), or NULL */
+    const int32_t *lrow;   /* the luma band's row, or NULL */
+    int wide;              /* BC2_WIDE or 0 */
+} bc2_sides;
+
+static inline int bc2_side(const bc2_sides *sd, uint32_t x) {
+    int side = (sd->prow ? sd->prow[x >> 1] : 0) | sd->wide;
+    if (sd->lrow) {
+        int32_t v = sd->lrow[x];
         uint32_t a = (uint32_t)iabs32(v);
         side |= (a > 2 ? 2 : (int)a) << 2 | ((v > 0) - (v < 0) + 2) << 4;
     }
@@ -382,21 +400,24 @@ static inline int bc2_side(const uint8_t *prow, const int32_t *lrow, uint32_t x)
 }
 
 /* The zero, gt1 and gt2 context from the zero bucket and the side. */
-static inline int bc2_zctx(int zb, int side) { return zb * 3 + (side & 3) + 30 * ((side >> 2) & 3); }
+static inline int bc2_zctx(int zb, int side) {
+    return (side & BC2_WIDE ? zb : zb * 3 + (side & 3)) + 30 * ((side >> 2) & 3);
+}
 
 /* The full context (v1's values, with the luma of the side) from that
  * bucket. */
 static inline nbhd bc2_nbhd(const int8_t *c, size_t S, int zb, int side) {
     nbhd r;
     r.zctx = bc2_zctx(zb, side);
-    r.egctx = (zb + (side & 3)) / 3; if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
+    r.egctx = side & BC2_WIDE ? zb / 5 : (zb + (side & 3)) / 3;
+    if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
     r.sctx = 3 * (sgn8(c[-1]) + 1) + (sgn8(c[-(ptrdiff_t)S]) + 1);
-    if (side >> 4) r.sctx += 9 * ((side >> 4) - 1);
+    if ((side >> 4) & 3) r.sctx += 9 * (((side >> 4) & 3) - 1);
     return r;
 }
 
 static inline nbhd bc2_context(const int8_t *c, size_t S, int side) {
-    return bc2_nbhd(c, S, bc2_zbucket(c, S), side);
+    return bc2_nbhd(c, S, bc2_zbucket(c, S, side), side);
 }
 
 /* Decoder: one value at plane position pos, the zero decision first with
@@ -427,10 +448,10 @@ static inline int bc2_group_ctx(const uint8_t *prow, uint32_t x) {
 
 __attribute__((always_inline)) static inline void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, int8_t *pos, size_t S,
                                                               int side, int32_t *out) {
-    int zb = bc2_zbucket(pos, S);
+    int zb = bc2_zbucket(pos, S, side);
     if (!rc_dec_bit(d, &c->zero[cls][bc2_zctx(zb, side)])) { *out = 0; *pos = 0; return; }
     *out = dec_nonzero(d, c, cls, bc2_nbhd(pos, S, zb, side));
-    *pos = clip15(*out);
+    *pos = bc2_clip(*out, side);
 }
 
 /* The tree of a group's first nonzero position: node 1, then 2 + b2, then
@@ -443,15 +464,16 @@ static inline uint32_t bc2_dec_first(rc_dec *d, rc_prob *tree) {
 
 /* A group that is not all zero, at x of the row (plane row `row`, output
  * `out`). */
-static void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, int8_t *row, size_t S, const uint8_t *prow,
-                          const int32_t *lrow, uint32_t x, int32_t *out) {
+static void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, int8_t *row, size_t S, const bc2_sides *sd, uint32_t x,
+                          int32_t *out) {
     uint32_t k = bc2_dec_first(d, c->first[cls]), end = x + BC_GROUP;
     memset(out + x, 0, k * sizeof *out);
     memset(row + x, 0, k);
     x += k;
-    out[x] = dec_nonzero(d, c, cls, bc2_context(row + x, S, bc2_side(prow, lrow, x)));
-    row[x] = clip15(out[x]);
-    for (x++; x < end; x++) bc2_dec_one(d, c, cls, row + x, S, bc2_side(prow, lrow, x), &out[x]);
+    int side = bc2_side(sd, x);
+    out[x] = dec_nonzero(d, c, cls, bc2_context(row + x, S, side));
+    row[x] = bc2_clip(out[x], side);
+    for (x++; x < end; x++) bc2_dec_one(d, c, cls, row + x, S, bc2_side(sd, x), &out[x]);
 }
 
 int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
@@ -460,15 +482,17 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
     bc2_parent pp;
     int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
     if (rc) return rc;
+    const int wide = parent && parent->wide ? BC2_WIDE : 0;
     for (uint32_t y = 0; y < h; y++) {
         int8_t *row = bc2_row(&pl, y, w);
         const uint8_t *prow = bc2_parent_row(&pp, y);
         const int32_t *lrow = parent && parent->luma ? parent->luma + (size_t)y * w : NULL;
+        const bc2_sides sd = {prow, lrow, wide};
         int32_t *out = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
             if (bc2_group_here(row, pl.S, x, w)) {
-                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(prow, x)])) {
-                    bc2_dec_group(d, c, cls, row, pl.S, prow, lrow, x, out);
+                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(sd.prow, x)])) {
+                    bc2_dec_group(d, c, cls, row, pl.S, &sd, x, out);
                 } else {
                     memset(out + x, 0, BC_GROUP * sizeof *out);
                     memset(row + x, 0, BC_GROUP);
@@ -476,7 +500,7 @@ int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
                 x += BC_GROUP;
                 continue;
             }
-            bc2_dec_one(d, c, cls, row + x, pl.S, bc2_side(prow, lrow, x), &out[x]);
+            bc2_dec_one(d, c, cls, row + x, pl.S, bc2_side(&sd, x), &out[x]);
             x++;
         }
         if (rc_dec_overrun(d)) return SRSW_ECORRUPT;
@@ -551,15 +575,16 @@ static double first_cost(const rc_prob *tree, uint32_t k, const float *tab) {
  * or BC_GROUP when there is none.  With rdo, *j_code gets the
  * rate-distortion cost (squared steps + lambda bits) of coding them and
  * *j_zero that of zeroing the group.  The plane row is left as it was. */
-static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S, const uint8_t *prow,
-                           const int32_t *lrow, uint32_t x, int gctx, const bc_rdo *rdo, int32_t v[BC_GROUP],
-                           double *j_code, double *j_zero) {
+static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S, const bc2_sides *sd,
+                           uint32_t x, int gctx, const bc_rdo *rdo, int32_t v[BC_GROUP], double *j_code,
+                           double *j_zero) {
     int8_t saved[BC_GROUP];
     memcpy(saved, pos, BC_GROUP);
     uint32_t first = BC_GROUP;
     double jc = 0, jz = 0;
     for (uint32_t k = 0; k < BC_GROUP; k++) {
-        nbhd n = bc2_context(pos + k, S, bc2_side(prow, lrow, x + k));
+        int side = bc2_side(sd, x + k);
+        nbhd n = bc2_context(pos + k, S, side);
         v[k] = rdo ? rdo_pick(c, cls, n, in[k], rdo) : in[k];
         if (v[k] && first == BC_GROUP) first = k;
         if (rdo) {
@@ -575,7 +600,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *
                 jc += a * a;   /* a zero before the first nonzero value: no bits, its error */
             }
         }
-        pos[k] = clip15(v[k]);
+        pos[k] = bc2_clip(v[k], side);
     }
     memcpy(pos, saved, BC_GROUP);
     if (rdo) {
@@ -593,19 +618,19 @@ static void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, int8_t *pos, 
     nbhd n = bc2_context(pos, S, side);
     if (rdo) *v = rdo_pick(c, cls, n, *v, rdo);
     enc_value(e, c, cls, n, *v);
-    *pos = clip15(*v);
+    *pos = bc2_clip(*v, side);
 }
 
 /* A quiet group at x: its decision, and (bc2_dec_group) its values. */
-static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *row, size_t S, const uint8_t *prow,
-                          const int32_t *lrow, uint32_t x, const bc_rdo *rdo) {
-    int gctx = bc2_group_ctx(prow, x);
+static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *row, size_t S, const bc2_sides *sd,
+                          uint32_t x, const bc_rdo *rdo) {
+    int gctx = bc2_group_ctx(sd->prow, x);
     int32_t v[BC_GROUP];
     double j_code = 0, j_zero = 0;
     uint32_t first = BC_GROUP;
     int any = 0;
     for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
-    if (any) first = group_plan(c, cls, in + x, row + x, S, prow, lrow, x, gctx, rdo, v, &j_code, &j_zero);
+    if (any) first = group_plan(c, cls, in + x, row + x, S, sd, x, gctx, rdo, v, &j_code, &j_zero);
     if (first < BC_GROUP && rdo && j_code >= j_zero) first = BC_GROUP;
     rc_enc_bit(e, &c->group[cls][gctx], first < BC_GROUP);
     if (first == BC_GROUP) {
@@ -619,9 +644,10 @@ static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *ro
     memset(row + x, 0, first);
     x += first;
     in[x] = v[first];
-    enc_nonzero(e, c, cls, bc2_context(row + x, S, bc2_side(prow, lrow, x)), in[x]);
-    row[x] = clip15(in[x]);
-    for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], row + x, S, bc2_side(prow, lrow, x), rdo);
+    int side = bc2_side(sd, x);
+    enc_nonzero(e, c, cls, bc2_context(row + x, S, side), in[x]);
+    row[x] = bc2_clip(in[x], side);
+    for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], row + x, S, bc2_side(sd, x), rdo);
 }
 
 int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
@@ -633,18 +659,20 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
     bc2_parent pp;
     int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
     if (rc) return rc;
+    const int wide = parent && parent->wide ? BC2_WIDE : 0;
     for (uint32_t y = 0; y < h; y++) {
         int8_t *row = bc2_row(&pl, y, w);
         const uint8_t *prow = bc2_parent_row(&pp, y);
         const int32_t *lrow = parent && parent->luma ? parent->luma + (size_t)y * w : NULL;
+        const bc2_sides sd = {prow, lrow, wide};
         int32_t *in = q + (size_t)y * w;
         for (uint32_t x = 0; x < w;) {
             if (bc2_group_here(row, pl.S, x, w)) {
-                bc2_enc_group(e, c, cls, in, row, pl.S, prow, lrow, x, rdo);
+                bc2_enc_group(e, c, cls, in, row, pl.S, &sd, x, rdo);
                 x += BC_GROUP;
                 continue;
             }
-            bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_side(prow, lrow, x), rdo);
+            bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_side(&sd, x), rdo);
             x++;
         }
     }

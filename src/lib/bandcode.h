@@ -41,7 +41,12 @@ typedef struct bc_parent {
     /* version 2, chroma bands of YCoCg files: the luma plane's band of the
      * same level and orientation (w x h like the band coded), else NULL */
     const int32_t *luma;
+    /* version 2, residual bands of images: contexts for large values (plane
+     * values clipped to +-127, neighbourhood sums in half steps of log2) */
+    int wide;
 } bc_parent;
+
+enum { BC2_WIDE = 64 };   /* the wide flag in the band coder's packed side */
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
                     uint32_t w, uint32_t h, const bc_parent *parent);

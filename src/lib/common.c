@@ -15,7 +15,7 @@ const char *srsw_strerror(int code) {
     case SRSW_ENOMEM: return "out of memory (or past the max_memory limit)";
     case SRSW_ELIMIT: return "input exceeds a decoder or encoder limit";
     case SRSW_ESIGNATURE: return "not an .rsw file (bad signature, or corrupted in transfer)";
-    case SRSW_EVERSION: return "unsupported format version (this library reads versions 1 to " SRSW_FORMAT_VERSION_STRING "; not the provisional version 2 of libsrsw 2.0.0)";
+    case SRSW_EVERSION: return "unsupported format version (this library reads versions 1 to " SRSW_FORMAT_VERSION_STRING "; not the provisional version 2 of libsrsw 2.0 and 2.1)";
     case SRSW_ECORRUPT: return "corrupt .rsw data";
     case SRSW_ECRC: return "chunk CRC-32 mismatch";
     case SRSW_EUNSUPPORTED: return "unsupported feature";

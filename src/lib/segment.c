@@ -135,9 +135,10 @@ void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int3
  * channels' residuals share the base's luma error, and their signs agree
  * more often than not. */
 static const bc_parent *resid_side(const seg_coder *sc, const tile_state *ts, uint32_t c, bc_parent *par) {
-    if (!sc->v2 || c == 0) return NULL;
+    if (!sc->v2) return NULL;
     memset(par, 0, sizeof *par);
-    par->luma = ts->resid;
+    if (c > 0) par->luma = ts->resid;
+    par->wide = 1;
     return par;
 }
 
