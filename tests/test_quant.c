@@ -171,7 +171,7 @@ static void test_resid_divider(void **state) {
     (void)state;
     static const int32_t Ds[] = {0, 1, 2, 3, 4, 5, 7, 8, 15, 16, 17, 100, 255, 1000, 4095, 32767, 65534, 65535};
     for (size_t k = 0; k < sizeof Ds / sizeof Ds[0]; k++) {
-        resid_line ln = {1, 1, 0, Ds[k], 65535, 0, 0};
+        resid_line ln = {1, 1, 0, Ds[k], 65535, 0, 0, 0};
         resid_line_divider(&ln);
         int64_t step = 2 * (int64_t)Ds[k] + 1;
         for (int64_t v = -(1 << 20); v <= (1 << 20) + 5; v++) {

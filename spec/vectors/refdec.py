@@ -507,8 +507,9 @@ def decode_segment(H, tile, s, data):  # §6.3
                 tile['planes'][p][(l, o)] = decode_band(rc, cx, o + 3 * chroma(p), bw, bh, parent, v2, luma)
     else:
         tile['resid'], tile['pred'] = [], []
-        for c in range(C):  # §13.1: version 2 codes a prediction flag first
-            tile['pred'].append(rc.bypass(1) if v2 else 0)
+        for c in range(C):  # §13.1: version 2 codes a prediction flag first (0, 1, or 2: with bias)
+            pred = rc.bypass(1) if v2 else 0
+            tile['pred'].append(pred + rc.bypass(1) if pred else 0)
             luma = tile['resid'][0] if v2 and c > 0 else None  # §13.1: channel 0's residual as side
             tile['resid'].append(decode_band(rc, cx, 8 if c == 0 else 9, w, h, None, v2, luma, wide=v2))
     tile['segs'] = s + 1
@@ -675,27 +676,57 @@ def render_tile(H, tile, K):
     return out, ow, oh
 
 
+def grad_region(d, D, t):  # §13.1: JPEG-LS's 9 regions of a gradient
+    a = abs(d)
+    r = 0 if a <= D else 1 if a < t[0] else 2 if a < t[1] else 3 if a < t[2] else 4
+    return -r if d < 0 else r
+
+
 def add_residual(out, c, r, pred, w, h, D, maxv):  # §13.1, channel c of the tile's samples, in place
     st = 2 * D + 1
     if not pred:
         for i in range(w * h):
             out[i][c] = clamp(out[i][c] + st * r[i], 0, maxv)
         return
+    fa = (min(maxv, 4095) + 128) >> 8
+    t = (fa + 2 + 3 * D, 4 * fa + 3 + 5 * D, 17 * fa + 4 + 7 * D)
+    Cb, Bb, Nb = [0] * 365, [0] * 365, [0] * 365   # bias correction, error sum, count per context
     eb, em = [0] * (w * h), [0] * (w * h)  # |final - base|, |final - MED|
     for y in range(h):
         for x in range(w):
             i = y * w + x
             base = M = P = out[i][c]
+            k, sg = 0, 1
             if x or y:
                 W = out[i - 1][c] if x else out[i - w][c]
                 N = out[i - w][c] if y else W
                 NW = out[i - w - 1][c] if x and y else N
+                NE = out[i - w + 1][c] if y and x + 1 < w else N
+                if pred == 2:
+                    k = 81 * grad_region(NE - N, D, t) + 9 * grad_region(N - NW, D, t) + grad_region(NW - W, D, t)
+                    if k < 0:
+                        k, sg = -k, -1
                 hi, lo = max(W, N), min(W, N)
-                P = M = lo if NW >= hi else hi if NW <= lo else W + N - NW
+                med = lo if NW >= hi else hi if NW <= lo else W + N - NW
+                P = M = clamp(med + (sg * Cb[k] if k else 0), 0, maxv)
                 if x and y and eb[i - 1] + eb[i - w] <= em[i - 1] + em[i - w]:
                     P = base
             f = clamp(P + st * r[i], 0, maxv)
             out[i][c], eb[i], em[i] = f, abs(f - base), abs(f - M)
+            if k:  # the bias of context k (JPEG-LS C[Q]), counts halved at 64
+                Bb[k] += sg * (f - M)
+                Nb[k] += 1
+                if Nb[k] == 64:
+                    Nb[k] = 32
+                    Bb[k] = Bb[k] // 2 if Bb[k] >= 0 else -((1 - Bb[k]) // 2)
+                if Bb[k] <= -Nb[k]:
+                    Bb[k] += Nb[k]
+                    if Cb[k] > -32768: Cb[k] -= 1
+                    if Bb[k] <= -Nb[k]: Bb[k] = -Nb[k] + 1
+                elif Bb[k] > 0:
+                    Bb[k] -= Nb[k]
+                    if Cb[k] < 32767: Cb[k] += 1
+                    if Bb[k] > 0: Bb[k] = 0
 
 
 def axis_part(full, T, K, a, b, i):

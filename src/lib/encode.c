@@ -243,11 +243,19 @@ static uint64_t sum_bits(const int32_t *v, size_t n) {
 }
 
 /* Bounded files: the residual of every channel against the decoder's own
- * reconstruction rec (step 2D + 1), both as it is and predicted
- * (resid_row), keeping the one of fewer bits (ts->resid_pred says which).
+ * reconstruction rec (step 2D + 1) three ways: as it is, predicted by MED
+ * or the base (resid_row), and so with MED's bias corrected; each channel
+ * keeps the one of fewest bits (ts->resid_pred, resid_bias say which).
  * Returns the largest error of the full decode, measured on the final
- * samples as the decoder computes them.  pred: C areas of scratch, then 2
- * rows of C-interleaved final samples and 4 C rows of predictor state. */
+ * samples as the decoder computes them.  pred: 2 C areas of scratch, then
+ * per variant 2 rows of C-interleaved final samples, 4 C rows and C bias
+ * states of predictor state (RESID_SCRATCH). */
+enum { RESID_VARIANTS = 2 };   /* predicted: without and with bias */
+
+static size_t resid_scratch(uint32_t w, uint32_t ht, uint32_t C) {
+    return RESID_VARIANTS * (((size_t)w * ht + 6 * (size_t)w + RESID_BIAS_STATE) * C);
+}
+
 SRSW_NO_COVERAGE
 static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row, int32_t *pred) {
     const rsw_header *h = j->h;
@@ -255,44 +263,62 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
     const size_t area = (size_t)w * ts->h, wc = (size_t)w * C;
     const int32_t D = h->max_error, maxv = (int32_t)((1u << h->bit_depth) - 1);
     const int64_t step = 2 * (int64_t)D + 1;
-    int32_t *fin = pred + area * C, *rows = fin + 2 * wc;
-    int32_t err_e[MAX_PLANES] = {0}, err_q[MAX_PLANES] = {0};
+    const int nv = h->version >= 2 ? RESID_VARIANTS : 0;
+    /* variant v: its planes, final rows, predictor rows and bias states */
+    int32_t *q[RESID_VARIANTS], *fin[RESID_VARIANTS], *rows[RESID_VARIANTS], *bias[RESID_VARIANTS];
+    for (int v = 0; v < RESID_VARIANTS; v++) {
+        q[v] = pred + v * area * C;
+        fin[v] = pred + RESID_VARIANTS * area * C + v * (6 * wc + RESID_BIAS_STATE * C);
+        rows[v] = fin[v] + 2 * wc;
+        bias[v] = rows[v] + 4 * wc;
+        memset(bias[v], 0, RESID_BIAS_STATE * C * sizeof *bias[v]);
+    }
+    int32_t err[RESID_VARIANTS + 1][MAX_PLANES] = {{0}};
     resid_line ln[MAX_PLANES];
     for (uint32_t c = 0; c < C; c++) {
-        ln[c] = (resid_line){w, C, c, D, maxv, 0, 0};
+        ln[c] = (resid_line){w, C, c, D, maxv, 0, 0, 0};
         resid_line_divider(&ln[c]);
     }
     for (uint32_t y = 0; y < ts->h; y++) {
         image_row(j, ts->y0 + y, ts->x0, w, row);
         const int32_t *base = rec + y * wc;
-        int32_t *f = fin + (y & 1) * wc;
         for (uint32_t c = 0; c < C; c++) {
-            int32_t *e = ts->resid + c * area + (size_t)y * w, m = err_e[c];
+            int32_t *e = ts->resid + c * area + (size_t)y * w, m = err[0][c];
             for (uint32_t x = 0; x < w; x++) {
                 size_t o = (size_t)x * C + c;
                 int32_t r = resid_units(&ln[c], (int64_t)row[o] - base[o]);
                 e[x] = r;
                 m = max_i32(m, iabs32(row[o] - clamp_i32(base[o] + step * r, 0, maxv)));
             }
-            err_e[c] = m;
-            if (h->version < 2) continue;
-            resid_row(&ln[c], y, base, y ? fin + ((y - 1) & 1) * wc : NULL, f, pred + c * area + (size_t)y * w, row,
-                      rows + 4 * (size_t)w * c);
-            m = err_q[c];
-            for (uint32_t x = 0; x < w; x++) m = max_i32(m, iabs32(row[x * C + c] - f[x * C + c]));
-            err_q[c] = m;
+            err[0][c] = m;
+            for (int v = 0; v < nv; v++) {
+                int32_t *f = fin[v] + (y & 1) * wc;
+                ln[c].bias = v;
+                resid_row(&ln[c], y, base, y ? fin[v] + ((y - 1) & 1) * wc : NULL, f,
+                          q[v] + c * area + (size_t)y * w, row, rows[v] + 4 * (size_t)w * c,
+                          bias[v] + RESID_BIAS_STATE * c);
+                m = err[v + 1][c];
+                for (uint32_t x = 0; x < w; x++) m = max_i32(m, iabs32(row[x * C + c] - f[x * C + c]));
+                err[v + 1][c] = m;
+            }
         }
     }
     int32_t worst = 0;
-    ts->resid_pred = 0;
+    ts->resid_pred = ts->resid_bias = 0;
     for (uint32_t c = 0; c < C; c++) {
-        int32_t *e = ts->resid + c * area, *q = pred + c * area;
-        if (h->version >= 2 && sum_bits(q, area) < sum_bits(e, area)) {
-            memcpy(e, q, area * sizeof *e);
-            ts->resid_pred |= 1u << c;
-            err_e[c] = err_q[c];
+        int32_t *e = ts->resid + c * area;
+        uint64_t best = sum_bits(e, area);
+        int pick = -1;
+        for (int v = 0; v < nv; v++) {
+            uint64_t b = sum_bits(q[v] + c * area, area);
+            if (b < best) { best = b; pick = v; }
         }
-        worst = max_i32(worst, err_e[c]);
+        if (pick >= 0) {
+            memcpy(e, q[pick] + c * area, area * sizeof *e);
+            ts->resid_pred |= 1u << c;
+            ts->resid_bias |= (uint32_t)pick << c;
+        }
+        worst = max_i32(worst, err[pick + 1][c]);
     }
     return worst;
 }
@@ -344,7 +370,7 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, enc_worker *w) {
     size_t area = (size_t)ts->w * ts->h;
     int32_t *rec = mem_reuse_get(mem, &w->rec, area * h->channels * sizeof *rec);
     int32_t *row = mem_reuse_get(mem, &w->scr.buf[TS_SAMPLES], (size_t)ts->w * h->channels * sizeof *row);
-    size_t npred = (area + 6 * (size_t)ts->w) * h->channels;
+    size_t npred = resid_scratch(ts->w, ts->h, h->channels);
     int32_t *pred = mem_reuse_get(mem, &w->pred, npred * sizeof *pred);
     if (!rec || !row || !pred) return SRSW_ENOMEM;
     int rc = tile_reconstruct(h, ts, &w->tc, 0, h->levels + 1, rec, &w->scr);

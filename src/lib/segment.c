@@ -103,22 +103,57 @@ static inline int32_t med3(int32_t W, int32_t N, int32_t NW) {
 
 static inline int32_t abs_diff(int32_t a, int32_t b) { return a > b ? a - b : b - a; }
 
+/* JPEG-LS's context of a gradient: 9 regions, thresholds t[0..2]. */
+static inline int grad_region(int32_t d, int32_t D, const int32_t *t) {
+    int32_t a = d < 0 ? -d : d;
+    int r = a <= D ? 0 : a < t[0] ? 1 : a < t[1] ? 2 : a < t[2] ? 3 : 4;
+    return d < 0 ? -r : r;
+}
+
+/* The MED prediction's bias correction in context k (JPEG-LS's C[Q]):
+ * bias[k] the correction, bias[K + k] the sum of errors B, bias[2K + k]
+ * the count N (halved with B at 64). */
+static inline void bias_update(int32_t *bias, int k, int32_t err) {
+    int32_t *C = bias + k, *B = bias + RESID_BIAS_CTX + k, *N = bias + 2 * RESID_BIAS_CTX + k;
+    *B += err;
+    if (++*N == 64) { *N = 32; *B = *B >= 0 ? *B / 2 : -((1 - *B) / 2); }
+    if (*B <= -*N) {
+        *B += *N; if (*C > -32768) --*C;
+        if (*B <= -*N) *B = -*N + 1;
+    } else if (*B > 0) {
+        *B -= *N; if (*C < 32767) ++*C;
+        if (*B > 0) *B = 0;
+    }
+}
+
 SRSW_NO_COVERAGE
 void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
-               const int32_t *src, int32_t *rows) {
+               const int32_t *src, int32_t *rows, int32_t *bias) {
     const uint32_t w = ln->w, C = ln->C, c = ln->c;
     const int64_t step = 2 * (int64_t)ln->D + 1;
+    /* JPEG-LS's default thresholds for the depth (factor 1 at 8 bits, 16
+     * from 12 bits up) */
+    const int32_t fa = ((ln->maxv < 4095 ? ln->maxv : 4095) + 128) >> 8, D = ln->D;
+    const int32_t t[3] = {fa + 2 + 3 * D, 4 * fa + 3 + 5 * D, 17 * fa + 4 + 7 * D};
     /* |f - base| and |f - MED| of rows y - 1 and y */
     int32_t *eb_up = rows + (size_t)((y + 1) & 1) * w, *eb = rows + (size_t)(y & 1) * w;
     int32_t *em_up = eb_up + 2 * (size_t)w, *em = eb + 2 * (size_t)w;
     for (uint32_t x = 0; x < w; x++) {
         size_t o = (size_t)x * C + c;
         int32_t R = base[o], M = R, P = R;
+        int k = -1, sg = 1;
         if (x || up) {
             int32_t W = x ? fin[o - C] : up[o];
             int32_t N = up ? up[o] : W;
             int32_t NW = x && up ? up[o - C] : N;
-            P = M = med3(W, N, NW);
+            if (ln->bias) {
+                int32_t NE = up && x + 1 < w ? up[o + C] : N;
+                k = 81 * grad_region(NE - N, D, t) + 9 * grad_region(N - NW, D, t) + grad_region(NW - W, D, t);
+                if (k < 0) { k = -k; sg = -1; }
+                if (k == 0) k = -1;   /* flat: MED is exact, no bias to learn */
+            }
+            int64_t m = (int64_t)med3(W, N, NW) + (k > 0 ? sg * bias[k] : 0);
+            P = M = (int32_t)(m < 0 ? 0 : m > ln->maxv ? ln->maxv : m);
             if (x && up && (int64_t)eb[x - 1] + eb_up[x] <= (int64_t)em[x - 1] + em_up[x]) P = R;
         }
         if (src) q[x] = resid_units(ln, (int64_t)src[o] - P);
@@ -127,6 +162,7 @@ void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int3
         fin[o] = f;   /* after base[o] was read: the decoder's fin is its base */
         eb[x] = abs_diff(f, R);
         em[x] = abs_diff(f, M);
+        if (k >= 0) bias_update(bias, k, sg * (f - M));
     }
 }
 
@@ -173,7 +209,10 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
         size_t area = (size_t)ts->w * ts->h;
         for (uint32_t c = 0; c < h->channels && !rc; c++) {
             bc_parent par;
-            if (sc.v2) rc_enc_bypass(e, ts->resid_pred >> c & 1, 1);
+            if (sc.v2) {
+                rc_enc_bypass(e, ts->resid_pred >> c & 1, 1);
+                if (ts->resid_pred >> c & 1) rc_enc_bypass(e, ts->resid_bias >> c & 1, 1);
+            }
             rc = enc_band(&sc, e, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, resid_side(&sc, ts, c, &par),
                           NULL);
         }
@@ -216,10 +255,11 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
         /* the decoder's workers bring their own */
         if (!ts->resid) ts->resid = mem_alloc_array(mem, area * h->channels, sizeof(int32_t));
         if (!ts->resid) rc = SRSW_ENOMEM;
-        ts->resid_pred = 0;
+        ts->resid_pred = ts->resid_bias = 0;
         for (uint32_t c = 0; c < h->channels && !rc; c++) {
             bc_parent par;
             if (sc.v2) ts->resid_pred |= rc_dec_bypass(&d, 1) << c;
+            if (ts->resid_pred >> c & 1) ts->resid_bias |= rc_dec_bypass(&d, 1) << c;
             rc = dec_band(&sc, &d, c == 0 ? 8 : 9, ts->resid + c * area, ts->w, ts->h, resid_side(&sc, ts, c, &par));
         }
         /* on failure the residual stays allocated (it is not used: segs_done
@@ -265,11 +305,12 @@ static void add_residual(const rsw_header *h, const tile_state *ts, int32_t *out
     for (uint32_t c = 0; c < C; c++) {
         const int32_t *resid = ts->resid + c * area;
         if (ts->resid_pred >> c & 1) {
-            resid_line ln = {ts->w, C, c, h->max_error, maxv, 0, 0};
+            resid_line ln = {ts->w, C, c, h->max_error, maxv, (int)(ts->resid_bias >> c & 1), 0, 0};
+            int32_t bias[RESID_BIAS_STATE] = {0};
             for (uint32_t y = 0; y < ts->h; y++) {
                 int32_t *r = out + (size_t)y * ts->w * C;
                 resid_row(&ln, y, r, y ? r - (size_t)ts->w * C : NULL, r, (int32_t *)resid + (size_t)y * ts->w, NULL,
-                          rows);
+                          rows, bias);
             }
             continue;
         }

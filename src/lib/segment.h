@@ -17,6 +17,7 @@ typedef struct tile_state {
                              coded, so d = e - prediction where resid_pred has
                              the channel's bit (version 2) */
     uint32_t resid_pred;  /* bit c: channel c's residual is predicted (resid_row) */
+    uint32_t resid_bias;  /* bit c: ... with MED's bias corrected */
     int bound;            /* storage belongs to a worker (tile_state_bind) */
     uint32_t segs_done;   /* segments 0..segs_done-1 are present */
 } tile_state;
@@ -46,6 +47,7 @@ void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t l
  * predictive coding, a fine one is used where it predicts well. */
 typedef struct resid_line {
     uint32_t w, C, c; int32_t D, maxv;
+    int bias;                          /* MED's bias is corrected (JPEG-LS C[Q]) */
     uint64_t div_mul; int div_shift;   /* encoder: resid_line_divider */
 } resid_line;
 /* The encoder's division by 2D + 1 as a multiplication and a shift, exact
@@ -71,8 +73,9 @@ static inline int32_t resid_units(const resid_line *ln, int64_t v) {
  * the final samples (may be base itself).  src NULL: q holds the coded
  * values (decoder); else q gets them from the source row src.  rows: 4 w
  * values of state kept between the rows of the channel. */
+enum { RESID_BIAS_CTX = 365, RESID_BIAS_STATE = 3 * RESID_BIAS_CTX };
 void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
-               const int32_t *src, int32_t *rows);
+               const int32_t *src, int32_t *rows, int32_t *bias);
 
 /* Encoder's quantization choices for detail segments. */
 typedef struct seg_rdo { int theta64; double lambda; const float *cost; } seg_rdo;
