@@ -452,8 +452,14 @@ typedef struct srsw_signal_options {
     int32_t max_error;     /* -1 lossy (default), 0 lossless, D: every sample within D */
     uint32_t levels;       /* 0: as many as the pieces allow (at most 16) */
     uint32_t tile_length;  /* signals: samples per tile, 0 = 65536 */
-    uint32_t reserved[4];  /* zero */
+    int method;            /* bounded and lossless signals: SRSW_METHOD_*, default auto */
+    uint32_t reserved[3];  /* zero */
 } srsw_signal_options;
+/* How a bounded or lossless signal is coded: auto (the smaller file of
+ * both), the subdivision pyramid (decodable at every level), or per-block
+ * linear prediction (level 0 only).  Lossy files and curves always use
+ * the pyramid. */
+enum { SRSW_METHOD_AUTO = 0, SRSW_METHOD_SUBDIV = 1, SRSW_METHOD_PREDICT = 2 };
 
 SRSW_API void srsw_signal_options_default(srsw_signal_options *opt);
 /* Encode into a new buffer (free with srsw_free).  certified_bound (may be
@@ -476,7 +482,8 @@ typedef struct srsw_signal_info {
     uint32_t segments_complete;         /* segments every piece has */
     int complete;                       /* the end chunk was read and checked */
     int32_t level_bound[SRSW_MAX_SEGMENTS + 1]; /* as srsw_info's */
-    uint32_t reserved[4];
+    uint32_t block_length;              /* predictive files: samples per block; else 0 */
+    uint32_t reserved[3];
 } srsw_signal_info;
 
 /* Decode the signal (level 0) or its coarse version after `level` splits

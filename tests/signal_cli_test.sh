@@ -25,7 +25,18 @@ done
   paste -d, "$T/s.csv" "$T/d.csv" | awk -F, 'NR>2 { d = $2 - $5; if (d < 0) d = -d; if (d > 0.05 + 1e-9) bad = 1 } END { exit bad }' \
   && ok || bad "--max-error 0.05 on a 2-decimal column"
 ./rswdec "$T/d.rsw" --info > "$T/info" && grep -q "kind: signal" "$T/info" && ok || bad "--info"
-./rswdec "$T/d.rsw" -o "$T/l2.csv" --level 2 && [ $(wc -l < "$T/l2.csv") -lt 100 ] && ok || bad "--level 2"
+./rswenc "$T/s.csv" -o "$T/dp.rsw" --max-error 0.05 --method pyramid && ./rswdec "$T/dp.rsw" -o "$T/l2.csv" --level 2 \
+  && [ $(wc -l < "$T/l2.csv") -lt 100 ] && ok || bad "--level 2"
+# prediction: lossless and bounded, --info says so, no levels to render, not for curves or lossy files
+./rswenc "$T/s.csv" -o "$T/p.rsw" --lossless --method predict && ./rswdec "$T/p.rsw" -o "$T/p.csv" && cmp -s "$T/s.csv" "$T/p.csv" \
+  && ./rswdec "$T/p.rsw" --info | grep -q "linear prediction" && ok || bad "--method predict lossless"
+./rswenc "$T/s.csv" -o "$T/pb.rsw" --max-error 0.05 --method predict && ./rswdec "$T/pb.rsw" -o "$T/pb.csv" && \
+  paste -d, "$T/s.csv" "$T/pb.csv" | awk -F, 'NR>2 { d = $2 - $5; if (d < 0) d = -d; if (d > 0.05 + 1e-9) bad = 1 } END { exit bad }' \
+  && ok || bad "--method predict --max-error 0.05"
+./rswdec "$T/p.rsw" -o "$T/pl.csv" --level 1 2>/dev/null; [ $? != 0 ] && ok || bad "--level 1 of a predictive file refused"
+./rswenc "$T/c.csv" -o "$T/x.rsw" --curve --lossless --method predict 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "predict curve refused"
+./rswenc "$T/s.csv" -o "$T/x.rsw" -q 50 --method predict 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "predict lossy refused"
+./rswenc "$T/s.csv" -o "$T/x.rsw" --method nope 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "unknown method refused"
 head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/dev/null; [ $? = 5 ] && ok || bad "truncated file exit 5"
 ./rswenc "$T/s.csv" -o "$T/x.rsw" --filter dlg 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "open dlg refused"
 # malformed inputs: an error naming the problem, nothing written

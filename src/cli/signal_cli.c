@@ -115,6 +115,7 @@ static int is_signal_name(const char *s) {
 int rswenc_signal_wanted(int argc, char **argv) {
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--filter") || !strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve")) return 1;
+        if (!strcmp(argv[i], "--method")) return 1;
         if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error")) { i++; continue; }
         if (argv[i][0] != '-' && is_signal_name(argv[i])) return 1;
     }
@@ -126,11 +127,17 @@ static int parse_rule(const char *s) {
          : !strcmp(s, "faber") ? SRSW_RULE_FABER : !strcmp(s, "dlg") ? SRSW_RULE_DLG : 0;
 }
 
+static int parse_method(const char *s) {
+    return !strcmp(s, "auto") ? SRSW_METHOD_AUTO : !strcmp(s, "pyramid") ? SRSW_METHOD_SUBDIV
+         : !strcmp(s, "predict") ? SRSW_METHOD_PREDICT : -1;
+}
+
 static int usage(const char *fmt, const char *arg) {
     fprintf(stderr, "rswenc: ");
     fprintf(stderr, fmt, arg);
     fprintf(stderr, "\nusage: rswenc IN.wav|IN.csv -o OUT.rsw [-q N | --max-error D | --lossless] "
-                    "[--filter cubic|chaikin|faber|dlg] [--closed] [--curve] [--levels N] [--tile N]\n");
+                    "[--filter cubic|chaikin|faber|dlg] [--closed] [--curve] [--levels N] [--tile N]\n"
+                    "       [--method auto|pyramid|predict]\n");
     return S_EXIT_USAGE;
 }
 
@@ -154,7 +161,7 @@ int rswenc_signal_main(int argc, char **argv) {
     srsw_signal_options o;
     srsw_signal_options_default(&o);
     double D = -1;
-    int curve = 0;
+    int curve = 0, method = -1, pyramid_asked = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         long l;
@@ -166,16 +173,21 @@ int rswenc_signal_main(int argc, char **argv) {
             i++;
         }
         else if (!strcmp(a, "--lossless")) D = 0;
-        else if (!strcmp(a, "--filter") && v) { if (!(o.rule = parse_rule(v))) return usage("unknown filter '%s'", v); i++; }
+        else if (!strcmp(a, "--filter") && v) { if (!(o.rule = parse_rule(v))) return usage("unknown filter '%s'", v); pyramid_asked = 1; i++; }
+        else if (!strcmp(a, "--method") && v) { if ((method = parse_method(v)) < 0) return usage("unknown method '%s'", v); i++; }
         else if (!strcmp(a, "--closed")) { o.closed = 1; curve = 1; }
         else if (!strcmp(a, "--curve")) curve = 1;
-        else if (!strcmp(a, "--levels") && v) { if (cli_parse_long(v, 1, 16, &l)) return usage("bad levels '%s'", v); o.levels = (uint32_t)l; i++; }
+        else if (!strcmp(a, "--levels") && v) { if (cli_parse_long(v, 1, 16, &l)) return usage("bad levels '%s'", v); o.levels = (uint32_t)l; pyramid_asked = 1; i++; }
         else if (!strcmp(a, "--tile") && v) { if (cli_parse_long(v, 16, 1L << 30, &l)) return usage("bad tile '%s'", v); o.tile_length = (uint32_t)l; i++; }
         else if (a[0] != '-' || !strcmp(a, "-")) { if (in) return usage("two inputs ('%s')", a); in = a; }
         else return usage("unknown option '%s'", a);
     }
     if (!in || !outp) return usage("%s", "an input and -o OUTPUT are needed");
     if (o.rule == SRSW_RULE_DLG && !o.closed) return usage("%s", "dlg is a closed (periodic) rule: add --closed");
+    if (method == SRSW_METHOD_PREDICT && (curve || D < 0))
+        return usage("%s", "--method predict codes bounded or lossless signals (--max-error, --lossless), not curves");
+    /* a rule or a level count asks for the pyramid, unless --method says otherwise */
+    o.method = method >= 0 ? method : pyramid_asked ? SRSW_METHOD_SUBDIV : SRSW_METHOD_AUTO;
     char err[512] = "";
     io_signal s;
     if ((curve ? io_read_curve_path(in, &s, err, sizeof err) : io_read_signal_path(in, &s, err, sizeof err))) {
@@ -228,6 +240,7 @@ static void print_info(const srsw_signal_info *in) {
            in->kind == SRSW_KIND_CURVE ? "curve" : "signal", rule_name(in->rule), in->closed ? "closed" : "open",
            in->channels, in->length, in->bit_depth, in->levels, in->pieces);
     if (in->tile_length) printf("tile length: %u\n", in->tile_length);
+    if (in->block_length) printf("coding: linear prediction, blocks of %u samples\n", in->block_length);
     if (in->max_error >= 0) printf("max error: %d (grid units)\n", in->max_error);
     else printf("quality: %d\n", in->quality);
     printf("segments: %u of %u complete%s\n", in->segments_complete, in->segments, in->complete ? "" : " (truncated)");

@@ -13,8 +13,11 @@
 
 static int has_piece_table(const sig_header *h) { return h->kind == SRSW_KIND_CURVE; }
 
+/* Predictive files have no steps: a u32 block length in their place. */
+static size_t steps_size(const sig_header *h) { return sig_predictive(h) ? 4 : 2 * ((size_t)h->levels + 1); }
+
 size_t sig_header_size(const sig_header *h) {
-    return SIG_HEAD_FIXED + 2 * ((size_t)h->levels + 1) + 1 + 4 * (size_t)h->nbounds +
+    return SIG_HEAD_FIXED + steps_size(h) + 1 + 4 * (size_t)h->nbounds +
            (has_piece_table(h) ? 4 * ((size_t)h->pieces - 1) : 0);
 }
 
@@ -32,8 +35,12 @@ void sig_header_write(const sig_header *h, uint8_t *o) {
     o[HEAD_REVISION_OFFSET] = head_revision(h->version);
     wr32(o + 28, h->stream_id);
     uint8_t *p = o + SIG_HEAD_FIXED;
-    for (uint32_t l = 1; l <= h->levels; l++) { wr16(p, h->step[l]); p += 2; }
-    wr16(p, h->step[0]); p += 2;
+    if (sig_predictive(h)) {
+        wr32(p, h->block_length); p += 4;
+    } else {
+        for (uint32_t l = 1; l <= h->levels; l++) { wr16(p, h->step[l]); p += 2; }
+        wr16(p, h->step[0]); p += 2;
+    }
     *p++ = (uint8_t)h->nbounds;
     for (uint32_t i = 0; i < h->nbounds; i++) { wr32(p, (uint32_t)h->bounds[i]); p += 4; }
     if (has_piece_table(h))
@@ -57,7 +64,11 @@ static int check_fields(const sig_header *h) {
     if (h->bit_depth < SRSW_SIGNAL_MIN_DEPTH || h->bit_depth > SRSW_SIGNAL_MAX_DEPTH) return SRSW_ECORRUPT;
     if (!sd_rule_valid((int)h->rule, h->closed)) return h->rule > SD_RULE_MAX ? SRSW_EUNSUPPORTED : SRSW_ECORRUPT;
     if (h->levels > MAX_LEVELS || h->quality > 100) return SRSW_ECORRUPT;
-    if (h->flags & ~(SIG_FLAG_RESIDUAL | SIG_FLAG_CLOSED)) return SRSW_ECORRUPT;
+    if (h->flags & ~(SIG_FLAG_RESIDUAL | SIG_FLAG_CLOSED | SIG_FLAG_PREDICT)) return SRSW_ECORRUPT;
+    /* predictive: a bounded signal without pyramid, blocks within a tile */
+    if (sig_predictive(h) && (h->kind != SRSW_KIND_SIGNAL || h->levels != 0 || !sig_residual(h) || h->closed ||
+                              h->block_length < SRSW_SIGNAL_MIN_TILE || h->block_length > h->tile_length))
+        return SRSW_ECORRUPT;
     if (sig_residual(h) ? h->max_error < 0 || h->max_error > SRSW_SIGNAL_MAX_ERROR : h->max_error != -1)
         return SRSW_ECORRUPT;
     if (h->kind == SRSW_KIND_SIGNAL) {
@@ -69,7 +80,7 @@ static int check_fields(const sig_header *h) {
     if (h->nbounds != 0 && h->nbounds != h->nsegments) return SRSW_ECORRUPT;
     for (uint32_t i = 0; i < h->nbounds; i++)
         if (h->bounds[i] < 0) return SRSW_ECORRUPT;   /* 32-bit data: a coarse bound may pass 2^30 */
-    for (uint32_t l = 0; l <= h->levels; l++)
+    for (uint32_t l = 0; l <= h->levels && !sig_predictive(h); l++)
         if (!q_code_valid(h->step[l])) return SRSW_ECORRUPT;
     return SRSW_OK;
 }
@@ -93,12 +104,16 @@ int sig_header_parse(sig_header *h, const uint8_t *o, size_t n, srsw_mem *mem, u
     h->stream_id = rd32(o + 28);
     h->closed = (h->flags & SIG_FLAG_CLOSED) != 0;
     if (h->levels > MAX_LEVELS) return SRSW_ECORRUPT;
-    h->nsegments = h->levels + 1 + (uint32_t)sig_residual(h);
-    size_t need = SIG_HEAD_FIXED + 2 * ((size_t)h->levels + 1) + 1;
+    h->nsegments = sig_nsegments(h);
+    size_t need = SIG_HEAD_FIXED + steps_size(h) + 1;
     if (n < need) return SRSW_ECORRUPT;
     const uint8_t *p = o + SIG_HEAD_FIXED;
-    for (uint32_t l = 1; l <= h->levels; l++) { h->step[l] = rd16(p); p += 2; }
-    h->step[0] = rd16(p); p += 2;
+    if (sig_predictive(h)) {
+        h->block_length = rd32(p); p += 4;
+    } else {
+        for (uint32_t l = 1; l <= h->levels; l++) { h->step[l] = rd16(p); p += 2; }
+        h->step[0] = rd16(p); p += 2;
+    }
     h->nbounds = *p++;
     if (h->nbounds > MAX_LEVELS + 2) return SRSW_ECORRUPT;
     for (uint32_t i = 0; i < h->nbounds && (size_t)(p - o) + 4 <= n; i++) { h->bounds[i] = (int32_t)rd32(p); p += 4; }

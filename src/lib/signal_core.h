@@ -16,6 +16,7 @@
 
 #define SIG_FLAG_RESIDUAL 1u
 #define SIG_FLAG_CLOSED 2u
+#define SIG_FLAG_PREDICT 4u   /* predictive coding (signal_pred.c), no pyramid */
 #define SIG_HEAD_FIXED 32
 #define SIG_HEAD_MAX (SIG_HEAD_FIXED + 2 * (MAX_LEVELS + 1) + 1 + 4 * (MAX_LEVELS + 2) + 4 * SRSW_SIGNAL_MAX_PIECES)
 #define SIG_DEFAULT_TILE 65536u
@@ -32,12 +33,19 @@ typedef struct sig_header {
     uint32_t nbounds;
     int32_t bounds[MAX_LEVELS + 2];
     uint32_t *piece_start;             /* pieces + 1 entries, the last = length */
+    uint32_t block_length;             /* predictive files: samples per block */
     /* derived */
     int closed;
     uint32_t nsegments;
 } sig_header;
 
 static inline int sig_residual(const sig_header *h) { return (h->flags & SIG_FLAG_RESIDUAL) != 0; }
+static inline int sig_predictive(const sig_header *h) { return (h->flags & SIG_FLAG_PREDICT) != 0; }
+/* Segments per piece: coarse band, L detail levels, the residual; a
+ * predictive file has one. */
+static inline uint32_t sig_nsegments(const sig_header *h) {
+    return sig_predictive(h) ? 1 : h->levels + 1 + (uint32_t)sig_residual(h);
+}
 size_t sig_header_size(const sig_header *h);
 void sig_header_write(const sig_header *h, uint8_t *out);
 /* Parse and validate (after header_kind said 1 or 2); allocates
@@ -84,5 +92,46 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
  * int64 values. */
 int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t level, uint32_t nsegs,
                     int32_t *out, int64_t *work);
+
+/* ---- predictive coding (signal_pred.c; spec 15.6) ---- */
+#define SIG_PRED_MAX_ORDER 32
+#define SIG_PRED_EMAX 35    /* bit length of a quantized error: |q| step <= 2^34 */
+#define SIG_PRED_CEMAX 16   /* bit length of a coefficient */
+#define SIG_PRED_NK 80      /* magnitude classes */
+
+typedef struct sig_pred_params {
+    uint32_t mode;    /* 1: the difference to channel 0's output */
+    uint32_t order, shift;
+    int32_t coef[SIG_PRED_MAX_ORDER];
+} sig_pred_params;
+
+typedef struct sig_pred_ctx {
+    rc_prob mag[2][SIG_PRED_NK][SIG_PRED_EMAX];   /* [channel 0 / others][class][t] */
+    rc_prob mant[2][SIG_PRED_EMAX + 1][3];
+    rc_prob sign[2][3];
+    rc_prob cmag[5][SIG_PRED_CEMAX];
+    rc_prob mode;
+} sig_pred_ctx;
+
+/* Per channel: the running magnitude sum and the last error's sign. */
+typedef struct sig_pred_chan { uint64_t sum; uint32_t last; } sig_pred_chan;
+
+typedef struct sig_pred_work {
+    sig_pred_ctx *ctx;
+    int64_t *hist;    /* block_length + SIG_PRED_MAX_ORDER */
+    sig_pred_chan chan[SRSW_SIGNAL_MAX_CHANNELS];
+} sig_pred_work;
+
+/* Encoder search: largest order, windows (bit 0 rectangular, 1 Welch,
+ * 2 Tukey 0.5), coefficient precisions to try (0 = none). */
+typedef struct sig_pred_opts { uint32_t max_order; int windows; int precs[2]; } sig_pred_opts;
+
+void sig_pred_ctx_init(sig_pred_ctx *x);
+int sig_pred_work_init(sig_pred_work *w, const sig_header *h, srsw_mem *mem);
+void sig_pred_work_free(sig_pred_work *w, srsw_mem *mem);
+int sig_pred_decode(const sig_header *h, const uint8_t *data, size_t n, uint32_t len, int32_t *out,
+                    sig_pred_work *w);
+int sig_pred_encode(const sig_header *h, const int32_t *src, uint32_t len, int32_t *out, rc_enc *e,
+                    const sig_pred_opts *po, srsw_mem *mem);
 
 #endif

@@ -158,6 +158,25 @@ static uint32_t piece_segments(const dec_state *ds, uint32_t k) {
     return s;
 }
 
+/* A predictive file's pieces (level 0): a piece whose segment is missing
+ * or does not decode is zeros, as a pyramid piece without segments. */
+static int render_pred(dec_state *ds, int32_t *out, int *render_rc) {
+    const sig_header *h = &ds->h;
+    sig_pred_work w;
+    int rc = sig_pred_work_init(&w, h, ds->mem);
+    for (uint32_t k = 0; k < h->pieces && !rc; k++) {
+        const uint32_t len = h->piece_start[k + 1] - h->piece_start[k];
+        int32_t *dst = out + (size_t)h->piece_start[k] * h->channels;
+        const seg_ref *r = &ds->segs[k];
+        int drc = r->ok ? sig_pred_decode(h, r->p, r->len, len, dst, &w) : SRSW_ETRUNCATED;
+        if (drc == SRSW_ECORRUPT) *render_rc = drc;
+        else if (drc == SRSW_ENOMEM) rc = drc;
+        if (drc) memset(dst, 0, (size_t)len * h->channels * sizeof *dst);
+    }
+    sig_pred_work_free(&w, ds->mem);
+    return rc;
+}
+
 /* Every piece at `level` into out; *render_rc gets SRSW_ECORRUPT when a
  * segment does not decode (that piece then uses the segments before it). */
 static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_rc) {
@@ -178,6 +197,7 @@ static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_r
         out->piece_start = out_alloc(ds->mem, (size_t)h->pieces * sizeof(uint32_t));
         if (!out->piece_start) return SRSW_ENOMEM;
     }
+    if (sig_predictive(h)) return render_pred(ds, out->samples, render_rc);
     sig_lines lines;
     sig_lines_init(&lines, ds->mem, 0);
     bc_work wk;
@@ -222,6 +242,7 @@ static void fill_info(const dec_state *ds, srsw_signal_info *info) {
     info->channels = h->channels; info->length = h->length; info->bit_depth = h->bit_depth;
     info->levels = h->levels; info->tile_length = h->tile_length; info->pieces = h->pieces;
     info->max_error = h->max_error;
+    info->block_length = sig_predictive(h) ? h->block_length : 0;
     info->segments = h->nsegments;
     uint32_t done = h->nsegments;
     for (uint32_t k = 0; k < h->pieces; k++) { uint32_t s = piece_segments(ds, k); if (s < done) done = s; }

@@ -18,7 +18,8 @@ void srsw_signal_options_default(srsw_signal_options *o) {
 }
 
 static int check_input(const srsw_signal *s, const srsw_signal_options *o) {
-    for (int i = 0; i < 4; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    for (int i = 0; i < 3; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    if (o->method < SRSW_METHOD_AUTO || o->method > SRSW_METHOD_PREDICT) return SRSW_EINVAL;
     if (o->kind != SRSW_KIND_SIGNAL && o->kind != SRSW_KIND_CURVE) return SRSW_EINVAL;
     if (!sd_rule_valid(o->rule, o->closed)) return SRSW_EINVAL;
     if (o->max_error < -1 || o->max_error > SRSW_SIGNAL_MAX_ERROR) return SRSW_EINVAL;
@@ -124,6 +125,7 @@ typedef struct enc_state {
     int64_t *x, *a, *b, *work64;
     double *dwork;
     double theta;
+    sig_pred_opts popts;
 } enc_state;
 
 /* Analysis of channel c of piece k into p (quantized). */
@@ -146,30 +148,34 @@ static int analyze_channel(enc_state *es, sig_piece *p, uint32_t k, uint32_t c) 
     return SRSW_OK;
 }
 
-static int32_t piece_error(const enc_state *es, const sig_piece *p, uint32_t k) {
+static int32_t piece_error(const enc_state *es, uint32_t len, uint32_t k) {
     const uint32_t C = es->h.channels;
     const int32_t *src = es->sig->samples + (size_t)es->h.piece_start[k] * C;
     int64_t m = 0;
-    for (size_t i = 0; i < (size_t)p->len * C; i++) {
+    for (size_t i = 0; i < (size_t)len * C; i++) {
         int64_t d = llabs((int64_t)src[i] - es->rec[i]);
         if (d > m) m = d;
     }
     return m > INT32_MAX ? INT32_MAX : (int32_t)m;
 }
 
+/* Segment s of piece k from the coder e (rc: how coding went); frees e. */
+static int keep_segment(enc_state *es, uint32_t k, uint32_t s, rc_enc *e, int rc) {
+    if (!rc && e->len > RSW_MAX_CHUNK) rc = SRSW_ELIMIT;
+    seg_bytes *sb = &es->segs[(size_t)s * es->h.pieces + k];
+    if (!rc) {
+        sb->p = mem_alloc_scratch(es->mem, e->len ? e->len : 1);
+        if (!sb->p) rc = SRSW_ENOMEM;
+        else { memcpy(sb->p, e->buf, e->len); sb->len = (uint32_t)e->len; sb->crc = srsw_crc32(0, e->buf, e->len); }
+    }
+    rc_enc_free(e);
+    return rc;
+}
+
 static int code_segment(enc_state *es, sig_piece *p, uint32_t k, uint32_t s) {
     rc_enc e;
     rc_enc_init(&e, es->mem);
-    int rc = sig_seg_encode(&es->h, p, s, &e, &es->wk, es->mem);
-    if (!rc && e.len > RSW_MAX_CHUNK) rc = SRSW_ELIMIT;
-    seg_bytes *sb = &es->segs[(size_t)s * es->h.pieces + k];
-    if (!rc) {
-        sb->p = mem_alloc_scratch(es->mem, e.len ? e.len : 1);
-        if (!sb->p) rc = SRSW_ENOMEM;
-        else { memcpy(sb->p, e.buf, e.len); sb->len = (uint32_t)e.len; sb->crc = srsw_crc32(0, e.buf, e.len); }
-    }
-    rc_enc_free(&e);
-    return rc;
+    return keep_segment(es, k, s, &e, sig_seg_encode(&es->h, p, s, &e, &es->wk, es->mem));
 }
 
 /* Bounded files: residual against the decoder's reconstruction, and the
@@ -182,7 +188,7 @@ static int bounded_piece(enc_state *es, sig_piece *p, uint32_t k) {
     for (uint32_t n = 1; n <= L + 1; n++) {
         int rc = sig_reconstruct(h, p, &es->lines, 0, n, es->rec, es->work64);
         if (rc) return rc;
-        int32_t e = piece_error(es, p, k);
+        int32_t e = piece_error(es, p->len, k);
         if (e > h->bounds[n - 1]) h->bounds[n - 1] = e;
     }
     for (uint32_t c = 0; c < C; c++)
@@ -194,7 +200,7 @@ static int bounded_piece(enc_state *es, sig_piece *p, uint32_t k) {
         }
     int rc = sig_reconstruct(h, p, &es->lines, 0, L + 2, es->rec, es->work64);
     if (rc) return rc;
-    int32_t e = piece_error(es, p, k);
+    int32_t e = piece_error(es, p->len, k);
     if (e > h->bounds[L + 1]) h->bounds[L + 1] = e;
     return SRSW_OK;
 }
@@ -207,6 +213,20 @@ static int encode_piece(enc_state *es, uint32_t k) {
     for (uint32_t s = 0; s < es->h.nsegments && !rc; s++) rc = code_segment(es, &p, k, s);
     sig_piece_free(&p, es->mem);
     return rc;
+}
+
+/* A predictive piece: one segment, and its error as the bound. */
+static int encode_piece_pred(enc_state *es, uint32_t k) {
+    rc_enc e;
+    rc_enc_init(&e, es->mem);
+    const uint32_t len = piece_len(&es->h, k);
+    const int32_t *src = es->sig->samples + (size_t)es->h.piece_start[k] * es->h.channels;
+    int rc = sig_pred_encode(&es->h, src, len, es->rec, &e, &es->popts, es->mem);
+    if (!rc) {
+        int32_t err = piece_error(es, len, k);
+        if (err > es->h.bounds[0]) es->h.bounds[0] = err;
+    }
+    return keep_segment(es, k, 0, &e, rc);
 }
 
 /* The file: signature, HEAD, meta, LEVL(0..nsegments-1), IEND. */
@@ -257,7 +277,12 @@ static void enc_free(enc_state *es) {
     sig_header_free(&es->h, es->mem);
 }
 
-static int build_header(sig_header *h, const srsw_signal *s, const srsw_signal_options *o, srsw_mem *mem) {
+/* How one encode is made: the pyramid with base step delta, or (block >
+ * 0) prediction in blocks of that many samples. */
+typedef struct enc_plan { double delta; uint32_t block; } enc_plan;
+
+static int build_header(sig_header *h, const srsw_signal *s, const srsw_signal_options *o, const enc_plan *pl,
+                        srsw_mem *mem) {
     memset(h, 0, sizeof *h);
     h->version = SRSW_FORMAT_VERSION;
     h->kind = (uint32_t)o->kind;
@@ -278,22 +303,29 @@ static int build_header(sig_header *h, const srsw_signal *s, const srsw_signal_o
         for (uint32_t k = 0; k < h->pieces; k++) h->piece_start[k] = s->pieces > 1 ? s->piece_start[k] : 0;
         h->piece_start[h->pieces] = h->length;
     }
-    h->levels = o->levels ? o->levels : auto_levels(h);
-    h->nsegments = h->levels + 1 + (uint32_t)sig_residual(h);
+    if (pl->block) {
+        h->flags |= SIG_FLAG_PREDICT;
+        h->block_length = pl->block;
+        h->levels = 0;
+    } else {
+        h->levels = o->levels ? o->levels : auto_levels(h);
+    }
+    h->nsegments = sig_nsegments(h);
     h->nbounds = sig_residual(h) ? h->nsegments : 0;
     return SRSW_OK;
 }
 
 static int encode_once(const srsw_signal *s, const srsw_signal_options *o, const srsw_metadata *meta, size_t nmeta,
-                       srsw_mem *mem, const srsw_allocator *alloc, double delta, obuf *out, int32_t *bound) {
+                       srsw_mem *mem, const srsw_allocator *alloc, const enc_plan *pl, obuf *out, int32_t *bound) {
     enc_state es;
     memset(&es, 0, sizeof es);
     es.sig = s; es.mem = mem;
     es.theta = o->max_error >= 0 ? 0.5 : 0.375;
     sig_lines_init(&es.lines, mem, 1);
     bc_work_init(&es.wk, mem);
-    int rc = build_header(&es.h, s, o, mem);
-    if (!rc) rc = make_steps(&es.h, &es.lines, delta, mem);
+    es.popts = (sig_pred_opts){SIG_PRED_MAX_ORDER, 7, {12, 15}};
+    int rc = build_header(&es.h, s, o, pl, mem);
+    if (!rc && !pl->block) rc = make_steps(&es.h, &es.lines, pl->delta, mem);
     uint32_t longest = 0;
     for (uint32_t k = 0; !rc && k < es.h.pieces; k++) if (piece_len(&es.h, k) > longest) longest = piece_len(&es.h, k);
     size_t L2 = (size_t)longest + 2;
@@ -306,7 +338,7 @@ static int encode_once(const srsw_signal *s, const srsw_signal_options *o, const
         es.dwork = mem_alloc_array(mem, 3 * L2, sizeof *es.dwork);
         if (!es.segs || !es.rec || !es.a || !es.b || !es.work64 || !es.dwork) rc = SRSW_ENOMEM;
     }
-    for (uint32_t k = 0; k < es.h.pieces && !rc; k++) rc = encode_piece(&es, k);
+    for (uint32_t k = 0; k < es.h.pieces && !rc; k++) rc = pl->block ? encode_piece_pred(&es, k) : encode_piece(&es, k);
     if (!rc) { obuf_init(out, alloc); rc = write_file(&es, meta, nmeta, out); if (rc) obuf_release(out); }
     if (!rc) *bound = sig_residual(&es.h) ? es.h.bounds[es.h.nsegments - 1] : -1;
     if (!rc && sig_residual(&es.h) && *bound > es.h.max_error) { obuf_release(out); rc = SRSW_EBOUND; }
@@ -343,6 +375,24 @@ static double bounded_delta(int32_t D, int k) {
     return (D == 0 ? 3.0 : 1.2 * (2.0 * D + 1.0)) * mul[k];
 }
 
+/* The encodes a bounded file tries, the smallest kept: three base steps
+ * of the pyramid, prediction with blocks of 2^10 .. 2^14 samples (within a
+ * tile; a short signal also as one block). */
+static int bounded_plans(const srsw_signal *s, const srsw_signal_options *o, enc_plan *pl) {
+    int n = 0;
+    if (o->method != SRSW_METHOD_PREDICT)
+        for (int k = 0; k < 3; k++) pl[n++] = (enc_plan){bounded_delta(o->max_error, k), 0};
+    if (o->method == SRSW_METHOD_SUBDIV || o->kind != SRSW_KIND_SIGNAL) return n;
+    const uint32_t tile = o->tile_length ? o->tile_length : SIG_DEFAULT_TILE;
+    uint32_t cap = s->length < tile ? s->length : tile;
+    if (cap < SRSW_SIGNAL_MIN_TILE) cap = SRSW_SIGNAL_MIN_TILE;
+    for (uint32_t b = 1024; b <= 16384; b *= 2) {
+        pl[n++] = (enc_plan){0, b < cap ? b : cap};
+        if (b >= cap) break;
+    }
+    return n;
+}
+
 int srsw_signal_encode(const srsw_signal *s, const srsw_signal_options *opt, const srsw_metadata *meta,
                        size_t meta_count, const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                        int32_t *certified_bound) {
@@ -356,12 +406,15 @@ int srsw_signal_encode(const srsw_signal *s, const srsw_signal_options *opt, con
     memset(&best, 0, sizeof best);
     int32_t bound = -1;
     if (opt->max_error < 0) {
-        rc = encode_once(s, opt, meta, meta_count, &mem, alloc, lossy_delta(s, opt->quality), &best, &bound);
+        enc_plan pl = {lossy_delta(s, opt->quality), 0};
+        rc = encode_once(s, opt, meta, meta_count, &mem, alloc, &pl, &best, &bound);
     } else {
-        for (int k = 0; k < 3; k++) {
+        enc_plan plans[3 + 8];
+        int n = bounded_plans(s, opt, plans);
+        for (int k = 0; k < n; k++) {
             obuf trial;
             int32_t b;
-            int trc = encode_once(s, opt, meta, meta_count, &mem, alloc, bounded_delta(opt->max_error, k), &trial, &b);
+            int trc = encode_once(s, opt, meta, meta_count, &mem, alloc, &plans[k], &trial, &b);
             if (trc) { rc = trc; break; }
             if (!best.p || trial.len < best.len) { obuf_release(&best); best = trial; bound = b; }
             else obuf_release(&trial);
