@@ -187,4 +187,33 @@ for k, (w, h, c, dc, q, me, lv, t, extra, fl) in enumerate(shapes):
     put('fuzz_roundtrip', 'rt%02d_%dx%dx%d' % (k, w, h, c), params + pix)
 print('seeds:', {h: len(os.listdir(os.path.join(dst, h))) for h in os.listdir(dst)})
 EOF
+# fuzz_signal: signal and curve files (pyramid, predictive, lossy, curve),
+# mode byte 0x00 (as is), 0x01 (CRCs rewritten), 0x03 (and level 1)
+D="$ROOT/fuzz/corpus/fuzz_signal"; mkdir -p "$D"
+python3 - "$T" <<'EOF'
+import math, struct, sys
+t = sys.argv[1]
+with open(t + '/s.csv', 'w') as f:
+    f.write('date,value\n')
+    for i in range(300): f.write('2020-%03d,%d.%02d\n' % (i, 300 + i % 17, i * 7 % 100))
+with open(t + '/c.csv', 'w') as f:
+    f.write('x,y\n')
+    for i in range(60): f.write('%d,%d\n' % (1000 * math.cos(i * 0.1047), 600 * math.sin(i * 0.1047)))
+fr = [(int(8000 * math.sin(i * 0.05)), int(8000 * math.sin(i * 0.05)) + (i * 7919 % 13) - 6) for i in range(700)]
+data = b''.join(struct.pack('<hh', a, b) for a, b in fr)
+hdr = b'RIFF' + struct.pack('<I', 36 + len(data)) + b'WAVEfmt ' + struct.pack('<IHHIIHH', 16, 1, 2, 8000, 32000, 4, 16)
+open(t + '/st.wav', 'wb').write(hdr + b'data' + struct.pack('<I', len(data)) + data)
+EOF
+seed() { # name, rswenc arguments
+    n=$1; shift
+    "$ENC" "$@" -o "$T/sig.rsw" 2>/dev/null || return 0
+    for m in 00 01 03; do { printf "\\x$m"; cat "$T/sig.rsw"; } > "$D/${n}_$m"; done
+}
+seed pred_lossless "$T/s.csv" --lossless --method predict
+seed pred_bounded "$T/s.csv" --max-error 0.05 --method predict
+seed pred_stereo "$T/st.wav" --lossless --method predict --tile 256
+seed pred_stereo_d3 "$T/st.wav" --max-error 3 --method predict
+seed pyr_lossless "$T/s.csv" --lossless --method pyramid
+seed pyr_lossy "$T/st.wav" -q 60
+seed curve_closed "$T/c.csv" --closed --filter dlg --max-error 2
 du -sh "$ROOT/fuzz"

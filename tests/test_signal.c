@@ -11,6 +11,7 @@
  *     crashes (damage gives SRSW_ECRC / SRSW_ECORRUPT). */
 #include "test_util.h"
 #include "subdiv.h"
+#include "container.h"
 
 typedef struct rule_case { int rule, closed; } rule_case;
 static const rule_case k_rules[] = {{SRSW_RULE_CUBIC, 0}, {SRSW_RULE_CUBIC, 1}, {SRSW_RULE_CHAIKIN, 0},
@@ -186,6 +187,9 @@ static void test_refusals(void **state) {
     o.reserved[0] = 1;
     assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
     o.reserved[0] = 0;
+    o.method = 3;
+    assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
+    o.method = SRSW_METHOD_AUTO;
     uint32_t starts[2] = {0, 25};
     sig.pieces = 2; sig.piece_start = starts; o.kind = SRSW_KIND_CURVE;
     assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
@@ -209,12 +213,177 @@ static void test_refusals(void **state) {
     srsw_free(NULL, buf);
 }
 
+/* ---- predictive files (spec 15.6) ---- */
+
+/* Kinds of test signal: 0 the smooth wave, 1 full-scale noise (errors
+ * near 2^depth), 2 channels that follow channel 0 (the difference mode),
+ * 3 a constant at the lower or upper end of the range (the clamps). */
+static int32_t *make_kind(int kind, uint32_t len, uint32_t C, uint32_t depth, tu_rng *r) {
+    if (kind == 0) return make_signal(len, C, depth, r);
+    int32_t *s = malloc((size_t)len * C * sizeof *s);
+    assert_non_null(s);
+    const int64_t lo = -((int64_t)1 << (depth - 1)), hi = ((int64_t)1 << (depth - 1)) - 1;
+    for (uint32_t i = 0; i < len; i++)
+        for (uint32_t c = 0; c < C; c++) {
+            int64_t v = kind == 1 ? tu_range(r, lo, hi)
+                      : kind == 3 ? ((i / 7 + c) % 2 ? hi : lo)
+                      : c == 0 ? (int64_t)llround(ldexp(sin(0.01 * i), (int)depth - 2)) : s[(size_t)i * C] + tu_range(r, -3, 3);
+            s[(size_t)i * C + c] = (int32_t)(v < lo ? lo : v > hi ? hi : v);
+        }
+    return s;
+}
+
+static size_t encode_method(const srsw_signal *sig, int method, int32_t D, uint32_t tile, uint8_t **buf, int32_t *bound) {
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    o.max_error = D; o.method = method; o.tile_length = tile;
+    size_t n = 0;
+    int rc = srsw_signal_encode(sig, &o, NULL, 0, NULL, buf, &n, bound);
+    if (rc) print_message("method %d len %u C %u depth %u D %d: %d\n", method, sig->length, sig->channels, sig->bit_depth, D, rc);
+    assert_int_equal(rc, SRSW_OK);
+    return n;
+}
+
+static void pred_roundtrip(int kind, uint32_t len, uint32_t C, uint32_t depth, int32_t D, tu_rng *r) {
+    srsw_signal sig = {C, len, depth, make_kind(kind, len, C, depth, r), 0, NULL};
+    uint8_t *buf; int32_t bound;
+    size_t n = encode_method(&sig, SRSW_METHOD_PREDICT, D, 700, &buf, &bound);
+    srsw_signal out; srsw_signal_info info;
+    assert_int_equal(srsw_signal_decode(buf, n, 0, NULL, NULL, &out, &info, NULL, NULL), SRSW_OK);
+    assert_int_equal(out.length, len);
+    assert_int_equal(out.channels, C);
+    assert_true(info.block_length >= 16);
+    assert_int_equal(info.levels, 0);
+    int64_t err = max_diff(sig.samples, out.samples, (size_t)len * C);
+    assert_true(err <= D);
+    assert_int_equal(err, bound);
+    assert_int_equal(info.level_bound[1], bound);
+    srsw_signal_free(NULL, &out, NULL, 0);
+    assert_int_equal(srsw_signal_decode(buf, n, 1, NULL, NULL, &out, NULL, NULL, NULL), SRSW_EINVAL);
+    /* auto keeps the smaller of prediction and the pyramid */
+    uint8_t *b2, *b3; int32_t bd;
+    size_t na = encode_method(&sig, SRSW_METHOD_AUTO, D, 700, &b2, &bd);
+    size_t ns = encode_method(&sig, SRSW_METHOD_SUBDIV, D, 700, &b3, &bd);
+    assert_true(na <= n && na <= ns);
+    srsw_free(NULL, b2); srsw_free(NULL, b3);
+    srsw_free(NULL, buf);
+    free(sig.samples);
+}
+
+static void test_predictive(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 11);
+    static const uint32_t lens[] = {1, 2, 5, 16, 17, 300, 701, 2500};
+    static const uint32_t depths[] = {8, 16, 24, 32};
+    static const int32_t Ds[] = {0, 1, 3, 40, 1 << 20};
+    for (int kind = 0; kind < 4; kind++)
+        for (size_t li = 0; li < sizeof lens / sizeof lens[0]; li++)
+            for (size_t di = 0; di < 4; di++) {
+                uint32_t C = 1 + (uint32_t)((kind + li + di) % 4);
+                for (size_t k = 0; k < sizeof Ds / sizeof Ds[0]; k++)
+                    if (k == 0 || (li + k) % 2) pred_roundtrip(kind, lens[li], C, depths[di], Ds[k], &r);
+            }
+    pred_roundtrip(2, 999, 7, 16, 0, &r);   /* more channels than the classes */
+}
+
+/* Rewrite the tile CRCs, the stream digest and every chunk CRC of a
+ * signal file, so that damage reaches the parsers behind them. */
+static void fix_crcs(uint8_t *b, size_t n) {
+    size_t pos = 8, head = 0;
+    uint32_t pieces = 0, digest = 0;
+    for (int pass = 0; pass < 2; pass++, pos = 8)
+        while (pos + 12 <= n) {
+            uint32_t len = rd32(b + pos);
+            if ((uint64_t)len + 12 > n - pos) break;
+            uint8_t *d = b + pos + 8;
+            if (!memcmp(b + pos + 4, "HEAD", 4)) { head = pos + 8; pieces = rd32(d + 5); }
+            if (!memcmp(b + pos + 4, "LEVL", 4) && pass == 0 && len >= 5 + 8 * (uint64_t)pieces) {
+                size_t off = 5 + 8 * (size_t)pieces;
+                for (uint32_t k = 0; k < pieces && off + rd32(d + 5 + 8 * k) <= len; k++) {
+                    uint32_t l = rd32(d + 5 + 8 * k);
+                    wr32(d + 9 + 8 * k, srsw_crc32(0, d + off, l));
+                    off += l;
+                    uint8_t c4[4];
+                    wr32(c4, rd32(d + 9 + 8 * k));
+                    digest = srsw_crc32(digest, c4, 4);
+                }
+            }
+            if (pass == 1) {
+                if (!memcmp(b + pos + 4, "LEVL", 4) && len >= 5) wr32(d + 1, digest);
+                if (pos + 8 == head) wr32(d + 28, digest);
+                wr32(d + len, srsw_crc32(srsw_crc32(0, b + pos + 4, 4), d, len));
+            }
+            pos += 12 + (size_t)len;
+        }
+}
+
+static int decode_check(const uint8_t *p, size_t n, uint32_t depth) {
+    srsw_signal out;
+    int rc = srsw_signal_decode(p, n, 0, NULL, NULL, &out, NULL, NULL, NULL);
+    assert_true(rc <= 0 && rc >= SRSW_EBOUND);
+    if (out.samples)
+        for (size_t i = 0; i < (size_t)out.length * out.channels; i++)
+            assert_true(out.samples[i] >= -((int64_t)1 << (depth - 1)) && out.samples[i] < ((int64_t)1 << (depth - 1)));
+    srsw_signal_free(NULL, &out, NULL, 0);
+    return rc;
+}
+
+/* Prefixes, flipped bits behind valid CRCs, and bad HEAD fields. */
+static void test_predictive_damage(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 12);
+    srsw_signal sig = {2, 900, 16, make_kind(2, 900, 2, 16, &r), 0, NULL};
+    uint8_t *buf; int32_t bound;
+    size_t n = encode_method(&sig, SRSW_METHOD_PREDICT, 0, 300, &buf, &bound);
+    for (size_t cut = 0; cut < n; cut++) {
+        srsw_signal out;
+        assert_int_equal(srsw_signal_decode(buf, cut, 0, NULL, NULL, &out, NULL, NULL, NULL), SRSW_ETRUNCATED);
+        /* the pieces present are exact, the others zeros */
+        for (uint32_t i = 0; out.samples && i < 1800; i++)
+            assert_true(out.samples[i] == 0 || out.samples[i] == sig.samples[i]);
+        srsw_signal_free(NULL, &out, NULL, 0);
+    }
+    uint8_t *p = malloc(n);
+    for (size_t i = 8; i < n; i++)
+        for (int bit = 0; bit < 8; bit += 3) {
+            memcpy(p, buf, n);
+            p[i] ^= (uint8_t)(1u << bit);
+            fix_crcs(p, n);
+            decode_check(p, n, 16);
+        }
+    /* HEAD fields: 8 + 8 is the HEAD data; flags at 21, levels at 18, the block length at 32 */
+    const size_t H = 16;
+    struct { size_t at; uint32_t v; } bad[] = {{H + 21, 4}, {H + 21, 7}, {H + 18, 1}, {H + 32, 15}, {H + 32, 301}};
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        memcpy(p, buf, n);
+        if (bad[k].at == H + 32) wr32(p + bad[k].at, bad[k].v);   /* the block length */
+        else p[bad[k].at] = (uint8_t)bad[k].v;
+        fix_crcs(p, n);
+        srsw_signal out;
+        assert_int_equal(srsw_signal_decode(p, n, 0, NULL, NULL, &out, NULL, NULL, NULL), SRSW_ECORRUPT);
+        assert_null(out.samples);
+    }
+    free(p);
+    srsw_free(NULL, buf);
+    /* a pyramid file claiming prediction is refused */
+    n = encode_method(&sig, SRSW_METHOD_SUBDIV, 0, 300, &buf, &bound);
+    buf[H + 21] |= 4;
+    fix_crcs(buf, n);
+    assert_int_equal(decode_check(buf, n, 16), SRSW_ECORRUPT);
+    srsw_free(NULL, buf);
+    free(sig.samples);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_refusals),
         cmocka_unit_test(test_lossless_and_bounded),
         cmocka_unit_test(test_lossy_quality),
         cmocka_unit_test(test_prefixes_and_damage),
+        cmocka_unit_test(test_predictive),
+        cmocka_unit_test(test_predictive_damage),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
