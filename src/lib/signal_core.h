@@ -94,7 +94,7 @@ int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, u
                     int32_t *out, int64_t *work);
 
 /* ---- predictive coding (signal_pred.c; spec 15.6) ---- */
-#define SIG_PRED_MAX_ORDER 32
+#define SIG_PRED_MAX_ORDER 63
 #define SIG_PRED_EMAX 35    /* bit length of a quantized error: |q| step <= 2^34 */
 #define SIG_PRED_CEMAX 16   /* bit length of a coefficient */
 #define SIG_PRED_NK 80      /* magnitude classes */
@@ -124,7 +124,7 @@ typedef struct sig_pred_work {
 
 /* Encoder search: largest order, windows (bit 0 rectangular, 1 Welch,
  * 2 Tukey 0.5), coefficient precisions to try (0 = none). */
-typedef struct sig_pred_opts { uint32_t max_order; int windows; int precs[2]; } sig_pred_opts;
+typedef struct sig_pred_opts { uint32_t max_order; int windows; int precs[4]; int refits; } sig_pred_opts;
 
 void sig_pred_ctx_init(sig_pred_ctx *x);
 int sig_pred_work_init(sig_pred_work *w, const sig_header *h, srsw_mem *mem);

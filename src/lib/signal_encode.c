@@ -323,7 +323,7 @@ static int encode_once(const srsw_signal *s, const srsw_signal_options *o, const
     es.theta = o->max_error >= 0 ? 0.5 : 0.375;
     sig_lines_init(&es.lines, mem, 1);
     bc_work_init(&es.wk, mem);
-    es.popts = (sig_pred_opts){SIG_PRED_MAX_ORDER, 7, {12, 15}};
+    es.popts = (sig_pred_opts){SIG_PRED_MAX_ORDER, 7, {7, 9, 11, 13}, 3};
     int rc = build_header(&es.h, s, o, pl, mem);
     if (!rc && !pl->block) rc = make_steps(&es.h, &es.lines, pl->delta, mem);
     uint32_t longest = 0;

@@ -35,25 +35,49 @@ void sig_pred_ctx_init(sig_pred_ctx *x) {
     rc_prob_init(&x->mode, 1, 2);
 }
 
+/* Where the encoder's decisions go: the range coder, or (e = NULL) a
+ * count of their cost in bits with the same probability updates, so that
+ * the predictor search measures what the coder would spend. */
+typedef struct sink { rc_enc *e; double bits; const float *cost; } sink;
+
+#define COST_TAB 4097   /* cost[i] = -log2(i / 4096): a probability in 1/4096 */
+
+static void cost_tab_init(float *cost) {
+    cost[0] = 12;
+    for (int i = 1; i < COST_TAB; i++) cost[i] = (float)-log2(i / 4096.0);
+}
+
+static inline void put_bit(sink *k, rc_prob *p, int bit) {
+    if (k->e) { rc_enc_bit(k->e, p, bit); return; }
+    uint32_t p0 = prob0(p);
+    k->bits += k->cost[(bit ? 65536 - p0 : p0) >> 4];
+    prob_update(p, bit);
+}
+
+static inline void put_bypass(sink *k, uint32_t v, int nb) {
+    if (k->e) rc_enc_bypass(k->e, v, nb);
+    else k->bits += nb;
+}
+
 /* A magnitude m: its bit length b as a unary code of up to emax decisions
  * ("b > t" for t = 0, 1, ...; none after b = emax), then the b - 1 bits
  * below its leading one, the first two adaptive (mant, when given: a
  * binary tree per length), the rest bypass. */
-static void put_mag(rc_enc *e, rc_prob *un, rc_prob (*mant)[3], uint64_t m, int emax) {
+static void put_mag(sink *e, rc_prob *un, rc_prob (*mant)[3], uint64_t m, int emax) {
     int b = bitlen64(m);
     for (int t = 0; t < emax; t++) {
-        rc_enc_bit(e, &un[t], b > t);
+        put_bit(e, &un[t], b > t);
         if (b <= t) break;
     }
     int rest = b - 1, node = 1;
     for (; mant && rest > 0 && node < 4; rest--) {
         int bit = (int)((m >> (rest - 1)) & 1);
-        rc_enc_bit(e, &mant[b][node - 1], bit);
+        put_bit(e, &mant[b][node - 1], bit);
         node = 2 * node + bit;
     }
     for (; rest > 0; rest -= rest > 16 ? 16 : rest) {
         int nb = rest > 16 ? 16 : rest;
-        rc_enc_bypass(e, (uint32_t)((m >> (rest - nb)) & ((1u << nb) - 1)), nb);
+        put_bypass(e, (uint32_t)((m >> (rest - nb)) & ((1u << nb) - 1)), nb);
     }
 }
 
@@ -77,15 +101,15 @@ static uint64_t get_mag(rc_dec *d, rc_prob *un, rc_prob (*mant)[3], int emax) {
 
 /* Block header of one channel: mode (channels after the first), order
  * (6 bypass bits), then shift (5 bypass bits) and the coefficients. */
-static void put_params(rc_enc *e, sig_pred_ctx *x, const sig_pred_params *bp, uint32_t c) {
-    if (c) rc_enc_bit(e, &x->mode, bp->mode);
-    rc_enc_bypass(e, bp->order, 6);
+static void put_params(sink *e, sig_pred_ctx *x, const sig_pred_params *bp, uint32_t c) {
+    if (c) put_bit(e, &x->mode, (int)bp->mode);
+    put_bypass(e, bp->order, 6);
     if (!bp->order) return;
-    rc_enc_bypass(e, bp->shift, 5);
+    put_bypass(e, bp->shift, 5);
     for (uint32_t j = 0; j < bp->order; j++) {
         int32_t q = bp->coef[j];
         put_mag(e, x->cmag[j < 4 ? j : 4], NULL, (uint64_t)(q < 0 ? -(int64_t)q : q), SIG_PRED_CEMAX);
-        if (q) rc_enc_bypass(e, q < 0, 1);
+        if (q) put_bypass(e, q < 0, 1);
     }
 }
 
@@ -260,8 +284,9 @@ static double params_bits(const sig_pred_params *bp) {
 /* LPC of order 1..maxo of y[0..n) with a window (Levinson-Durbin on the
  * autocorrelation): lpc[o - 1][j] for o = 1..*got (*got < maxo when the
  * recursion stops early). */
-static void lpc_levinson(const double *y, uint32_t n, uint32_t maxo, int window, double *wy,
+static void lpc_levinson(const double *y, uint32_t n, uint32_t maxo, int window, double noise, double *wy,
                          double lpc[][SIG_PRED_MAX_ORDER], uint32_t *got) {
+    double wsum = 0;
     for (uint32_t i = 0; i < n; i++) {
         double t = n > 1 ? (2.0 * i - (n - 1)) / (double)(n - 1) : 0;   /* -1 .. 1 */
         double wgt = 1.0;
@@ -271,6 +296,7 @@ static void lpc_levinson(const double *y, uint32_t n, uint32_t maxo, int window,
             wgt = a < 0.5 ? 1.0 : 0.5 * (1 + cos(M_PI * (a - 0.5) / 0.5));
         }
         wy[i] = y[i] * wgt;
+        wsum += wgt * wgt;
     }
     double R[SIG_PRED_MAX_ORDER + 1];
     for (uint32_t k = 0; k <= maxo; k++) {
@@ -280,7 +306,11 @@ static void lpc_levinson(const double *y, uint32_t n, uint32_t maxo, int window,
     }
     *got = 0;
     if (R[0] <= 0) return;
-    R[0] *= 1.0 + 1e-9;   /* a touch of white noise keeps the recursion stable */
+    /* a touch of white noise keeps the recursion stable; in bounded files
+     * the history the decoder predicts from carries the quantization
+     * noise (about uniform over a step): assuming it gives the predictor
+     * for noisy inputs (Wiener) rather than for the clean signal */
+    R[0] = R[0] * (1.0 + 1e-9) + noise * wsum;
     double a[SIG_PRED_MAX_ORDER + 1] = {0}, tmp[SIG_PRED_MAX_ORDER + 1], err = R[0];
     for (uint32_t o = 1; o <= maxo; o++) {
         double acc = R[o];
@@ -317,61 +347,131 @@ static void quantize_lpc(const double *a, uint32_t o, int prec, sig_pred_params 
     }
 }
 
-/* Encoder scratch for the predictor search of a block. */
-typedef struct pred_search {
-    double *y, *wy;
-    int64_t *q;
-    double (*lpc)[SIG_PRED_MAX_ORDER];
-} pred_search;
-
-/* Try bp on block [start, start + n) of channel c; keep it in *best when
- * its estimated bits are the fewest so far. */
-static void try_params(const sig_header *h, const sig_pred_params *bp, const int32_t *src, int32_t *out,
-                       uint32_t c, uint32_t start, uint32_t n, int64_t *hist, pred_search *ps,
-                       sig_pred_params *best, double *best_bits) {
-    enc_run(h, bp, src, out, c, start, n, hist, ps->q);
-    double b = est_bits(ps->q, n) + params_bits(bp);
-    if (b < *best_bits) { *best_bits = b; *best = *bp; }
+/* Solve A a = b (o x o, symmetric positive definite) by Cholesky in
+ * place; 0 when A is not positive definite. */
+static int solve_spd(double *A, double *b, uint32_t o) {
+    for (uint32_t i = 0; i < o; i++) {
+        for (uint32_t j = 0; j <= i; j++) {
+            double v = A[i * o + j];
+            for (uint32_t k = 0; k < j; k++) v -= A[i * o + k] * A[j * o + k];
+            if (i == j) { if (!(v > 0)) return 0; A[i * o + i] = sqrt(v); }
+            else A[i * o + j] = v / A[j * o + j];
+        }
+    }
+    for (uint32_t i = 0; i < o; i++) {
+        double v = b[i];
+        for (uint32_t k = 0; k < i; k++) v -= A[i * o + k] * b[k];
+        b[i] = v / A[i * o + i];
+    }
+    for (uint32_t i = o; i-- > 0;) {
+        double v = b[i];
+        for (uint32_t k = i + 1; k < o; k++) v -= A[k * o + i] * b[k];
+        b[i] = v / A[i * o + i];
+    }
+    return 1;
 }
 
-static const uint32_t cand_orders[] = {1, 2, 3, 4, 6, 8, 10, 12, 16, 20, 24, 28, 32};
-
-/* The predictor of one block of channel c in one mode. */
-static void search_mode(const sig_header *h, uint32_t mode, const int32_t *src, int32_t *out, uint32_t c,
-                        uint32_t start, uint32_t n, int64_t *hist, pred_search *ps, const sig_pred_opts *po,
-                        sig_pred_params *best, double *best_bits) {
-    sig_pred_params bp;
-    memset(&bp, 0, sizeof bp);
-    bp.mode = mode;
-    try_params(h, &bp, src, out, c, start, n, hist, ps, best, best_bits);   /* order 0 */
+/* Least squares coefficients of order o predicting the block's targets
+ * y[i] from the decoder's history of the last run (hist: the o values
+ * before the block, then the block's outputs), i.e. the predictor fitted
+ * to the noisy history a bounded decoder really has. */
+static int refit(const double *y, const int64_t *hist, uint32_t n, uint32_t o, double *a) {
+    double A[SIG_PRED_MAX_ORDER * SIG_PRED_MAX_ORDER] = {0}, b[SIG_PRED_MAX_ORDER] = {0};
     for (uint32_t i = 0; i < n; i++) {
-        const size_t at = (size_t)(start + i) * h->channels;
-        ps->y[i] = (double)src[at + c] - (mode ? (double)out[at] : 0.0);
+        const int64_t *hp = hist + o + i;
+        for (uint32_t j = 0; j < o; j++) {
+            double vj = (double)hp[-1 - (int64_t)j];
+            b[j] += vj * y[i];
+            for (uint32_t k = 0; k <= j; k++) A[j * o + k] += vj * (double)hp[-1 - (int64_t)k];
+        }
     }
-    uint32_t maxo = po->max_order < n / 4 ? po->max_order : n / 4;
-    for (int win = 0; win < 3; win++) {
-        if (!(po->windows & (1 << win))) continue;
-        uint32_t got = 0;
-        if (maxo) lpc_levinson(ps->y, n, maxo, win, ps->wy, ps->lpc, &got);
-        for (size_t k = 0; k < sizeof cand_orders / sizeof cand_orders[0] && cand_orders[k] <= got; k++)
-            for (int pi = 0; pi < 2; pi++) {
-                if (!po->precs[pi]) continue;
-                quantize_lpc(ps->lpc[cand_orders[k] - 1], cand_orders[k], po->precs[pi], &bp);
-                bp.mode = mode;
-                try_params(h, &bp, src, out, c, start, n, hist, ps, best, best_bits);
-            }
+    for (uint32_t j = 0; j < o; j++) {
+        for (uint32_t k = 0; k < j; k++) A[k * o + j] = A[j * o + k];
+        A[j * o + j] = A[j * o + j] * (1 + 1e-9) + 1e-9;
     }
+    if (!solve_spd(A, b, o)) return 0;
+    memcpy(a, b, o * sizeof *a);
+    return 1;
 }
 
-static void code_block(rc_enc *e, sig_pred_ctx *x, sig_pred_chan *st, const sig_pred_params *bp, uint32_t c,
+static void code_block(sink *e, sig_pred_ctx *x, sig_pred_chan *st, const sig_pred_params *bp, uint32_t c,
                        const int64_t *q, uint32_t n) {
     put_params(e, x, bp, c);
     const int cls = c != 0;
     for (uint32_t i = 0; i < n; i++) {
         uint64_t m = (uint64_t)(q[i] < 0 ? -q[i] : q[i]);
         put_mag(e, x->mag[cls][mag_class(st->sum)], x->mant[cls], m, SIG_PRED_EMAX);
-        if (m) rc_enc_bit(e, &x->sign[cls][st->last], q[i] < 0);
+        if (m) put_bit(e, &x->sign[cls][st->last], q[i] < 0);
         state_update(st, m, q[i] < 0);
+    }
+}
+
+/* Encoder scratch for the predictor search of a block. */
+#define PRED_FINALISTS 4
+
+typedef struct pred_search {
+    double *y, *wy;
+    int64_t *q;
+    double (*lpc)[SIG_PRED_MAX_ORDER];
+    /* the candidates of the fewest estimated bits, best first */
+    sig_pred_params fin[PRED_FINALISTS];
+    double fin_bits[PRED_FINALISTS];
+    int nfin;
+    sig_pred_ctx *ctx, *trial;   /* the coder's contexts; a copy to measure on */
+    float *cost;
+} pred_search;
+
+/* Try bp on block [start, start + n) of channel c; keep it in *best when
+ * its estimated bits are the fewest so far. */
+static void try_params(const sig_header *h, const sig_pred_params *bp, const int32_t *src, int32_t *out,
+                       uint32_t c, uint32_t start, uint32_t n, int64_t *hist, pred_search *ps) {
+    enc_run(h, bp, src, out, c, start, n, hist, ps->q);
+    double b = est_bits(ps->q, n) + params_bits(bp);
+    int k = ps->nfin < PRED_FINALISTS ? ps->nfin++ : PRED_FINALISTS;
+    if (k == PRED_FINALISTS && b >= ps->fin_bits[k - 1]) return;
+    if (k == PRED_FINALISTS) k--;
+    for (; k > 0 && ps->fin_bits[k - 1] > b; k--) { ps->fin[k] = ps->fin[k - 1]; ps->fin_bits[k] = ps->fin_bits[k - 1]; }
+    ps->fin[k] = *bp; ps->fin_bits[k] = b;
+}
+
+/* The finalist the coder spends the fewest bits on, from its present
+ * contexts (measured on a copy). */
+static double measure(const sig_header *h, const sig_pred_params *bp, const int32_t *src, int32_t *out, uint32_t c,
+                      uint32_t start, uint32_t n, int64_t *hist, pred_search *ps, const sig_pred_chan *st) {
+    enc_run(h, bp, src, out, c, start, n, hist, ps->q);
+    memcpy(ps->trial, ps->ctx, sizeof *ps->trial);
+    sig_pred_chan s2 = *st;
+    sink k = {NULL, 0, ps->cost};
+    code_block(&k, ps->trial, &s2, bp, c, ps->q, n);
+    return k.bits;
+}
+
+static const uint32_t cand_orders[] = {1, 2, 3, 4, 6, 8, 10, 12, 16, 20, 24, 28, 32, 40, 48, 56, 63};
+
+/* The predictor of one block of channel c in one mode. */
+static void search_mode(const sig_header *h, uint32_t mode, const int32_t *src, int32_t *out, uint32_t c,
+                        uint32_t start, uint32_t n, int64_t *hist, pred_search *ps, const sig_pred_opts *po) {
+    sig_pred_params bp;
+    memset(&bp, 0, sizeof bp);
+    bp.mode = mode;
+    try_params(h, &bp, src, out, c, start, n, hist, ps);   /* order 0 */
+    for (uint32_t i = 0; i < n; i++) {
+        const size_t at = (size_t)(start + i) * h->channels;
+        ps->y[i] = (double)src[at + c] - (mode ? (double)out[at] : 0.0);
+    }
+    uint32_t maxo = po->max_order < n / 4 ? po->max_order : n / 4;
+    const double step = 2.0 * h->max_error + 1, nvar = (step * step - 1) / 12;
+    for (int win = 0; win < 3 * (1 + (h->max_error > 0)); win++) {
+        if (!(po->windows & (1 << (win % 3)))) continue;
+        uint32_t got = 0;
+        if (maxo) lpc_levinson(ps->y, n, maxo, win % 3, win >= 3 ? nvar : 0, ps->wy, ps->lpc, &got);
+        for (size_t k = 0; k < sizeof cand_orders / sizeof cand_orders[0] && cand_orders[k] <= got; k++)
+            for (int pi = 0; pi < 4; pi++) {
+                if (!po->precs[pi]) continue;
+                quantize_lpc(ps->lpc[cand_orders[k] - 1], cand_orders[k], po->precs[pi], &bp);
+                bp.mode = mode;
+                try_params(h, &bp, src, out, c, start, n, hist, ps);
+            }
     }
 }
 
@@ -388,21 +488,49 @@ int sig_pred_encode(const sig_header *h, const int32_t *src, uint32_t len, int32
     ps.wy = mem_alloc_array(mem, B, sizeof *ps.wy);
     ps.q = mem_alloc_array(mem, B, sizeof *ps.q);
     ps.lpc = mem_alloc_array(mem, SIG_PRED_MAX_ORDER, sizeof *ps.lpc);
-    if (!ps.y || !ps.wy || !ps.q || !ps.lpc) rc = SRSW_ENOMEM;
+    ps.trial = mem_alloc(mem, sizeof *ps.trial);
+    ps.cost = mem_alloc_array(mem, COST_TAB, sizeof *ps.cost);
+    ps.ctx = w.ctx;
+    if (!ps.y || !ps.wy || !ps.q || !ps.lpc || !ps.trial || !ps.cost) rc = SRSW_ENOMEM;
     sig_pred_ctx_init(w.ctx);
+    if (!rc) cost_tab_init(ps.cost);
+    sink sk = {e, 0, NULL};
     for (uint32_t b0 = 0; b0 < len && !rc; b0 += h->block_length) {
         uint32_t bl = len - b0 < h->block_length ? len - b0 : h->block_length;
         for (uint32_t c = 0; c < h->channels; c++) {
-            sig_pred_params best;
+            ps.nfin = 0;
+            search_mode(h, 0, src, out, c, b0, bl, w.hist, &ps, po);
+            if (c) search_mode(h, 1, src, out, c, b0, bl, w.hist, &ps, po);
+            sig_pred_params best = ps.fin[0];
             double best_bits = INFINITY;
-            memset(&best, 0, sizeof best);
-            search_mode(h, 0, src, out, c, b0, bl, w.hist, &ps, po, &best, &best_bits);
-            if (c) search_mode(h, 1, src, out, c, b0, bl, w.hist, &ps, po, &best, &best_bits);
+            for (int f = 0; f < ps.nfin; f++) {
+                double b = measure(h, &ps.fin[f], src, out, c, b0, bl, w.hist, &ps, &w.chan[c]);
+                if (b < best_bits) { best_bits = b; best = ps.fin[f]; }
+            }
+            for (int it = 0; it < po->refits && best.order && bl > 4 * best.order; it++) {
+                enc_run(h, &best, src, out, c, b0, bl, w.hist, ps.q);
+                for (uint32_t i = 0; i < bl; i++) {
+                    const size_t at = (size_t)(b0 + i) * h->channels;
+                    ps.y[i] = (double)src[at + c] - (best.mode ? (double)out[at] : 0.0);
+                }
+                double a[SIG_PRED_MAX_ORDER];
+                if (!refit(ps.y, w.hist, bl, best.order, a)) break;
+                sig_pred_params cand = best;
+                int better = 0;
+                for (int pi = 0; pi < 4; pi++) {
+                    if (!po->precs[pi]) continue;
+                    quantize_lpc(a, best.order, po->precs[pi], &cand);
+                    cand.mode = best.mode;
+                    double b = measure(h, &cand, src, out, c, b0, bl, w.hist, &ps, &w.chan[c]);
+                    if (b < best_bits) { best_bits = b; best = cand; better = 1; }
+                }
+                if (!better) break;
+            }
             enc_run(h, &best, src, out, c, b0, bl, w.hist, ps.q);
-            code_block(e, w.ctx, &w.chan[c], &best, c, ps.q, bl);
+            code_block(&sk, w.ctx, &w.chan[c], &best, c, ps.q, bl);
         }
     }
-    mem_free(mem, ps.y); mem_free(mem, ps.wy); mem_free(mem, ps.q); mem_free(mem, ps.lpc);
+    mem_free(mem, ps.y); mem_free(mem, ps.wy); mem_free(mem, ps.q); mem_free(mem, ps.lpc); mem_free(mem, ps.trial); mem_free(mem, ps.cost);
     sig_pred_work_free(&w, mem);
     if (!rc) rc_enc_finish(e);
     return rc ? rc : e->failed ? SRSW_ENOMEM : SRSW_OK;
