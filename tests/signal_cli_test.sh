@@ -39,6 +39,11 @@ done
 ./rswenc "$T/s.csv" -o "$T/x.rsw" --method nope 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "unknown method refused"
 head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/dev/null; [ $? = 5 ] && ok || bad "truncated file exit 5"
 ./rswenc "$T/s.csv" -o "$T/x.rsw" --filter dlg 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "open dlg refused"
+# a numbers-only CSV (its layout stores one repeated line: RSL2) round trips; a file of the
+# earlier layout form (RSL1, tests/data, made before the change) still decodes to what it held
+{ echo "a,b"; for i in $(seq 0 499); do echo "$((i % 13)).$((i % 10)),-$((i % 5))"; done; } > "$T/n.csv"
+./rswenc "$T/n.csv" -o "$T/n.rsw" --lossless && ./rswdec "$T/n.rsw" -o "$T/nb.csv" && cmp -s "$T/n.csv" "$T/nb.csv" && ok || bad "numbers-only CSV"
+./rswdec tests/data/signal_rsl1.rsw -o "$T/r1.csv" && cmp -s tests/data/signal_rsl1.expected.csv "$T/r1.csv" && ok || bad "RSL1 layout"
 # malformed inputs: an error naming the problem, nothing written
 printf 'a,b\n1,2\n3,x,5\n' > "$T/m1.csv"
 printf 'a,b\n1,2\n3,\n' > "$T/m2.csv"

@@ -37,6 +37,66 @@ static int put32(uint8_t **b, size_t *n, size_t *cap, uint32_t v) {
 }
 static uint32_t get32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
 
+/* The run of identical consecutive units of t that covers the most bytes:
+ * units are lines (text: CSV) or single bytes (binary: a WAV's zero
+ * samples); its first byte, the unit length and the count. */
+static void longest_run(const uint8_t *t, size_t n, size_t *at, size_t *len, uint32_t *reps) {
+    *at = 0; *len = 0; *reps = 0;
+    for (int bytes = 0; bytes < 2; bytes++)
+        for (size_t i = 0; i < n;) {
+            const uint8_t *e = bytes ? NULL : memchr(t + i, '\n', n - i);
+            size_t l = bytes ? 1 : e ? (size_t)(e - (t + i)) + 1 : n - i;
+            uint32_t k = 1;
+            while (i + (size_t)(k + 1) * l <= n && !memcmp(t + i, t + i + (size_t)k * l, l) && k < (1u << 30)) k++;
+            if (k > 1 && (uint64_t)k * l > (uint64_t)*reps * *len) { *at = i; *len = l; *reps = k; }
+            i += (size_t)k * l;
+        }
+}
+
+/* The template as RSL1 stores it (u32 length, bytes), or (RSL2) as a
+ * prefix, one line repeated, and a suffix: a CSV of numbers alone is its
+ * header and one line of zeros, and zlib's 258-byte matches would spend
+ * some 50 bytes on the repeats of a few thousand rows. */
+static int put_template(uint8_t **b, size_t *n, size_t *cap, const uint8_t *t, size_t tn) {
+    size_t at, len;
+    uint32_t reps;
+    longest_run(t, tn, &at, &len, &reps);
+    if (reps < 8) return put32(b, n, cap, (uint32_t)tn) || put(b, n, cap, t, tn);
+    (*b)[3] = '2';
+    size_t tail = at + (size_t)reps * len;
+    return put32(b, n, cap, (uint32_t)at) || put(b, n, cap, t, at) || put32(b, n, cap, (uint32_t)len) ||
+           put(b, n, cap, t + at, len) || put32(b, n, cap, reps) || put32(b, n, cap, (uint32_t)(tn - tail)) ||
+           put(b, n, cap, t + tail, tn - tail);
+}
+
+/* The template back from put_template's form (version '1' or '2') at p,
+ * n bytes; *tmpl is malloc'd for RSL2, else points into p. */
+static int get_template(int version, const uint8_t *p, size_t n, const uint8_t **tmpl, size_t *tn, uint8_t **owned) {
+    *owned = NULL;
+    if (n < 4 || n - 4 < get32(p)) return -1;
+    uint32_t a = get32(p);
+    if (version == '1') { *tmpl = p + 4; *tn = a; return 0; }
+    const uint8_t *pre = p + 4;
+    size_t at = 4 + (size_t)a;
+    if (n - at < 4 || n - at - 4 < get32(p + at)) return -1;
+    uint32_t len = get32(p + at);
+    const uint8_t *row = p + at + 4;
+    at += 4 + (size_t)len;
+    if (n - at < 8 || n - at - 8 < get32(p + at + 4)) return -1;
+    uint32_t reps = get32(p + at), sl = get32(p + at + 4);
+    const uint8_t *suf = p + at + 8;
+    /* a layout describes the decoded file: well under 2^31 bytes */
+    if (!len || reps > (1u << 30) / len) return -1;
+    size_t total = (size_t)a + (size_t)reps * len + sl;
+    uint8_t *t = malloc(total ? total : 1);
+    if (!t) return -1;
+    memcpy(t, pre, a);
+    for (uint32_t k = 0; k < reps; k++) memcpy(t + a + (size_t)k * len, row, len);
+    memcpy(t + a + (size_t)reps * len, suf, sl);
+    *tmpl = t; *tn = total; *owned = t;
+    return 0;
+}
+
 int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err, size_t errlen) {
     io_signal t = *s;   /* shallow: the same layout, zero samples */
     int64_t *zero = calloc(s->length ? s->length : 1, sizeof *zero);
@@ -55,7 +115,7 @@ int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err,
         rc = put32(&b, &n, &cap, ch->decimals) || put(&b, &n, &cap, f, 6);
         if (!rc && ch->fmt.cell) rc = put(&b, &n, &cap, ch->fmt.cell, s->length);
     }
-    if (!rc) rc = put32(&b, &n, &cap, (uint32_t)tn) || put(&b, &n, &cap, tmpl, tn);
+    if (!rc) rc = put_template(&b, &n, &cap, tmpl, tn);
     free(zero); free(tmpl);
     if (rc) { free(b); if (err && !err[0]) cli_set_err(err, errlen, "layout: out of memory"); return -1; }
     *blob = b; *size = n;
@@ -64,7 +124,7 @@ int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err,
 
 int sig_layout_unpack(const uint8_t *p, size_t n, io_signal *out, char *err, size_t errlen) {
     io_signal_init(out);
-    if (n < 14 || memcmp(p, "RSL1", 4)) { cli_set_err(err, errlen, "layout item: not one"); return -1; }
+    if (n < 14 || memcmp(p, "RSL", 3) || (p[3] != '1' && p[3] != '2')) { cli_set_err(err, errlen, "layout item: not one"); return -1; }
     int format = p[4], curve = p[5];
     uint32_t C = get32(p + 6), len = get32(p + 10);
     size_t at = 14;
@@ -76,12 +136,14 @@ int sig_layout_unpack(const uint8_t *p, size_t n, io_signal *out, char *err, siz
         at += 10;
         if (cells) { if (n - at < len) goto bad; at += len; }
     }
-    if (n - at < 4 || n - at - 4 < get32(p + at)) goto bad;
-    uint32_t tn = get32(p + at);
-    const uint8_t *tmpl = p + at + 4;
+    const uint8_t *tmpl;
+    size_t tn;
+    uint8_t *owned;
+    if (get_template(p[3], p + at, n - at, &tmpl, &tn, &owned)) goto bad;
     int rc = format == IO_SIG_WAV ? io_read_wav_mem(tmpl, tn, "layout", out, err, errlen)
              : curve ? io_read_curve_mem(tmpl, tn, "layout", out, err, errlen)
                      : io_read_csv_mem(tmpl, tn, "layout", out, err, errlen);
+    free(owned);
     if (rc) return -1;
     if (out->channels != C || out->length != len) { io_signal_free(out); goto bad; }
     for (uint32_t c = 0; c < C; c++) {
