@@ -97,7 +97,7 @@ int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, u
 #define SIG_PRED_MAX_ORDER 63
 #define SIG_PRED_EMAX 35    /* bit length of a quantized error: |q| step <= 2^34 */
 #define SIG_PRED_CEMAX 16   /* bit length of a coefficient */
-#define SIG_PRED_NK 80      /* magnitude classes */
+#define SIG_PRED_NK 41      /* magnitude classes */
 
 typedef struct sig_pred_params {
     uint32_t mode;    /* 1: the difference to channel 0's output */

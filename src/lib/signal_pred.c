@@ -20,11 +20,11 @@
 static int bitlen64(uint64_t v) { return v ? 64 - __builtin_clzll(v) : 0; }
 
 /* Context of a magnitude from the running sum a (about 16 times the mean
- * of recent magnitudes): half-octave classes, the first four exact. */
+ * of recent magnitudes): octaves, the first four values exact (half
+ * octaves measured no better: more contexts to learn). */
 static uint32_t mag_class(uint64_t a) {
     if (a < 4) return (uint32_t)a;
-    int k = bitlen64(a) - 1;
-    return (uint32_t)(2 * k) + (uint32_t)((a >> (k - 1)) & 1);
+    return (uint32_t)bitlen64(a) + 1;   /* 4 .. 40: sum < 2^39 */
 }
 
 void sig_pred_ctx_init(sig_pred_ctx *x) {
