@@ -452,13 +452,13 @@ typedef struct srsw_signal_options {
     int32_t max_error;     /* -1 lossy (default), 0 lossless, D: every sample within D */
     uint32_t levels;       /* 0: as many as the pieces allow (at most 16) */
     uint32_t tile_length;  /* signals: samples per tile, 0 = 65536 */
-    int method;            /* bounded and lossless signals: SRSW_METHOD_*, default auto */
+    int method;            /* bounded and lossless files: SRSW_METHOD_*, default auto */
     uint32_t reserved[3];  /* zero */
 } srsw_signal_options;
-/* How a bounded or lossless signal is coded: auto (the smaller file of
- * both), the subdivision pyramid (decodable at every level), or per-block
- * linear prediction (level 0 only).  Lossy files and curves always use
- * the pyramid. */
+/* How a bounded or lossless signal or curve is coded: auto (the smaller
+ * file of both), the subdivision pyramid (decodable at every level: a
+ * curve's control polygons), or per-block linear prediction (level 0
+ * only).  Lossy files always use the pyramid. */
 enum { SRSW_METHOD_AUTO = 0, SRSW_METHOD_SUBDIV = 1, SRSW_METHOD_PREDICT = 2 };
 
 SRSW_API void srsw_signal_options_default(srsw_signal_options *opt);

@@ -34,7 +34,8 @@ done
   paste -d, "$T/s.csv" "$T/pb.csv" | awk -F, 'NR>2 { d = $2 - $5; if (d < 0) d = -d; if (d > 0.05 + 1e-9) bad = 1 } END { exit bad }' \
   && ok || bad "--method predict --max-error 0.05"
 ./rswdec "$T/p.rsw" -o "$T/pl.csv" --level 1 2>/dev/null; [ $? != 0 ] && ok || bad "--level 1 of a predictive file refused"
-./rswenc "$T/c.csv" -o "$T/x.rsw" --curve --lossless --method predict 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "predict curve refused"
+./rswenc "$T/c.csv" -o "$T/pc.rsw" --closed --lossless --method predict && ./rswdec "$T/pc.rsw" -o "$T/pcb.csv" --svg "$T/pc.svg" \
+  && cmp -s "$T/c.csv" "$T/pcb.csv" && ./rswdec "$T/pc.rsw" --info | grep -q "linear prediction" && ok || bad "predict closed curve"
 ./rswenc "$T/s.csv" -o "$T/x.rsw" -q 50 --method predict 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "predict lossy refused"
 ./rswenc "$T/s.csv" -o "$T/x.rsw" --method nope 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "unknown method refused"
 head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/dev/null; [ $? = 5 ] && ok || bad "truncated file exit 5"

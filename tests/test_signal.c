@@ -285,6 +285,26 @@ static void test_predictive(void **state) {
                     if (k == 0 || (li + k) % 2) pred_roundtrip(kind, lens[li], C, depths[di], Ds[k], &r);
             }
     pred_roundtrip(2, 999, 7, 16, 0, &r);   /* more channels than the classes */
+    /* a closed curve of three contours */
+    for (int32_t D = 0; D <= 5; D += 5) {
+        uint32_t starts[3] = {0, 40, 41};
+        srsw_signal sig = {2, 300, 20, make_kind(0, 300, 2, 20, &r), 3, starts};
+        srsw_signal_options o;
+        srsw_signal_options_default(&o);
+        o.kind = SRSW_KIND_CURVE; o.closed = 1; o.max_error = D; o.method = SRSW_METHOD_PREDICT;
+        uint8_t *buf; size_t n; int32_t bound;
+        assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, &bound), SRSW_OK);
+        srsw_signal out; srsw_signal_info info;
+        assert_int_equal(srsw_signal_decode(buf, n, 0, NULL, NULL, &out, &info, NULL, NULL), SRSW_OK);
+        assert_true(info.block_length > 0 && info.closed && info.kind == SRSW_KIND_CURVE);
+        assert_int_equal(out.pieces, 3);
+        assert_int_equal(out.piece_start[1], 40);
+        assert_int_equal(out.piece_start[2], 41);
+        assert_true(max_diff(sig.samples, out.samples, 600) <= D);
+        srsw_signal_free(NULL, &out, NULL, 0);
+        srsw_free(NULL, buf);
+        free(sig.samples);
+    }
 }
 
 /* Rewrite the tile CRCs, the stream digest and every chunk CRC of a
@@ -353,9 +373,10 @@ static void test_predictive_damage(void **state) {
             fix_crcs(p, n);
             decode_check(p, n, 16);
         }
-    /* HEAD fields: 8 + 8 is the HEAD data; flags at 21, levels at 18, the block length at 32 */
+    /* HEAD fields: 8 + 8 is the HEAD data; flags at 21 (no residual bit; an unknown bit),
+     * levels at 18, the block length at 32 */
     const size_t H = 16;
-    struct { size_t at; uint32_t v; } bad[] = {{H + 21, 4}, {H + 21, 7}, {H + 18, 1}, {H + 32, 15}, {H + 32, 301}};
+    struct { size_t at; uint32_t v; } bad[] = {{H + 21, 4}, {H + 21, 13}, {H + 18, 1}, {H + 32, 15}, {H + 32, 301}};
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         memcpy(p, buf, n);
         if (bad[k].at == H + 32) wr32(p + bad[k].at, bad[k].v);   /* the block length */

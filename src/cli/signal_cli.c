@@ -246,8 +246,8 @@ int rswenc_signal_main(int argc, char **argv) {
     }
     if (!in || !outp) return usage("%s", "an input and -o OUTPUT are needed");
     if (o.rule == SRSW_RULE_DLG && !o.closed) return usage("%s", "dlg is a closed (periodic) rule: add --closed");
-    if (method == SRSW_METHOD_PREDICT && (curve || D < 0))
-        return usage("%s", "--method predict codes bounded or lossless signals (--max-error, --lossless), not curves");
+    if (method == SRSW_METHOD_PREDICT && D < 0)
+        return usage("%s", "--method predict codes bounded or lossless files (--max-error, --lossless)");
     /* a rule or a level count asks for the pyramid, unless --method says otherwise */
     o.method = method >= 0 ? method : pyramid_asked ? SRSW_METHOD_SUBDIV : SRSW_METHOD_AUTO;
     char err[512] = "";
@@ -355,7 +355,8 @@ static int write_svg(const char *path, const uint8_t *data, size_t size, uint32_
 static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, int full, io_signal *s,
                  char *err, size_t errlen) {
     const srsw_metadata *lay = NULL;
-    for (size_t i = 0; i < nmeta; i++) if (!strcmp(meta[i].name, SIG_LAYOUT_META)) lay = &meta[i];
+    for (size_t i = 0; i < nmeta; i++)
+        if (!strcmp(meta[i].name, SIG_LAYOUT_META) || !strcmp(meta[i].name, SIG_LAYOUT_META_OLD)) lay = &meta[i];
     io_signal t;
     int have = lay && !sig_layout_unpack(lay->data, lay->size, &t, err, errlen);
     if (have && full && t.channels == d->channels && t.length == d->length) { *s = t; }

@@ -8,8 +8,10 @@
 #include <stdint.h>
 #include "signal_io.h"
 
-/* Name of the metadata item holding the input's layout. */
-#define SIG_LAYOUT_META "rsw.signal-layout"
+/* Name of the metadata item holding the input's layout: rswenc writes
+ * the short one (small files feel every byte), rswdec reads both. */
+#define SIG_LAYOUT_META "rsw.sl"
+#define SIG_LAYOUT_META_OLD "rsw.signal-layout"
 
 /* rswenc: is this command line for a signal (a .wav/.csv/.tsv input, or
  * --filter, --closed, --curve)? */

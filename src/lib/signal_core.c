@@ -65,9 +65,11 @@ static int check_fields(const sig_header *h) {
     if (!sd_rule_valid((int)h->rule, h->closed)) return h->rule > SD_RULE_MAX ? SRSW_EUNSUPPORTED : SRSW_ECORRUPT;
     if (h->levels > MAX_LEVELS || h->quality > 100) return SRSW_ECORRUPT;
     if (h->flags & ~(SIG_FLAG_RESIDUAL | SIG_FLAG_CLOSED | SIG_FLAG_PREDICT)) return SRSW_ECORRUPT;
-    /* predictive: a bounded signal without pyramid, blocks within a tile */
-    if (sig_predictive(h) && (h->kind != SRSW_KIND_SIGNAL || h->levels != 0 || !sig_residual(h) || h->closed ||
-                              h->block_length < SRSW_SIGNAL_MIN_TILE || h->block_length > h->tile_length))
+    /* predictive: bounded, no pyramid, blocks of 16 .. 65536 (and within a
+     * signal's tiles) */
+    if (sig_predictive(h) && (h->levels != 0 || !sig_residual(h) || h->block_length < SRSW_SIGNAL_MIN_TILE ||
+                              h->block_length > SIG_PRED_MAX_BLOCK ||
+                              (h->kind == SRSW_KIND_SIGNAL && h->block_length > h->tile_length)))
         return SRSW_ECORRUPT;
     if (sig_residual(h) ? h->max_error < 0 || h->max_error > SRSW_SIGNAL_MAX_ERROR : h->max_error != -1)
         return SRSW_ECORRUPT;

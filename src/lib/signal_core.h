@@ -95,6 +95,7 @@ int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, u
 
 /* ---- predictive coding (signal_pred.c; spec 15.6) ---- */
 #define SIG_PRED_MAX_ORDER 63
+#define SIG_PRED_MAX_BLOCK 65536u
 #define SIG_PRED_EMAX 35    /* bit length of a quantized error: |q| step <= 2^34 */
 #define SIG_PRED_CEMAX 16   /* bit length of a coefficient */
 #define SIG_PRED_NK 41      /* magnitude classes */

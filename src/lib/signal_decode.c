@@ -197,7 +197,10 @@ static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_r
         out->piece_start = out_alloc(ds->mem, (size_t)h->pieces * sizeof(uint32_t));
         if (!out->piece_start) return SRSW_ENOMEM;
     }
-    if (sig_predictive(h)) return render_pred(ds, out->samples, render_rc);
+    if (sig_predictive(h)) {
+        for (uint32_t k = 0; k < out->pieces; k++) out->piece_start[k] = h->piece_start[k];
+        return render_pred(ds, out->samples, render_rc);
+    }
     sig_lines lines;
     sig_lines_init(&lines, ds->mem, 0);
     bc_work wk;

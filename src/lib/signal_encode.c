@@ -382,9 +382,9 @@ static int bounded_plans(const srsw_signal *s, const srsw_signal_options *o, enc
     int n = 0;
     if (o->method != SRSW_METHOD_PREDICT)
         for (int k = 0; k < 3; k++) pl[n++] = (enc_plan){bounded_delta(o->max_error, k), 0};
-    if (o->method == SRSW_METHOD_SUBDIV || o->kind != SRSW_KIND_SIGNAL) return n;
-    const uint32_t tile = o->tile_length ? o->tile_length : SIG_DEFAULT_TILE;
-    uint32_t cap = s->length < tile ? s->length : tile;
+    if (o->method == SRSW_METHOD_SUBDIV) return n;
+    uint32_t cap = o->kind == SRSW_KIND_CURVE ? SIG_PRED_MAX_BLOCK : o->tile_length ? o->tile_length : SIG_DEFAULT_TILE;
+    if (s->length < cap) cap = s->length;
     if (cap < SRSW_SIGNAL_MIN_TILE) cap = SRSW_SIGNAL_MIN_TILE;
     for (uint32_t b = 1024; b <= 16384; b *= 2) {
         pl[n++] = (enc_plan){0, b < cap ? b : cap};

@@ -626,7 +626,7 @@ def main():
         body += rules(B, items, cfiles, a.rule_d, a.rule_curve_d)
     if a.svg and cfiles:
         f = next((c for c in cfiles if "glyph_g" in c), cfiles[0])
-        r = B.rsw_enc(f, ["--lossless", "--curve", "--closed"], "svg")
+        r = B.rsw_enc(f, ["--lossless", "--curve", "--closed", "--method", "pyramid"], "svg")
         ok = False
         if r:
             rc, err = run([a.rswdec, r, "--svg", a.svg, "-o", B.tmp("csv")])
@@ -635,7 +635,7 @@ def main():
                 fail("rswdec --svg: exit %d: %s" % (rc, err[:200]))
         if ok:
             body += ["### Levels of a curve\n",
-                     "`rswenc %s --lossless --curve --closed` then `rswdec --svg`: every level's control "
+                     "`rswenc %s --lossless --curve --closed --method pyramid` then `rswdec --svg`: every level's control "
                      "polygon, coarse (light) to full (dark): [%s](%s)\n" % (
                          os.path.basename(f), a.svg_rel or os.path.basename(a.svg), a.svg_rel or os.path.basename(a.svg)),
                      "![levels of %s](%s)\n" % (os.path.basename(f), a.svg_rel or os.path.basename(a.svg))]
