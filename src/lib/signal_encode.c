@@ -376,7 +376,7 @@ static double bounded_delta(int32_t D, int k) {
 }
 
 /* The encodes a bounded file tries, the smallest kept: three base steps
- * of the pyramid, prediction with blocks of 2^10 .. 2^14 samples (within a
+ * of the pyramid, prediction with blocks of 2^10 .. 2^16 samples (within a
  * tile; a short signal also as one block). */
 static int bounded_plans(const srsw_signal *s, const srsw_signal_options *o, enc_plan *pl) {
     int n = 0;
@@ -386,7 +386,7 @@ static int bounded_plans(const srsw_signal *s, const srsw_signal_options *o, enc
     uint32_t cap = o->kind == SRSW_KIND_CURVE ? SIG_PRED_MAX_BLOCK : o->tile_length ? o->tile_length : SIG_DEFAULT_TILE;
     if (s->length < cap) cap = s->length;
     if (cap < SRSW_SIGNAL_MIN_TILE) cap = SRSW_SIGNAL_MIN_TILE;
-    for (uint32_t b = 1024; b <= 16384; b *= 2) {
+    for (uint32_t b = 1024; b <= SIG_PRED_MAX_BLOCK; b *= 2) {
         pl[n++] = (enc_plan){0, b < cap ? b : cap};
         if (b >= cap) break;
     }
