@@ -282,7 +282,6 @@ static inline int8_t *bc2_row(bc2_plane *pl, uint32_t y, uint32_t w) {
     return r + 2;
 }
 
-static inline int8_t clip15(int32_t v) { return (int8_t)(v > 15 ? 15 : v < -15 ? -15 : v); }
 static inline uint32_t abs8(int8_t v) { return (uint32_t)(v < 0 ? -v : v); }
 static inline int sgn8(int8_t v) { return (v > 0) - (v < 0); }
 
