@@ -32,9 +32,9 @@ extern "C" {
 #endif
 
 #define SRSW_VERSION_MAJOR 2
-#define SRSW_VERSION_MINOR 2
+#define SRSW_VERSION_MINOR 3
 #define SRSW_VERSION_PATCH 0
-#define SRSW_VERSION_STRING "2.2.0"
+#define SRSW_VERSION_STRING "2.3.0"
 /* The container format version this library writes, and the highest it
  * reads (it reads every version from 1 on). */
 #define SRSW_FORMAT_VERSION 2
@@ -470,6 +470,25 @@ SRSW_API int srsw_signal_encode(const srsw_signal *sig, const srsw_signal_option
                                 const srsw_metadata *meta, size_t meta_count,
                                 const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                                 int32_t *certified_bound);
+
+/* A curve within a distance: the file may hold fewer points.  Each contour
+ * keeps the points Douglas-Peucker keeps at some tolerance t <= D, coded
+ * with a coordinate bound the encoder picks; of the (t, bound) pairs tried
+ * the smallest file is kept whose decode passes within max_distance = D
+ * grid units (Euclidean over the channels) of every original point, each
+ * measured against the decoded segment between the kept points around it
+ * (so the distance to the decoded polyline is at most that).  opt->kind
+ * must be SRSW_KIND_CURVE and opt->max_error -1: the encoder sets the
+ * bound (the file's own max_error, the bound of its points).  kept (may
+ * be NULL; curve->length bytes) gets 1 for each point the file holds, in
+ * order; certified_distance (may be NULL) the largest distance measured.
+ * The encoder is deterministic: the kept points encoded again with
+ * srsw_signal_encode at the file's max_error and the same options give
+ * the same coded points (the CLI does so to add a layout for them). */
+SRSW_API int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options *opt,
+                                      uint32_t max_distance, const srsw_metadata *meta, size_t meta_count,
+                                      const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
+                                      uint8_t *kept, double *certified_distance);
 
 /* SRSW_KIND_* of a file from its signature and HEAD, or a negative error
  * (SRSW_ETRUNCATED when the HEAD is not complete). */

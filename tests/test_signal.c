@@ -8,7 +8,11 @@
  *     decodes (SRSW_ETRUNCATED) without reading out of bounds, and the
  *     bound after the coarse segments is what the HEAD says;
  *   - bad arguments and image files are refused; a flipped byte never
- *     crashes (damage gives SRSW_ECRC / SRSW_ECORRUPT). */
+ *     crashes (damage gives SRSW_ECRC / SRSW_ECORRUPT);
+ *   - srsw_curve_encode_within: fewer points, every original point within
+ *     the distance of the decoded polyline (checked here against every
+ *     segment), the kept points re-encoded at the file's bound give the
+ *     same file. */
 #include "test_util.h"
 #include "subdiv.h"
 #include "container.h"
@@ -397,6 +401,135 @@ static void test_predictive_damage(void **state) {
     free(sig.samples);
 }
 
+/* ---- srsw_curve_encode_within ---------------------------------------------- */
+
+/* Distance of point p to the polyline (closed: with its closing segment)
+ * of n points, C channels, checked independently of the library: the
+ * minimum over all segments. */
+static double poly_distance(const int32_t *p, const int32_t *poly, uint32_t n, uint32_t C, int closed) {
+    double best = 1e300;
+    uint32_t segs = closed || n == 1 ? n : n - 1;
+    for (uint32_t k = 0; k < segs; k++) {
+        const int32_t *a = poly + (size_t)k * C, *b = poly + (size_t)((k + 1) % n) * C;
+        double ab = 0, ap = 0, d2 = 0;
+        for (uint32_t c = 0; c < C; c++) { ab += ((double)b[c] - a[c]) * ((double)b[c] - a[c]); ap += ((double)p[c] - a[c]) * ((double)b[c] - a[c]); }
+        double t = ab > 0 ? fmin(1, fmax(0, ap / ab)) : 0;
+        for (uint32_t c = 0; c < C; c++) { double v = p[c] - (a[c] + t * ((double)b[c] - a[c])); d2 += v * v; }
+        if (sqrt(d2) < best) best = sqrt(d2);
+    }
+    return best;
+}
+
+/* Contours traced in unit steps (a pixel outline: long straight runs)
+ * around a square, and a circle sampled finely, with noise of +-noise. */
+static int32_t *make_outline(uint32_t C, uint32_t pieces, uint32_t side, int noise, uint32_t *len, uint32_t *start,
+                             tu_rng *r) {
+    uint32_t n = 0, cap = pieces * (4 * side + 400);
+    int32_t *s = calloc((size_t)cap * C, sizeof *s);
+    assert_non_null(s);
+    for (uint32_t k = 0; k < pieces; k++) {
+        start[k] = n;
+        uint32_t m = k % 2 ? 300 : 4 * side;
+        for (uint32_t i = 0; i < m; i++, n++) {
+            double x, y;
+            if (!(k % 2)) {   /* the square, one unit a point */
+                uint32_t e = i / side, u = i % side;
+                x = e == 0 ? u : e == 1 ? side : e == 2 ? side - u : 0;
+                y = e == 0 ? 0 : e == 1 ? u : e == 2 ? side : side - u;
+                x *= 1000; y *= 1000;
+            } else {
+                x = 40000 * cos(6.283185307179586 * i / m); y = 40000 * sin(6.283185307179586 * i / m);
+            }
+            int32_t *q = s + (size_t)n * C;
+            q[0] = (int32_t)llround(x + 100000.0 * k) + (int32_t)tu_range(r, -noise, noise);
+            q[1] = (int32_t)llround(y) + (int32_t)tu_range(r, -noise, noise);
+            for (uint32_t c = 2; c < C; c++) q[c] = (int32_t)(i % 50) * 100;
+        }
+    }
+    *len = n;
+    return s;
+}
+
+static void within_case(uint32_t C, uint32_t pieces, int closed, int noise, uint32_t D, tu_rng *r) {
+    uint32_t start[4], len;
+    int32_t *pts = make_outline(C, pieces, 200, noise, &len, start, r);
+    srsw_signal sig = {C, len, 24, pts, pieces, start};
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    o.kind = SRSW_KIND_CURVE; o.closed = closed;
+    uint8_t *buf, *kept = malloc(len);
+    size_t n;
+    double dist;
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, D, NULL, 0, NULL, &buf, &n, kept, &dist), SRSW_OK);
+    assert_true(dist <= D);
+    srsw_signal back;
+    srsw_signal_info info;
+    assert_int_equal(srsw_signal_decode(buf, n, 0, NULL, NULL, &back, &info, NULL, NULL), SRSW_OK);
+    uint32_t nkept = 0;
+    for (uint32_t i = 0; i < len; i++) nkept += kept[i];
+    assert_int_equal(back.length, nkept);
+    assert_true(back.length < len / 4);            /* straight runs and a smooth circle: few points */
+    assert_int_equal(back.pieces > 1 ? back.pieces : 1, pieces);
+    /* every original point within D of its contour's decoded polyline */
+    for (uint32_t k = 0; k < pieces; k++) {
+        uint32_t a = start[k], b = k + 1 < pieces ? start[k + 1] : len;
+        uint32_t da = pieces > 1 ? back.piece_start[k] : 0, db = k + 1 < pieces ? back.piece_start[k + 1] : back.length;
+        for (uint32_t i = a; i < b; i++)
+            assert_true(poly_distance(pts + (size_t)i * C, back.samples + (size_t)da * C, db - da, C, closed) <= dist + 1e-9);
+        assert_true(kept[a]);                      /* a contour's first point is kept */
+    }
+    /* the kept points encoded again at the file's bound: the same points */
+    int32_t *sub = malloc((size_t)nkept * C * sizeof *sub);
+    uint32_t m = 0, sstart[4];
+    for (uint32_t k = 0, i = 0; k < pieces; k++) {
+        sstart[k] = m;
+        for (uint32_t b = k + 1 < pieces ? start[k + 1] : len; i < b; i++)
+            if (kept[i]) memcpy(sub + (size_t)m++ * C, pts + (size_t)i * C, C * sizeof *sub);
+    }
+    srsw_signal ss = {C, nkept, 24, sub, pieces, sstart};
+    o.max_error = info.max_error;
+    uint8_t *buf2;
+    size_t n2;
+    int32_t bound;
+    assert_int_equal(srsw_signal_encode(&ss, &o, NULL, 0, NULL, &buf2, &n2, &bound), SRSW_OK);
+    assert_int_equal(n2, n);
+    assert_memory_equal(buf2, buf, n);
+    srsw_free(NULL, buf2);
+    free(sub);
+    srsw_signal_free(NULL, &back, NULL, 0);
+    srsw_free(NULL, buf);
+    free(kept); free(pts);
+}
+
+static void test_curve_within(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 77);
+    within_case(2, 1, 1, 0, 1, &r);        /* exact outline: collinear points dropped at D = 1 */
+    within_case(2, 2, 1, 0, 500, &r);
+    within_case(2, 2, 1, 3, 2000, &r);     /* noisy, two contours */
+    within_case(2, 3, 0, 2, 800, &r);      /* open */
+    within_case(3, 2, 1, 1, 1500, &r);     /* x, y, z */
+    /* refusals: not a curve, a bound given, no distance */
+    uint32_t start[1], len;
+    int32_t *pts = make_outline(2, 1, 50, 0, &len, start, &r);
+    srsw_signal sig = {2, len, 24, pts, 1, start};
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    uint8_t *buf = (uint8_t *)&o;
+    size_t n = 1;
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, 10, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    assert_null(buf);
+    o.kind = SRSW_KIND_CURVE;
+    o.max_error = 3;
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, 10, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    o.max_error = -1;
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, 0, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    sig.bit_depth = 4;
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, 10, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    free(pts);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_refusals),
@@ -405,6 +538,7 @@ int main(void) {
         cmocka_unit_test(test_prefixes_and_damage),
         cmocka_unit_test(test_predictive),
         cmocka_unit_test(test_predictive_damage),
+        cmocka_unit_test(test_curve_within),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

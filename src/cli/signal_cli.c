@@ -178,6 +178,7 @@ int rswenc_signal_wanted(int argc, char **argv) {
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--filter") || !strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve")) return 1;
         if (!strcmp(argv[i], "--method")) return 1;
+        if (!strcmp(argv[i], "--max-distance")) return 1;
         if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error")) { i++; continue; }
         if (argv[i][0] != '-' && is_signal_name(argv[i])) return 1;
     }
@@ -199,7 +200,7 @@ static int usage(const char *fmt, const char *arg) {
     fprintf(stderr, fmt, arg);
     fprintf(stderr, "\nusage: rswenc IN.wav|IN.csv -o OUT.rsw [-q N | --max-error D | --lossless] "
                     "[--filter cubic|chaikin|faber|dlg] [--closed] [--curve] [--levels N] [--tile N]\n"
-                    "       [--method auto|pyramid|predict]\n");
+                    "       [--method auto|pyramid|predict] [--max-distance D (curves)]\n");
     return S_EXIT_USAGE;
 }
 
@@ -218,20 +219,89 @@ static uint32_t depth_for(const io_signal *s, int64_t *bias) {
     return d;
 }
 
+/* D in the input's units as grid units: the smallest over the channels,
+ * so that every column keeps within D. */
+static int32_t grid_units(const io_signal *s, double D) {
+    double g = 1e300;
+    for (uint32_t c = 0; c < s->channels; c++) {
+        double u = floor(D * pow(10.0, s->ch[c].decimals) + 1e-9);
+        if (u < g) g = u;
+    }
+    return g > SRSW_SIGNAL_MAX_ERROR ? SRSW_SIGNAL_MAX_ERROR : (int32_t)g;
+}
+
+/* Channel-interleaved samples of s (minus bias) into sig->samples. */
+static void interleave(const io_signal *s, int64_t bias, srsw_signal *sig) {
+    for (uint32_t i = 0; i < s->length; i++)
+        for (uint32_t c = 0; c < s->channels; c++) sig->samples[(size_t)i * s->channels + c] = (int32_t)(s->ch[c].samples[i] - bias);
+}
+
+/* Whether two files decode to the same samples (and both decode). */
+static int same_decode(const uint8_t *a, size_t an, const uint8_t *b, size_t bn, int32_t *max_error) {
+    srsw_signal x, y;
+    srsw_signal_info xi;
+    int rx = srsw_signal_decode(a, an, 0, NULL, NULL, &x, &xi, NULL, NULL);
+    int ry = srsw_signal_decode(b, bn, 0, NULL, NULL, &y, NULL, NULL, NULL);
+    int same = !rx && !ry && x.length == y.length && x.channels == y.channels &&
+               !memcmp(x.samples, y.samples, (size_t)x.length * x.channels * sizeof *x.samples);
+    if (!rx) *max_error = xi.max_error;
+    srsw_signal_free(NULL, &x, NULL, 0);
+    srsw_signal_free(NULL, &y, NULL, 0);
+    return same;
+}
+
+/* --max-distance: the library picks the points and their bound (a file
+ * without layout); the kept rows then get their layout and are encoded
+ * again at that bound, which gives the same coded points (checked). */
+static int encode_within(io_signal *s, srsw_signal *sig, const srsw_signal_options *o, int32_t Dg, const char *in,
+                         uint8_t **rsw, size_t *rn) {
+    char err[512] = "";
+    uint8_t *first = NULL, *blob = NULL, *keep = malloc(s->length);
+    size_t fn = 0, bn = 0;
+    double dist;
+    int32_t bound = -1;
+    int rc = keep ? srsw_curve_encode_within(sig, o, (uint32_t)Dg, NULL, 0, NULL, &first, &fn, keep, &dist) : SRSW_ENOMEM;
+    if (rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); free(keep); return S_EXIT_ENCODE; }
+    if (!same_decode(first, fn, first, fn, &bound)) rc = SRSW_EBOUND;
+    io_signal_keep_rows(s, keep);
+    sig->length = s->length;
+    interleave(s, 0, sig);
+    int status = S_EXIT_OK;
+    if (!rc && sig_layout_pack(s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
+    if (!rc && !status) {
+        srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
+        srsw_signal_options oo = *o;
+        oo.max_error = bound;
+        int32_t b2;
+        rc = srsw_signal_encode(sig, &oo, &m, 1, NULL, rsw, rn, &b2);
+        if (!rc && !same_decode(first, fn, *rsw, *rn, &b2)) rc = SRSW_EBOUND;
+    }
+    if (rc && !status) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); status = S_EXIT_ENCODE; }
+    if (status) { srsw_free(NULL, *rsw); *rsw = NULL; }
+    srsw_free(NULL, first);
+    free(blob); free(keep);
+    return status;
+}
+
 int rswenc_signal_main(int argc, char **argv) {
     const char *in = NULL, *outp = NULL;
     srsw_signal_options o;
     srsw_signal_options_default(&o);
-    double D = -1;
-    int curve = 0, method = -1, pyramid_asked = 0;
+    double D = -1, within = -1;
+    int curve = 0, method = -1, pyramid_asked = 0, quality_asked = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         long l;
         if (!strcmp(a, "-o") && v) { outp = v; i++; }
-        else if (!strcmp(a, "-q") && v) { if (cli_parse_long(v, 1, 100, &l)) return usage("bad quality '%s'", v); o.quality = (int)l; i++; }
+        else if (!strcmp(a, "-q") && v) { if (cli_parse_long(v, 1, 100, &l)) return usage("bad quality '%s'", v); o.quality = (int)l; quality_asked = 1; i++; }
         else if (!strcmp(a, "--max-error") && v) {
             char *e; D = strtod(v, &e);
             if (*e || !(D >= 0) || D > 1e12) return usage("bad --max-error '%s'", v);
+            i++;
+        }
+        else if (!strcmp(a, "--max-distance") && v) {
+            char *e; within = strtod(v, &e);
+            if (*e || !(within > 0) || within > 1e12) return usage("bad --max-distance '%s' (a distance > 0)", v);
             i++;
         }
         else if (!strcmp(a, "--lossless")) D = 0;
@@ -246,7 +316,9 @@ int rswenc_signal_main(int argc, char **argv) {
     }
     if (!in || !outp) return usage("%s", "an input and -o OUTPUT are needed");
     if (o.rule == SRSW_RULE_DLG && !o.closed) return usage("%s", "dlg is a closed (periodic) rule: add --closed");
-    if (method == SRSW_METHOD_PREDICT && D < 0)
+    if (within > 0 && (!curve || D >= 0 || quality_asked))
+        return usage("%s", "--max-distance is for curves (--curve) and replaces -q, --max-error and --lossless");
+    if (method == SRSW_METHOD_PREDICT && D < 0 && within < 0)
         return usage("%s", "--method predict codes bounded or lossless files (--max-error, --lossless)");
     /* a rule or a level count asks for the pyramid, unless --method says otherwise */
     o.method = method >= 0 ? method : pyramid_asked ? SRSW_METHOD_SUBDIV : SRSW_METHOD_AUTO;
@@ -262,23 +334,20 @@ int rswenc_signal_main(int argc, char **argv) {
                        curve ? s.contour_start : NULL};
     int status = S_EXIT_OK;
     if (sig.bit_depth > 32) { fprintf(stderr, "rswenc: %s: values need more than 32 bits\n", in); status = S_EXIT_INPUT; }
-    if (!status && D >= 0) {
-        double g = 1e300;
-        for (uint32_t c = 0; c < s.channels; c++) {
-            double u = floor(D * pow(10.0, s.ch[c].decimals) + 1e-9);
-            if (u < g) g = u;
-        }
-        if (g > SRSW_SIGNAL_MAX_ERROR) g = SRSW_SIGNAL_MAX_ERROR;
-        o.max_error = (int32_t)g;
+    if (!status && D >= 0) o.max_error = grid_units(&s, D);
+    int32_t Dg = within > 0 ? grid_units(&s, within) : 0;
+    if (!status && within > 0 && Dg < 1) {
+        fprintf(stderr, "rswenc: --max-distance %g is below the grid step of %s\n", within, in);
+        status = S_EXIT_USAGE;
     }
     sig.samples = status ? NULL : malloc((size_t)s.length * s.channels * sizeof *sig.samples + 1);
     if (!status && !sig.samples) { fprintf(stderr, "rswenc: out of memory\n"); status = S_EXIT_INPUT; }
-    for (uint32_t i = 0; !status && i < s.length; i++)
-        for (uint32_t c = 0; c < s.channels; c++) sig.samples[(size_t)i * s.channels + c] = (int32_t)(s.ch[c].samples[i] - bias);
+    if (!status) interleave(&s, bias, &sig);
     uint8_t *blob = NULL, *rsw = NULL;
     size_t bn = 0, rn = 0;
-    if (!status && sig_layout_pack(&s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
-    if (!status) {
+    if (!status && within > 0) status = encode_within(&s, &sig, &o, Dg, in, &rsw, &rn);
+    else if (!status && sig_layout_pack(&s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
+    else if (!status) {
         srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
         int32_t bound;
         int rc = srsw_signal_encode(&sig, &o, &m, 1, NULL, &rsw, &rn, &bound);

@@ -98,6 +98,33 @@ int io_signal_alloc(io_signal *s, uint32_t channels, uint32_t length,
 
 /* ---- paths ---------------------------------------------------------------- */
 
+void io_signal_keep_rows(io_signal *s, const uint8_t *keep)
+{
+    uint32_t c, i, k, m = 0, kc = 0;
+    for (i = 0; i < s->length; i++) {
+        if (!keep[i])
+            continue;
+        for (c = 0; c < s->channels; c++) {
+            s->ch[c].samples[m] = s->ch[c].samples[i];
+            if (s->ch[c].fmt.cell)
+                s->ch[c].fmt.cell[m] = s->ch[c].fmt.cell[i];
+        }
+        for (k = 0; k < s->csv.column_count; k++)
+            if (s->csv.columns[k].offset)
+                s->csv.columns[k].offset[m] = s->csv.columns[k].offset[i];
+        m++;
+    }
+    /* a contour starts at its first kept row (every contour keeps one) */
+    for (k = 0, m = 0, i = 0; k < s->contour_count; k++) {
+        uint32_t end = k + 1 < s->contour_count ? s->contour_start[k + 1]
+                                                : s->length;
+        s->contour_start[kc++] = m;
+        for (; i < end; i++)
+            m += keep[i] != 0;
+    }
+    s->length = m;
+}
+
 static int is_wav(const uint8_t *data, size_t size)
 {
     return size >= 4 && (memcmp(data, "RIFF", 4) == 0 ||

@@ -174,6 +174,10 @@ void io_signal_free(io_signal *s);
 int io_signal_alloc(io_signal *s, uint32_t channels, uint32_t length,
                     const char *name, char *err, size_t errlen);
 
+/* Keep only the rows (samples, cell formats, text cells) with keep[i] != 0,
+ * in order; contours keep their starts (every contour must keep a row). */
+void io_signal_keep_rows(io_signal *s, const uint8_t *keep);
+
 /* Canonical WAV fields for a new file: PCM, the rate, byte rate =
  * rate * channels * bits / 8, no extra chunks. */
 int io_wav_info_init(io_wav_info *w, uint32_t sample_rate, uint32_t channels,
