@@ -475,7 +475,8 @@ SRSW_API int srsw_signal_encode(const srsw_signal *sig, const srsw_signal_option
  * keeps the points Douglas-Peucker keeps at some tolerance t <= D, coded
  * with a coordinate bound the encoder picks; of the (t, bound) pairs tried
  * the smallest file is kept whose decode passes within max_distance = D
- * grid units (Euclidean over the channels) of every original point, each
+ * > 0 grid units (Euclidean over the channels; D may be below 1: then
+ * only collinear points go and the rest is lossless) of every original point, each
  * measured against the decoded segment between the kept points around it
  * (so the distance to the decoded polyline is at most that).  opt->kind
  * must be SRSW_KIND_CURVE and opt->max_error -1: the encoder sets the
@@ -486,7 +487,7 @@ SRSW_API int srsw_signal_encode(const srsw_signal *sig, const srsw_signal_option
  * srsw_signal_encode at the file's max_error and the same options give
  * the same coded points (the CLI does so to add a layout for them). */
 SRSW_API int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options *opt,
-                                      uint32_t max_distance, const srsw_metadata *meta, size_t meta_count,
+                                      double max_distance, const srsw_metadata *meta, size_t meta_count,
                                       const srsw_allocator *alloc, uint8_t **out, size_t *out_size,
                                       uint8_t *kept, double *certified_distance);
 

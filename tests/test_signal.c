@@ -450,7 +450,7 @@ static int32_t *make_outline(uint32_t C, uint32_t pieces, uint32_t side, int noi
     return s;
 }
 
-static void within_case(uint32_t C, uint32_t pieces, int closed, int noise, uint32_t D, tu_rng *r) {
+static void within_case(uint32_t C, uint32_t pieces, int closed, int noise, double D, tu_rng *r) {
     uint32_t start[4], len;
     int32_t *pts = make_outline(C, pieces, 200, noise, &len, start, r);
     srsw_signal sig = {C, len, 24, pts, pieces, start};
@@ -506,6 +506,7 @@ static void test_curve_within(void **state) {
     tu_rng r;
     tu_seed(&r, 77);
     within_case(2, 1, 1, 0, 1, &r);        /* exact outline: collinear points dropped at D = 1 */
+    within_case(2, 1, 1, 0, 0.25, &r);     /* below a grid unit: the same, the rest lossless */
     within_case(2, 2, 1, 0, 500, &r);
     within_case(2, 2, 1, 3, 2000, &r);     /* noisy, two contours */
     within_case(2, 3, 0, 2, 800, &r);      /* open */
@@ -525,6 +526,8 @@ static void test_curve_within(void **state) {
     assert_int_equal(srsw_curve_encode_within(&sig, &o, 10, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
     o.max_error = -1;
     assert_int_equal(srsw_curve_encode_within(&sig, &o, 0, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, -1, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
+    assert_int_equal(srsw_curve_encode_within(&sig, &o, NAN, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
     sig.bit_depth = 4;
     assert_int_equal(srsw_curve_encode_within(&sig, &o, 10, NULL, 0, NULL, &buf, &n, NULL, NULL), SRSW_EINVAL);
     free(pts);

@@ -115,7 +115,11 @@ int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err,
         rc = put32(&b, &n, &cap, ch->decimals) || put(&b, &n, &cap, f, 6);
         if (!rc && ch->fmt.cell) rc = put(&b, &n, &cap, ch->fmt.cell, s->length);
     }
+    int stepped = s->step > 1;   /* RSL3 / RSL4: RSL1 / RSL2 with the step block */
+    if (!rc && stepped) rc = put32(&b, &n, &cap, s->step);
+    for (uint32_t c = 0; c < s->channels && !rc && stepped; c++) rc = put32(&b, &n, &cap, s->step_offset[c]);
     if (!rc) rc = put_template(&b, &n, &cap, tmpl, tn);
+    if (!rc && stepped) b[3] = (uint8_t)(b[3] + 2);
     free(zero); free(tmpl);
     if (rc) { free(b); if (err && !err[0]) cli_set_err(err, errlen, "layout: out of memory"); return -1; }
     *blob = b; *size = n;
@@ -124,7 +128,8 @@ int sig_layout_pack(const io_signal *s, uint8_t **blob, size_t *size, char *err,
 
 int sig_layout_unpack(const uint8_t *p, size_t n, io_signal *out, char *err, size_t errlen) {
     io_signal_init(out);
-    if (n < 14 || memcmp(p, "RSL", 3) || (p[3] != '1' && p[3] != '2')) { cli_set_err(err, errlen, "layout item: not one"); return -1; }
+    if (n < 14 || memcmp(p, "RSL", 3) || p[3] < '1' || p[3] > '4') { cli_set_err(err, errlen, "layout item: not one"); return -1; }
+    int stepped = p[3] >= '3', form = stepped ? p[3] - 2 : p[3];
     int format = p[4], curve = p[5];
     uint32_t C = get32(p + 6), len = get32(p + 10);
     size_t at = 14;
@@ -136,16 +141,26 @@ int sig_layout_unpack(const uint8_t *p, size_t n, io_signal *out, char *err, siz
         at += 10;
         if (cells) { if (n - at < len) goto bad; at += len; }
     }
+    const uint8_t *stp = p + at;
+    if (stepped) {
+        if ((n - at) / 4 < 1 + (size_t)C || get32(stp) < 2) goto bad;
+        for (uint32_t c = 0; c < C; c++) if (get32(stp + 4 + 4 * c) >= get32(stp)) goto bad;
+        at += 4 + 4 * (size_t)C;
+    }
     const uint8_t *tmpl;
     size_t tn;
     uint8_t *owned;
-    if (get_template(p[3], p + at, n - at, &tmpl, &tn, &owned)) goto bad;
+    if (get_template(form, p + at, n - at, &tmpl, &tn, &owned)) goto bad;
     int rc = format == IO_SIG_WAV ? io_read_wav_mem(tmpl, tn, "layout", out, err, errlen)
              : curve ? io_read_curve_mem(tmpl, tn, "layout", out, err, errlen)
                      : io_read_csv_mem(tmpl, tn, "layout", out, err, errlen);
     free(owned);
     if (rc) return -1;
     if (out->channels != C || out->length != len) { io_signal_free(out); goto bad; }
+    if (stepped) {
+        out->step = get32(stp);
+        for (uint32_t c = 0; c < C; c++) out->step_offset[c] = get32(stp + 4 + 4 * c);
+    }
     for (uint32_t c = 0; c < C; c++) {
         io_sig_channel *ch = &out->ch[c];
         ch->decimals = get32(chp);
@@ -236,6 +251,50 @@ static void interleave(const io_signal *s, int64_t bias, srsw_signal *sig) {
         for (uint32_t c = 0; c < s->channels; c++) sig->samples[(size_t)i * s->channels + c] = (int32_t)(s->ch[c].samples[i] - bias);
 }
 
+static uint64_t gcd64(uint64_t a, uint64_t b) { while (b) { uint64_t t = a % b; a = b; b = t; } return a; }
+
+/* Values on a coarser grid than their decimals (a CSV of half pixels with
+ * three decimals, audio with unused low bits): the largest step g that
+ * all of channel c's samples are k g + r_c apart on, over all channels (a
+ * curve's distances must stay Euclidean); the samples become k, and s
+ * records g and the r_c for the layout. */
+static void find_step(const srsw_signal *sig, io_signal *s) {
+    const uint32_t C = sig->channels;
+    uint64_t g = 0;
+    for (size_t i = 1; i < sig->length && g != 1; i++)
+        for (uint32_t c = 0; c < C; c++)
+            g = gcd64(g, (uint64_t)llabs((int64_t)sig->samples[i * C + c] - sig->samples[c]));
+    s->step = 0;
+    if (g < 2 || g > UINT32_MAX) return;
+    s->step = (uint32_t)g;
+    for (uint32_t c = 0; c < C; c++) {
+        int64_t r = (int64_t)sig->samples[c] % (int64_t)g;
+        s->step_offset[c] = (uint32_t)(r < 0 ? r + (int64_t)g : r);
+    }
+}
+
+/* The samples as k on s's step (none: unchanged). */
+static void apply_step(srsw_signal *sig, const io_signal *s) {
+    const uint32_t C = sig->channels;
+    if (s->step < 2) return;
+    const int64_t g = s->step;
+    for (size_t i = 0; i < sig->length; i++)
+        for (uint32_t c = 0; c < C; c++)
+            sig->samples[i * C + c] = (int32_t)(((int64_t)sig->samples[i * C + c] - s->step_offset[c]) / g);
+}
+
+/* Bits of a signed integer holding every sample (at least 8). */
+static uint32_t depth_of(const srsw_signal *sig) {
+    int64_t lo = 0, hi = 0;
+    for (size_t i = 0; i < (size_t)sig->length * sig->channels; i++) {
+        if (sig->samples[i] < lo) lo = sig->samples[i];
+        if (sig->samples[i] > hi) hi = sig->samples[i];
+    }
+    uint32_t d = 8;
+    while (d < 32 && (lo < -((int64_t)1 << (d - 1)) || hi > ((int64_t)1 << (d - 1)) - 1)) d++;
+    return d;
+}
+
 /* Whether two files decode to the same samples (and both decode). */
 static int same_decode(const uint8_t *a, size_t an, const uint8_t *b, size_t bn, int32_t *max_error) {
     srsw_signal x, y;
@@ -253,19 +312,20 @@ static int same_decode(const uint8_t *a, size_t an, const uint8_t *b, size_t bn,
 /* --max-distance: the library picks the points and their bound (a file
  * without layout); the kept rows then get their layout and are encoded
  * again at that bound, which gives the same coded points (checked). */
-static int encode_within(io_signal *s, srsw_signal *sig, const srsw_signal_options *o, int32_t Dg, const char *in,
+static int encode_within(io_signal *s, srsw_signal *sig, const srsw_signal_options *o, double D, const char *in,
                          uint8_t **rsw, size_t *rn) {
     char err[512] = "";
     uint8_t *first = NULL, *blob = NULL, *keep = malloc(s->length);
     size_t fn = 0, bn = 0;
     double dist;
     int32_t bound = -1;
-    int rc = keep ? srsw_curve_encode_within(sig, o, (uint32_t)Dg, NULL, 0, NULL, &first, &fn, keep, &dist) : SRSW_ENOMEM;
+    int rc = keep ? srsw_curve_encode_within(sig, o, D, NULL, 0, NULL, &first, &fn, keep, &dist) : SRSW_ENOMEM;
     if (rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); free(keep); return S_EXIT_ENCODE; }
     if (!same_decode(first, fn, first, fn, &bound)) rc = SRSW_EBOUND;
     io_signal_keep_rows(s, keep);
     sig->length = s->length;
-    interleave(s, 0, sig);
+    interleave(s, 0, sig);   /* (curves: no bias) */
+    apply_step(sig, s);
     int status = S_EXIT_OK;
     if (!rc && sig_layout_pack(s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
     if (!rc && !status) {
@@ -334,7 +394,6 @@ int rswenc_signal_main(int argc, char **argv) {
                        curve ? s.contour_start : NULL};
     int status = S_EXIT_OK;
     if (sig.bit_depth > 32) { fprintf(stderr, "rswenc: %s: values need more than 32 bits\n", in); status = S_EXIT_INPUT; }
-    if (!status && D >= 0) o.max_error = grid_units(&s, D);
     int32_t Dg = within > 0 ? grid_units(&s, within) : 0;
     if (!status && within > 0 && Dg < 1) {
         fprintf(stderr, "rswenc: --max-distance %g is below the grid step of %s\n", within, in);
@@ -342,10 +401,18 @@ int rswenc_signal_main(int argc, char **argv) {
     }
     sig.samples = status ? NULL : malloc((size_t)s.length * s.channels * sizeof *sig.samples + 1);
     if (!status && !sig.samples) { fprintf(stderr, "rswenc: out of memory\n"); status = S_EXIT_INPUT; }
-    if (!status) interleave(&s, bias, &sig);
+    if (!status) {
+        interleave(&s, bias, &sig);
+        find_step(&sig, &s);
+        apply_step(&sig, &s);
+        sig.bit_depth = depth_of(&sig);
+    }
+    /* bounds in grid units, then in steps of the coarser grid */
+    const uint32_t step = s.step > 1 ? s.step : 1;
+    if (!status && D >= 0) o.max_error = grid_units(&s, D) / (int32_t)step;
     uint8_t *blob = NULL, *rsw = NULL;
     size_t bn = 0, rn = 0;
-    if (!status && within > 0) status = encode_within(&s, &sig, &o, Dg, in, &rsw, &rn);
+    if (!status && within > 0) status = encode_within(&s, &sig, &o, (double)Dg / step, in, &rsw, &rn);
     else if (!status && sig_layout_pack(&s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
     else if (!status) {
         srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
@@ -447,11 +514,16 @@ static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, 
             if (!s->contour_start) { if (have) io_signal_free(&t); return -1; }
             memcpy(s->contour_start, d->piece_start, d->pieces * sizeof *s->contour_start);
         }
-        if (have) io_signal_free(&t);
+        if (have) {
+            s->step = t.step;
+            memcpy(s->step_offset, t.step_offset, sizeof s->step_offset);
+            io_signal_free(&t);
+        }
     }
-    int64_t bias = s->format == IO_SIG_WAV && s->ch[0].pcm_unsigned ? 128 : 0;
+    int64_t bias = s->format == IO_SIG_WAV && s->ch[0].pcm_unsigned ? 128 : 0, g = s->step > 1 ? s->step : 1;
     for (uint32_t i = 0; i < d->length; i++)
-        for (uint32_t c = 0; c < d->channels; c++) s->ch[c].samples[i] = d->samples[(size_t)i * d->channels + c] + bias;
+        for (uint32_t c = 0; c < d->channels; c++)
+            s->ch[c].samples[i] = g * d->samples[(size_t)i * d->channels + c] + (g > 1 ? s->step_offset[c] : 0) + bias;
     return 0;
 }
 

@@ -163,6 +163,11 @@ typedef struct io_signal {
     uint32_t contour_count;   /* >= 1 for a curve */
     uint32_t *contour_start;  /* contour_count row indices, [0] = 0 */
     int64_t contour_base;     /* the first contour's number in the file */
+    /* values on a coarser grid than their decimals say (every value of
+     * channel c is step * k + step_offset[c]): rswenc codes k, and the
+     * layout item carries step and offsets; step 0 or 1: none */
+    uint32_t step;
+    uint32_t step_offset[IO_SIG_MAX_CHANNELS];
 } io_signal;
 
 void io_signal_init(io_signal *s);

@@ -14,12 +14,13 @@
  * decoded segment (a', b').  That bounds the distance to the whole decoded
  * polyline from above.  Distances are computed in double on coordinates
  * below 2^32 apart; a point passes when its distance is below D by more
- * than a margin (1/1024 grid unit) far above the rounding error. */
+ * than a margin (1/1024 grid unit, or D / 4 for smaller D) far above the
+ * rounding error. */
 #include <math.h>
 #include <stdlib.h>
 #include "signal_core.h"
 
-#define WITHIN_MARGIN (1.0 / 1024)
+#define WITHIN_MARGIN (1.0 / 1024)   /* or D / 4, when that is smaller */
 
 typedef struct contour_view {
     const int32_t *pts;   /* the contour's first point, interleaved */
@@ -188,7 +189,8 @@ static void keep_if_smaller(within_best *best, const kept_set *ks, size_t points
  * sqrt 2: kept points moved that far move the segments at most D - t); if
  * that one fails the margin, down from it. */
 static int search_bound(const srsw_signal *s, const srsw_signal_options *opt, const kept_set *ks, double D, double t,
-                        const srsw_metadata *meta, size_t nmeta, const srsw_allocator *alloc, within_best *best) {
+                        double margin, const srsw_metadata *meta, size_t nmeta, const srsw_allocator *alloc,
+                        within_best *best) {
     double top = fmin(2 * D + 1, (double)SRSW_SIGNAL_MAX_ERROR + 1);
     int32_t lo = (int32_t)floor((D - t) / sqrt(2.0)), hi = (int32_t)top;
     int have_lo = 0;
@@ -199,7 +201,7 @@ static int search_bound(const srsw_signal *s, const srsw_signal_options *opt, co
         double dist;
         int rc = try_bound(s, opt, ks, d, meta, nmeta, alloc, &p, &n, &dist);
         if (rc) return rc;
-        if (dist <= D - WITHIN_MARGIN) {
+        if (dist <= D - margin) {
             keep_if_smaller(best, ks, s->length, p, n, dist, alloc);
             lo = d; have_lo = 1;
             continue;
@@ -216,11 +218,11 @@ static int search_bound(const srsw_signal *s, const srsw_signal_options *opt, co
  * coordinates must be exact) ... none (only collinear points dropped). */
 static const double tolerance_share[] = {1.0, 0.85, 0.7, 0.55, 0.4, 0.25, 0.1, 0.0};
 
-static int within_checked(const srsw_signal *s, const srsw_signal_options *opt, uint32_t max_distance,
+static int within_checked(const srsw_signal *s, const srsw_signal_options *opt, double max_distance,
                           const srsw_metadata *meta, size_t nmeta, const srsw_allocator *alloc) {
     if (!opt || !mem_hooks_valid(alloc) || (nmeta && !meta)) return SRSW_EINVAL;
     if (opt->kind != SRSW_KIND_CURVE || opt->max_error != -1) return SRSW_EINVAL;
-    if (max_distance < 1 || max_distance > SRSW_SIGNAL_MAX_ERROR) return SRSW_EINVAL;
+    if (!(max_distance > 0) || max_distance > SRSW_SIGNAL_MAX_ERROR) return SRSW_EINVAL;   /* NaN too */
     if (!s || !s->samples || s->length == 0 || s->channels < 1 || s->channels > SRSW_SIGNAL_MAX_CHANNELS)
         return SRSW_EINVAL;
     if (s->pieces > SRSW_SIGNAL_MAX_PIECES || (s->pieces > 1 && !s->piece_start)) return SRSW_EINVAL;
@@ -230,7 +232,7 @@ static int within_checked(const srsw_signal *s, const srsw_signal_options *opt, 
     return SRSW_OK;   /* the rest (depth, sample range, rule) checks the first encode */
 }
 
-int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options *opt, uint32_t max_distance,
+int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options *opt, double max_distance,
                              const srsw_metadata *meta, size_t meta_count, const srsw_allocator *alloc,
                              uint8_t **out, size_t *out_size, uint8_t *kept, double *certified_distance) {
     if (!out || !out_size) return SRSW_EINVAL;
@@ -246,16 +248,22 @@ int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options
     ks.sub.samples = mem_alloc_array(&mem, (size_t)curve->length * C, sizeof(int32_t));
     ks.sub.piece_start = P > 1 ? mem_alloc_array(&mem, P, sizeof(uint32_t)) : NULL;
     uint32_t *stack = mem_alloc_array(&mem, 2 * (size_t)curve->length + 4, sizeof *stack);
-    if (!ks.keep || !ks.sub.samples || (P > 1 && !ks.sub.piece_start) || !stack) rc = SRSW_ENOMEM;
+    uint8_t *prev = mem_alloc_array(&mem, curve->length, 1);   /* the last tolerance's kept set */
+    if (!ks.keep || !ks.sub.samples || (P > 1 && !ks.sub.piece_start) || !stack || !prev) rc = SRSW_ENOMEM;
+    uint32_t prev_len = 0;
     within_best best = {0};
     best.keep = mem_alloc_array(&mem, curve->length, 1);
     if (!best.keep) rc = SRSW_ENOMEM;
-    const double D = max_distance;
+    const double D = max_distance, margin = fmin(WITHIN_MARGIN, D / 4);
     for (size_t k = 0; !rc && k < sizeof tolerance_share / sizeof *tolerance_share; k++) {
-        double t = fmax(0, D * tolerance_share[k] - 2 * WITHIN_MARGIN);
+        double t = fmax(0, D * tolerance_share[k] - 2 * margin);
         build_kept(curve, opt->closed, t, &ks, stack);
-        rc = search_bound(curve, opt, &ks, D, t, meta, meta_count, alloc, &best);
+        if (k && ks.sub.length == prev_len && !memcmp(prev, ks.keep, curve->length)) continue;   /* same points */
+        rc = search_bound(curve, opt, &ks, D, t, margin, meta, meta_count, alloc, &best);
+        memcpy(prev, ks.keep, curve->length);
+        prev_len = ks.sub.length;
     }
+    mem_free(&mem, prev);
     mem_free(&mem, stack);
     mem_free(&mem, ks.sub.piece_start);
     mem_free(&mem, ks.sub.samples);

@@ -461,6 +461,29 @@ def rsw_curve(B, path, dec, conts, d, extra, tag):
     return (os.path.getsize(r), curve_distance(conts, dc), cerr)
 
 
+def strip_comments(B, path):
+    """the CSV without its '#' lines: the vertices alone, as Douglas-Peucker + xz stores them"""
+    o = B.tmp("csv")
+    with open(path) as f, open(o, "w") as g:
+        g.writelines(l for l in f if not l.startswith("#"))
+    return o
+
+
+def rsw_within(B, path, dec, conts, D, tag):
+    """-> (bytes, distance, points) for rswenc --max-distance D --curve --closed"""
+    r = B.rsw_enc(path, ["--max-distance", "%.*f" % (dec, D), "--curve", "--closed"], tag)
+    if not r:
+        return None
+    o = B.rsw_dec(r, "csv", tag)
+    if not o:
+        return (os.path.getsize(r), None, None)
+    _, dc = curve_contours(o)
+    if len(dc) != len(conts):
+        fail("%s: --max-distance: decoded contour count differs" % tag)
+        return (os.path.getsize(r), None, None)
+    return (os.path.getsize(r), max(dist_to_polygon(c, p) for c, p in zip(conts, dc)), sum(len(c) for c in dc))
+
+
 def curves(B, files, Ds, grid=False):
     log("curves: %d files x D = %s%s" % (len(files), " ".join(map(str, Ds)), " grid steps" if grid else ""))
     if grid:
@@ -483,14 +506,22 @@ def curves(B, files, Ds, grid=False):
            "vertex count, the first point, then x/y deltas) and compressed with `xz -9e` "
            "(.xz container) — `xz -9e --format=raw` (no container) beside it. 'coord err' = rsw's "
            "largest |decoded - original| coordinate (the bound it certifies). A dist above D is "
-           "flagged **OVER**. Target: rsw @ equal dist smaller than Douglas-Peucker + xz at every D.\n"]
+           "flagged **OVER**. `--max-distance D` (libsrsw 2.3) lets the file hold fewer points: each contour "
+           "keeps the points Douglas-Peucker keeps at a tolerance t <= D, coded with a coordinate bound the "
+           "encoder picks, the smallest file whose decoded polyline the encoder measured within D of every "
+           "original point; 'points' = how many the file holds. It is given the CSV as is (its '#' comment "
+           "line travels in the layout metadata) and without the comment lines ('no comments': the vertices "
+           "alone, what Douglas-Peucker + xz stores). Target: the smaller rsw of 'rsw @ equal dist' and "
+           "'--max-distance, no comments' smaller than Douglas-Peucker + xz at every D.\n"]
     return out + curve_rows(B, files, Ds, grid)
 
 
 def curve_rows(B, files, Ds, grid):
     out = [
-           "| curve | points | D | rsw --max-error D | coord err | dist | rsw @ equal dist: d | bytes | dist | DP vertices | DP + xz | DP + raw xz | dist | target rsw < DP + xz |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "| curve | points | D | rsw --max-error D | coord err | dist | rsw @ equal dist: d | bytes | dist "
+           "| rsw --max-distance D: points | bytes | dist | no comments: bytes | dist "
+           "| DP vertices | DP + xz | DP + raw xz | dist | target rsw < DP + xz |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
 
     def dd(x, D):
         if x is None or (isinstance(x, float) and math.isnan(x)):
@@ -522,13 +553,19 @@ def curve_rows(B, files, Ds, grid):
                 r = rsw_curve(B, f, dec, conts, 0, ["--closed"], name)
                 if r and r[1] is not None and r[1] <= D + 1e-9:
                     best = (0, r)
+            w = rsw_within(B, f, dec, conts, D, name)
+            wn = rsw_within(B, strip_comments(B, f), dec, conts, D, name + " (no comments)")
             dp = dp_stream(B, dec, conts, D)
+            sizes = [best[1][0]] if best else []
+            if wn and wn[1] is not None and wn[1] <= D + 1e-9:
+                sizes.append(wn[0])
             tgt = "–"
-            if best and dp and dp[0] is not None:
-                tgt = verdict(best[1][0] < dp[0])
-            out.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            if sizes and dp and dp[0] is not None:
+                tgt = verdict(min(sizes) < dp[0])
+            out.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 name, npts, Dg, fmt_b(r0 and r0[0]), dd(r0 and r0[2], D), dd(r0 and r0[1], D),
                 ("%g" % best[0]) if best else "–", fmt_b(best and best[1][0]), dd(best and best[1][1], D),
+                fmt_b(w and w[2]), fmt_b(w and w[0]), dd(w and w[1], D), fmt_b(wn and wn[0]), dd(wn and wn[1], D),
                 fmt_b(dp and dp[2]), fmt_b(dp and dp[0]), fmt_b(dp and dp[1]), dd(dp and dp[3], D), tgt))
     out.append("")
     return out
