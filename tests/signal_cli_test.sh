@@ -45,6 +45,69 @@ head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/
 { echo "a,b"; for i in $(seq 0 499); do echo "$((i % 13)).$((i % 10)),-$((i % 5))"; done; } > "$T/n.csv"
 ./rswenc "$T/n.csv" -o "$T/n.rsw" --lossless && ./rswdec "$T/n.rsw" -o "$T/nb.csv" && cmp -s "$T/n.csv" "$T/nb.csv" && ok || bad "numbers-only CSV"
 ./rswdec tests/data/signal_rsl1.rsw -o "$T/r1.csv" && cmp -s tests/data/signal_rsl1.expected.csv "$T/r1.csv" && ok || bad "RSL1 layout"
+# help: the signal and curve options are listed
+./rswenc --help > "$T/help" && grep -q -- "--max-distance" "$T/help" && grep -q -- "--curve" "$T/help" && ok || bad "rswenc --help lists --max-distance and --curve"
+./rswdec --help | grep -q -- "--svg" && ok || bad "rswdec --help lists --svg"
+# --max-distance D: fewer rows, the same comments and header, every original point within D
+# (Euclidean) of the decoded polyline of its contour (closed: the last point joins the first)
+within() {  # within D CLOSED ORIGINAL DECODED
+  awk -F, -v D="$1" -v closed="$2" '
+    function seg(px, py, ax, ay, bx, by,   ux, uy, L, t, ex, ey) {
+      ux = bx - ax; uy = by - ay; L = ux * ux + uy * uy
+      t = L > 0 ? ((px - ax) * ux + (py - ay) * uy) / L : 0
+      if (t < 0) t = 0
+      if (t > 1) t = 1
+      ex = px - ax - t * ux; ey = py - ay - t * uy
+      return sqrt(ex * ex + ey * ey)
+    }
+    FNR == 1 { f++; head = 0 }
+    /^#/ { next }
+    !head { head = 1; for (i = 1; i <= NF; i++) col[f, $i] = i; next }
+    { k = col[f, "contour"] ? $col[f, "contour"] : 0 }
+    f == 1 { n++; ox[n] = $col[1, "x"]; oy[n] = $col[1, "y"]; oc[n] = k; next }
+    { m[k]++; qx[k, m[k]] = $col[2, "x"]; qy[k, m[k]] = $col[2, "y"]; rows++ }
+    END {
+      worst = 0
+      for (i = 1; i <= n; i++) {
+        k = oc[i]; M = m[k]; best = 1e300
+        for (j = 1; j <= M; j++) {
+          j2 = j < M ? j + 1 : (closed ? 1 : j)
+          d = seg(ox[i], oy[i], qx[k, j], qy[k, j], qx[k, j2], qy[k, j2])
+          if (d < best) best = d
+        }
+        if (best > worst) worst = best
+      }
+      printf "%d points, %d kept, largest distance %.4f\n", n, rows, worst
+      exit !(rows > 0 && rows < n && worst <= D + 1e-9)
+    }' "$3" "$4"
+}
+# two contours: an ellipse rounded to integers and a square traced point by point
+{ echo "# generated: two contours"; echo "x,y,contour"
+  awk 'BEGIN { for (i = 0; i < 240; i++) printf "%d,%d,0\n", 300 * cos(i * 0.0261799), 200 * sin(i * 0.0261799)
+               for (i = 0; i < 100; i++) printf "%d,0,1\n", 1000 + i
+               for (i = 0; i < 100; i++) printf "1100,%d,1\n", i
+               for (i = 0; i < 100; i++) printf "%d,100,1\n", 1100 - i
+               for (i = 0; i < 100; i++) printf "1000,%d,1\n", 100 - i }'; } > "$T/w.csv"
+for mode in closed open; do
+  flag=--closed; [ $mode = open ] && flag=--curve
+  rm -f "$T/w.rsw" "$T/wb.csv"
+  ./rswenc "$T/w.csv" $flag --max-distance 4 -o "$T/w.rsw" && ./rswdec "$T/w.rsw" -o "$T/wb.csv" \
+    && [ "$(sed -n 1,2p "$T/w.csv")" = "$(sed -n 1,2p "$T/wb.csv")" ] \
+    && within 4 $([ $mode = closed ] && echo 1 || echo 0) "$T/w.csv" "$T/wb.csv" > "$T/within" && ok \
+    || bad "--max-distance 4, $mode contours: $(cat "$T/within" 2>/dev/null)"
+done
+H=/work/shared/corpus/curve/horse_outline.csv
+if [ -f "$H" ]; then
+  ./rswenc "$H" --curve --closed --max-distance 4 -o "$T/h.rsw" && ./rswdec "$T/h.rsw" -o "$T/h.csv" \
+    && within 4 1 "$H" "$T/h.csv" > "$T/within" && ok || bad "--max-distance 4, horse outline: $(cat "$T/within" 2>/dev/null)"
+fi
+# --max-distance: curves only, instead of -q/--max-error/--lossless, a distance of a grid unit or more
+for args in "--max-distance 4" "--closed --max-distance 4 --max-error 1" "--closed --max-distance 4 -q 50" \
+            "--closed --lossless --max-distance 4" "--closed --max-distance 0" "--closed --max-distance -2" \
+            "--closed --max-distance abc" "--closed --max-distance 4x" "--closed --max-distance 0.5"; do
+  rm -f "$T/x.rsw"; ./rswenc "$T/w.csv" -o "$T/x.rsw" $args 2> "$T/err"; st=$?
+  [ $st = 1 ] && [ -s "$T/err" ] && [ ! -e "$T/x.rsw" ] && ok || bad "rswenc $args: exit $st (want 1), output $([ -e "$T/x.rsw" ] && echo written || echo none)"
+done
 # malformed inputs: an error naming the problem, nothing written
 printf 'a,b\n1,2\n3,x,5\n' > "$T/m1.csv"
 printf 'a,b\n1,2\n3,\n' > "$T/m2.csv"

@@ -90,6 +90,18 @@ static void usage(FILE *f)
     cli_print_options(f, options, O_COUNT);
     fprintf(f,
 "\n"
+"Signals and curves (an INPUT file, not '-', that holds one) take -o, --info,\n"
+"--strict and:\n"
+"      --level K       the coarse signal, or a curve's control polygon, of\n"
+"                      pyramid level K (0..16; not for predictive files)\n"
+"      --svg FILE      an SVG of channels 0 and 1 as x, y: one polyline per\n"
+"                      level, coarse (light) to fine (dark)\n"
+"-o FILE writes WAV for .wav, CSV for .csv, .tsv, .txt, else the input's\n"
+"format.  The full decode has the input's layout (comments, header, text\n"
+"columns, number formats, WAV chunks: a lossless file gives the same bytes);\n"
+"--level K and a truncated file give the numeric columns only.\n"
+"See rswdec(1), SIGNALS AND CURVES.\n"
+"\n"
 "Metadata stored in the file (ICC profile, EXIF, XMP, text) is written to PNG\n"
 "output, and the samples are restored as the encoder's input had them (PNG\n"
 "sBIT and container depth, PNM maxval; a maxval other than 2^n-1 needs PNM\n"
