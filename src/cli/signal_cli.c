@@ -309,38 +309,74 @@ static int same_decode(const uint8_t *a, size_t an, const uint8_t *b, size_t bn,
     return same;
 }
 
-/* --max-distance: the library picks the points and their bound (a file
- * without layout); the kept rows then get their layout and are encoded
- * again at that bound, which gives the same coded points (checked). */
-static int encode_within(io_signal *s, srsw_signal *sig, const srsw_signal_options *o, double D, const char *in,
-                         uint8_t **rsw, size_t *rn) {
-    char err[512] = "";
-    uint8_t *first = NULL, *blob = NULL, *keep = malloc(s->length);
-    size_t fn = 0, bn = 0;
-    double dist;
-    int32_t bound = -1;
-    int rc = keep ? srsw_curve_encode_within(sig, o, D, NULL, 0, NULL, &first, &fn, keep, &dist) : SRSW_ENOMEM;
-    if (rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); free(keep); return S_EXIT_ENCODE; }
-    if (!same_decode(first, fn, first, fn, &bound)) rc = SRSW_EBOUND;
-    io_signal_keep_rows(s, keep);
+/* Samples of s (minus bias) interleaved into sig, on s's step; bit depth
+ * `depth`, or (0) what they need. */
+static void fill_samples(const io_signal *s, int64_t bias, srsw_signal *sig, uint32_t depth) {
     sig->length = s->length;
-    interleave(s, 0, sig);   /* (curves: no bias) */
+    interleave(s, bias, sig);
     apply_step(sig, s);
-    int status = S_EXIT_OK;
-    if (!rc && sig_layout_pack(s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
-    if (!rc && !status) {
-        srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
+    sig->bit_depth = depth ? depth : depth_of(sig);
+}
+
+/* One file of s as it stands (-q / --max-error grid units Dg, or -1):
+ * layout packed, signal encoded. */
+static int encode_plain(const io_signal *s, int64_t bias, srsw_signal *sig, uint32_t depth, srsw_signal_options o,
+                        int32_t Dg, uint8_t **rsw, size_t *rn) {
+    char err[512] = "";
+    uint8_t *blob = NULL;
+    size_t bn = 0;
+    fill_samples(s, bias, sig, depth);
+    if (Dg >= 0) o.max_error = Dg / (int32_t)(s->step > 1 ? s->step : 1);
+    if (sig_layout_pack(s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); return SRSW_ENOMEM; }
+    srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
+    int32_t bound;
+    int rc = srsw_signal_encode(sig, &o, &m, 1, NULL, rsw, rn, &bound);
+    free(blob);
+    return rc;
+}
+
+/* The library's pick of points and bound for s as it stands, distance Dg
+ * grid units (a file without layout, and the kept points). */
+static int pick_within(const io_signal *s, srsw_signal *sig, const srsw_signal_options *o, int32_t Dg, uint8_t **f,
+                       size_t *fn, uint8_t *keep) {
+    fill_samples(s, 0, sig, 0);   /* (curves: no bias) */
+    double dist;
+    return srsw_curve_encode_within(sig, o, (double)Dg / (s->step > 1 ? s->step : 1), NULL, 0, NULL, f, fn, keep, &dist);
+}
+
+/* --max-distance: the library picks the points and their bound (with and
+ * without the coarser grid when both apply: the smaller file); the kept
+ * rows then get their layout and are encoded again at that bound, which
+ * gives the same coded points (checked). */
+static int encode_within(io_signal *s, srsw_signal *sig, const srsw_signal_options *o, int32_t Dg, int both,
+                         uint8_t **rsw, size_t *rn) {
+    uint8_t *first = NULL, *other = NULL, *keep = malloc(s->length), *keep2 = malloc(s->length);
+    size_t fn = 0, on = 0;
+    int rc = keep && keep2 ? pick_within(s, sig, o, Dg, &first, &fn, keep) : SRSW_ENOMEM;
+    uint32_t depth = sig->bit_depth;   /* the re-encode must see what the pick saw */
+    if (!rc && both) {
+        uint32_t step = s->step;
+        s->step = 0;
+        rc = pick_within(s, sig, o, Dg, &other, &on, keep2);
+        if (!rc && on < fn) {
+            srsw_free(NULL, first); first = other; fn = on; other = NULL;
+            memcpy(keep, keep2, s->length);
+            depth = sig->bit_depth;
+        } else s->step = step;
+    }
+    int32_t bound = -1, b2;
+    if (!rc && !same_decode(first, fn, first, fn, &bound)) rc = SRSW_EBOUND;
+    if (!rc) {
+        io_signal_keep_rows(s, keep);
         srsw_signal_options oo = *o;
         oo.max_error = bound;
-        int32_t b2;
-        rc = srsw_signal_encode(sig, &oo, &m, 1, NULL, rsw, rn, &b2);
+        rc = encode_plain(s, 0, sig, depth, oo, -1, rsw, rn);
         if (!rc && !same_decode(first, fn, *rsw, *rn, &b2)) rc = SRSW_EBOUND;
     }
-    if (rc && !status) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); status = S_EXIT_ENCODE; }
-    if (status) { srsw_free(NULL, *rsw); *rsw = NULL; }
-    srsw_free(NULL, first);
-    free(blob); free(keep);
-    return status;
+    if (rc) { srsw_free(NULL, *rsw); *rsw = NULL; }
+    srsw_free(NULL, first); srsw_free(NULL, other);
+    free(keep); free(keep2);
+    return rc;
 }
 
 int rswenc_signal_main(int argc, char **argv) {
@@ -407,22 +443,31 @@ int rswenc_signal_main(int argc, char **argv) {
         apply_step(&sig, &s);
         sig.bit_depth = depth_of(&sig);
     }
-    /* bounds in grid units, then in steps of the coarser grid */
-    const uint32_t step = s.step > 1 ? s.step : 1;
-    if (!status && D >= 0) o.max_error = grid_units(&s, D) / (int32_t)step;
-    uint8_t *blob = NULL, *rsw = NULL;
-    size_t bn = 0, rn = 0;
-    if (!status && within > 0) status = encode_within(&s, &sig, &o, (double)Dg / step, in, &rsw, &rn);
-    else if (!status && sig_layout_pack(&s, &blob, &bn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_ENCODE; }
+    /* a bound of at least one step of the coarser grid: the file on that
+     * grid and the one on the decimals' grid, the smaller kept (errors on
+     * the coarser grid are whole steps, the finer one uses all of D) */
+    int32_t Derr = D >= 0 ? grid_units(&s, D) : -1;
+    const uint32_t step = s.step;
+    int both = step > 1 && (within > 0 ? Dg : Derr) >= (int32_t)step;
+    uint8_t *rsw = NULL;
+    size_t rn = 0;
+    int rc = SRSW_OK;
+    if (!status && within > 0) rc = encode_within(&s, &sig, &o, Dg, both, &rsw, &rn);
     else if (!status) {
-        srsw_metadata m = {SRSW_META_TEXT, SIG_LAYOUT_META, blob, bn};
-        int32_t bound;
-        int rc = srsw_signal_encode(&sig, &o, &m, 1, NULL, &rsw, &rn, &bound);
-        if (rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); status = S_EXIT_ENCODE; }
+        rc = encode_plain(&s, bias, &sig, 0, o, Derr, &rsw, &rn);
+        if (!rc && both) {
+            uint8_t *r2 = NULL;
+            size_t n2 = 0;
+            s.step = 0;
+            rc = encode_plain(&s, bias, &sig, 0, o, Derr, &r2, &n2);
+            if (!rc && n2 < rn) { srsw_free(NULL, rsw); rsw = r2; rn = n2; }
+            else srsw_free(NULL, r2);
+        }
     }
+    if (!status && rc) { fprintf(stderr, "rswenc: %s: %s\n", in, srsw_strerror(rc)); status = S_EXIT_ENCODE; }
     if (!status && cli_write_file_atomic(outp, rsw, rn, err, sizeof err)) { fprintf(stderr, "rswenc: %s\n", err); status = S_EXIT_OUTPUT; }
     srsw_free(NULL, rsw);
-    free(blob); free(sig.samples);
+    free(sig.samples);
     io_signal_free(&s);
     return status;
 }
