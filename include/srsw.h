@@ -476,7 +476,8 @@ SRSW_API int srsw_signal_encode(const srsw_signal *sig, const srsw_signal_option
  * with a coordinate bound the encoder picks; of the (t, bound) pairs tried
  * the smallest file is kept whose decode passes within max_distance = D
  * > 0 grid units (Euclidean over the channels; D may be below 1: then
- * only collinear points go and the rest is lossless) of every original point, each
+ * only points within D of their chord go, and the bound is 0 or 1) of
+ * every original point, each
  * measured against the decoded segment between the kept points around it
  * (so the distance to the decoded polyline is at most that).  opt->kind
  * must be SRSW_KIND_CURVE and opt->max_error -1: the encoder sets the

@@ -951,6 +951,9 @@ static int signal_dispatch(int argc, char **argv)
     size_t size;
     char err[256];
     int i, k, st;
+    for (i = 1; i < argc; i++)   /* the image side prints them */
+        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help") || !strcmp(argv[i], "--version"))
+            return -1;
     for (i = 1; i < argc && !in; i++) {
         int skip = 0;
         for (k = 0; k < (int)(sizeof with_value / sizeof with_value[0]); k++)

@@ -7,6 +7,7 @@
  * (the file's comments, header, text columns, number formats, WAV chunks)
  * is a template of the input with zero samples, packed with the number
  * formats that zeros would not show. */
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -391,8 +392,10 @@ int rswenc_signal_main(int argc, char **argv) {
         if (!strcmp(a, "-o") && v) { outp = v; i++; }
         else if (!strcmp(a, "-q") && v) { if (cli_parse_long(v, 1, 100, &l)) return usage("bad quality '%s'", v); o.quality = (int)l; quality_asked = 1; i++; }
         else if (!strcmp(a, "--max-error") && v) {
-            char *e; D = strtod(v, &e);
-            if (*e || !(D >= 0) || D > 1e12) return usage("bad --max-error '%s'", v);
+            char *e; double d = strtod(v, &e);
+            if (*e || !(d >= 0) || d > 1e12) return usage("bad --max-error '%s'", v);
+            if (D >= 0 && D != d) return usage("%s", "conflicting --max-error/--lossless");
+            D = d;
             i++;
         }
         else if (!strcmp(a, "--max-distance") && v) {
@@ -400,7 +403,10 @@ int rswenc_signal_main(int argc, char **argv) {
             if (*e || !(within > 0) || within > 1e12) return usage("bad --max-distance '%s' (a distance > 0)", v);
             i++;
         }
-        else if (!strcmp(a, "--lossless")) D = 0;
+        else if (!strcmp(a, "--lossless")) {
+            if (D > 0) return usage("%s", "conflicting --max-error/--lossless");
+            D = 0;
+        }
         else if (!strcmp(a, "--filter") && v) { if (!(o.rule = parse_rule(v))) return usage("unknown filter '%s'", v); pyramid_asked = 1; i++; }
         else if (!strcmp(a, "--method") && v) { if ((method = parse_method(v)) < 0) return usage("unknown method '%s'", v); i++; }
         else if (!strcmp(a, "--closed")) { o.closed = 1; curve = 1; }
@@ -478,17 +484,39 @@ static const char *rule_name(int r) {
     return r == SRSW_RULE_CUBIC ? "cubic" : r == SRSW_RULE_CHAIKIN ? "chaikin" : r == SRSW_RULE_FABER ? "faber" : "dlg";
 }
 
-static void print_info(const srsw_signal_info *in) {
+/* The layout item of a decoded file, unpacked into t (0), or -1. */
+static int find_layout(const srsw_metadata *meta, size_t nmeta, io_signal *t, char *err, size_t errlen) {
+    for (size_t i = 0; i < nmeta; i++)
+        if (!strcmp(meta[i].name, SIG_LAYOUT_META) || !strcmp(meta[i].name, SIG_LAYOUT_META_OLD))
+            return sig_layout_unpack(meta[i].data, meta[i].size, t, err, errlen);
+    return -1;
+}
+
+/* A bound in coded units as the file's own: steps of the coarser grid,
+ * grid units of the decimals (the first channel's). */
+static void print_bound(const char *what, int32_t b, const io_signal *lay) {
+    if (!lay) { printf("%s: %d (grid units)\n", what, b); return; }
+    double v = (double)b * (lay->step > 1 ? lay->step : 1) / pow(10.0, lay->ch[0].decimals);
+    if (lay->step > 1) printf("%s: %d steps of %u grid units = %.*f\n", what, b, lay->step, (int)lay->ch[0].decimals, v);
+    else printf("%s: %d grid units = %.*f\n", what, b, (int)lay->ch[0].decimals, v);
+}
+
+static void print_info(const srsw_signal_info *in, const io_signal *lay) {
     printf("kind: %s\nrule: %s %s\nchannels: %u\nlength: %u\nbit depth: %u\nlevels: %u\npieces: %u\n",
            in->kind == SRSW_KIND_CURVE ? "curve" : "signal", rule_name(in->rule), in->closed ? "closed" : "open",
            in->channels, in->length, in->bit_depth, in->levels, in->pieces);
     if (in->tile_length) printf("tile length: %u\n", in->tile_length);
     if (in->block_length) printf("coding: linear prediction, blocks of %u samples\n", in->block_length);
-    if (in->max_error >= 0) printf("max error: %d (grid units)\n", in->max_error);
+    if (lay && lay->step > 1) printf("coarser grid: steps of %u grid units\n", lay->step);
+    if (in->max_error >= 0) print_bound("max error", in->max_error, lay);
     else printf("quality: %d\n", in->quality);
     printf("segments: %u of %u complete%s\n", in->segments_complete, in->segments, in->complete ? "" : " (truncated)");
     for (uint32_t k = 1; k <= in->segments; k++)
-        if (in->level_bound[k] >= 0) printf("bound after %u segments: %d\n", k, in->level_bound[k]);
+        if (in->level_bound[k] >= 0) {
+            char what[48];
+            snprintf(what, sizeof what, "bound after %u segments", k);
+            print_bound(what, in->level_bound[k], lay);
+        }
 }
 
 /* One polyline per level, coarse (light) to fine (dark), like the
@@ -535,11 +563,8 @@ static int write_svg(const char *path, const uint8_t *data, size_t size, uint32_
  * full signal is there, else a plain CSV (WAV for .wav) of the same grid. */
 static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, int full, io_signal *s,
                  char *err, size_t errlen) {
-    const srsw_metadata *lay = NULL;
-    for (size_t i = 0; i < nmeta; i++)
-        if (!strcmp(meta[i].name, SIG_LAYOUT_META) || !strcmp(meta[i].name, SIG_LAYOUT_META_OLD)) lay = &meta[i];
     io_signal t;
-    int have = lay && !sig_layout_unpack(lay->data, lay->size, &t, err, errlen);
+    int have = !find_layout(meta, nmeta, &t, err, errlen);
     if (have && full && t.channels == d->channels && t.length == d->length) { *s = t; }
     else {
         io_signal_init(s);
@@ -572,32 +597,76 @@ static int to_io(const srsw_signal *d, const srsw_metadata *meta, size_t nmeta, 
     return 0;
 }
 
+static int dec_usage(const char *fmt, const char *arg) {
+    fprintf(stderr, "rswdec: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\nusage: rswdec IN.rsw -o OUT.wav|OUT.csv [--level K] [--bytes N] [--svg FILE] [--strict]\n"
+                    "       rswdec --info IN.rsw      (signal and curve files; see rswdec --help)\n");
+    return S_EXIT_USAGE;
+}
+
 int rswdec_signal_main(int argc, char **argv, const uint8_t *data, size_t size) {
     const char *outp = NULL, *svg = NULL;
-    int info = 0, strict = 0;
-    long level = 0;
+    int info = 0, strict = 0, have_in = 0;
+    long level = 0, bytes = -1;
+    srsw_decode_options dopt;   /* max_pixels bounds channels x length */
+    srsw_decode_options_default(&dopt);
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        if (!strcmp(a, "-o") && v) { outp = v; i++; }
+        if ((!strcmp(a, "-o") || !strcmp(a, "--output")) && v) { outp = v; i++; }
         else if (!strcmp(a, "--level") && v) {
-            if (cli_parse_long(v, 0, 16, &level)) { fprintf(stderr, "rswdec: bad level '%s'\n", v); return S_EXIT_USAGE; }
+            if (cli_parse_long(v, 0, 16, &level)) return dec_usage("bad level '%s' (0..16)", v);
             i++;
         }
+        else if (!strcmp(a, "--bytes") && v) {
+            if (cli_parse_long(v, 0, LONG_MAX, &bytes)) return dec_usage("bad byte count '%s'", v);
+            i++;
+        }
+        else if (!strcmp(a, "--max-pixels") && v) {
+            long mp;
+            if (cli_parse_long(v, 0, LONG_MAX, &mp)) return dec_usage("bad --max-pixels '%s'", v);
+            dopt.max_pixels = (uint64_t)mp;
+            i++;
+        }
+        /* the image decoder's: signals decode on one thread, in C */
+        else if ((!strcmp(a, "--threads") || !strcmp(a, "--cpu")) && v) i++;
+        else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {}
         else if (!strcmp(a, "--svg") && v) { svg = v; i++; }
         else if (!strcmp(a, "--info")) info = 1;
         else if (!strcmp(a, "--strict")) strict = 1;
+        else if (a[0] != '-' && !have_in) have_in = 1;
+        else return dec_usage("'%s' is not an option for signal and curve files", a);
     }
+    if (!outp && !info && !svg) return dec_usage("%s", "an output is needed (-o FILE, --svg FILE or --info)");
+    if (bytes >= 0 && (size_t)bytes < size) size = (size_t)bytes;
     srsw_signal d;
     srsw_signal_info in;
     srsw_metadata *meta = NULL;
     size_t nmeta = 0;
-    int rc = srsw_signal_decode(data, size, (uint32_t)level, NULL, NULL, &d, &in, &meta, &nmeta);
-    if (info && (rc == SRSW_OK || d.samples)) print_info(&in);
+    int rc = srsw_signal_decode(data, size, (uint32_t)level, &dopt, NULL, &d, &in, &meta, &nmeta);
+    if (rc == SRSW_EINVAL && level > 0) {   /* a level the file does not have? */
+        srsw_signal_info in0;
+        srsw_signal d0;
+        int r0 = srsw_signal_decode(data, size, 0, &dopt, NULL, &d0, &in0, NULL, NULL);
+        srsw_signal_free(NULL, &d0, NULL, 0);
+        if (r0 == SRSW_OK || d0.samples) {
+            srsw_signal_free(NULL, &d, meta, nmeta);
+            fprintf(stderr, "rswdec: --level %ld: the file has levels 0..%u%s\n", level, in0.levels,
+                    in0.block_length ? " (a predictive file: level 0 only)" : "");
+            return S_EXIT_USAGE;
+        }
+    }
+    char err[512] = "";
+    io_signal lay;
+    int have_lay = (rc == SRSW_OK || d.samples) && !find_layout(meta, nmeta, &lay, err, sizeof err);
+    if (info && (rc == SRSW_OK || d.samples)) print_info(&in, have_lay ? &lay : NULL);
+    if (have_lay) io_signal_free(&lay);
+    err[0] = 0;
     if (!d.samples) { fprintf(stderr, "rswdec: %s\n", srsw_strerror(rc)); srsw_signal_free(NULL, &d, meta, nmeta); return S_EXIT_INPUT; }
-    int status = rc ? S_EXIT_PARTIAL : S_EXIT_OK;
+    int status = rc && (outp || svg) ? S_EXIT_PARTIAL : S_EXIT_OK;   /* --info alone: 0, as for images */
     if (rc) fprintf(stderr, "rswdec: warning: %s: decoded what came before\n", srsw_strerror(rc));
     if (rc && strict) status = S_EXIT_INPUT;
-    char err[512] = "";
+    if (status != S_EXIT_INPUT && svg && in.channels < 2) fprintf(stderr, "rswdec: warning: --svg needs x and y: one channel, no SVG written\n");
     if (status != S_EXIT_INPUT && svg && in.channels >= 2 &&
         write_svg(svg, data, size, in.levels, in.closed)) { fprintf(stderr, "rswdec: cannot write %s\n", svg); status = S_EXIT_OUTPUT; }
     if (status != S_EXIT_INPUT && outp) {

@@ -15,7 +15,7 @@
 #                              run.sh's large image) streamed to OUT as PPM
 #   bl_mosaic_cached W H       same, cached in BENCH_OUT/speed; prints path
 #   bl_run PREFIX CMD...       runs CMD under /usr/bin/time -v; sets TM_WALL
-#                              (s), TM_CPU (user+sys s), TM_RSS (KiB, or
+#                              (s), TM_CPU (user+sys s), TM_USER, TM_SYS, TM_RSS (KiB, or
 #                              empty), TM_RC; stdout/stderr in PREFIX.out/.err
 #   bl_median X...             median of numbers
 #   bl_rsw_q                   rsw -q giving ~1 bpp on the 2048x2048 top-left
@@ -101,7 +101,7 @@ bl_run() {
     local pre=$1; shift
     local pin=(); [ -n "${BL_PIN:-}" ] && command -v taskset > /dev/null && pin=(taskset -c "$BL_PIN")
     local t0 t1
-    TM_RSS= TM_CPU=
+    TM_RSS= TM_CPU= TM_USER= TM_SYS=
     t0=$EPOCHREALTIME
     if [ -x /usr/bin/time ]; then
         ( [ -n "${BL_VLIMIT_KB:-}" ] && ulimit -v "$BL_VLIMIT_KB"
@@ -117,6 +117,8 @@ bl_run() {
     if [ -s "$pre.time" ]; then
         TM_RSS=$(sed -n 's/^[[:space:]]*Maximum resident set size (kbytes): *//p' "$pre.time" | head -1)
         TM_CPU=$(awk -F': *' '/User time \(seconds\)/{u=$2} /System time \(seconds\)/{s=$2} END{if (u != "") printf "%.2f", u + s}' "$pre.time")
+        TM_USER=$(awk -F': *' '/User time \(seconds\)/{print $2}' "$pre.time")
+        TM_SYS=$(awk -F': *' '/System time \(seconds\)/{print $2}' "$pre.time")
     fi
     rm -f "$pre.time"
     return $TM_RC
