@@ -45,6 +45,23 @@ head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/
 { echo "a,b"; for i in $(seq 0 499); do echo "$((i % 13)).$((i % 10)),-$((i % 5))"; done; } > "$T/n.csv"
 ./rswenc "$T/n.csv" -o "$T/n.rsw" --lossless && ./rswdec "$T/n.rsw" -o "$T/nb.csv" && cmp -s "$T/n.csv" "$T/nb.csv" && ok || bad "numbers-only CSV"
 ./rswdec tests/data/signal_rsl1.rsw -o "$T/r1.csv" && cmp -s tests/data/signal_rsl1.expected.csv "$T/r1.csv" && ok || bad "RSL1 layout"
+# rswdec's options on signal files: --output and --bytes work; an unknown option, no output
+# and a level the file lacks are usage errors (exit 1) that write nothing; --info alone exits 0
+./rswdec "$T/d.rsw" --output "$T/o1.csv" && cmp -s "$T/d.csv" "$T/o1.csv" && ok || bad "rswdec --output"
+./rswdec "$T/d.rsw" --bytes 300 -o "$T/o2.csv" 2>/dev/null; [ $? = 5 ] && [ -s "$T/o2.csv" ] && ok || bad "rswdec --bytes 300: exit 5, a partial output"
+./rswdec "$T/d.rsw" --frobnicate -o "$T/o3.csv" 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/o3.csv" ] && ok || bad "unknown rswdec option refused"
+./rswdec "$T/d.rsw" 2>/dev/null; [ $? = 1 ] && ok || bad "rswdec without an output refused"
+./rswdec "$T/dp.rsw" --level 9 -o "$T/o4.csv" 2> "$T/err"; [ $? = 1 ] && grep -q "levels 0\.\." "$T/err" && [ ! -e "$T/o4.csv" ] && ok || bad "a level the file lacks: exit 1 saying its levels"
+./rswdec "$T/cut.rsw" --info > /dev/null 2>&1; [ $? = 0 ] && ok || bad "--info alone on a truncated file exits 0"
+./rswenc "$T/s.csv" -o "$T/x.rsw" --lossless --max-error 0.05 2>/dev/null; [ $? = 1 ] && [ ! -e "$T/x.rsw" ] && ok || bad "--lossless with --max-error refused"
+# values on a coarser grid than their decimals (halves written with three decimals): coded in
+# steps of it (--info says so), lossless gives the same bytes, the bound holds in the file's units
+{ echo "x,y"; for i in $(seq 0 399); do echo "$((i % 37)).$(( (i % 2) * 5 ))00,$((i / 3)).500"; done; } > "$T/h.csv"
+./rswenc "$T/h.csv" -o "$T/h.rsw" --lossless && ./rswdec "$T/h.rsw" -o "$T/hb.csv" && cmp -s "$T/h.csv" "$T/hb.csv" \
+  && ./rswdec "$T/h.rsw" --info | grep -q "coarser grid: steps of 500" && ok || bad "coarser grid: lossless, --info"
+./rswenc "$T/h.csv" -o "$T/h2.rsw" --max-error 1.2 && ./rswdec "$T/h2.rsw" -o "$T/h2.csv" && \
+  paste -d, "$T/h.csv" "$T/h2.csv" | awk -F, 'NR>1 { for (k = 1; k <= 2; k++) { d = $k - $(k+2); if (d < 0) d = -d; if (d > 1.2 + 1e-9) bad = 1 } } END { exit bad }' \
+  && ok || bad "coarser grid: --max-error 1.2"
 # help: the signal and curve options are listed
 ./rswenc --help > "$T/help" && grep -q -- "--max-distance" "$T/help" && grep -q -- "--curve" "$T/help" && ok || bad "rswenc --help lists --max-distance and --curve"
 ./rswdec --help | grep -q -- "--svg" && ok || bad "rswdec --help lists --svg"
