@@ -3,13 +3,17 @@
 
 It shares no code with libsrsw; its purpose is to show that the format
 document is enough to decode the conformance vectors bit-exactly, in format
-versions 1 and 2. It is slow (pure Python) and meant for the small vectors
-only.
+versions 1 and 2: images, and (version 2) signals and curves (§17). It is
+slow (pure Python) and meant for the small vectors only.
 
     python3 spec/vectors/refdec.py                  check every line of SHA256SUMS and ERRORS
     python3 spec/vectors/refdec.py --max-size N     ... whose vector has at most N bytes
     python3 spec/vectors/refdec.py FILE.rsw         print the SHA-256 of the full decode
     python3 spec/vectors/refdec.py --meta FILE.rsw  list the meta items a decoder keeps
+    python3 spec/vectors/refdec.py --samples [--level K] [--bytes N] FILE.rsw
+                                                    a signal's or curve's samples at level K
+                                                    (of its first N bytes): one line per
+                                                    sample, channels separated by spaces
 
 The check prints "ok", "FAIL" or "skip" per line and a summary; it exits 1
 if a line failed (tests/refdec_check.sh runs it in `make check`).
@@ -431,6 +435,316 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax):  # §10.7
     return [(v + 128) >> 8 for v in a], cw, ch
 
 
+# ---- §17 signals and curves ------------------------------------------------------
+# A signal (kind 1) or curve (kind 2) file: the image container with pieces
+# in the place of tiles (§17.1), its own HEAD (§17.2), one line per piece and
+# channel through the rules of §17.3, the band coder of §7 and §8 (version 2)
+# with h = 1 (§17.4), or per-block linear prediction (§17.6).
+SIG_MAX = 1 << 50            # §17.4: dequantized values and synthesis outputs within ±2^50
+SIG_HEAD_MAX = 32 + 2 * 17 + 1 + 4 * 18 + 4 * 65536   # §17.2: the longest HEAD a signal decoder reads
+
+# §17.3: per (rule, closed): the smallest length that splits, the wanted
+# parity of the fitted length f (1: odd, 0: even), n(f), den, and the
+# stencils of den·P (column j) and den·Q (column k) as (first row, weights).
+def _stencils(rule, closed, f, n, e):
+    if rule == 1 and not closed:                  # open cubic: §10.1, eq. 18 and 25
+        ln = Line.get(f)
+        P = [[(i, w) for i in range(f) for jj, w in ln.P[i].items() if jj == j] for j in range(n)]
+        Q = [[(i, w) for i in range(f) for kk, w in ln.Q[i].items() if kk == k] for k in range(e)]
+        return P, Q
+    def col(first, ws):
+        return [(first + t, w) for t, w in enumerate(ws) if w]
+    if rule == 1:                                 # closed cubic
+        P = [col(2 * j - 4, [1, 4, 6, 4, 1]) for j in range(n)]
+        Q = [col(2 * k - 3, [1, -4, 6, -4, 1]) for k in range(e)]
+    elif rule == 2 and closed:                    # closed Chaikin
+        P = [col(2 * j - 2, [1, 2, 2, 1]) for j in range(n)]
+        Q = [col(2 * k - 2, [1, -2, 2, -1]) for k in range(e)]
+    elif rule == 2:                               # open Chaikin
+        P = [col(0, [3, 2, 1]) if j == 0 else col(f - 3, [1, 2, 3]) if j == n - 1 else col(2 * j - 1, [1, 2, 2, 1])
+             for j in range(n)]
+        Q = [col(0, [1, -2, 1]) if k == 0 else col(f - 3, [1, -2, 1]) if k == e - 1 else col(2 * k - 1, [1, -2, 2, -1])
+             for k in range(e)]
+    elif rule == 3:                               # Faber, open or closed
+        P = [col(2 * j - 1, [1, 2, 1]) for j in range(n)]
+        Q = [col(2 * k, [1, -2, 1]) for k in range(e)]
+    else:                                         # DLG (closed only)
+        P = [col(2 * j - 5, [-5, 0, 45, 80, 45, 0, -5]) for j in range(n)]
+        Q = [col(2 * k - 4, [-4, 0, 36, -64, 36, 0, -4]) for k in range(e)]
+    # rows outside 0..f-1: dropped (open), modulo f (closed)
+    fix = (lambda c: [(r % f, w) for r, w in c]) if closed else (lambda c: [(r, w) for r, w in c if 0 <= r < f])
+    return [fix(c) for c in P], [fix(c) for c in Q]
+
+
+RULES = {  # (rule, closed): (min, odd, n(f), den)
+    (1, 0): (9, 1, lambda f: (f + 3) // 2, 48),
+    (1, 1): (8, 0, lambda f: f // 2, 8),
+    (2, 0): (6, 0, lambda f: f // 2, 3),
+    (2, 1): (6, 0, lambda f: f // 2, 3),
+    (3, 0): (5, 1, lambda f: (f + 1) // 2, 2),
+    (3, 1): (6, 0, lambda f: f // 2, 2),
+    (4, 1): (8, 0, lambda f: f // 2, 80),
+}
+
+
+class SigLine:
+    """One level of a rule on a line of length m (>= the rule's min):
+    the fitted length f, n, e, den and the synthesis rows."""
+    cache = {}
+
+    def __init__(self, rule, closed, m):
+        mn, odd, nf, den = RULES[(rule, closed)]
+        self.m, self.den = m, den
+        self.f = f = m if m % 2 == odd else m + 1   # §17.3: the other parity repeats its last value
+        self.n = n = nf(f)
+        self.e = e = f - n
+        P, Q = _stencils(rule, closed, f, n, e)
+        # rows: {col: weight} of den·P and den·Q (entries on the same row and column add)
+        self.P, self.Q = [dict() for _ in range(f)], [dict() for _ in range(f)]
+        for j, c in enumerate(P):
+            for r, w in c: self.P[r][j] = self.P[r].get(j, 0) + w
+        for k, c in enumerate(Q):
+            for r, w in c: self.Q[r][k] = self.Q[r].get(k, 0) + w
+
+    @classmethod
+    def get(cls, rule, closed, m):
+        key = (rule, closed, m)
+        if key not in cls.cache:
+            cls.cache[key] = SigLine(rule, closed, m)
+        return cls.cache[key]
+
+    def synth(self, C, E):  # §17.4: f values, of which the caller keeps the first m
+        out, h = [], self.den // 2
+        for i in range(self.f):
+            s = h
+            for j, w in self.P[i].items(): s += w * C[j]
+            for k, w in self.Q[i].items(): s += w * E[k]
+            out.append(clamp(s // self.den, -SIG_MAX, SIG_MAX))   # floor
+        return out
+
+
+def sig_splits(H, m): return m >= RULES[(H['rule'], H['closed'])][0]
+
+
+def sig_lengths(H, ln):
+    """axis[l]: the coarse length after l splits, dlen[l]: the details of level l."""
+    axis, dlen = [ln], [0]
+    for l in range(1, H['L'] + 1):
+        m = axis[-1]
+        if sig_splits(H, m):
+            sl = SigLine.get(H['rule'], H['closed'], m)
+            axis.append(sl.n); dlen.append(sl.e)
+        else:
+            axis.append(m); dlen.append(0)
+    return axis, dlen
+
+
+def u32(d, o): return struct.unpack('>I', d[o:o + 4])[0]
+
+
+def parse_signal_head(d):  # §17.2, checks in the order of its table (after checks 1-3 of §3.3 and the revision)
+    H = dict(version=d[0], kind=d[26], length=u32(d, 1), npieces=u32(d, 5), C=d[9], depth=d[10], colour=d[11],
+             rule=d[12], coords=d[13], T=u32(d, 14), L=d[18], quality=d[19], rho=struct.unpack('b', d[20:21])[0],
+             flags=d[21], D=struct.unpack('>i', d[22:26])[0], stream_id=u32(d, 28))
+    H['closed'] = (H['flags'] >> 1) & 1
+    pred, resid = H['flags'] & 4, H['flags'] & 1
+    C, L, ln, np_, T = H['C'], H['L'], H['length'], H['npieces'], H['T']
+    if H['colour'] or H['coords']: raise Corrupt("colour or coords")                        # 1
+    if L > 16: raise Corrupt("levels")                                                      # 2
+    pos = 32 + (4 if pred else 2 * (L + 1))
+    if len(d) < pos + 1: raise Corrupt("HEAD short")                                        # 3
+    if pred:
+        H['block'], H['steps'] = u32(d, 32), []
+    else:
+        H['steps'] = [struct.unpack('>H', d[32 + 2 * i:34 + 2 * i])[0] for i in range(L + 1)]  # level 1..L, coarse
+    nb = d[pos]; pos += 1
+    if nb > 18: raise Corrupt("nbounds")                                                    # 4
+    H['bounds'] = [struct.unpack('>i', d[pos + 4 * i:pos + 4 * i + 4])[0] for i in range(nb) if pos + 4 * i + 4 <= len(d)]
+    H['nseg'] = 1 if pred else L + 1 + resid
+    if ln == 0 or np_ == 0 or np_ > ln: raise Corrupt("length or pieces")                   # 5
+    if not 1 <= C <= 64: raise Corrupt("channels")                                          # 6
+    if not 8 <= H['depth'] <= 32: raise Corrupt("bit depth")                                # 7
+    if not 1 <= H['rule'] <= 4 or (H['rule'] == 4 and not H['closed']):                     # 8
+        raise Corrupt("rule %d" % H['rule'], 'EUNSUPPORTED' if H['rule'] > 4 else 'ECORRUPT')
+    if H['quality'] > 100: raise Corrupt("quality")                                         # 9
+    if H['flags'] & ~7: raise Corrupt("flags")                                              # 10
+    if pred and (L != 0 or not resid or not 16 <= H['block'] <= 65536 or                    # 11
+                 (H['kind'] == 1 and H['block'] > T)):
+        raise Corrupt("predictive file")
+    if not (0 <= H['D'] <= (1 << 30) - 1 if resid else H['D'] == -1): raise Corrupt("max_error")   # 12
+    if H['kind'] == 1:                                                                      # 13
+        if T < 16 or np_ != -(-ln // T): raise Corrupt("tile_length or pieces")
+    elif T != 0 or np_ > 65536:
+        raise Corrupt("tile_length or pieces")
+    if nb not in (0, H['nseg']) or any(b < 0 for b in H['bounds']): raise Corrupt("bounds")   # 14, 15
+    if any((v >> 11) > 30 for v in H['steps']): raise Corrupt("step code")                  # 16
+    npt = np_ - 1 if H['kind'] == 2 else 0
+    if len(d) != pos + 4 * nb + 4 * npt: raise Corrupt("HEAD length")                      # 17
+    pos += 4 * nb                                                                           # 18: limits (none here)
+    starts = [0] + [u32(d, pos + 4 * i) for i in range(npt)] if H['kind'] == 2 else [i * T for i in range(np_)]
+    if not (all(a < b for a, b in zip(starts, starts[1:])) and starts[-1] < ln):            # 19
+        raise Corrupt("piece table")
+    H['pieces'] = [(a, b - a) for a, b in zip(starts, starts[1:] + [ln])]
+    return H
+
+
+def new_piece(H, start, ln):
+    axis, dlen = ([ln], [0]) if H['flags'] & 4 else sig_lengths(H, ln)
+    return dict(start=start, len=ln, axis=axis, dlen=dlen, segs=0, ll=[], det={}, resid=[], y=None)
+
+
+def decode_signal_segment(H, pc, s, data):  # §17.1, §17.4: segment s of one piece
+    rc, cx = RC(data), Ctx(2)
+    C, L = H['C'], H['L']
+    if H['flags'] & 4:
+        pc['y'] = decode_predictive(H, pc, rc)
+    elif s == 0:                                  # the coarse band of every channel
+        pc['ll'] = [decode_ll(rc, cx, 6, pc['axis'][L], 1, True) for c in range(C)]
+    elif s <= L:                                  # details of level l of every channel
+        l = L + 1 - s
+        e = pc['dlen'][l]
+        for c in range(C):
+            if e == 0:
+                pc['det'][(c, l)] = []
+                continue
+            parent = None
+            if l < L and pc['dlen'][l + 1]:
+                parent = (pc['det'][(c, l + 1)], pc['dlen'][l + 1], 1)
+            pc['det'][(c, l)] = decode_band(rc, cx, 0 if c == 0 else 3, e, 1, parent, True)
+    else:                                         # the residual of every channel
+        pc['resid'] = [decode_band(rc, cx, 8 if c == 0 else 9, pc['len'], 1, None, True) for c in range(C)]
+    pc['segs'] = s + 1
+
+
+def sig_dequant(q, s, rho):  # §17.4
+    if q == 0:
+        return 0
+    m = max(64 * abs(q) + rho, 0)                 # as §9.2: rho < -64 gives 0 for |q| = 1
+    v = min(SIG_MAX, (m * s + 8192) >> 14)
+    return -v if q < 0 else v
+
+
+def render_piece(H, pc, K):
+    """Channel lists of the piece's samples at level K (§17.4, §17.6)."""
+    C, L = H['C'], H['L']
+    lo, hi = -(1 << (H['depth'] - 1)), (1 << (H['depth'] - 1)) - 1
+    n_out = pc['axis'][K]
+    if H['flags'] & 4:                            # §17.6: a missing piece renders as zeros
+        return pc['y'] if pc['segs'] else [[0] * n_out for _ in range(C)]
+    k = pc['segs']
+    out = []
+    for c in range(C):
+        if k == 0:
+            out.append([0] * n_out)
+            continue
+        x = [sig_dequant(q, step(H['steps'][L]), H['rho']) for q in pc['ll'][c]]
+        for l in range(L, K, -1):
+            m = pc['axis'][l - 1]
+            if not sig_splits(H, m):
+                continue
+            sl = SigLine.get(H['rule'], H['closed'], m)
+            if L + 1 - l < k:
+                E = [sig_dequant(q, step(H['steps'][l - 1]), H['rho']) for q in pc['det'][(c, l)]]
+            else:
+                E = [0] * sl.e
+            x = sl.synth(x, E)[:m]
+        y = [clamp((v + 128) >> 8, lo, hi) for v in x]
+        if K == 0 and H['flags'] & 1 and k == H['nseg']:
+            t = 2 * H['D'] + 1
+            y = [clamp(v + t * r, lo, hi) for v, r in zip(y, pc['resid'][c])]
+        out.append(y)
+    return out
+
+
+def render_signal(H, pieces, K):
+    """The samples at level K, one list of channels per sample, pieces in order."""
+    if K > 0 and H['flags'] & 4:
+        raise Corrupt("level %d of a predictive file" % K, 'EINVAL')
+    rows = []
+    for pc in pieces:
+        ch = render_piece(H, pc, K)
+        rows += [list(v) for v in zip(*ch)]
+    return rows
+
+
+def sig_hash(H, rows):  # README.md: two's complement, ceil(depth / 8) bytes little-endian
+    nb = (H['depth'] + 7) // 8
+    b = bytearray()
+    for px in rows:
+        for s in px:
+            b += (s & ((1 << (8 * nb)) - 1)).to_bytes(nb, 'little')
+    return hashlib.sha256(bytes(b)).hexdigest(), len(rows), 1
+
+
+# §17.6: predictive pieces
+def decode_predictive(H, pc, rc):
+    C, ln, B = H['C'], pc['len'], H['block']
+    t = 2 * H['D'] + 1
+    lo, hi = -(1 << (H['depth'] - 1)), (1 << (H['depth'] - 1)) - 1
+    s = lambda: [32768, 32768, 0]
+    mag = [[[s() for _ in range(35)] for _ in range(41)] for _ in range(2)]
+    mant = [[[s() for _ in range(3)] for _ in range(36)] for _ in range(2)]
+    sign = [[s() for _ in range(3)] for _ in range(2)]
+    cmag = [[s() for _ in range(16)] for _ in range(5)]
+    mode_ctx = s()
+    qmax = (1 << 34) // t
+
+    def mag_read(un, mn, emax):
+        b = 0
+        while b < emax and rc.bit(un[b]) == 1:
+            b += 1
+        if b == 0:
+            return 0
+        m, r, node = 1, b - 1, 1
+        while mn is not None and r > 0 and node < 4:
+            x = rc.bit(mn[b][node - 1])
+            m, node, r = 2 * m + x, 2 * node + x, r - 1
+        while r > 0:
+            k = min(r, 16)
+            m = (m << k) | rc.bypass(k)
+            r -= k
+        return m
+
+    def cls(v): return v if v < 4 else v.bit_length() - 1 + 2
+
+    y = [[0] * ln for _ in range(C)]
+    sums, last = [0] * C, [0] * C
+    for b0 in range(0, ln, B):
+        b1 = min(b0 + B, ln)
+        for c in range(C):
+            g = 0 if c == 0 else 1
+            mode = rc.bit(mode_ctx) if c > 0 else 0
+            order = rc.bypass(6)
+            shift, a = 0, []
+            if order > 0:
+                shift = rc.bypass(5)
+                for j in range(order):
+                    m = mag_read(cmag[min(j, 4)], None, 16)
+                    a.append(-m if m != 0 and rc.bypass(1) == 1 else m)
+            if mode:
+                v = lambda i: y[c][i] - y[0][i]
+                dlo, dhi = lo - hi, hi - lo
+            else:
+                v = lambda i: y[c][i]
+                dlo, dhi = lo, hi
+            for p in range(b0, b1):
+                if p < order:
+                    pr = v(p - 1) if p > 0 else 0
+                else:
+                    pr = sum(a[j] * v(p - 1 - j) for j in range(order)) >> shift
+                pr = clamp(pr, dlo, dhi)
+                m = mag_read(mag[g][cls(sums[c])], mant[g], 35)
+                if m > qmax: raise Corrupt("prediction error out of range")
+                q = -m if m != 0 and rc.bit(sign[g][last[c]]) == 1 else m
+                sums[c] = sums[c] - (sums[c] >> 4) + m
+                last[c] = 0 if m == 0 else 2 if q < 0 else 1
+                w = clamp(pr + q * t, dlo, dhi)
+                y[c][p] = clamp(w + (y[0][p] if mode else 0), lo, hi)
+            if rc.overrun:
+                raise Corrupt("segment data ran out")
+    return y
+
+
 # ---- §2-§6 container -------------------------------------------------------------
 def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
     if len(d) < 1: raise Corrupt("HEAD empty")
@@ -441,10 +755,12 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
              depth=d[10], colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
              quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
              D=struct.unpack('>i', d[22:26])[0])
-    if d[26]: raise Corrupt("kind %d (signal or curve, §15)" % d[26], 'EUNSUPPORTED' if d[0] >= 2 else 'ECORRUPT')
     revision = 2 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
     if d[27] != revision:
         raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] < 2 else 'ECORRUPT')
+    if d[0] >= 2 and d[26] in (1, 2):
+        return parse_signal_head(d)              # §17.2: a signal or a curve
+    if d[26]: raise Corrupt("kind %d" % d[26])      # version 1: reserved; version 2: 0, 1 or 2
     H['stream_id'] = struct.unpack('>I', d[28:32])[0] if d[0] >= 2 else None
     C, L = H['C'], H['L']
     if not 1 <= C <= 4 or L > 16: raise Corrupt("C/L")
@@ -472,6 +788,7 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
           nb in (0, H['nseg']) and all(0 <= b <= 65535 for b in H['bounds']) and
           all((v >> 11) <= 30 for st in steps for v in st.values()))
     if not ok: raise Corrupt("HEAD field")
+    H['kind'] = 0
     H['tx'] = -(-H['width'] // H['T'])
     H['ty'] = -(-H['height'] // H['T'])
     return H
@@ -484,6 +801,8 @@ def tile_rect(H, t):
 
 
 def decode_segment(H, tile, s, data):  # §6.3
+    if H['kind']:
+        return decode_signal_segment(H, tile, s, data)
     rc, cx = RC(data), Ctx(H['version'])
     L, C, v2 = H['L'], H['C'], H['version'] >= 2
     w, h = tile['w'], tile['h']
@@ -569,7 +888,11 @@ def read_chunks(data, meta):
                 raise fail("chunk header", hdr_end)
             critical = 65 <= typ[0] <= 90
             if H is None and typ != b'HEAD': raise fail("HEAD not first", hdr_end)
-            if typ == b'HEAD' and n > 512: raise fail("HEAD length", hdr_end)
+            # §2.4: at most 512 bytes; a signal or curve HEAD (the kind byte,
+            # data offset 26, says so) up to SIG_HEAD_MAX (§17.2)
+            if typ == b'HEAD' and (n > SIG_HEAD_MAX or n > 512 and not (
+                    len(data) >= pos + 8 + 27 and data[pos + 8] >= 2 and data[pos + 8 + 26] in (1, 2))):
+                raise fail("HEAD length", hdr_end)
             if typ == b'IEND' and n != 0: raise fail("IEND length", hdr_end)
             if critical and typ not in (b'HEAD', b'LEVL', b'IEND'):
                 raise fail("unknown critical chunk", hdr_end, 'EUNSUPPORTED')
@@ -611,7 +934,9 @@ def read_chunks(data, meta):
                 except Corrupt as e:
                     raise fail(str(e), crc_end, e.code)
                 tiles = []
-                for t in range(H['tx'] * H['ty']):
+                if H['kind']:                # §17.1: pieces in the place of tiles
+                    tiles = [new_piece(H, a, n) for a, n in H['pieces']]
+                for t in range(0 if H['kind'] else H['tx'] * H['ty']):
                     x0, y0, w, h = tile_rect(H, t)
                     tiles.append(dict(x0=x0, y0=y0, w=w, h=h, segs=0, resid=None, planes=[{} for _ in range(H['C'])]))
                 st[0], st[1] = H, tiles
@@ -769,6 +1094,16 @@ def sample_hash(H, rows):
     return hashlib.sha256(bytes(b)).hexdigest(), (len(rows[0]) if rows else 0), len(rows)
 
 
+def decoded_hash(H, tiles, K, reg=None):
+    """(sha256, width, height) of the decode at level K, as SHA256SUMS has
+    them: an image's rendered samples, or a signal's samples (width = the
+    samples per channel, height 1)."""
+    if H['kind']:
+        if reg is not None: raise Corrupt("region of a signal", 'EINVAL')
+        return sig_hash(H, render_signal(H, tiles, K))
+    return sample_hash(H, render(H, tiles, K, reg))
+
+
 def check_line(here, line):
     """One line of SHA256SUMS: True when refdec.py gives the same result."""
     sha, f, lev, region, nb, w, h, c, d = line.split()
@@ -777,7 +1112,7 @@ def check_line(here, line):
         data = data[:int(nb)]
     H, tiles, complete, _ = read_file(data)
     reg = tuple(map(int, region.split(','))) if region != '-' else None
-    got, gw, gh = sample_hash(H, render(H, tiles, int(lev), reg))
+    got, gw, gh = decoded_hash(H, tiles, int(lev), reg)
     return got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d)) and complete == (nb == '-')
 
 
@@ -788,7 +1123,7 @@ def check_error_line(here, line):
     H, tiles, complete, _, err = read_stream(open(os.path.join(here, f), 'rb').read())
     if err is None or 'SRSW_' + err.code != code or (err.chunk, err.offset, err.at) != (int(chunk), int(off), int(at)):
         return False
-    got, gw, gh = sample_hash(H, render(H, tiles, 0))
+    got, gw, gh = decoded_hash(H, tiles, 0)
     return got == sha and (gw, gh, H['C'], H['depth']) == (int(w), int(h), int(c), int(d))
 
 
@@ -801,12 +1136,35 @@ def main():
             print('kind=%d name=%r bytes=%d' % (kind, name, len(item)))
         print('%d item%s' % (len(meta), '' if len(meta) == 1 else 's'))
         return 0
+    if args and args[0] == '--samples':
+        # --samples [--level K] [--bytes N] FILE: a signal's samples, one line
+        # per sample, the channels separated by spaces (pieces in order)
+        K, nb, i = 0, None, 1
+        while i + 1 < len(args) and args[i] in ('--level', '--bytes'):
+            if args[i] == '--level': K = int(args[i + 1])
+            else: nb = int(args[i + 1])
+            i += 2
+        if i + 1 != len(args):
+            print('usage: refdec.py --samples [--level K] [--bytes N] FILE.rsw', file=sys.stderr)
+            return 2
+        data = open(args[i], 'rb').read()
+        H, tiles, complete, _, err = read_stream(data if nb is None else data[:nb])
+        if H is None or not H['kind']:
+            print('refdec: %s' % (err if err else 'not a signal or curve file'), file=sys.stderr)
+            return 1
+        out = sys.stdout
+        for px in render_signal(H, tiles, K):
+            out.write(' '.join(map(str, px)) + '\n')
+        if err or not complete:
+            print('refdec: %s' % ('%s: %s' % (err.code, err) if err else 'truncated'), file=sys.stderr)
+            return 5
+        return 0
     max_size = None
     if len(args) == 2 and args[0] == '--max-size':
         max_size = int(args[1])
     elif args:
         H, tiles, _, _ = read_file(open(args[0], 'rb').read())
-        print(sample_hash(H, render(H, tiles, 0))[0])
+        print(decoded_hash(H, tiles, 0)[0])
         return 0
     passed = failed = skipped = 0
     lines = [('SHA256SUMS', l) for l in open(os.path.join(here, 'SHA256SUMS'))]
