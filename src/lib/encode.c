@@ -480,13 +480,17 @@ static int header_for(rsw_header *h, uint32_t width, uint32_t height, uint32_t c
 }
 
 /* The file's header with the steps of pixel-domain step delta into *out. */
-static int header_with_step(srsw_encoder *e, double delta, rsw_header *out) {
-    *out = e->h;
+static int steps_on(srsw_encoder *e, const rsw_header *base, double delta, rsw_header *out) {
+    *out = *base;
     /* Quality steps are in 8-bit units and follow the depth; a bound's
      * base step is in sample units already. */
     const srsw_encode_options *o = &e->opt;
     double depth_scale = o->max_error >= 0 ? 1.0 : ldexp(1.0, (int)out->bit_depth - 8);
     return make_steps(out, &e->workers[0].tc, delta * depth_scale, chroma_factor(o->quality, o->max_error >= 0));
+}
+
+static int header_with_step(srsw_encoder *e, double delta, rsw_header *out) {
+    return steps_on(e, &e->h, delta, out);
 }
 
 static void segs_release(obuf *segs, size_t n) {
@@ -507,11 +511,17 @@ static double bounded_step(int32_t D, int k) {
 }
 
 /* The base step's trials code a sample of the tiles the encoder can read:
- * all of them up to TRIAL_TILES, else TRIAL_TILES spread evenly (the three
+ * all of them up to TRIAL_TILES, else TRIAL_TILES spread evenly (the
  * steps are compared on the same tiles, so only their order matters).
  * With the whole image (srsw_encode) that is every tile; with rows by
- * strips, the tiles of the first tile row. */
+ * strips, the tiles of the first tile row.  Of a sampled tile larger than
+ * TRIAL_TILE a trial codes only the TRIAL_TILE square at its centre, on a
+ * grid of such tiles (when the file's tile size is a multiple): a 1024
+ * tile costs a sixteenth, and the order of the steps is the same on the
+ * corpus (it is a choice between a base that carries the image and one
+ * that leaves it to the residual). */
 #define TRIAL_TILES 8
+#define TRIAL_TILE 256u
 
 static uint32_t trial_sample(uint32_t avail, uint32_t sample[TRIAL_TILES]) {
     uint32_t n = avail < TRIAL_TILES ? avail : TRIAL_TILES;
@@ -520,12 +530,31 @@ static uint32_t trial_sample(uint32_t avail, uint32_t sample[TRIAL_TILES]) {
     return n;
 }
 
-/* Bytes of the trial tiles coded at the base step of trial k. */
-static int trial_bytes(srsw_encoder *e, int k, const uint32_t *tiles, uint32_t count, const srsw_image *img,
-                       uint32_t img_y0, size_t *bytes) {
+/* The trials' tile grid: the file's header on TRIAL_TILE tiles, or the
+ * file's own when its tiles are not larger multiples of it. */
+static int trial_grid(const srsw_encoder *e, rsw_header *grid) {
+    if (e->h.tile_size <= TRIAL_TILE || e->h.tile_size % TRIAL_TILE) { *grid = e->h; return SRSW_OK; }
+    srsw_encode_options o = e->opt;
+    o.tile_size = (int)TRIAL_TILE;
+    return header_for(grid, e->h.width, e->h.height, e->h.channels, e->h.bit_depth, &o);
+}
+
+/* The tile of `grid` at the centre of the file's tile t (inside it: the
+ * grids nest). */
+static uint32_t trial_tile(const rsw_header *h, const rsw_header *grid, uint32_t t) {
+    uint32_t x0 = t % h->tiles_x * h->tile_size, y0 = t / h->tiles_x * h->tile_size;
+    uint32_t w = h->width - x0 < h->tile_size ? h->width - x0 : h->tile_size;
+    uint32_t ht = h->height - y0 < h->tile_size ? h->height - y0 : h->tile_size;
+    return (y0 + ht / 2) / grid->tile_size * grid->tiles_x + (x0 + w / 2) / grid->tile_size;
+}
+
+/* Bytes of the trial tiles (indices in `grid`) coded at the base step of
+ * trial k. */
+static int trial_bytes(srsw_encoder *e, const rsw_header *grid, int k, const uint32_t *tiles, uint32_t count,
+                       const srsw_image *img, uint32_t img_y0, size_t *bytes) {
     rsw_header h;
-    int rc = header_with_step(e, bounded_step(e->opt.max_error, k), &h);
-    size_t n = seg_slots(&h);
+    int rc = steps_on(e, grid, bounded_step(e->opt.max_error, k), &h);
+    size_t n = rc ? 0 : seg_slots(&h);
     obuf *segs = rc ? NULL : mem_alloc_array(&e->mem, n, sizeof *segs);
     if (!rc && !segs) rc = SRSW_ENOMEM;
     for (size_t i = 0; segs && i < n; i++) obuf_init(&segs[i], enc_hooks(e));
@@ -547,9 +576,14 @@ static int choose_steps(srsw_encoder *e, const uint32_t *tiles, uint32_t count, 
     if (e->opt.max_error >= 0) {
         int best = 0;
         size_t best_len = SIZE_MAX;
+        rsw_header grid;
+        uint32_t on_grid[TRIAL_TILES];
+        int rc = e->opt.effort == SRSW_EFFORT_FAST ? SRSW_OK : trial_grid(e, &grid);
+        if (rc) return rc;
+        for (uint32_t i = 0; i < count && e->opt.effort != SRSW_EFFORT_FAST; i++) on_grid[i] = trial_tile(&e->h, &grid, tiles[i]);
         for (int k = 0; k < BOUNDED_TRIALS && e->opt.effort != SRSW_EFFORT_FAST; k++) {
             size_t bytes;
-            int rc = trial_bytes(e, k, tiles, count, img, img_y0, &bytes);
+            rc = trial_bytes(e, &grid, k, on_grid, count, img, img_y0, &bytes);
             if (rc) return rc;
             if (bytes < best_len) { best_len = bytes; best = k; }
         }
