@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # refdec_check.sh - decode the conformance vectors with the independent
 # Python decoder spec/vectors/refdec.py (written from spec/rsw-format.md,
-# no code shared with libsrsw; format versions 1 and 2) and compare with
-# spec/vectors/SHA256SUMS and spec/vectors/ERRORS (error vectors: code,
-# chunk, byte and the image kept), whose contents come from the C decoder.
+# no code shared with libsrsw; format versions 1 and 2, images, signals and
+# curves) and compare with spec/vectors/SHA256SUMS and spec/vectors/ERRORS
+# (error vectors: code, chunk, byte and the image or signal kept), whose
+# contents come from the C decoder.
 # Part of `make check`.
 #
 #   bash tests/refdec_check.sh
 #
 # Every line of SHA256SUMS and ERRORS is checked whose vector file is at
 # most REFDEC_MAX_SIZE bytes (default 262144: today that is all of them, in
-# about 4 s); REFDEC_ALL=1 checks every line whatever the size.  Without python3
+# about 6 s: the images 4.5 s, the signals and curves under 2 s);
+# REFDEC_ALL=1 checks every line whatever the size.  Without python3
 # the check is skipped (exit 0).  Prints one line per check, then
 # "N passed, N failed"; exits 1 if any check failed.
 set -u

@@ -24,6 +24,17 @@
  * accepted, byte `at` fails, the error record names the chunk, and a render
  * gives the kept image).
  *
+ * Signal and curve files (HEAD kind 1 and 2) are decoded with
+ * srsw_signal_decode instead, at the line's level (their width is the
+ * samples per channel, height 1; the hash is of the samples in order,
+ * channels interleaved, each in two's complement, ceil(depth / 8) bytes
+ * little-endian): whole files give SRSW_OK, also with trailing bytes,
+ * prefixes SRSW_ETRUNCATED with the signal of what they hold; an error
+ * line gives its error with the kept signal, the prefix of `at` bytes
+ * SRSW_ETRUNCATED with the same signal, that of at + 1 bytes the error
+ * (there is no incremental signal decoder, and no error record naming the
+ * chunk: refdec.py checks those).
+ *
  * A missing SHA256SUMS, ERRORS or vector file fails; so does a .rsw file in
  * the directory that neither lists.  RSW_VECTORS=dir overrides the
  * directory. */
@@ -180,6 +191,48 @@ static void hash_image(const srsw_image *im, char hex[65]) {
     sha256_hex(dig, hex);
 }
 
+/* Hash of a signal's samples (spec/vectors/README.md). */
+static void hash_signal(const srsw_signal *s, char hex[65]) {
+    sha256_ctx c;
+    sha256_init(&c);
+    const unsigned nb = (s->bit_depth + 7) / 8;
+    for (size_t i = 0; i < (size_t)s->length * s->channels; i++) {
+        uint32_t v = (uint32_t)s->samples[i];
+        uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16), (uint8_t)(v >> 24)};
+        sha256_update(&c, b, nb);
+    }
+    uint8_t dig[32];
+    sha256_final(&c, dig);
+    sha256_hex(dig, hex);
+}
+
+static int is_signal_file(const uint8_t *data, size_t n) {
+    int k = srsw_file_kind(data, n);
+    return k == SRSW_KIND_SIGNAL || k == SRSW_KIND_CURVE;
+}
+
+/* srsw_signal_decode of the first n bytes at `level` must return want, a
+ * signal of the given shape and hash. */
+static void check_signal(const char *file, const uint8_t *data, size_t n, uint32_t level, int want,
+                         const char *sha, uint32_t w, uint32_t c, uint32_t d) {
+    srsw_decode_options opt;
+    srsw_decode_options_default(&opt);
+    srsw_signal sig;
+    srsw_signal_info info;
+    int rc = srsw_signal_decode(data, n, level, &opt, NULL, &sig, &info, NULL, NULL);
+    if (rc != want) fail_msg("%s: %zu bytes, level %u: %s, expected %s", file, n, level, srsw_strerror(rc),
+                             srsw_strerror(want));
+    assert_non_null(sig.samples);
+    assert_int_equal(sig.length, w);
+    assert_int_equal(sig.channels, c);
+    assert_int_equal(sig.bit_depth, d);
+    assert_int_equal(info.complete, want == SRSW_OK);
+    char hex[65];
+    hash_signal(&sig, hex);
+    assert_string_equal(hex, sha);
+    srsw_signal_free(NULL, &sig, NULL, 0);
+}
+
 static void test_sha256_selftest(void **state) {
     (void)state;
     char hex[65];
@@ -237,6 +290,29 @@ static void test_vector(void **state) {
     srsw_decode_options opt;
     srsw_decode_options_default(&opt);
     opt.threads = 1;
+
+    if (is_signal_file(data, size)) {
+        assert_false(v->has_region);
+        assert_int_equal(v->h, 1);
+        check_signal(v->file, data, n, v->level, v->has_bytes ? SRSW_ETRUNCATED : SRSW_OK, v->sha, v->w, v->c, v->d);
+        if (!v->has_bytes) {
+            /* bytes after IEND are ignored */
+            uint8_t *more = malloc(size + 16);
+            assert_non_null(more);
+            memcpy(more, data, size);
+            memset(more + size, 0xA5, 16);
+            check_signal(v->file, more, size + 16, v->level, SRSW_OK, v->sha, v->w, v->c, v->d);
+            free(more);
+        }
+        /* the image decoder refuses it: at HEAD, or at the HEAD's chunk
+         * header when it is longer than an image HEAD may be */
+        srsw_image im;
+        uint32_t head_len = (uint32_t)data[8] << 24 | (uint32_t)data[9] << 16 | (uint32_t)data[10] << 8 | data[11];
+        assert_int_equal(srsw_decode(data, size, &opt, NULL, 1, &im), head_len > 512 ? SRSW_ECORRUPT : SRSW_EUNSUPPORTED);
+        assert_null(im.pixels);
+        free(data);
+        return;
+    }
 
     /* one-shot decoder: full-size whole-image lines */
     if (v->level == 0 && !v->has_region) {
@@ -311,6 +387,16 @@ static void test_error_vector(void **state) {
     srsw_decode_options opt;
     srsw_decode_options_default(&opt);
     opt.threads = 1;
+
+    if (is_signal_file(data, size)) {
+        /* the error with the signal kept; a truncated file up to byte at */
+        assert_int_equal(v->h, 1);
+        check_signal(v->file, data, size, 0, v->code, v->sha, v->w, v->c, v->d);
+        check_signal(v->file, data, v->at, 0, SRSW_ETRUNCATED, v->sha, v->w, v->c, v->d);
+        check_signal(v->file, data, v->at + 1, 0, v->code, v->sha, v->w, v->c, v->d);
+        free(data);
+        return;
+    }
 
     /* one-shot: the error and no image; with allow_truncated the kept image */
     srsw_image im;

@@ -23,13 +23,22 @@ Called by make_vectors.sh.  It writes:
                            HEAD of v2_gray8_q75_meta.rsw (stream id, §6.2)
   v2_bad_digest.rsw        error: the same splice with the stream ids
                            rewritten; the digest at IEND fails (§6.4)
+  v2_sig_rho.rsw           v2_sig_chaikin_t128_q60.rsw with rho = -100 in
+                           its HEAD: rho on the coarse band, and 64|q| +
+                           rho < 0 taken as 0 (§17.4)
+  v2_sig_bad_crc.rsw       error: v2_sig_chaikin_t128_q60.rsw with one byte
+                           of piece 1's segment in LEVL(2) changed (the
+                           piece's CRC fails, §6.2 rule 4, §17.1)
 
 Everything is deterministic (a fixed linear congruential generator, zlib
 level 9), so the same bytes are written everywhere.  The derived ones need
 the encoded vectors they are made from.  The script also checks, with
 refdec.py, that each file exercises what it is made for: gray16_clamps.rsw
 and v2_gray12_clamps.rsw must decode differently when any one of the clamps
-is left out, and the error vectors must fail where they are meant to.
+is left out, v2_sig_rho.rsw when the coarse band ignores rho or 64|q| + rho
+may be negative, the encoded v2_sig_edges_maxerr10.rsw when the residual is
+added before the sample clamp (§17.4), and the error vectors must fail where
+they are meant to.
 
 Section numbers refer to spec/rsw-format.md.
 """
@@ -630,6 +639,58 @@ def expect_error(name, data, typ, idx_of_type):
     print('make_crafted: %s: %s at chunk %d (%s), byte %d: %s' % (name, err.code, err.chunk, typ.decode(), err.at, err))
 
 
+# ---- signals (§17) -------------------------------------------------------------------
+def with_rho(data, rho):
+    """A file with its HEAD's rho (byte 20) replaced and the HEAD CRC redone."""
+    ch = split_chunks(data)
+    assert ch[0][0] == b'HEAD'
+    d = bytearray(ch[0][1][8:-4])
+    d[20] = rho & 255
+    return SIG + chunk(b'HEAD', bytes(d)) + b''.join(c for _, c in ch[1:])
+
+
+def bad_piece_crc(data, s, k):
+    """The last byte of piece k's segment in LEVL(s) changed (its table CRC kept)."""
+    out, nlevl = bytearray(data), 0
+    pos, H = 8, None
+    for t, c in split_chunks(data):
+        if t == b'HEAD':
+            H = refdec.parse_head(c[8:-4])
+        if t == b'LEVL':
+            if nlevl == s:
+                npc = len(H['pieces'])
+                tab = [struct.unpack('>II', c[13 + 8 * i:21 + 8 * i]) for i in range(npc)]
+                off = pos + 8 + 5 + 8 * npc + sum(n for n, _ in tab[:k])
+                assert tab[k][0] > 0
+                out[off + tab[k][0] - 1] ^= 0x5A
+                return bytes(out), off + tab[k][0] - 1
+            nlevl += 1
+        pos += len(c)
+    raise AssertionError('no LEVL(%d)' % s)
+
+
+def sig_hash(data):
+    H, pieces, complete, meta = refdec.read_file(data)
+    assert complete
+    return refdec.sig_hash(H, refdec.render_signal(H, pieces, 0))[0]
+
+
+def check_rho(name, data):
+    """The decode changes if the coarse band ignores rho, or if 64|q| + rho
+    may go below 0."""
+    ref = sig_hash(data)
+    for what, attr, value in (('rho of the coarse band', 'SIG_COARSE_RHO', False),
+                              ('floor of 64|q| + rho at 0', 'SIG_M_FLOOR', -(1 << 40))):
+        restore = _patched(attr, value)
+        try:
+            hsh = sig_hash(data)
+        finally:
+            restore()
+        if hsh == ref:
+            sys.exit('make_crafted: %s does not depend on the %s' % (name, what))
+    print('make_crafted: %s depends on the coarse band\'s rho and on the floor of 64|q| + rho' % name)
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else HERE
     files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file(),
@@ -642,6 +703,9 @@ def main():
     b = open(os.path.join(out, 'v2_gray12_q90.rsw'), 'rb').read()
     files['v2_spliced_levl.rsw'] = splice(a, b, False)
     files['v2_bad_digest.rsw'] = splice(a, b, True)
+    sg = open(os.path.join(out, 'v2_sig_chaikin_t128_q60.rsw'), 'rb').read()
+    files['v2_sig_rho.rsw'] = with_rho(sg, -100)
+    files['v2_sig_bad_crc.rsw'], bad_at = bad_piece_crc(sg, 2, 1)
     for name, data in files.items():
         with open(os.path.join(out, name), 'wb') as f:
             f.write(data)
@@ -656,6 +720,21 @@ def main():
     assert h == full_hash(base2)[0] and [m[1] for m in meta] == ['Note'], meta
     expect_error('v2_spliced_levl.rsw', files['v2_spliced_levl.rsw'], b'LEVL', 2)
     expect_error('v2_bad_digest.rsw', files['v2_bad_digest.rsw'], b'IEND', 0)
+    check_rho('v2_sig_rho.rsw', files['v2_sig_rho.rsw'])
+    # an encoded vector: its residual must land on clamped samples somewhere
+    edges = open(os.path.join(out, 'v2_sig_edges_maxerr10.rsw'), 'rb').read()
+    restore = _patched('SIG_CLAMP_BEFORE_RESIDUAL', False)
+    try:
+        unclamped = sig_hash(edges)
+    finally:
+        restore()
+    if unclamped == sig_hash(edges):
+        sys.exit('make_crafted: v2_sig_edges_maxerr10.rsw does not depend on the clamp before the residual')
+    print('make_crafted: v2_sig_edges_maxerr10.rsw depends on the clamp before the residual')
+    H, pieces, complete, meta, err = refdec.read_stream(files['v2_sig_bad_crc.rsw'])
+    assert err is not None and err.code == 'ECRC' and err.at == bad_at and pieces[0]['segs'] == 3 and \
+        pieces[1]['segs'] == 2, err
+    print('make_crafted: v2_sig_bad_crc.rsw: %s at chunk %d, byte %d: %s' % (err.code, err.chunk, err.at, err))
     return 0
 
 

@@ -24,6 +24,12 @@
 # Regenerating is only needed when the format or the reference encoder
 # changes on purpose; the vectors and SHA256SUMS are committed.
 #
+# The signal and curve vectors (format version 2, HEAD kind 1 and 2; names
+# v2_sig_*, v2_crv_*) are encoded from CSV and WAV files made by the same C
+# program (integer arithmetic only) and hashed from srsw_signal_decode's
+# samples by sigdump, a small program linked with libsrsw.a (README.md:
+# two's complement, ceil(depth / 8) bytes little-endian per sample).
+#
 # The vectors the encoder cannot write (coefficients that reach the
 # decoder's clamps, RGBA without colour transform, damaged ancillary chunks,
 # an oversized meta item) are made by make_crafted.py (python3), byte by
@@ -56,6 +62,15 @@ cat >"$W/vecgen.c" <<'EOF'
  *                                         after chunk number AFTER (0 = HEAD)
  *   vecgen chunks FILE                    print "index type offset length"
  *   vecgen raw PAM                        samples as hashed (see README.md)
+ *   vecgen series N C BITS SEED SHAPE OUT  signal as CSV: a header row, C
+ *                                         integer columns (SHAPE 0: tones
+ *                                         that saturate at the BITS-bit
+ *                                         range; 1: one calm block of 1024,
+ *                                         then a rough one; 2: runs at the
+ *                                         maximum between runs of noise)
+ *   vecgen wav N C BITS SEED OUT          SHAPE 0 as PCM WAV, 8/16/24 bits
+ *   vecgen curve Z SEED OUT N0 [N1 ...]   closed contours of N0, N1, ...
+ *                                         points as CSV x,y[,z],contour
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -250,7 +265,116 @@ static int cmd_raw(char **a) {
     return 0;
 }
 
+/* ---- signals and curves: integer arithmetic only ---- */
+
+/* A parabola per half period: phase 0..65535 is one period, the result
+ * -32768..32768 (Q15), close to a sine. */
+static int64_t psin(uint32_t ph) {
+    ph &= 65535;
+    int64_t h = ph & 32767, v = 4 * h * (32768 - h) >> 15;
+    return ph < 32768 ? v : -v;
+}
+
+/* Sample i of channel c in -2^(bits-1) .. 2^(bits-1)-1.  SHAPE 0: three
+ * tones and noise, 1.15 times the range, saturated (flat runs at both
+ * ends); channels after the first are 3/4 of channel 0 plus their own
+ * tone.  SHAPE 1: samples 0..1023 a slow tone with little noise (channel
+ * 1 close to channel 0), then a fast tone with changing sign and loud
+ * noise, channel 1 noise only.  SHAPE 2: runs of 1 to 6 samples,
+ * alternately at the maximum and random in -2^(bits-1) .. 0.8 times the
+ * maximum (edges whose overshoot a coarse base clamps). */
+static int64_t series(uint32_t i, uint32_t c, uint32_t bits, uint32_t shape) {
+    int64_t A = (int64_t)1 << (bits - 1);
+    int64_t v;
+    if (shape == 2) {
+        static uint32_t left, top;
+        if (i == 0) left = 0, top = 0;
+        if (!left) { left = 1 + rnd16() % 6; top = !top; }
+        left--;
+        v = top ? A - 1 : -A + (int64_t)(rnd16() % (uint32_t)(A * 9 / 5));
+    } else if (shape == 1) {
+        if (i < 1024) {
+            v = psin(i * 2621u) * A / 98304 + (int64_t)(rnd16() % 7) - 3;
+            if (c) v += (int64_t)(rnd16() % 11) - 5;
+        } else if (c == 0) {
+            v = psin(i * 29789u) * A / 131072 * ((i / 7) % 2 ? 1 : -1) + (int64_t)(rnd16() % 401) - 200;
+        } else {
+            v = (int64_t)(rnd16() % 2001) - 1000;
+        }
+    } else {
+        int64_t t0 = psin(i * 1531u + c * 9000u) * 3 + psin(i * 211u) * 5 + psin(i * 7919u + c * 3000u);
+        v = t0 * A * 115 / (9 * 32768 * 100);
+        if (c) v = v * 3 / 4 + psin(i * 3301u) * A / (4 * 32768);
+        v += ((int64_t)(rnd16() % 65536) - 32768) * A / (64 * 32768);
+    }
+    return v < -A ? -A : v > A - 1 ? A - 1 : v;
+}
+
+static int cmd_series(char **a) {
+    uint32_t n = (uint32_t)atol(a[0]), C = (uint32_t)atol(a[1]), bits = (uint32_t)atol(a[2]);
+    rng = (uint32_t)atol(a[3]) * 2654435761u + 12345u;
+    uint32_t shape = (uint32_t)atol(a[4]);
+    FILE *f = fopen(a[5], "w");
+    if (!f || C < 1 || bits < 8 || bits > 24) return 1;
+    for (uint32_t c = 0; c < C; c++) fprintf(f, "c%u%s", c, c + 1 < C ? "," : "\n");
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t c = 0; c < C; c++) fprintf(f, "%lld%s", (long long)series(i, c, bits, shape), c + 1 < C ? "," : "\n");
+    return fclose(f) != 0;
+}
+
+static void put32le(uint8_t *p, uint32_t v) { p[0] = (uint8_t)v; p[1] = (uint8_t)(v >> 8); p[2] = (uint8_t)(v >> 16); p[3] = (uint8_t)(v >> 24); }
+
+static int cmd_wav(char **a) {
+    uint32_t n = (uint32_t)atol(a[0]), C = (uint32_t)atol(a[1]), bits = (uint32_t)atol(a[2]);
+    rng = (uint32_t)atol(a[3]) * 2654435761u + 12345u;
+    if (C < 1 || (bits != 8 && bits != 16 && bits != 24)) return 1;
+    uint32_t nb = bits / 8, data = n * C * nb;
+    FILE *f = fopen(a[4], "wb");
+    if (!f) return 1;
+    uint8_t h[44];
+    memcpy(h, "RIFF", 4); put32le(h + 4, 36 + data); memcpy(h + 8, "WAVEfmt ", 8);
+    put32le(h + 16, 16); h[20] = 1; h[21] = 0; h[22] = (uint8_t)C; h[23] = 0;
+    put32le(h + 24, 8000); put32le(h + 28, 8000 * C * nb);
+    h[32] = (uint8_t)(C * nb); h[33] = 0; h[34] = (uint8_t)bits; h[35] = 0;
+    memcpy(h + 36, "data", 4); put32le(h + 40, data);
+    fwrite(h, 1, 44, f);
+    for (uint32_t i = 0; i < n; i++)
+        for (uint32_t c = 0; c < C; c++) {
+            int64_t v = series(i, c, bits, 0);
+            if (bits == 8) { fputc((int)(v + 128), f); continue; }   /* 8-bit PCM is unsigned */
+            for (uint32_t k = 0; k < nb; k++) fputc((int)(((uint64_t)v >> (8 * k)) & 255), f);
+        }
+    return fclose(f) != 0;
+}
+
+/* Closed contours: contour k of n points around its own centre, radius
+ * wobbling with 5 lobes, with +-1 of noise; z (Z = 1) a slow tone. */
+static int cmd_curve(int argc, char **a) {
+    int z = atoi(a[0]);
+    rng = (uint32_t)atol(a[1]) * 2654435761u + 12345u;
+    FILE *f = fopen(a[2], "w");
+    if (!f) return 1;
+    fprintf(f, z ? "x,y,z,contour\n" : "x,y,contour\n");
+    for (int k = 0; k + 3 < argc; k++) {
+        uint32_t n = (uint32_t)atol(a[3 + k]);
+        int64_t cx = 300 + 160 * (k % 12), cy = 200 + 150 * (k / 12), r = 40 + 13 * (k % 7);
+        if (argc == 5) r = k ? 55 : 120;   /* two contours: one large, one small */
+        for (uint32_t i = 0; i < n; i++) {
+            uint32_t ph = (uint32_t)((uint64_t)i * 65536 / n);
+            int64_t rr = r * (4 * 32768 + psin(5 * ph + 4000)) / (4 * 32768);
+            int64_t x = cx + rr * psin(ph + 16384) / 32768 + (int64_t)(rnd16() % 3) - 1;
+            int64_t y = cy + rr * psin(ph) / 32768 + (int64_t)(rnd16() % 3) - 1;
+            if (z) fprintf(f, "%lld,%lld,%lld,%d\n", (long long)x, (long long)y, (long long)(psin(3 * ph) * 30 / 32768 + k), k);
+            else fprintf(f, "%lld,%lld,%d\n", (long long)x, (long long)y, k);
+        }
+    }
+    return fclose(f) != 0;
+}
+
 int main(int argc, char **argv) {
+    if (argc >= 8 && !strcmp(argv[1], "series")) return cmd_series(argv + 2);
+    if (argc >= 7 && !strcmp(argv[1], "wav")) return cmd_wav(argv + 2);
+    if (argc >= 6 && !strcmp(argv[1], "curve")) return cmd_curve(argc - 2, argv + 2);
     if (argc >= 8 && !strcmp(argv[1], "pam")) return cmd_pam(argv + 2);
     if (argc >= 8 && !strcmp(argv[1], "pngtext")) return cmd_pngtext(argv + 2);
     if (argc >= 7 && !strcmp(argv[1], "addchunk")) return cmd_addchunk(argv + 2);
@@ -262,6 +386,64 @@ int main(int argc, char **argv) {
 EOF
 $CC -O1 -std=c11 -Wall -Wextra -o "$W/vecgen" "$W/vecgen.c"
 G="$W/vecgen"
+
+# The hashes of the signal and curve vectors come from the library's
+# srsw_signal_decode (rswdec writes a signal in its input's units, through
+# the layout item; the vectors hash the coded samples themselves).
+cat >"$W/sigdump.c" <<'EOF'
+/* sigdump - helper of make_vectors.sh, linked with libsrsw.
+ *   sigdump hash FILE LEVEL BYTES     decode a signal or curve file (its
+ *        first BYTES bytes, - for all) at LEVEL with srsw_signal_decode and
+ *        print "rc sha256 length channels depth": rc the return code
+ *        (0, or SRSW_ETRUNCATED -10, SRSW_ECRC -7, ...), the hash as
+ *        README.md defines it (samples in order, channels interleaved, each
+ *        in two's complement, ceil(depth / 8) bytes little-endian)
+ *   sigdump samples FILE LEVEL BYTES  the samples, one line per sample,
+ *        channels separated by spaces (as refdec.py --samples) */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "srsw.h"
+#include "sha256.h"
+
+int main(int argc, char **argv) {
+    if (argc != 5) { fprintf(stderr, "sigdump: bad arguments\n"); return 2; }
+    FILE *f = fopen(argv[2], "rb");
+    if (!f) { perror(argv[2]); return 2; }
+    static uint8_t buf[1 << 24];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    fclose(f);
+    if (strcmp(argv[4], "-")) { size_t b = strtoul(argv[4], NULL, 10); if (b < n) n = b; }
+    srsw_signal sig; srsw_signal_info info;
+    memset(&sig, 0, sizeof sig);
+    int rc = srsw_signal_decode(buf, n, (uint32_t)atoi(argv[3]), NULL, NULL, &sig, &info, NULL, NULL);
+    if (!sig.samples) { printf("%d - 0 0 0\n", rc); return 1; }
+    size_t ns = (size_t)sig.length * sig.channels;
+    if (!strcmp(argv[1], "samples")) {
+        for (size_t i = 0; i < sig.length; i++)
+            for (uint32_t c = 0; c < sig.channels; c++)
+                printf("%d%c", sig.samples[i * sig.channels + c], c + 1 < sig.channels ? ' ' : '\n');
+    } else {
+        unsigned nb = (sig.bit_depth + 7) / 8;
+        sha256_ctx h; sha256_init(&h);
+        for (size_t i = 0; i < ns; i++) {
+            uint32_t v = (uint32_t)sig.samples[i];
+            uint8_t b[4] = {(uint8_t)v, (uint8_t)(v >> 8), (uint8_t)(v >> 16), (uint8_t)(v >> 24)};
+            sha256_update(&h, b, nb);
+        }
+        uint8_t d[32]; char hex[65];
+        sha256_final(&h, d); sha256_hex(d, hex);
+        printf("%d %s %u %u %u\n", rc, hex, sig.length, sig.channels, sig.bit_depth);
+    }
+    srsw_signal_free(NULL, &sig, NULL, 0);
+    return 0;
+}
+EOF
+[ -f "$ROOT/libsrsw.a" ] || { echo "make_vectors: build libsrsw.a first (make all)" >&2; exit 2; }
+$CC -O1 -std=c11 -Wall -Wextra -I"$ROOT/include" -I"$ROOT/tests" -o "$W/sigdump" "$W/sigdump.c" \
+    "$ROOT/libsrsw.a" -lz -lm -pthread
+SD="$W/sigdump"
 
 if [ "$KEEP" = 0 ]; then
 # ---- sources -----------------------------------------------------------------
@@ -299,10 +481,47 @@ enc v2_gray8_maxerr3.rsw     "$W/gray8_b.pam"     --max-error 3
 enc v2_gray12_q90.rsw        "$W/gray12.pam"      -q 90
 enc v2_gray8_wide_tile64.rsw "$W/gray8_wide.pam"  -q 50 --tile 64
 enc v2_gray8_tall_q70.rsw    "$W/gray8_tall.pam"  -q 70
+
+# ---- signals and curves (format version 2, kind 1 and 2) -------------------------
+# series N C BITS SEED SHAPE, wav N C BITS SEED, curve Z SEED N0 N1 ... (see vecgen)
+$G series 300 1 8 21 0 "$W/sig8.csv"
+$G series 300 2 16 22 0 "$W/sig16x2.csv"
+$G series 250 3 16 24 0 "$W/sig16x3.csv"
+$G series 2200 2 16 23 1 "$W/sig_blocks.csv"
+$G series 300 1 8 28 2 "$W/sig_edges.csv"
+$G wav 400 2 16 25 "$W/st16.wav"
+$G wav 300 1 24 26 "$W/m24.wav"
+$G wav 300 1 8 27 "$W/m8.wav"
+$G curve 0 31 "$W/crv2.csv" 150 91
+$G curve 1 32 "$W/crv3.csv" 150 91
+# shellcheck disable=SC2046
+$G curve 0 33 "$W/crvmany.csv" $(for k in $(seq 0 149); do echo $((8 + k % 5)); done)
+senc() { "$ENC" "$2" -o "$OUT/$1" "${@:3}"; }
+senc v2_sig_cubic_q75.rsw            "$W/sig8.csv"       -q 75
+senc v2_sig_chaikin_t128_q60.rsw     "$W/sig16x2.csv"    -q 60 --filter chaikin --tile 128
+senc v2_sig_faber_maxerr2.rsw        "$W/sig8.csv"       --max-error 2 --method pyramid --filter faber
+senc v2_sig_lossless_t100.rsw        "$W/sig16x3.csv"    --lossless --method pyramid --tile 100
+senc v2_sig_pred_lossless.rsw        "$W/st16.wav"       --lossless --method predict
+senc v2_sig_pred_blocks.rsw          "$W/sig_blocks.csv" --max-error 2 --method predict
+senc v2_sig_pred_t64.rsw             "$W/sig16x2.csv"    --max-error 1 --method predict --tile 64
+senc v2_sig_wav24_maxerr100.rsw      "$W/m24.wav"        --max-error 100 --method pyramid
+senc v2_sig_wav8_chaikin_q30.rsw     "$W/m8.wav"         -q 30 --filter chaikin
+senc v2_sig_edges_maxerr10.rsw       "$W/sig_edges.csv"  --max-error 10 --method pyramid
+senc v2_crv_cubic_closed_q70.rsw     "$W/crv2.csv"       --closed -q 70
+senc v2_crv_chaikin_closed_q70.rsw   "$W/crv2.csv"       --closed --filter chaikin -q 70
+senc v2_crv_faber_closed_maxerr1.rsw "$W/crv2.csv"       --closed --filter faber --max-error 1 --method pyramid
+senc v2_crv_dlg_closed_q70.rsw       "$W/crv2.csv"       --closed --filter dlg -q 70
+senc v2_crv_dlg_lossless.rsw         "$W/crv3.csv"       --closed --filter dlg --lossless --method pyramid
+senc v2_crv_chaikin_open_q60.rsw     "$W/crv2.csv"       --curve --filter chaikin -q 60
+senc v2_crv_faber_open_q60.rsw       "$W/crv2.csv"       --curve --filter faber -q 60
+senc v2_crv_cubic_open_maxerr2.rsw   "$W/crv3.csv"       --curve --max-error 2 --method pyramid
+senc v2_crv_pred_closed.rsw          "$W/crv3.csv"       --closed --lossless --method predict
+senc v2_crv_many_q80.rsw             "$W/crvmany.csv"    --closed -q 80
 fi
 
 # ---- crafted and derived vectors (need gray8_q75_meta.rsw, ga12_1x97_q90.rsw,
-# v2_gray8_q75_meta.rsw and v2_gray12_q90.rsw) ----
+# v2_gray8_q75_meta.rsw, v2_gray12_q90.rsw, v2_sig_chaikin_t128_q60.rsw and
+# v2_sig_edges_maxerr10.rsw) ----
 python3 "$OUT/make_crafted.py" "$OUT"
 
 # ---- SHA256SUMS ----------------------------------------------------------------
@@ -322,6 +541,16 @@ hashline() {
     local sum
     sum=$("$G" raw "$W/dec.pam" | sha256sum | cut -d' ' -f1)
     printf '%s  %-26s %2s %-12s %6s %5s %5s %2s %2s\n' "$sum" "$f" "$level" "$region" "$bytes" "$wd" "$ht" "$ch" "$dp"
+}
+
+# sighashline FILE LEVEL BYTES: a signal or curve file, decoded with
+# srsw_signal_decode (sigdump); the line as hashline's, region "-".
+sighashline() {
+    local f=$1 level=$2 bytes=$3 rc sum len ch dp
+    read -r rc sum len ch dp < <("$SD" hash "$OUT/$f" "$level" "$bytes")
+    if [ "$bytes" = - ] && [ "$rc" != 0 ]; then echo "make_vectors: srsw_signal_decode failed on $f ($rc)" >&2; exit 1; fi
+    if [ "$bytes" != - ] && [ "$rc" != -10 ]; then echo "make_vectors: $f prefix $bytes: $rc, expected SRSW_ETRUNCATED" >&2; exit 1; fi
+    printf '%s  %-34s %2s %-12s %6s %5s %5s %2s %2s\n' "$sum" "$f" "$level" - "$bytes" "$len" 1 "$ch" "$dp"
 }
 
 # byte offset halfway through chunk number N of FILE
@@ -384,6 +613,43 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     hashline v2_gray16_q80.rsw 0 - "$(end_of_chunk v2_gray16_q80.rsw 3)"
     hashline v2_gray8_maxerr3.rsw 0 - "$(end_of_chunk v2_gray8_maxerr3.rsw 5)"
     hashline v2_rgba8_q85.rsw 0 - "$(mid_of_chunk v2_rgba8_q85.rsw 1)"
+    # ---- signals and curves (format version 2, kind 1 and 2): width = samples
+    # per channel at that level (all pieces), height 1; chunk 1 is the layout
+    # meta item, LEVL(s) is chunk 2 + s ----
+    for f in v2_sig_cubic_q75.rsw v2_sig_chaikin_t128_q60.rsw v2_sig_faber_maxerr2.rsw v2_sig_lossless_t100.rsw \
+             v2_sig_pred_lossless.rsw v2_sig_pred_blocks.rsw v2_sig_pred_t64.rsw v2_sig_wav24_maxerr100.rsw \
+             v2_sig_wav8_chaikin_q30.rsw v2_sig_edges_maxerr10.rsw v2_sig_rho.rsw \
+             v2_crv_cubic_closed_q70.rsw v2_crv_chaikin_closed_q70.rsw v2_crv_faber_closed_maxerr1.rsw \
+             v2_crv_dlg_closed_q70.rsw v2_crv_dlg_lossless.rsw v2_crv_chaikin_open_q60.rsw \
+             v2_crv_faber_open_q60.rsw v2_crv_cubic_open_maxerr2.rsw v2_crv_pred_closed.rsw v2_crv_many_q80.rsw; do
+        sighashline "$f" 0 -
+    done
+    # reduced levels: coarse signals, control polygons (the coarsest of each)
+    sighashline v2_sig_cubic_q75.rsw 2 -
+    sighashline v2_sig_cubic_q75.rsw 6 -
+    sighashline v2_sig_chaikin_t128_q60.rsw 1 -
+    sighashline v2_sig_faber_maxerr2.rsw 3 -
+    sighashline v2_sig_faber_maxerr2.rsw 7 -
+    sighashline v2_sig_lossless_t100.rsw 2 -
+    sighashline v2_sig_wav24_maxerr100.rsw 4 -
+    sighashline v2_sig_rho.rsw 2 -
+    sighashline v2_crv_cubic_closed_q70.rsw 2 -
+    sighashline v2_crv_chaikin_closed_q70.rsw 3 -
+    sighashline v2_crv_dlg_closed_q70.rsw 3 -
+    sighashline v2_crv_faber_open_q60.rsw 6 -
+    sighashline v2_crv_many_q80.rsw 1 -
+    # prefixes: right after HEAD (zeros); after LEVL 0 (the coarse band
+    # only); inside LEVL 2 (pieces 0 and 1 have it); after the last detail
+    # level of a bounded file (no residual); inside the one LEVL of a
+    # predictive file (its first pieces, the others zeros); inside LEVL 3 of
+    # a curve, and the same prefix at level 2
+    sighashline v2_sig_cubic_q75.rsw 0 "$(end_of_chunk v2_sig_cubic_q75.rsw 0)"
+    sighashline v2_sig_cubic_q75.rsw 0 "$(end_of_chunk v2_sig_cubic_q75.rsw 2)"
+    sighashline v2_sig_chaikin_t128_q60.rsw 0 "$(mid_of_chunk v2_sig_chaikin_t128_q60.rsw 4)"
+    sighashline v2_sig_faber_maxerr2.rsw 0 "$(end_of_chunk v2_sig_faber_maxerr2.rsw 9)"
+    sighashline v2_sig_pred_t64.rsw 0 "$(mid_of_chunk v2_sig_pred_t64.rsw 2)"
+    sighashline v2_crv_dlg_closed_q70.rsw 0 "$(mid_of_chunk v2_crv_dlg_closed_q70.rsw 5)"
+    sighashline v2_crv_dlg_closed_q70.rsw 2 "$(mid_of_chunk v2_crv_dlg_closed_q70.rsw 5)"
 } >"$OUT/SHA256SUMS"
 
 # ---- ERRORS ------------------------------------------------------------------------
@@ -430,11 +696,38 @@ errline() {
     printf '%s  %-26s %-14s %2s %6s %6s %5s %5s %2s %2s\n' "$1" "$f" "$code" "$idx" "$off" "$at" "$6" "$7" "$8" "$9"
 }
 
+# sig_errline FILE: as errline, for a signal or curve file, with
+# srsw_signal_decode: it returns the error for the whole file, and for a
+# prefix SRSW_ETRUNCATED (-10) until the byte that reveals the error.
+sig_errline() {
+    local f=$1 rc sum len ch dp code
+    read -r rc sum len ch dp < <("$SD" hash "$OUT/$f" 0 -)
+    case "$rc" in
+        -6) code=SRSW_ECORRUPT ;;
+        -7) code=SRSW_ECRC ;;
+        *) echo "make_vectors: $f: srsw_signal_decode gave $rc, expected an error" >&2; exit 1 ;;
+    esac
+    local lo=8 hi size r
+    size=$(wc -c <"$OUT/$f")
+    hi=$size
+    while [ $((hi - lo)) -gt 1 ]; do
+        local mid=$(( (lo + hi) / 2 ))
+        read -r r _ < <("$SD" hash "$OUT/$f" 0 "$mid")
+        if [ "$r" = "$rc" ]; then hi=$mid; else lo=$mid; fi
+    done
+    local at=$((hi - 1)) idx off
+    read -r idx off < <("$G" chunks "$OUT/$f" | awk -v a="$at" '$3 <= a && a < $3 + 12 + $4 { print $1, $3 }')
+    read -r r sum len ch dp < <("$SD" hash "$OUT/$f" 0 "$at")
+    [ "$r" = -10 ] || { echo "make_vectors: $f: prefix $at gave $r, expected SRSW_ETRUNCATED" >&2; exit 1; }
+    printf '%s  %-26s %-14s %2s %6s %6s %5s %5s %2s %2s\n' "$sum" "$f" "$code" "$idx" "$off" "$at" "$len" 1 "$ch" "$dp"
+}
+
 {
     echo "# rsw error vectors: files a decoder must reject (see README.md)."
     echo "# sha256(image kept)  file  error  chunk  offset  at  width  height  channels  depth"
     errline v2_spliced_levl.rsw
     errline v2_bad_digest.rsw
+    sig_errline v2_sig_bad_crc.rsw
 } >"$OUT/ERRORS"
 
 ls -l "$OUT"/*.rsw

@@ -441,6 +441,13 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax):  # §10.7
 # channel through the rules of §17.3, the band coder of §7 and §8 (version 2)
 # with h = 1 (§17.4), or per-block linear prediction (§17.6).
 SIG_MAX = 1 << 50            # §17.4: dequantized values and synthesis outputs within ±2^50
+# §17.4: rho applies to the coarse band too, 64|q| + rho is taken as 0 when
+# negative, and the residual goes to the clamped sample.  Constants only so
+# that make_crafted.py can check that v2_sig_rho.rsw and
+# v2_sig_edges_maxerr10.rsw depend on them; decoding always uses these values.
+SIG_COARSE_RHO = True
+SIG_M_FLOOR = 0
+SIG_CLAMP_BEFORE_RESIDUAL = True
 SIG_HEAD_MAX = 32 + 2 * 17 + 1 + 4 * 18 + 4 * 65536   # §17.2: the longest HEAD a signal decoder reads
 
 # §17.3: per (rule, closed): the smallest length that splits, the wanted
@@ -619,7 +626,7 @@ def decode_signal_segment(H, pc, s, data):  # §17.1, §17.4: segment s of one p
 def sig_dequant(q, s, rho):  # §17.4
     if q == 0:
         return 0
-    m = max(64 * abs(q) + rho, 0)                 # as §9.2: rho < -64 gives 0 for |q| = 1
+    m = max(64 * abs(q) + rho, SIG_M_FLOOR)       # as §9.2: rho < -64 gives 0 for |q| = 1
     v = min(SIG_MAX, (m * s + 8192) >> 14)
     return -v if q < 0 else v
 
@@ -637,7 +644,7 @@ def render_piece(H, pc, K):
         if k == 0:
             out.append([0] * n_out)
             continue
-        x = [sig_dequant(q, step(H['steps'][L]), H['rho']) for q in pc['ll'][c]]
+        x = [sig_dequant(q, step(H['steps'][L]), H['rho'] if SIG_COARSE_RHO else 0) for q in pc['ll'][c]]
         for l in range(L, K, -1):
             m = pc['axis'][l - 1]
             if not sig_splits(H, m):
@@ -648,7 +655,7 @@ def render_piece(H, pc, K):
             else:
                 E = [0] * sl.e
             x = sl.synth(x, E)[:m]
-        y = [clamp((v + 128) >> 8, lo, hi) for v in x]
+        y = [clamp((v + 128) >> 8, lo, hi) if SIG_CLAMP_BEFORE_RESIDUAL else (v + 128) >> 8 for v in x]
         if K == 0 and H['flags'] & 1 and k == H['nseg']:
             t = 2 * H['D'] + 1
             y = [clamp(v + t * r, lo, hi) for v, r in zip(y, pc['resid'][c])]
