@@ -923,7 +923,16 @@ def read_chunks(data, meta):
                         if off + ln > len(body): break
                         seg = body[off:off + ln]
                         if zlib.crc32(seg) != crc: raise fail("tile CRC", pos + 8 + off + ln - 1, 'ECRC')
-                        decode_segment(H, tiles[t], nlevl, seg)
+                        if not H['kind']:
+                            decode_segment(H, tiles[t], nlevl, seg)
+                        elif 'failed' not in tiles[t]:
+                            # §17.4: a signal's segment that does not decode is an
+                            # error of the render: the piece keeps the segments
+                            # before it, the stream and the other pieces go on
+                            try:
+                                decode_segment(H, tiles[t], nlevl, seg)
+                            except Corrupt as e:
+                                tiles[t]['failed'] = e
                         off += ln
                     if nlevl == len(tables): tables.append(tab)
             if not have_crc:
@@ -953,6 +962,11 @@ def read_chunks(data, meta):
                 if nlevl != H['nseg']: raise fail("IEND", crc_end)
                 if H['version'] >= 2 and stream_digest(tables) != H['stream_id']:   # §6.4
                     raise fail("stream digest", crc_end)
+                bad = [t for t in tiles if 'failed' in t] if H['kind'] else []
+                if bad:                      # §17.4: reported by the render, at no byte
+                    e = Corrupt("piece %d: %s" % (tiles.index(bad[0]), bad[0]['failed']))
+                    e.state = st
+                    raise e
                 return H, tiles, True
             elif typ == b'meta' and n <= META_MAX and len(meta) < META_COUNT:
                 item = parse_meta(body)      # §4.2: a broken or oversized item is skipped
