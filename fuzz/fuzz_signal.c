@@ -1,5 +1,5 @@
 /* fuzz_signal.c - srsw_signal_decode() of a whole buffer: signal and curve
- * files, the pyramid and the predictive path (spec 15.6).
+ * files, the pyramid and the predictive path (spec 17.6).
  *
  * Input: one mode byte, then the .rsw bytes.
  *   mode bit 0    first rewrite the piece CRCs of every LEVL table, the

@@ -217,7 +217,7 @@ static void test_refusals(void **state) {
     srsw_free(NULL, buf);
 }
 
-/* ---- predictive files (spec 15.6) ---- */
+/* ---- predictive files (spec 17.6) ---- */
 
 /* Kinds of test signal: 0 the smooth wave, 1 full-scale noise (errors
  * near 2^depth), 2 channels that follow channel 0 (the difference mode),

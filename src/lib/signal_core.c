@@ -57,7 +57,7 @@ int sig_pieces_from_tiles(sig_header *h, srsw_mem *mem) {
     return SRSW_OK;
 }
 
-/* Field checks in the order of the spec (section 15.2). */
+/* Field checks in the order of the spec (section 17.2). */
 static int check_fields(const sig_header *h) {
     if (h->length == 0 || h->pieces == 0 || h->pieces > h->length) return SRSW_ECORRUPT;
     if (h->channels < 1 || h->channels > SRSW_SIGNAL_MAX_CHANNELS) return SRSW_ECORRUPT;

@@ -93,7 +93,7 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
 int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t level, uint32_t nsegs,
                     int32_t *out, int64_t *work);
 
-/* ---- predictive coding (signal_pred.c; spec 15.6) ---- */
+/* ---- predictive coding (signal_pred.c; spec 17.6) ---- */
 #define SIG_PRED_MAX_ORDER 63
 #define SIG_PRED_MAX_BLOCK 65536u
 #define SIG_PRED_EMAX 35    /* bit length of a quantized error: |q| step <= 2^34 */

@@ -1,5 +1,5 @@
 /* signal_pred.c - the predictive coding of 1-D signals (HEAD flag bit 2,
- * spec section 15.6).  A piece is cut into blocks; per block and channel
+ * spec section 17.6).  A piece is cut into blocks; per block and channel
  * the stream holds a linear predictor (order, shift, integer coefficients,
  * and for channels after the first whether it predicts its difference to
  * channel 0), then the prediction errors quantized with step 2D + 1 (1 for
