@@ -246,6 +246,13 @@ static uint64_t sum_bits(const int32_t *v, size_t n) {
  * reconstruction rec (step 2D + 1) three ways: as it is, predicted by MED
  * or the base (resid_row), and so with MED's bias corrected; each channel
  * keeps the one of fewest bits (ts->resid_pred, resid_bias say which).
+ * The predicted ways are sequential and cost most: both run over the
+ * first quarter of the tile's rows, then only the one of fewer bits there,
+ * and neither when the plain residual had fewer (on the corpus the files
+ * are within +-0.5 % of computing all three to the end, and 2.6 % larger
+ * on the depth map at D = 2, where the bias and no-bias ways tie in bits
+ * over the whole tile; the bounded encode of the 4 MP mosaic takes 35 %
+ * less time).  The pick then compares whole tiles of what was computed.
  * Returns the largest error of the full decode, measured on the final
  * samples as the decoder computes them.  pred: 2 C areas of scratch, then
  * per variant 2 rows of C-interleaved final samples, 4 C rows and C bias
@@ -256,6 +263,20 @@ static size_t resid_scratch(uint32_t w, uint32_t ht, uint32_t C) {
     return RESID_VARIANTS * (((size_t)w * ht + 6 * (size_t)w + RESID_BIAS_STATE) * C);
 }
 
+/* Per channel, the variant (-1: none) of fewest bits over the first n
+ * samples of each plane. */
+static void resid_trial_pick(const int32_t *plain, int32_t *const *q, int nv, uint32_t C, size_t area, size_t n,
+                             int *pick) {
+    for (uint32_t c = 0; c < C; c++) {
+        uint64_t best = sum_bits(plain + c * area, n);
+        pick[c] = -1;
+        for (int v = 0; v < nv; v++) {
+            uint64_t b = sum_bits(q[v] + c * area, n);
+            if (b < best) { best = b; pick[c] = v; }
+        }
+    }
+}
+
 SRSW_NO_COVERAGE
 static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *rec, int32_t *row, int32_t *pred) {
     const rsw_header *h = j->h;
@@ -264,6 +285,7 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
     const int32_t D = h->max_error, maxv = (int32_t)((1u << h->bit_depth) - 1);
     const int64_t step = 2 * (int64_t)D + 1;
     const int nv = h->version >= 2 ? RESID_VARIANTS : 0;
+    const uint32_t trial_rows = ts->h / 4 > 16 ? ts->h / 4 : 16;
     /* variant v: its planes, final rows, predictor rows and bias states */
     int32_t *q[RESID_VARIANTS], *fin[RESID_VARIANTS], *rows[RESID_VARIANTS], *bias[RESID_VARIANTS];
     for (int v = 0; v < RESID_VARIANTS; v++) {
@@ -274,12 +296,15 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
         memset(bias[v], 0, RESID_BIAS_STATE * C * sizeof *bias[v]);
     }
     int32_t err[RESID_VARIANTS + 1][MAX_PLANES] = {{0}};
+    int running[MAX_PLANES];   /* past the trial rows: the variant still computed, -1 none, nv both */
     resid_line ln[MAX_PLANES];
     for (uint32_t c = 0; c < C; c++) {
         ln[c] = (resid_line){w, C, c, D, maxv, 0, 0, 0};
         resid_line_divider(&ln[c]);
+        running[c] = nv;
     }
     for (uint32_t y = 0; y < ts->h; y++) {
+        if (y == trial_rows && nv) resid_trial_pick(ts->resid, q, nv, C, area, (size_t)y * w, running);
         image_row(j, ts->y0 + y, ts->x0, w, row);
         const int32_t *base = rec + y * wc;
         for (uint32_t c = 0; c < C; c++) {
@@ -292,6 +317,7 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
             }
             err[0][c] = m;
             for (int v = 0; v < nv; v++) {
+                if (running[c] != nv && running[c] != v) continue;
                 int32_t *f = fin[v] + (y & 1) * wc;
                 ln[c].bias = v;
                 resid_row(&ln[c], y, base, y ? fin[v] + ((y - 1) & 1) * wc : NULL, f,
@@ -310,6 +336,7 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
         uint64_t best = sum_bits(e, area);
         int pick = -1;
         for (int v = 0; v < nv; v++) {
+            if (running[c] != nv && running[c] != v) continue;   /* not computed to the end */
             uint64_t b = sum_bits(q[v] + c * area, area);
             if (b < best) { best = b; pick = v; }
         }
