@@ -133,9 +133,10 @@ typedef struct srsw_encode_options {
     int coords;         /* 1 (default): orthonormal coordinates; 0: paper's */
     int cpu;            /* SRSW_CPU_AUTO (default) or SRSW_CPU_C (same bytes) */
     int effort;         /* 0 (default): bounded files try four base steps
-                           and keep the smallest; SRSW_EFFORT_FAST: one, the
-                           usual best (about 2x faster; files larger, most of
-                           all for graphics, where an empty base wins) */
+                           on a sample and keep the best; SRSW_EFFORT_FAST:
+                           one, the usual best (10-40 % faster; files larger,
+                           most of all for graphics and depth maps, where an
+                           empty base wins) */
     int reserved[8];    /* must be zero (as srsw_encode_options_default sets
                            them): fields to come, 0 meaning today's behaviour */
 } srsw_encode_options;

@@ -51,8 +51,8 @@ static const cli_option options[O_COUNT] = {
     [O_CPU] = CLI_CPU_OPTION,
     [O_FAST] = {"fast", 0, NULL,
                 "bounded files (--max-error, --lossless): one base step\n"
-                "instead of a search among four: about 2x faster,\n"
-                "files a little larger"},
+                "instead of trials of four on a sample: 10-40 % faster,\n"
+                "files larger (much larger for graphics and depth maps)"},
     [O_COORDS] = {"coords", 0, "C",
                   "'ortho' (orthonormal, default) or 'paper' coordinates"},
     [O_VERBOSE] = {"verbose", 'v', NULL,
