@@ -245,8 +245,9 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
     if (!ctx) return SRSW_ENOMEM;
     rc_dec d;
     rc_dec_init(&d, data, n);
-    int rc = SRSW_OK;
+    int rc = SRSW_OK, coded = 0;   /* a segment of no value is never checked (§8.4): any length */
     for (uint32_t c = 0; c < h->channels && !rc; c++) {
+        coded |= s == 0 || s > h->levels || p->dlen[h->levels + 1 - s] > 0;
         if (s == 0) {
             rc = bc2_decode_ll(&d, ctx, SIG_CLS_LL, p->ll[c], p->axis[h->levels], 1, wk);
         } else if (s <= h->levels) {
@@ -258,7 +259,7 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
             rc = bc2_decode_band(&d, ctx, c == 0 ? SIG_CLS_RESID0 : SIG_CLS_RESID, p->resid[c], p->len, 1, NULL, wk);
         }
     }
-    if (!rc && rc_dec_overrun(&d)) rc = SRSW_ECORRUPT;
+    if (!rc && coded && rc_dec_overrun(&d)) rc = SRSW_ECORRUPT;
     if (!rc) p->segs_done = s + 1;
     return rc;
 }

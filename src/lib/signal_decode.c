@@ -123,7 +123,6 @@ static int read_chunks(dec_state *ds, const uint8_t *data, size_t size, const sr
         const uint8_t *type = data + pos + 4, *d = data + pos + 8;
         if (n > RSW_MAX_CHUNK || !chunk_type_valid(type)) return SRSW_ECORRUPT;
         if (!ds->have_head && (!chunk_is(type, "HEAD") || n > SIG_HEAD_MAX)) return SRSW_ECORRUPT;
-        if (ds->have_head && chunk_is(type, "HEAD")) return SRSW_ECORRUPT;
         if (chunk_is(type, "IEND") && n != 0) return SRSW_ECORRUPT;
         if (!chunk_is(type, "HEAD") && !chunk_is(type, "LEVL") && !chunk_is(type, "IEND") && chunk_critical(type))
             return SRSW_EUNSUPPORTED;
@@ -137,6 +136,7 @@ static int read_chunks(dec_state *ds, const uint8_t *data, size_t size, const sr
         if (!crc_ok && chunk_critical(type)) return SRSW_ECRC;
         pos += 12 + (size_t)n;
         if (chunk_is(type, "HEAD")) {
+            if (ds->have_head) return SRSW_ECORRUPT;   /* a second one: after its CRC (§2.4) */
             int rc = take_head(ds, d, n, opt);
             if (rc) return rc;
         } else if (chunk_is(type, "IEND")) {
