@@ -29,6 +29,16 @@ Called by make_vectors.sh.  It writes:
   v2_sig_bad_crc.rsw       error: v2_sig_chaikin_t128_q60.rsw with one byte
                            of piece 1's segment in LEVL(2) changed (the
                            piece's CRC fails, §6.2 rule 4, §17.1)
+  v2_crv_empty_segment.rsw v2_crv_faber_open_q60.rsw with piece 1's segment
+                           in LEVL(1), which holds no value (the piece does
+                           not split at level 6), cut to 0 bytes: never
+                           checked for overrun, the same samples (§8.4)
+  v2_sig_second_head.rsw   error: v2_sig_chaikin_t128_q60.rsw with a copy of
+                           its HEAD after LEVL(2): refused after its CRC
+                           (SRSW_ECORRUPT, §2.4)
+  v2_crv_second_head_crc.rsw  error: v2_crv_dlg_closed_q70.rsw with a copy
+                           of its HEAD with a bad CRC after LEVL(2): the CRC
+                           is checked first (SRSW_ECRC, §2.4)
 
 Everything is deterministic (a fixed linear congruential generator, zlib
 level 9), so the same bytes are written everywhere.  The derived ones need
@@ -37,8 +47,11 @@ refdec.py, that each file exercises what it is made for: gray16_clamps.rsw
 and v2_gray12_clamps.rsw must decode differently when any one of the clamps
 is left out, v2_sig_rho.rsw when the coarse band ignores rho or 64|q| + rho
 may be negative, the encoded v2_sig_edges_maxerr10.rsw when the residual is
-added before the sample clamp (§17.4), and the error vectors must fail where
-they are meant to.
+added before the sample clamp (§17.4), v2_crv_empty_segment.rsw when a
+segment of no value is checked for overrun (and it must give the samples of
+v2_crv_faber_open_q60.rsw at every level), and the error vectors must fail
+where they are meant to (a second HEAD at the last byte of its CRC, its
+prefixes before that truncated files).
 
 Section numbers refer to spec/rsw-format.md.
 """
@@ -691,6 +704,129 @@ def check_rho(name, data):
     print('make_crafted: %s depends on the coarse band\'s rho and on the floor of 64|q| + rho' % name)
 
 
+def levl_segments(data):
+    """(HEAD data, [[segment of piece k] for each LEVL in file order]) of a
+    version-2 signal or curve file."""
+    ch = split_chunks(data)
+    assert ch[0][0] == b'HEAD'
+    hd = ch[0][1][8:-4]
+    npc = len(refdec.parse_head(hd)['pieces'])
+    out = []
+    for t, c in ch:
+        if t == b'LEVL':
+            body = c[8:-4]
+            assert body[0] == len(out) and body[1:5] == hd[28:32]
+            tab = [struct.unpack('>II', body[5 + 8 * k:13 + 8 * k]) for k in range(npc)]
+            off, segs = 5 + 8 * npc, []
+            for n, crc in tab:
+                segs.append(body[off:off + n])
+                assert zlib.crc32(segs[-1]) == crc
+                off += n
+            assert off == len(body)
+            out.append(segs)
+    return hd, out
+
+
+def with_segments(data, hd, levls):
+    """data with its HEAD and LEVL chunks rebuilt from hd and the segments:
+    the LEVL tables, the stream id (§6.4, in HEAD and every LEVL) and the
+    CRCs recomputed; the other chunks as they are."""
+    sid = stream_id([g for segs in levls for g in segs])
+    d = bytearray(hd)
+    d[28:32] = struct.pack('>I', sid)
+    out, li = SIG, 0
+    for t, c in split_chunks(data):
+        if t == b'HEAD':
+            out += chunk(b'HEAD', bytes(d))
+        elif t == b'LEVL':
+            out += levl(li, levls[li], 2, sid)
+            li += 1
+        else:
+            out += c
+    return out
+
+
+def empty_segment_file(data, s, k):
+    """Piece k's segment in LEVL(s) cut to 0 bytes (it must hold no value)."""
+    hd, levls = levl_segments(data)
+    assert with_segments(data, hd, levls) == data       # the rebuild alone changes nothing
+    H = refdec.parse_head(hd)
+    pc = refdec.new_piece(H, *H['pieces'][k])
+    assert 1 <= s <= H['L'] and pc['dlen'][H['L'] + 1 - s] == 0 and len(levls[s][k]) > 0
+    levls[s][k] = b''
+    return with_segments(data, hd, levls)
+
+
+def second_head_file(data, after, bad_crc):
+    """A copy of the file's HEAD inserted after its LEVL(after), with a bad
+    CRC if bad_crc.  Returns the file, the index of the copy's chunk and the
+    offsets of the last bytes of its chunk header and of its CRC."""
+    ch = split_chunks(data)
+    h = ch[0][1]
+    if bad_crc:
+        h = h[:-4] + struct.pack('>I', struct.unpack('>I', h[-4:])[0] ^ 0x00400000)
+    out, nlevl = bytearray(SIG), 0
+    for i, (t, c) in enumerate(ch):
+        out += c
+        if t == b'LEVL':
+            if nlevl == after:
+                idx, pos = i + 1, len(out)
+                out += h
+            nlevl += 1
+    return bytes(out), idx, pos + 7, pos + len(h) - 1
+
+
+def _overrun_always_checked(orig):
+    """decode_signal_segment with the overrun check also on a segment that
+    holds no value (what §8.4 forbids)."""
+    def dec(H, pc, s, data):
+        if not H['flags'] & 4 and 1 <= s <= H['L'] and pc['dlen'][H['L'] + 1 - s] == 0 and refdec.RC(data).overrun:
+            raise refdec.Corrupt("overrun of a segment of no value")
+        return orig(H, pc, s, data)
+    return dec
+
+
+def check_empty_segment(name, data, base):
+    """The same samples as base at every level, and different ones (or an
+    error) when a segment of no value is checked for overrun."""
+    H = refdec.read_file(data)[0]
+    for K in range(H['L'] + 1):
+        a = refdec.read_file(data)
+        b = refdec.read_file(base)
+        assert refdec.sig_hash(a[0], refdec.render_signal(a[0], a[1], K)) == \
+            refdec.sig_hash(b[0], refdec.render_signal(b[0], b[1], K)), (name, K)
+    restore = _patched('decode_signal_segment', _overrun_always_checked(refdec.decode_signal_segment))
+    try:
+        try:
+            hsh = sig_hash(data)
+        except refdec.Corrupt as e:
+            hsh = 'error: %s' % e
+    finally:
+        restore()
+    if hsh == sig_hash(base):
+        sys.exit('make_crafted: %s does not depend on a segment of no value being unchecked' % name)
+    print('make_crafted: %s: the samples of the base at every level; with the overrun checked: %s' % (name, hsh))
+
+
+def check_second_head(name, data, base, code, idx, hdr_end, crc_end, after):
+    """The error at the last byte of the second HEAD's CRC (not at its chunk
+    header), with what came before kept; a prefix up to it is a truncated
+    file with the same pieces."""
+    assert refdec.parse_head(split_chunks(data)[idx][1][8:-4]) == refdec.parse_head(split_chunks(base)[0][1][8:-4])
+    H, pieces, complete, meta, err = refdec.read_stream(data)
+    assert err is not None and err.code == code and err.chunk == idx and err.at == crc_end > hdr_end, (name, err)
+    assert all(pc['segs'] == after + 1 for pc in pieces), name
+    kept = refdec.sig_hash(H, refdec.render_signal(H, pieces, 0))
+    for n in (hdr_end + 1, (hdr_end + crc_end) // 2, crc_end):
+        H2, p2, complete, meta, e2 = refdec.read_stream(data[:n])
+        assert e2 is None and not complete and refdec.sig_hash(H2, refdec.render_signal(H2, p2, 0)) == kept, (name, n)
+    # the same prefix of the base file (without the second HEAD) keeps the same signal
+    H3, p3, _, _, e3 = refdec.read_stream(base[:hdr_end - 7])
+    assert e3 is None and refdec.sig_hash(H3, refdec.render_signal(H3, p3, 0)) == kept, name
+    print('make_crafted: %s: %s at chunk %d, byte %d (its chunk header ends at %d): %s' %
+          (name, err.code, err.chunk, err.at, hdr_end, err))
+
+
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else HERE
     files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file(),
@@ -706,6 +842,11 @@ def main():
     sg = open(os.path.join(out, 'v2_sig_chaikin_t128_q60.rsw'), 'rb').read()
     files['v2_sig_rho.rsw'] = with_rho(sg, -100)
     files['v2_sig_bad_crc.rsw'], bad_at = bad_piece_crc(sg, 2, 1)
+    fo = open(os.path.join(out, 'v2_crv_faber_open_q60.rsw'), 'rb').read()
+    files['v2_crv_empty_segment.rsw'] = empty_segment_file(fo, 1, 1)
+    files['v2_sig_second_head.rsw'], *sh = second_head_file(sg, 2, False)
+    dlg = open(os.path.join(out, 'v2_crv_dlg_closed_q70.rsw'), 'rb').read()
+    files['v2_crv_second_head_crc.rsw'], *shc = second_head_file(dlg, 2, True)
     for name, data in files.items():
         with open(os.path.join(out, name), 'wb') as f:
             f.write(data)
@@ -735,6 +876,9 @@ def main():
     assert err is not None and err.code == 'ECRC' and err.at == bad_at and pieces[0]['segs'] == 3 and \
         pieces[1]['segs'] == 2, err
     print('make_crafted: v2_sig_bad_crc.rsw: %s at chunk %d, byte %d: %s' % (err.code, err.chunk, err.at, err))
+    check_empty_segment('v2_crv_empty_segment.rsw', files['v2_crv_empty_segment.rsw'], fo)
+    check_second_head('v2_sig_second_head.rsw', files['v2_sig_second_head.rsw'], sg, 'ECORRUPT', *sh, 2)
+    check_second_head('v2_crv_second_head_crc.rsw', files['v2_crv_second_head_crc.rsw'], dlg, 'ECRC', *shc, 2)
     return 0
 
 

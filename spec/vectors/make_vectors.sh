@@ -520,8 +520,9 @@ senc v2_crv_many_q80.rsw             "$W/crvmany.csv"    --closed -q 80
 fi
 
 # ---- crafted and derived vectors (need gray8_q75_meta.rsw, ga12_1x97_q90.rsw,
-# v2_gray8_q75_meta.rsw, v2_gray12_q90.rsw, v2_sig_chaikin_t128_q60.rsw and
-# v2_sig_edges_maxerr10.rsw) ----
+# v2_gray8_q75_meta.rsw, v2_gray12_q90.rsw, v2_sig_chaikin_t128_q60.rsw,
+# v2_sig_edges_maxerr10.rsw, v2_crv_faber_open_q60.rsw and
+# v2_crv_dlg_closed_q70.rsw) ----
 python3 "$OUT/make_crafted.py" "$OUT"
 
 # ---- SHA256SUMS ----------------------------------------------------------------
@@ -621,10 +622,12 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
              v2_sig_wav8_chaikin_q30.rsw v2_sig_edges_maxerr10.rsw v2_sig_rho.rsw \
              v2_crv_cubic_closed_q70.rsw v2_crv_chaikin_closed_q70.rsw v2_crv_faber_closed_maxerr1.rsw \
              v2_crv_dlg_closed_q70.rsw v2_crv_dlg_lossless.rsw v2_crv_chaikin_open_q60.rsw \
-             v2_crv_faber_open_q60.rsw v2_crv_cubic_open_maxerr2.rsw v2_crv_pred_closed.rsw v2_crv_many_q80.rsw; do
+             v2_crv_faber_open_q60.rsw v2_crv_cubic_open_maxerr2.rsw v2_crv_pred_closed.rsw v2_crv_many_q80.rsw \
+             v2_crv_empty_segment.rsw; do
         sighashline "$f" 0 -
     done
-    # reduced levels: coarse signals, control polygons (the coarsest of each)
+    # reduced levels: coarse signals, control polygons (the coarsest of each);
+    # level 5 of v2_crv_empty_segment.rsw reads its empty segment last
     sighashline v2_sig_cubic_q75.rsw 2 -
     sighashline v2_sig_cubic_q75.rsw 6 -
     sighashline v2_sig_chaikin_t128_q60.rsw 1 -
@@ -637,6 +640,7 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     sighashline v2_crv_chaikin_closed_q70.rsw 3 -
     sighashline v2_crv_dlg_closed_q70.rsw 3 -
     sighashline v2_crv_faber_open_q60.rsw 6 -
+    sighashline v2_crv_empty_segment.rsw 5 -
     sighashline v2_crv_many_q80.rsw 1 -
     # prefixes: right after HEAD (zeros); after LEVL 0 (the coarse band
     # only); inside LEVL 2 (pieces 0 and 1 have it); after the last detail
@@ -728,6 +732,8 @@ sig_errline() {
     errline v2_spliced_levl.rsw
     errline v2_bad_digest.rsw
     sig_errline v2_sig_bad_crc.rsw
+    sig_errline v2_sig_second_head.rsw
+    sig_errline v2_crv_second_head_crc.rsw
 } >"$OUT/ERRORS"
 
 ls -l "$OUT"/*.rsw
