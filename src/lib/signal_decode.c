@@ -122,7 +122,8 @@ static int read_chunks(dec_state *ds, const uint8_t *data, size_t size, const sr
         uint32_t n = rd32(data + pos);
         const uint8_t *type = data + pos + 4, *d = data + pos + 8;
         if (n > RSW_MAX_CHUNK || !chunk_type_valid(type)) return SRSW_ECORRUPT;
-        if (!ds->have_head && (!chunk_is(type, "HEAD") || n > SIG_HEAD_MAX)) return SRSW_ECORRUPT;
+        if (!ds->have_head && !chunk_is(type, "HEAD")) return SRSW_ECORRUPT;
+        if (chunk_is(type, "HEAD") && n > SIG_HEAD_MAX) return SRSW_ECORRUPT;   /* any HEAD, as images */
         if (chunk_is(type, "IEND") && n != 0) return SRSW_ECORRUPT;
         if (!chunk_is(type, "HEAD") && !chunk_is(type, "LEVL") && !chunk_is(type, "IEND") && chunk_critical(type))
             return SRSW_EUNSUPPORTED;
