@@ -3,11 +3,26 @@
  *
  *   metrics [--ssim gauss|8x8] REF.png DEC.png
  *       one line: w= h= c= bd= psnr= psnr_y= ssim= maxerr= mse=
+ *                 psnr_cb= psnr_cr= psnr_611=
  *         psnr    over all channels (alpha included), peak 2^bd-1
  *         psnr_y  on BT.601 luma Y = .299R+.587G+.114B (= psnr for gray)
  *         ssim    on luma, Gaussian 11x11 sigma 1.5 (default) or 8x8 windows
  *                 with step 4; K1 = 0.01, K2 = 0.03, L = peak
  *         maxerr  max absolute sample difference (all channels)
+ *         psnr_cb, psnr_cr  on BT.601 full-range chroma (double precision,
+ *                 alpha ignored, peak 2^bd-1):
+ *                 Cb = -.168736R - .331264G + .5B, Cr = .5R - .418688G - .081312B
+ *                 ("na" for gray / gray+alpha)
+ *         psnr_611 (6 psnr_y + psnr_cb + psnr_cr) / 8, the video-coding
+ *                 YCbCr 6:1:1 weighting (= psnr_y for gray), with psnr_cb
+ *                 and psnr_cr capped at 6 bd + 12 dB (60 dB at 8 bits, the
+ *                 libvmaf ceiling): an RGB image of gray content decoded
+ *                 gray has no chroma error at all (psnr_cb = inf), and
+ *                 then psnr_611 = .75 psnr_y + 15 at 8 bits (an affine map
+ *                 of psnr_y: the same BD-rate as on psnr_y when both
+ *                 codecs keep it gray); "inf" when psnr_y is
+ *       The keys before psnr_cb keep their order (consumers match
+ *       " maxerr=N " and the first fields by position).
  *   metrics --seam T REF.png DEC.png
  *       PSNR (all channels) over the 4-pixel strips along interior tile
  *       edges of a T x T tiling (2 pixels each side of every edge), and over
@@ -225,12 +240,38 @@ int main(int argc, char **argv) {
     luma(&dec, yb);
     double sey = 0;
     for (size_t k = 0; k < np; k++) { double d = (double)ya[k] - yb[k]; sey += d * d; }
+    /* BT.601 full-range chroma of the RGB samples (offsets cancel) */
+    double secb = 0, secr = 0;
+    int colour = ref.c >= 3;
+    if (colour)
+        for (size_t i = 0; i < np; i++) {
+            const uint16_t *a = ref.px + i * ref.c, *b = dec.px + i * ref.c;
+            double dr = (double)a[0] - b[0], dg = (double)a[1] - b[1], db = (double)a[2] - b[2];
+            /* = -.168736 dr - .331264 dg + .5 db and .5 dr - .418688 dg - .081312 db
+             * (each row sums to 0), written so that dr = dg = db gives exactly 0 */
+            double dcb = 0.5 * (db - dg) - 0.168736 * (dr - dg);
+            double dcr = 0.5 * (dr - dg) - 0.081312 * (db - dg);
+            secb += dcb * dcb;
+            secr += dcr * dcr;
+        }
     double ssim = !strcmp(mode, "8x8") ? ssim_8x8(ya, yb, (int)ref.w, (int)ref.h, peak)
                                        : ssim_gauss(ya, yb, (int)ref.w, (int)ref.h, peak);
     printf("w=%u h=%u c=%u bd=%u", ref.w, ref.h, ref.c, ref.bd);
     print_db("psnr", psnr_of(se / ns, peak));
-    print_db("psnr_y", psnr_of(sey / np, peak));
-    printf(" ssim=%.6f maxerr=%ld mse=%.6g\n", ssim, maxe, se / ns);
+    double py = psnr_of(sey / np, peak);
+    print_db("psnr_y", py);
+    printf(" ssim=%.6f maxerr=%ld mse=%.6g", ssim, maxe, se / ns);
+    if (colour) {
+        double pcb = psnr_of(secb / np, peak), pcr = psnr_of(secr / np, peak);
+        print_db("psnr_cb", pcb);
+        print_db("psnr_cr", pcr);
+        double cap = 6.0 * ref.bd + 12.0; /* chroma ceiling in psnr_611 (libvmaf's) */
+        print_db("psnr_611", (6 * py + fmin(pcb, cap) + fmin(pcr, cap)) / 8);
+    } else {
+        printf(" psnr_cb=na psnr_cr=na");
+        print_db("psnr_611", py);
+    }
+    printf("\n");
     free(ya); free(yb);
     bimg_free(&ref); bimg_free(&dec);
     return 0;

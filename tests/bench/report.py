@@ -73,7 +73,8 @@ def mean(xs):
 # rate-distortion
 # ---------------------------------------------------------------------------
 def load_rd(path):
-    """{class: {image: {codec: [(param, bpp, psnr, psnr_y, ssim, maxerr)]}}}"""
+    """{class: {image: {codec: [(param, bpp, psnr, psnr_y, ssim, maxerr, psnr_611)]}}}
+    (psnr_611 is None on lines from before run.sh's RD_FMT m2)"""
     data = {}
     bad = 0
     for r in read_tsv(path):
@@ -82,8 +83,9 @@ def load_rd(path):
             continue
         cls, img, codec, param = r[0], r[1], r[2], r[3]
         bpp, psnr, psy, ssim, mx = fnum(r[6]), fnum(r[7]), fnum(r[8]), fnum(r[9]), fnum(r[10])
+        p611 = fnum(r[13]) if len(r) > 13 else None
         data.setdefault(cls, {}).setdefault(img, {}).setdefault(codec, []).append(
-            (param, bpp, psnr, psy, ssim, mx))
+            (param, bpp, psnr, psy, ssim, mx, p611))
     return data, bad
 
 
@@ -156,9 +158,15 @@ def rd_section(data, out, plot_dir, plot_out):
                  "over the class's images (n = images with an overlapping interval, when not "
                  "all). A single odd image (photo/color, a synthetic chart) can dominate a mean: "
                  "see the per-image table. "
-                 "Negative = fewer bits than OpenJPEG for the same quality.\n")
-    lines.append("| class | codec | images | BD-rate PSNR mean (median) | BD-rate PSNR-Y mean (median) | BD-PSNR-Y dB mean |")
-    lines.append("|---|---|---|---|---|---|")
+                 "Negative = fewer bits than OpenJPEG for the same quality. "
+                 "PSNR-YCbCr 6:1:1 = (6 PSNR-Y + PSNR-Cb + PSNR-Cr) / 8, the video-coding weighting, "
+                 "on BT.601 full-range YCbCr of the RGB samples (Cb and Cr PSNR capped at "
+                 "6 x bit depth + 12 = 60 dB, so that an RGB image of gray content decoded with no "
+                 "chroma error at all stays finite); for gray (one-channel) images it is PSNR-Y, so "
+                 "on an all-gray class that column equals the PSNR-Y one.\n")
+    lines.append("| class | codec | images | BD-rate PSNR mean (median) | BD-rate PSNR-Y mean (median) "
+                 "| BD-rate PSNR-YCbCr 6:1:1 mean (median) | BD-PSNR-Y dB mean |")
+    lines.append("|---|---|---|---|---|---|---|")
     summary = {}
     per_image = ["<details><summary>BD-rate vs OpenJPEG per image (PSNR-Y)</summary>\n",
                  "| class | image | " + " | ".join(NAMES.get(c, c) for c in CODEC_ORDER[:7] if c != "opj") + " |",
@@ -170,7 +178,7 @@ def rd_section(data, out, plot_dir, plot_out):
         for c in codecs:
             if c == "opj":
                 continue
-            bds, bdy, bdp = [], [], []
+            bds, bdy, bd6, bdp = [], [], [], []
             for iname, im in imgs.items():
                 if c not in im or "opj" not in im:
                     continue
@@ -180,23 +188,30 @@ def rd_section(data, out, plot_dir, plot_out):
                 t = bdrate.clean_curve([p[1] for p in tst], [p[2] for p in tst])
                 ay = bdrate.clean_curve([p[1] for p in anc], [p[3] for p in anc])
                 ty = bdrate.clean_curve([p[1] for p in tst], [p[3] for p in tst])
+                a6 = bdrate.clean_curve([p[1] for p in anc], [p[6] for p in anc])
+                t6 = bdrate.clean_curve([p[1] for p in tst], [p[6] for p in tst])
                 v = bdrate.bd_rate(a, t)
                 vy = bdrate.bd_rate(ay, ty)
+                v6 = bdrate.bd_rate(a6, t6)
                 vp = bdrate.bd_psnr(ay, ty)
                 if v is not None:
                     bds.append(v)
                 if vy is not None:
                     bdy.append(vy)
+                if v6 is not None:
+                    bd6.append(v6)
                 pimg[(cls, iname, c)] = vy
                 if vp is not None:
                     bdp.append(vp)
-            summary[(cls, c)] = (mean(bds), mean(bdy))
-            lines.append("| %s | %s | %d | %s | %s | %s |" % (
+            summary[(cls, c)] = (mean(bds), mean(bdy), mean(bd6))
+            lines.append("| %s | %s | %d | %s | %s | %s | %s |" % (
                 cls, NAMES.get(c, c), len(imgs),
                 fmt(mean(bds), "%+.1f %%") + " (%s)" % fmt(median(bds), "%+.1f") +
                 (" n=%d" % len(bds) if len(bds) != len(imgs) else ""),
                 fmt(mean(bdy), "%+.1f %%") + " (%s)" % fmt(median(bdy), "%+.1f") +
                 (" n=%d" % len(bdy) if len(bdy) != len(imgs) else ""),
+                fmt(mean(bd6), "%+.1f %%") + " (%s)" % fmt(median(bd6), "%+.1f") +
+                (" n=%d" % len(bd6) if len(bd6) != len(imgs) else ""),
                 fmt(mean(bdp), "%+.2f")))
         for name in sorted(imgs):
             per_image.append("| %s | %s | %s |" % (cls, name, " | ".join(
@@ -586,7 +601,8 @@ def main():
                "prepared inputs: alpha composited over white, 16-bit reduced to 8-bit except the "
                "depth class (16-bit gray), where JPEG and WebP (8-bit only) are left out. "
                "bpp = 8 x file bytes / (width x height). PSNR over all channels with peak "
-               "2^bitdepth-1; PSNR-Y on BT.601 luma; SSIM on luma.\n")
+               "2^bitdepth-1; PSNR-Y on BT.601 luma; PSNR-YCbCr 6:1:1 = (6 Y + Cb + Cr) / 8 of the "
+               "BT.601 full-range components' PSNRs; SSIM on luma.\n")
 
     data, bad = load_rd(os.path.join(res, "rd.tsv"))
     out.append("## Rate-distortion\n")

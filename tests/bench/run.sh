@@ -75,6 +75,21 @@ usec() { local t=${1/./}; echo $((10#$t)); } # EPOCHREALTIME -> microseconds
 # Job entry points (run by xargs in child shells)
 # ======================================================================
 
+# Result cache: BENCH_OUT/cache/SET/CODEC.VKEY[.RDFMT]/CLASS.NAME.KEY/PARAM.tsv.
+# The rd set's directories carry RD_FMT, the layout of its result lines
+# (bump it when metrics' output or rdjob's line changes, so that old lines
+# are recomputed): m2 = 14 fields, psnr_611 (issue 15) after W H; the ll
+# set needs only maxerr and W H and keeps its older entries.
+RD_FMT=m2
+cache_file() { # SET CLASS NAME CODEC PARAM
+    local set=$1 class=$2 name=$3 codec=$4 param=$5
+    local dir=img; [ "$set" = ll ] && dir=orig
+    local key; key=$(cat "$BENCH_OUT/$dir/$class/$name.key" 2>/dev/null || echo nokey)
+    local vkey; vkey=$(cat "$BENCH_OUT/vkey/$codec" 2>/dev/null || echo nover)
+    [ "$set" = rd ] && vkey=$vkey.$RD_FMT
+    echo "$BENCH_OUT/cache/$set/$codec.$vkey/$class.$name.$key/$param.tsv"
+}
+
 # rdjob SET CLASS NAME CODEC PARAM
 #   SET rd: prepared lossy inputs (BENCH_OUT/img), SET ll: originals
 #   (BENCH_OUT/orig).  Appends nothing on success except the result file;
@@ -83,9 +98,7 @@ rdjob() {
     local set=$1 class=$2 name=$3 codec=$4 param=$5
     local dir=img; [ "$set" = ll ] && dir=orig
     local base=$BENCH_OUT/$dir/$class/$name
-    local key; key=$(cat "$base.key" 2>/dev/null || echo nokey)
-    local vkey; vkey=$(cat "$BENCH_OUT/vkey/$codec" 2>/dev/null || echo nover)
-    local res=$BENCH_OUT/cache/$set/$codec.$vkey/$class.$name.$key/$param.tsv
+    local res; res=$(cache_file "$@")
     if [ -s "$res" ] && [ "${BENCH_FRESH:-0}" != 1 ]; then return 0; fi
     mkdir -p "$(dirname "$res")"
     local W H C BD
@@ -117,11 +130,13 @@ rdjob() {
         printf '%s\t%s\t%s\t%s\tFAIL_metrics\t%s\n' "$class" "$name" "$codec" "$param" "$bytes" > "$res"
         rm -rf "$tmp"; return 0
     fi
-    # m: w= h= c= bd= psnr= psnr_y= ssim= maxerr= mse=
+    # m: w= h= c= bd= psnr= psnr_y= ssim= maxerr= mse= psnr_cb= psnr_cr= psnr_611=
+    # line: class name codec param ok bytes bpp psnr psnr_y ssim maxerr W H psnr_611
     line=$(awk -v m="$m" -v bytes="$bytes" -v W="$W" -v H="$H" 'BEGIN{
         n = split(m, kv, " "); for (i = 1; i <= n; i++) { split(kv[i], p, "="); v[p[1]] = p[2] }
-        printf "%s\t%.5f\t%s\t%s\t%s\t%s", bytes, bytes * 8 / (W * H), v["psnr"], v["psnr_y"], v["ssim"], v["maxerr"] }')
-    printf '%s\t%s\t%s\t%s\tok\t%s\t%s\t%s\n' "$class" "$name" "$codec" "$param" "$line" "$W" "$H" > "$res"
+        printf "%s\t%.5f\t%s\t%s\t%s\t%s\t%s\t%s\t%s", bytes, bytes * 8 / (W * H), v["psnr"], v["psnr_y"],
+            v["ssim"], v["maxerr"], W, H, v["psnr_611"] }')
+    printf '%s\t%s\t%s\t%s\tok\t%s\n' "$class" "$name" "$codec" "$param" "$line" > "$res"
     rm -rf "$tmp"
 }
 
@@ -361,14 +376,11 @@ run_jobs() { # name jobfile: runs 'SET CLASS NAME CODEC PARAM' lines in parallel
 # collect JOBFILE OUT: concatenates the results of the jobs into OUT (none
 # when OUT is empty); prints the count
 collect() {
-    local jf=$1 out=$2 k=0 set class name codec param key vkey res
+    local jf=$1 out=$2 k=0 set class name codec param res
     local tmpf=${out:-/dev/null}
     [ -n "$out" ] && { tmpf=$out.tmp; : > "$tmpf"; }
     while read -r set class name codec param; do
-        local dir=img; [ "$set" = ll ] && dir=orig
-        key=$(cat "$BENCH_OUT/$dir/$class/$name.key" 2>/dev/null)
-        vkey=$(cat "$BENCH_OUT/vkey/$codec" 2>/dev/null)
-        res=$BENCH_OUT/cache/$set/$codec.$vkey/$class.$name.$key/$param.tsv
+        res=$(cache_file "$set" "$class" "$name" "$codec" "$param")
         if [ -s "$res" ]; then [ -n "$out" ] && cat "$res" >> "$tmpf"; k=$((k + 1)); fi
     done < "$jf"
     [ -n "$out" ] && mv "$tmpf" "$out"
