@@ -148,6 +148,7 @@ check: all $(TEST_BIN)
 	@CC="$(CC)" CFLAGS="$(CFLAGS)" LDFLAGS="$(LDFLAGS)" bash tests/cli_test.sh
 	@CC="$(CC)" FUZZ_LDFLAGS="$(LDFLAGS)" bash tests/fuzz_regressions.sh
 	@bash tests/refdec_check.sh
+	@CC="$(CC)" CFLAGS="$(CFLAGS)" LDFLAGS="$(LDFLAGS)" BAD_INPUTS_MD=build/bad_inputs_check.md bash tests/bad_inputs_cli.sh
 	@set -e; for t in $(PKG_TESTS); do \
 	  echo "== $$t"; \
 	  MAKE="$(MAKE)" CC="$(CC)" CFLAGS="$(CFLAGS)" LDFLAGS="$(LDFLAGS)" bash $$t; \

@@ -6,7 +6,8 @@
 # file alone.  tests/bad_inputs.sh runs it after writing its own table.
 #
 # Run from anywhere after `make`.  Exit status non-zero when a case's exit
-# status is not the expected one.
+# status is not the expected one.  `make check` runs it with BAD_INPUTS_MD
+# under build/ (the committed table is rewritten by tests/bad_inputs.sh).
 set -u
 cd "$(dirname "$0")/.." || exit 2
 ROOT=$(pwd)
@@ -20,9 +21,12 @@ mkdir -p build
 W=$(mktemp -d "$ROOT/build/bad_inputs_cli.XXXXXX") || exit 2
 trap 'rm -rf "$W"' EXIT
 H="$W/helper"
-cc -O1 -std=c11 -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc/cli -o "$H" tests/cli_helper.c \
+# CC / CFLAGS / LDFLAGS of the build (make check passes them): libsrsw.a
+# may be a sanitizer build, whose runtime the helper must link too
+# shellcheck disable=SC2086
+${CC:-cc} -O1 ${CFLAGS:-} -std=c11 -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc/cli -o "$H" tests/cli_helper.c \
     src/cli/image_io.c src/cli/image_reader.c src/cli/png_io.c src/cli/pnm_io.c src/cli/sample_layout.c \
-    src/cli/cli_util.c libsrsw.a -lpng -lz -lm -pthread || exit 2
+    src/cli/cli_util.c libsrsw.a ${LDFLAGS:-} -lpng -lz -lm -pthread || exit 2
 
 ROWS="$W/rows"
 : >"$ROWS"
@@ -160,10 +164,16 @@ case_row "--level 1 --strict of that file" 2 "nothing written" '[ ! -e cutl1s.pn
 case_row "--level 1 of a file whose IEND CRC is bad" 0 \
     "level 1 does not use IEND: the level-1 image is written (-v notes the damage)" 'cmp -s badiend.png cutres.png' \
     "$DEC" --level 1 badiend.rsw -o badiend.png
-case_row "the same file at level 0" 2 "error naming IEND and its offset, nothing written" '[ ! -e badiend0.png ]' \
-    "$DEC" badiend.rsw -o badiend0.png
-case_row "a LEVL chunk with a bad CRC" 2 "error naming the chunk and its offset" "" \
+case_row "the same file at level 0" 5 \
+    "damage after the header is like a truncation: warning naming IEND and its offset; every segment came before it, so the full image is written" \
+    '[ -s badiend0.png ]' "$DEC" badiend.rsw -o badiend0.png
+case_row "the same with --strict" 2 "error naming IEND and its offset, nothing written" '[ ! -e badiend0s.png ]' \
+    "$DEC" --strict badiend.rsw -o badiend0s.png
+case_row "a LEVL chunk with a bad CRC" 5 \
+    "warning naming the chunk and its offset; the image of what came before it is written" '[ -s badlevl.png ]' \
     "$DEC" badlevl.rsw -o badlevl.png
+case_row "the same with --strict" 2 "error naming the chunk and its offset, nothing written" '[ ! -e badlevls.png ]' \
+    "$DEC" --strict badlevl.rsw -o badlevls.png
 
 {
     echo "## CLI cases"
