@@ -220,6 +220,13 @@ static int usage(const char *fmt, const char *arg) {
     return S_EXIT_USAGE;
 }
 
+/* Bits of a signed integer holding lo .. hi (at least 8; 33: more than 32). */
+static uint32_t depth_of_range(int64_t lo, int64_t hi) {
+    uint32_t d = 8;
+    while (d <= 32 && (lo < -((int64_t)1 << (d - 1)) || hi > ((int64_t)1 << (d - 1)) - 1)) d++;
+    return d;
+}
+
 /* Bits of a signed integer holding every sample (at least 8). */
 static uint32_t depth_for(const io_signal *s, int64_t *bias) {
     int64_t lo = 0, hi = 0;
@@ -230,9 +237,7 @@ static uint32_t depth_for(const io_signal *s, int64_t *bias) {
             if (v < lo) lo = v;
             if (v > hi) hi = v;
         }
-    uint32_t d = 8;
-    while (d <= 32 && (lo < -((int64_t)1 << (d - 1)) || hi > ((int64_t)1 << (d - 1)) - 1)) d++;
-    return d;
+    return depth_of_range(lo, hi);
 }
 
 /* D in the input's units as grid units: the smallest over the channels,
@@ -284,16 +289,14 @@ static void apply_step(srsw_signal *sig, const io_signal *s) {
             sig->samples[i * C + c] = (int32_t)(((int64_t)sig->samples[i * C + c] - s->step_offset[c]) / g);
 }
 
-/* Bits of a signed integer holding every sample (at least 8). */
+/* Bits of a signed integer holding every coded sample (at least 8). */
 static uint32_t depth_of(const srsw_signal *sig) {
     int64_t lo = 0, hi = 0;
     for (size_t i = 0; i < (size_t)sig->length * sig->channels; i++) {
         if (sig->samples[i] < lo) lo = sig->samples[i];
         if (sig->samples[i] > hi) hi = sig->samples[i];
     }
-    uint32_t d = 8;
-    while (d < 32 && (lo < -((int64_t)1 << (d - 1)) || hi > ((int64_t)1 << (d - 1)) - 1)) d++;
-    return d;
+    return depth_of_range(lo, hi);   /* <= 32: the samples are int32 */
 }
 
 /* Whether two files decode to the same samples (and both decode). */
@@ -443,11 +446,9 @@ int rswenc_signal_main(int argc, char **argv) {
     }
     sig.samples = status ? NULL : malloc((size_t)s.length * s.channels * sizeof *sig.samples + 1);
     if (!status && !sig.samples) { fprintf(stderr, "rswenc: out of memory\n"); status = S_EXIT_INPUT; }
-    if (!status) {
+    if (!status) {   /* the step is found on the samples as read; the encodes fill their own */
         interleave(&s, bias, &sig);
         find_step(&sig, &s);
-        apply_step(&sig, &s);
-        sig.bit_depth = depth_of(&sig);
     }
     /* a bound of at least one step of the coarser grid: the file on that
      * grid and the one on the decimals' grid, the smaller kept (errors on

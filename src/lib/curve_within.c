@@ -223,13 +223,9 @@ static int within_checked(const srsw_signal *s, const srsw_signal_options *opt, 
     if (!opt || !mem_hooks_valid(alloc) || (nmeta && !meta)) return SRSW_EINVAL;
     if (opt->kind != SRSW_KIND_CURVE || opt->max_error != -1) return SRSW_EINVAL;
     if (!(max_distance > 0) || max_distance > SRSW_SIGNAL_MAX_ERROR) return SRSW_EINVAL;   /* NaN too */
-    if (!s || !s->samples || s->length == 0 || s->channels < 1 || s->channels > SRSW_SIGNAL_MAX_CHANNELS)
-        return SRSW_EINVAL;
-    if (s->pieces > SRSW_SIGNAL_MAX_PIECES || (s->pieces > 1 && !s->piece_start)) return SRSW_EINVAL;
-    for (uint32_t k = 1; k < s->pieces; k++)
-        if (s->piece_start[k] <= s->piece_start[k - 1] || s->piece_start[k] >= s->length) return SRSW_EINVAL;
-    if (s->pieces > 1 && s->piece_start[0] != 0) return SRSW_EINVAL;
-    return SRSW_OK;   /* the rest (depth, sample range, rule) checks the first encode */
+    srsw_signal_options o = *opt;   /* the curve itself, as the bounded encodes made will check it */
+    o.max_error = 0;
+    return sig_check_input(s, &o);
 }
 
 int srsw_curve_encode_within(const srsw_signal *curve, const srsw_signal_options *opt, double max_distance,

@@ -135,4 +135,7 @@ int sig_pred_decode(const sig_header *h, const uint8_t *data, size_t n, uint32_t
 int sig_pred_encode(const sig_header *h, const int32_t *src, uint32_t len, int32_t *out, rc_enc *e,
                     const sig_pred_opts *po, srsw_mem *mem);
 
+/* The arguments of srsw_signal_encode: SRSW_OK or SRSW_EINVAL. */
+int sig_check_input(const srsw_signal *s, const srsw_signal_options *o);
+
 #endif

@@ -17,7 +17,7 @@ void srsw_signal_options_default(srsw_signal_options *o) {
     o->max_error = -1;
 }
 
-static int check_input(const srsw_signal *s, const srsw_signal_options *o) {
+int sig_check_input(const srsw_signal *s, const srsw_signal_options *o) {
     for (int i = 0; i < 3; i++) if (o->reserved[i]) return SRSW_EINVAL;
     if (o->method < SRSW_METHOD_AUTO || o->method > SRSW_METHOD_PREDICT) return SRSW_EINVAL;
     if (o->kind != SRSW_KIND_SIGNAL && o->kind != SRSW_KIND_CURVE) return SRSW_EINVAL;
@@ -398,7 +398,7 @@ int srsw_signal_encode(const srsw_signal *s, const srsw_signal_options *opt, con
                        int32_t *certified_bound) {
     if (!out || !out_size || !opt || !mem_hooks_valid(alloc) || (meta_count && !meta)) return SRSW_EINVAL;
     *out = NULL; *out_size = 0;
-    int rc = check_input(s, opt);
+    int rc = sig_check_input(s, opt);
     if (rc) return rc;
     srsw_mem mem;
     mem_init(&mem, alloc, 0);

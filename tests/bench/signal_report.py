@@ -444,21 +444,26 @@ def dp_stream(B, dec, conts, D):
     return xb, xr, nv, dist
 
 
-def rsw_curve(B, path, dec, conts, d, extra, tag):
-    """-> (bytes, distance, max coordinate error) for rswenc --max-error d --curve [extra]"""
-    arg = "%.*f" % (dec, d)
-    r = B.rsw_enc(path, ["--max-error", arg, "--curve"] + extra, tag)
+def rsw_curve_round(B, path, args, tag):
+    """-> (file bytes, decoded contours or None) of rswenc ARGS and rswdec to CSV; None if the encode failed"""
+    r = B.rsw_enc(path, args, tag)
     if not r:
         return None
     o = B.rsw_dec(r, "csv", tag)
-    if not o:
-        return (os.path.getsize(r), None, None)
-    d2, dc = curve_contours(o)
+    return os.path.getsize(r), (curve_contours(o)[1] if o else None)
+
+
+def rsw_curve(B, path, dec, conts, d, extra, tag):
+    """-> (bytes, distance, max coordinate error) for rswenc --max-error d --curve [extra]"""
+    rt = rsw_curve_round(B, path, ["--max-error", "%.*f" % (dec, d), "--curve"] + extra, tag)
+    if not rt or rt[1] is None:
+        return rt and (rt[0], None, None)
+    n, dc = rt
     if len(dc) != len(conts) or any(len(a) != len(b) for a, b in zip(dc, conts)):
         fail("%s: decoded contours differ in shape" % tag)
-        return (os.path.getsize(r), None, None)
+        return (n, None, None)
     cerr = max(float(np.max(np.abs(a - b))) for a, b in zip(dc, conts))
-    return (os.path.getsize(r), curve_distance(conts, dc), cerr)
+    return (n, curve_distance(conts, dc), cerr)
 
 
 def strip_comments(B, path):
@@ -471,17 +476,14 @@ def strip_comments(B, path):
 
 def rsw_within(B, path, dec, conts, D, tag):
     """-> (bytes, distance, points) for rswenc --max-distance D --curve --closed"""
-    r = B.rsw_enc(path, ["--max-distance", "%.*f" % (dec, D), "--curve", "--closed"], tag)
-    if not r:
-        return None
-    o = B.rsw_dec(r, "csv", tag)
-    if not o:
-        return (os.path.getsize(r), None, None)
-    _, dc = curve_contours(o)
+    rt = rsw_curve_round(B, path, ["--max-distance", "%.*f" % (dec, D), "--curve", "--closed"], tag)
+    if not rt or rt[1] is None:
+        return rt and (rt[0], None, None)
+    n, dc = rt
     if len(dc) != len(conts):
         fail("%s: --max-distance: decoded contour count differs" % tag)
-        return (os.path.getsize(r), None, None)
-    return (os.path.getsize(r), max(dist_to_polygon(c, p) for c, p in zip(conts, dc)), sum(len(c) for c in dc))
+        return (n, None, None)
+    return (n, max(dist_to_polygon(c, p) for c, p in zip(conts, dc)), sum(len(c) for c in dc))
 
 
 def curves(B, files, Ds, grid=False):
