@@ -137,7 +137,10 @@ typedef struct srsw_encode_options {
                            one, the usual best (10-40 % faster; files larger,
                            most of all for graphics and depth maps, where an
                            empty base wins) */
-    int reserved[8];    /* must be zero (as srsw_encode_options_default sets
+    int filter;         /* 0 (default) or SRSW_RULE_CUBIC: the open cubic
+                           B-spline; SRSW_RULE_CHAIKIN, SRSW_RULE_FABER: the
+                           open rules of the signal path (slower, no SIMD) */
+    int reserved[7];    /* must be zero (as srsw_encode_options_default sets
                            them): fields to come, 0 meaning today's behaviour */
 } srsw_encode_options;
 
@@ -271,7 +274,7 @@ typedef struct srsw_info {
     uint32_t levels;             /* pyramid levels in the file */
     uint32_t segments;           /* segments per tile: levels + 1, plus 1
                                     for the residual of bounded files */
-    uint32_t filter_id;          /* 1 = open cubic B-spline reverse subdivision */
+    uint32_t filter_id;          /* SRSW_RULE_*: 1 open cubic B-spline, 2 Chaikin, 3 Faber */
     uint32_t coords;             /* 0 paper's coordinates, 1 orthonormal */
     uint32_t tiles_x, tiles_y;
     int32_t quality;             /* as recorded by the encoder, -1 if unknown */
@@ -455,8 +458,14 @@ typedef struct srsw_signal_options {
     uint32_t levels;       /* 0: as many as the pieces allow (at most 16) */
     uint32_t tile_length;  /* signals: samples per tile, 0 = 65536 */
     int method;            /* bounded and lossless files: SRSW_METHOD_*, default auto */
-    uint32_t reserved[3];  /* zero */
+    int coords;            /* SRSW_SIGNAL_COORDS_*, default auto */
+    uint32_t reserved[2];  /* zero */
 } srsw_signal_options;
+/* The coordinates a pyramid's details are quantized in: the paper's
+ * (||Q||_inf = 1) or orthonormal ones (L^T E with Q^T Q = L D L^T, spec
+ * 17.5; data of at most 24 bits).  Auto: orthonormal for lossy files, for
+ * bounded ones the smaller file of both. */
+enum { SRSW_SIGNAL_COORDS_AUTO = 0, SRSW_SIGNAL_COORDS_PAPER = 1, SRSW_SIGNAL_COORDS_ORTHO = 2 };
 /* How a bounded or lossless signal or curve is coded: auto (the smaller
  * file of both), the subdivision pyramid (decodable at every level: a
  * curve's control polygons), or per-block linear prediction (level 0
@@ -506,7 +515,8 @@ typedef struct srsw_signal_info {
     int complete;                       /* the end chunk was read and checked */
     int32_t level_bound[SRSW_MAX_SEGMENTS + 1]; /* as srsw_info's */
     uint32_t block_length;              /* predictive files: samples per block; else 0 */
-    uint32_t reserved[3];
+    uint32_t coords;                    /* 1: details in orthonormal coordinates; 0 paper's */
+    uint32_t reserved[2];
 } srsw_signal_info;
 
 /* Decode the signal (level 0) or its coarse version after `level` splits

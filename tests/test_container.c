@@ -162,7 +162,9 @@ static void test_header_errors(void **state) {
     }
     /* filter: an unknown one is a feature we do not have */
     assert_int_equal(parse_u8(&h, H_FILTER, 0), SRSW_EUNSUPPORTED);
-    assert_int_equal(parse_u8(&h, H_FILTER, 2), SRSW_EUNSUPPORTED);
+    assert_int_equal(parse_u8(&h, H_FILTER, 2), SRSW_OK);   /* Chaikin, 3 Faber (version 2) */
+    assert_int_equal(parse_u8(&h, H_FILTER, 3), SRSW_OK);
+    assert_int_equal(parse_u8(&h, H_FILTER, 4), SRSW_EUNSUPPORTED);   /* DLG: closed only */
     assert_int_equal(parse_u8(&h, H_COORDS, 2), SRSW_ECORRUPT);
     /* tile size 16..65535 */
     assert_int_equal(parse_u32(&h, H_TILE, 15), SRSW_ECORRUPT);

@@ -82,7 +82,7 @@ static uint32_t segs_at(const layout *L, uint32_t t, size_t p) {
 /* Level-K offset of tile i along an axis of full length F, tile size T. */
 static uint32_t axis_base(uint32_t F, uint32_t T, uint32_t K, uint32_t i) {
     uint32_t b = 0;
-    for (uint32_t j = 0; j < i; j++) b += tile_axis_len(F - j * T < T ? F - j * T : T, K);
+    for (uint32_t j = 0; j < i; j++) b += tile_axis_len(SD_CUBIC, F - j * T < T ? F - j * T : T, K);
     return b;
 }
 
@@ -126,7 +126,7 @@ static srsw_image ref_render(reference *R, uint32_t K, const uint32_t *nsegs) {
     srsw_image im = tu_image_alloc(W, H, h->channels, h->bit_depth, 0, 1);
     for (uint32_t t = 0; t < R->L->nt; t++) {
         const tile_state *ts = &R->ts[t];
-        uint32_t tw = tile_axis_len(ts->w, K), th = tile_axis_len(ts->h, K);
+        uint32_t tw = tile_axis_len(SD_CUBIC, ts->w, K), th = tile_axis_len(SD_CUBIC, ts->h, K);
         int32_t *buf = malloc((size_t)tw * th * h->channels * sizeof *buf);
         assert_non_null(buf);
         uint32_t k = nsegs ? nsegs[t] : ts->segs_done;
@@ -316,7 +316,7 @@ static void axis_expect(uint32_t F, uint32_t T, uint32_t K, uint32_t a, uint32_t
     *cnt = 0;
     *start = 0;  /* set below (t0 <= t1 always); said here for the compiler */
     for (uint32_t i = t0; i <= t1; i++) {
-        uint32_t m = F - i * T < T ? F - i * T : T, nk = tile_axis_len(m, K);
+        uint32_t m = F - i * T < T ? F - i * T : T, nk = tile_axis_len(SD_CUBIC, m, K);
         uint32_t la = a > i * T ? a - i * T : 0, lb = b - i * T < m ? b - i * T : m;
         uint32_t lo = (uint32_t)((uint64_t)la * nk / m), hi = (uint32_t)(((uint64_t)lb * nk + m - 1) / m);
         if (hi <= lo) hi = lo + 1;

@@ -501,7 +501,7 @@ static void test_cache(void **state) {
 
 static uint32_t max_useful_levels(uint32_t w, uint32_t h) {
     uint32_t l = 0;
-    while (l < MAX_LEVELS && (tf_splits(tile_axis_len(w, l)) || tf_splits(tile_axis_len(h, l)))) l++;
+    while (l < MAX_LEVELS && (tf_splits(tile_axis_len(SD_CUBIC, w, l)) || tf_splits(tile_axis_len(SD_CUBIC, h, l)))) l++;
     return l;
 }
 
@@ -529,10 +529,10 @@ static void tile_exact_case(tf_cache *tc, tu_rng *r, uint32_t w, uint32_t h, uin
     tile_plane tp;
     tile_scratch scr;
     tile_scratch_init(&scr, &g_mem);
-    assert_int_equal(tile_plane_alloc(&tp, w, h, levels, &g_mem), SRSW_OK);
+    assert_int_equal(tile_plane_alloc(&tp, SD_CUBIC, w, h, levels, &g_mem), SRSW_OK);
     assert_int_equal(tile_forward(tc, s, &st, &tq, &tp, &scr), SRSW_OK);
     /* nothing saturated: the test's premise */
-    uint64_t n = tile_coef_count(w, h, levels);
+    uint64_t n = tile_coef_count(SD_CUBIC, w, h, levels);
     for (uint64_t i = 0; i < n; i++)
         if (abs(tp.storage[i]) >= Q_MAX_MAG)
             fail_msg("%ux%u depth %u L%u coords %d code %#x smooth %d: coefficient %lu saturated (%d)", w, h,
@@ -606,14 +606,14 @@ static void test_tile_levels_constant(void **state) {
     memset(&tq, 0, sizeof tq);
     tq.coords = 1; tq.theta64 = 32; tq.vmax = TF_VMAX;
     tile_plane tp;
-    assert_int_equal(tile_plane_alloc(&tp, w, h, L, &g_mem), SRSW_OK);
+    assert_int_equal(tile_plane_alloc(&tp, SD_CUBIC, w, h, L, &g_mem), SRSW_OK);
     assert_int_equal(tile_forward(&tc, s, &st, &tq, &tp, &scr), SRSW_OK);
     uint8_t have[MAX_LEVELS + 1];
     for (int with = 0; with < 2; with++) {
         memset(have, with, sizeof have);
         for (uint32_t k = 0; k <= L; k++) {
             assert_int_equal(tile_inverse(&tc, &tp, &st, &tq, k, have, out, &scr), SRSW_OK);
-            uint32_t ow = tile_axis_len(w, k), oh = tile_axis_len(h, k);
+            uint32_t ow = tile_axis_len(SD_CUBIC, w, k), oh = tile_axis_len(SD_CUBIC, h, k);
             for (uint32_t i = 0; i < ow * oh; i++) assert_int_equal(out[i], 200);
         }
     }
@@ -621,7 +621,7 @@ static void test_tile_levels_constant(void **state) {
     for (uint32_t l = 1; l <= L; l++)
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(w, h, l, o, &bw, &bh);
+            tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
             for (uint32_t i = 0; i < bw * bh; i++) assert_int_equal(tp.band[l][o][i], 0);
         }
     tile_plane_free(&tp, &g_mem);
@@ -633,22 +633,22 @@ static void test_tile_levels_constant(void **state) {
 static void test_tile_sizes(void **state) {
     (void)state;
     /* axis lengths: odd m -> (m+3)/2, even m -> (m+4)/2, short stays */
-    assert_int_equal(tile_axis_len(9, 1), 6);
-    assert_int_equal(tile_axis_len(10, 1), 7);
-    assert_int_equal(tile_axis_len(8, 1), 8);
-    assert_int_equal(tile_axis_len(512, 1), 258);
-    assert_int_equal(tile_axis_len(512, 2), 131);
+    assert_int_equal(tile_axis_len(SD_CUBIC, 9, 1), 6);
+    assert_int_equal(tile_axis_len(SD_CUBIC, 10, 1), 7);
+    assert_int_equal(tile_axis_len(SD_CUBIC, 8, 1), 8);
+    assert_int_equal(tile_axis_len(SD_CUBIC, 512, 1), 258);
+    assert_int_equal(tile_axis_len(SD_CUBIC, 512, 2), 131);
     /* coefficient count covers the tile, with the even-length overhead */
     for (uint32_t w = 1; w < 80; w += 3)
         for (uint32_t h = 1; h < 80; h += 5)
             for (uint32_t L = 0; L <= 5; L++) {
-                uint64_t n = tile_coef_count(w, h, L);
+                uint64_t n = tile_coef_count(SD_CUBIC, w, h, L);
                 assert_true(n >= (uint64_t)w * h);
-                uint64_t sum = (uint64_t)tile_axis_len(w, L) * tile_axis_len(h, L);
+                uint64_t sum = (uint64_t)tile_axis_len(SD_CUBIC, w, L) * tile_axis_len(SD_CUBIC, h, L);
                 for (uint32_t l = 1; l <= L; l++)
                     for (int o = 0; o < 3; o++) {
                         uint32_t bw, bh;
-                        tile_band_size(w, h, l, o, &bw, &bh);
+                        tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
                         sum += (uint64_t)bw * bh;
                         assert_true((bw == 0) == (bh == 0));
                     }

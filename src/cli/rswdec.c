@@ -344,8 +344,10 @@ static void print_header(const srsw_info *info)
            info->tiles_y);
     printf("levels: %u\n", info->levels);
     printf("filter: %u (%s)\n", info->filter_id,
-           info->filter_id == 1 ? "open cubic B-spline reverse subdivision"
-                                : "unknown");
+           info->filter_id == 1   ? "open cubic B-spline reverse subdivision"
+           : info->filter_id == 2 ? "open Chaikin reverse subdivision"
+           : info->filter_id == 3 ? "open Faber reverse subdivision"
+                                  : "unknown");
     printf("coordinates: %u (%s)\n", info->coords,
            info->coords == 0 ? "paper" : info->coords == 1 ? "orthonormal"
                                                            : "unknown");

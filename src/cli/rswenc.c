@@ -27,7 +27,7 @@ static const char *prog = "rswenc";
 
 enum {
     O_OUTPUT, O_QUALITY, O_MAX_ERROR, O_LOSSLESS, O_LEVELS, O_TILE,
-    O_THREADS, O_CPU, O_FAST, O_COORDS, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
+    O_THREADS, O_CPU, O_FAST, O_COORDS, O_FILTER, O_VERBOSE, O_STRIP, O_PSNR, O_HELP, O_VERSION,
     O_COUNT
 };
 
@@ -55,6 +55,9 @@ static const cli_option options[O_COUNT] = {
                 "files larger (much larger for graphics and depth maps)"},
     [O_COORDS] = {"coords", 0, "C",
                   "'ortho' (orthonormal, default) or 'paper' coordinates"},
+    [O_FILTER] = {"filter", 0, "R",
+                  "subdivision rule: 'cubic' (open cubic B-spline,\n"
+                  "default), 'chaikin' or 'faber' (open; no SIMD: slower)"},
     [O_VERBOSE] = {"verbose", 'v', NULL,
                    "report input size, output bytes, bits per pixel,\n"
                    "encode time, the kernels that ran and the certified\n"
@@ -82,7 +85,7 @@ static void usage(FILE *f)
     fprintf(f,
 "\n"
 "Signals and curves: a .wav, .csv or .tsv INPUT, or any of --curve, --closed,\n"
-"--filter, --method, --max-distance, selects them (WAV: PCM 8/16/24/32-bit;\n"
+"--filter dlg, --method, --max-distance, selects them (WAV: PCM 8/16/24/32-bit;\n"
 "CSV: a header row, numeric columns are the channels).  They take -o (not\n"
 "--output), -q, --lossless and --max-error D, where D may have decimals and\n"
 "is in the input's own units (sample values; numbers as the CSV writes them);\n"
@@ -90,6 +93,8 @@ static void usage(FILE *f)
 "      --curve         a CSV of points: x, y[, z] and an optional 'contour'\n"
 "      --closed        closed (periodic) curves; implies --curve\n"
 "      --filter R      cubic (default), chaikin, faber, dlg (--closed only)\n"
+"      --coords C      auto (default: orthonormal for lossy files, the smaller\n"
+"                      of both for bounded ones), paper, ortho\n"
 "      --method M      bounded and lossless files: auto (default: the smaller),\n"
 "                      pyramid (decodable at every level), predict\n"
 "      --levels N      pyramid levels 1..16 (default: as many as fit)\n"
@@ -129,7 +134,7 @@ static void usage(FILE *f)
 typedef struct enc_args {
     const char *input, *output;
     int verbose, want_psnr, strip;
-    int quality, max_error, levels, tile, threads, coords, cpu, fast;
+    int quality, max_error, levels, tile, threads, coords, filter, cpu, fast;
 } enc_args;
 
 static int set_number(const char *what, const char *v, long min, long max,
@@ -190,6 +195,13 @@ static int on_option(void *user, int opt, const char *v)
         }
         return cli_usage_error(prog, "coords must be 'paper' or 'ortho', not "
                                "'%s'", v);
+    case O_FILTER:
+        a->filter = !strcmp(v, "cubic") ? SRSW_RULE_CUBIC : !strcmp(v, "chaikin") ? SRSW_RULE_CHAIKIN
+                  : !strcmp(v, "faber") ? SRSW_RULE_FABER : -1;
+        if (a->filter > 0)
+            return 0;
+        return cli_usage_error(prog, "an image's filter is 'cubic', 'chaikin' or 'faber', not '%s' "
+                               "(dlg is a closed rule, for curves: --closed)", v);
     case O_HELP: usage(stdout); return DONE;
     default:
         cli_print_version("rswenc", "rsw format version");
@@ -267,6 +279,7 @@ static void set_encode_options(const enc_args *a, const io_image *in,
         opt->threads = a->threads;
     if (a->coords >= 0)
         opt->coords = a->coords;
+    opt->filter = a->filter;
     opt->cpu = a->cpu;
     opt->effort = a->fast ? SRSW_EFFORT_FAST : 0;
 }

@@ -192,10 +192,12 @@ static int is_signal_name(const char *s) {
 
 int rswenc_signal_wanted(int argc, char **argv) {
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--filter") || !strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve")) return 1;
-        if (!strcmp(argv[i], "--method")) return 1;
+        if (!strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve") || !strcmp(argv[i], "--method")) return 1;
+        /* images take the open rules too: only the closed-only one says "signal" */
+        if (!strcmp(argv[i], "--filter") && i + 1 < argc && !strcmp(argv[i + 1], "dlg")) return 1;
         if (!strcmp(argv[i], "--max-distance")) return 1;
-        if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error")) { i++; continue; }
+        if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error") ||
+            !strcmp(argv[i], "--filter") || !strcmp(argv[i], "--coords")) { i++; continue; }
         if (argv[i][0] != '-' && is_signal_name(argv[i])) return 1;
     }
     return 0;
@@ -211,12 +213,17 @@ static int parse_method(const char *s) {
          : !strcmp(s, "predict") ? SRSW_METHOD_PREDICT : -1;
 }
 
+static int parse_coords(const char *s) {
+    return !strcmp(s, "auto") ? SRSW_SIGNAL_COORDS_AUTO : !strcmp(s, "paper") ? SRSW_SIGNAL_COORDS_PAPER
+         : !strcmp(s, "ortho") ? SRSW_SIGNAL_COORDS_ORTHO : -1;
+}
+
 static int usage(const char *fmt, const char *arg) {
     fprintf(stderr, "rswenc: ");
     fprintf(stderr, fmt, arg);
     fprintf(stderr, "\nusage: rswenc IN.wav|IN.csv -o OUT.rsw [-q N | --max-error D | --lossless] "
                     "[--filter cubic|chaikin|faber|dlg] [--closed] [--curve] [--levels N] [--tile N]\n"
-                    "       [--method auto|pyramid|predict] [--max-distance D (curves)]\n");
+                    "       [--method auto|pyramid|predict] [--coords auto|paper|ortho] [--max-distance D (curves)]\n");
     return S_EXIT_USAGE;
 }
 
@@ -411,6 +418,7 @@ int rswenc_signal_main(int argc, char **argv) {
             D = 0;
         }
         else if (!strcmp(a, "--filter") && v) { if (!(o.rule = parse_rule(v))) return usage("unknown filter '%s'", v); pyramid_asked = 1; i++; }
+        else if (!strcmp(a, "--coords") && v) { if ((o.coords = parse_coords(v)) < 0) return usage("unknown coordinates '%s' (auto, paper or ortho)", v); i++; }
         else if (!strcmp(a, "--method") && v) { if ((method = parse_method(v)) < 0) return usage("unknown method '%s'", v); i++; }
         else if (!strcmp(a, "--closed")) { o.closed = 1; curve = 1; }
         else if (!strcmp(a, "--curve")) curve = 1;
@@ -508,6 +516,7 @@ static void print_info(const srsw_signal_info *in, const io_signal *lay) {
            in->channels, in->length, in->bit_depth, in->levels, in->pieces);
     if (in->tile_length) printf("tile length: %u\n", in->tile_length);
     if (in->block_length) printf("coding: linear prediction, blocks of %u samples\n", in->block_length);
+    else printf("coordinates: %s\n", in->coords ? "orthonormal" : "paper's");
     if (lay && lay->step > 1) printf("coarser grid: steps of %u grid units\n", lay->step);
     if (in->max_error >= 0) print_bound("max error", in->max_error, lay);
     else printf("quality: %d\n", in->quality);

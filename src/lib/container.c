@@ -104,7 +104,9 @@ int header_finish(rsw_header *h) {
     if (h->channels < 1 || h->channels > 4) return SRSW_ECORRUPT;
     if (h->bit_depth < 1 || h->bit_depth > 16) return SRSW_ECORRUPT;
     if (h->colour > 1 || (h->colour == 1 && h->channels < 3)) return SRSW_ECORRUPT;
-    if (h->filter != RSW_FILTER_CUBIC_BSPLINE) return SRSW_EUNSUPPORTED;
+    if (h->filter < RSW_FILTER_CUBIC_BSPLINE || h->filter > RSW_FILTER_FABER ||
+        (h->version < 2 && h->filter != RSW_FILTER_CUBIC_BSPLINE))
+        return SRSW_EUNSUPPORTED;
     if (h->coords > 1) return SRSW_ECORRUPT;
     if (h->tile_size < SRSW_MIN_TILE || h->tile_size > SRSW_MAX_TILE) return SRSW_ECORRUPT;
     if (h->levels > MAX_LEVELS) return SRSW_ECORRUPT;

@@ -15,6 +15,9 @@
 extern const uint8_t rsw_signature[RSW_SIG_LEN];
 #define RSW_MAX_CHUNK 0x7FFFFFFFu
 #define RSW_FILTER_CUBIC_BSPLINE 1
+/* format version 2: the open Chaikin and Faber rules (= SD_CHAIKIN, SD_FABER) */
+#define RSW_FILTER_CHAIKIN 2
+#define RSW_FILTER_FABER 3
 
 static inline uint32_t rd32(const uint8_t *p) { return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 | p[3]; }
 static inline uint16_t rd16(const uint8_t *p) { return (uint16_t)(p[0] << 8 | p[1]); }

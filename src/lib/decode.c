@@ -584,9 +584,9 @@ static uint32_t tile_len(uint32_t full, uint32_t T, uint32_t i) {
 }
 
 /* Level-K part [lo, hi) of tile i covered by the full-size range [a, b). */
-static void axis_tile_part(uint32_t full, uint32_t T, uint32_t K, uint32_t a, uint32_t b, uint32_t i,
+static void axis_tile_part(int rule, uint32_t full, uint32_t T, uint32_t K, uint32_t a, uint32_t b, uint32_t i,
                            uint32_t *lo, uint32_t *hi) {
-    uint32_t m = tile_len(full, T, i), n = tile_axis_len(m, K);
+    uint32_t m = tile_len(full, T, i), n = tile_axis_len(rule, m, K);
     uint32_t x0 = i * T;
     uint32_t la = a > x0 ? a - x0 : 0, lb = b - x0 < m ? b - x0 : m;
     *lo = (uint32_t)(((uint64_t)la * n) / m);
@@ -595,7 +595,7 @@ static void axis_tile_part(uint32_t full, uint32_t T, uint32_t K, uint32_t a, ui
     if (*hi > n) { *hi = n; if (*lo >= n) *lo = n - 1; }
 }
 
-static int axis_region(uint32_t full, uint32_t T, uint32_t K, uint32_t a, uint32_t len, uint32_t *ra,
+static int axis_region(int rule, uint32_t full, uint32_t T, uint32_t K, uint32_t a, uint32_t len, uint32_t *ra,
                        uint32_t *rb, axis_span *sp) {
     if (len == 0) { a = 0; len = full; }
     if (a >= full) return SRSW_EINVAL;
@@ -605,7 +605,7 @@ static int axis_region(uint32_t full, uint32_t T, uint32_t K, uint32_t a, uint32
     sp->total = 0;
     for (uint32_t i = sp->t0; i <= sp->t1; i++) {
         uint32_t lo, hi;
-        axis_tile_part(full, T, K, a, b, i, &lo, &hi);
+        axis_tile_part(rule, full, T, K, a, b, i, &lo, &hi);
         sp->total += hi - lo;
     }
     return SRSW_OK;
@@ -619,8 +619,8 @@ int srsw_decoder_render_size(const srsw_decoder *d, uint32_t level, uint32_t x, 
     if ((w == 0) != (h == 0)) return SRSW_EINVAL;
     uint32_t a, b;
     axis_span sx, sy;
-    int rc = axis_region(d->h.width, d->h.tile_size, level, x, w, &a, &b, &sx);
-    if (!rc) rc = axis_region(d->h.height, d->h.tile_size, level, y, h, &a, &b, &sy);
+    int rc = axis_region((int)d->h.filter, d->h.width, d->h.tile_size, level, x, w, &a, &b, &sx);
+    if (!rc) rc = axis_region((int)d->h.filter, d->h.height, d->h.tile_size, level, y, h, &a, &b, &sy);
     if (rc) return rc;
     *ow = sx.total; *oh = sy.total;
     return SRSW_OK;
@@ -642,8 +642,8 @@ static int job_init(srsw_decoder *d, render_job *j, uint32_t level, uint32_t x, 
                     uint32_t h) {
     memset(j, 0, sizeof *j);
     j->d = d; j->level = level;
-    axis_region(d->h.width, d->h.tile_size, level, x, w, &j->ax, &j->bx, &j->sx);
-    axis_region(d->h.height, d->h.tile_size, level, y, h, &j->ay, &j->by, &j->sy);
+    axis_region((int)d->h.filter, d->h.width, d->h.tile_size, level, x, w, &j->ax, &j->bx, &j->sx);
+    axis_region((int)d->h.filter, d->h.height, d->h.tile_size, level, y, h, &j->ay, &j->by, &j->sy);
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1, nrows = j->sy.t1 - j->sy.t0 + 1;
     j->xoff = mem_alloc_array(&d->mem, ncols, sizeof *j->xoff);
     j->yoff = mem_alloc_array(&d->mem, nrows + 1, sizeof *j->yoff);
@@ -651,13 +651,13 @@ static int job_init(srsw_decoder *d, render_job *j, uint32_t level, uint32_t x, 
     uint32_t acc = 0, lo, hi;
     for (uint32_t i = 0; i < ncols; i++) {
         j->xoff[i] = acc;
-        axis_tile_part(d->h.width, d->h.tile_size, level, j->ax, j->bx, j->sx.t0 + i, &lo, &hi);
+        axis_tile_part((int)d->h.filter, d->h.width, d->h.tile_size, level, j->ax, j->bx, j->sx.t0 + i, &lo, &hi);
         acc += hi - lo;
     }
     acc = 0;
     for (uint32_t i = 0; i < nrows; i++) {
         j->yoff[i] = acc;
-        axis_tile_part(d->h.height, d->h.tile_size, level, j->ay, j->by, j->sy.t0 + i, &lo, &hi);
+        axis_tile_part((int)d->h.filter, d->h.height, d->h.tile_size, level, j->ay, j->by, j->sy.t0 + i, &lo, &hi);
         acc += hi - lo;
     }
     j->yoff[nrows] = acc;
@@ -773,8 +773,8 @@ static int render_tile(void *arg, uint32_t k, int worker) {
     uint32_t tx = j->sx.t0 + k % ncols, ty = j->sy.t0 + j->row0 + k / ncols;
     uint32_t t = ty * h->tiles_x + tx;
     uint32_t x0, x1, y0, y1;
-    axis_tile_part(h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
-    axis_tile_part(h->height, h->tile_size, j->level, j->ay, j->by, ty, &y0, &y1);
+    axis_tile_part((int)h->filter, h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
+    axis_tile_part((int)h->filter, h->height, h->tile_size, j->level, j->ay, j->by, ty, &y0, &y1);
     uint32_t ox = j->xoff[tx - j->sx.t0], oy = j->yoff[ty - j->sy.t0] - j->out_y0;
     uint32_t want = segments_for_level(h, j->level), have = tile_segments(d, t);
     uint32_t nsegs = want < have ? want : have;
@@ -789,7 +789,7 @@ static int render_tile(void *arg, uint32_t k, int worker) {
     if (j->level > 0 || nsegs <= h->levels + 1)
         return tile_reconstruct_into(h, &ts, &w->tc, j->level, nsegs, &w->scr, j->out, x0, x1, y0, y1, ox, oy);
     /* with the residual of a bounded file */
-    uint32_t tw = tile_axis_len(ts.w, j->level), th = tile_axis_len(ts.h, j->level);
+    uint32_t tw = tile_axis_len((int)h->filter, ts.w, j->level), th = tile_axis_len((int)h->filter, ts.h, j->level);
     int32_t *buf = mem_reuse_get(&d->mem, &w->samples, (size_t)tw * th * h->channels * sizeof *buf);
     if (!buf) return SRSW_ENOMEM;
     rc = tile_reconstruct(h, &ts, &w->tc, j->level, nsegs, buf, &w->scr);
@@ -822,7 +822,7 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
         for (int b = 0; b < 2; b++) {
             uint64_t c = tile_state_coef_need(h, ws[a], hs[b], level) * sizeof(int32_t);
             uint64_t r = level == 0 ? tile_state_resid_need(h, ws[a], hs[b]) * sizeof(int32_t) : 0;
-            uint64_t sm = (uint64_t)tile_axis_len(ws[a], level) * tile_axis_len(hs[b], level) * h->channels * 4;
+            uint64_t sm = (uint64_t)tile_axis_len((int)h->filter, ws[a], level) * tile_axis_len((int)h->filter, hs[b], level) * h->channels * 4;
             if (c > coef) coef = c;
             if (r > resid) resid = r;
             if (sm > samples) samples = sm;
@@ -830,7 +830,7 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
              * planes are reconstructed over their own coefficients
              * (tile_reconstruct_into), and need a buffer of their own only
              * to add a residual */
-            int rc = tile_scratch_reserve(&w->scr, ws[a], hs[b], level, r ? h->nplanes : 0);
+            int rc = tile_scratch_reserve(&w->scr, (int)h->filter, ws[a], hs[b], level, r ? h->nplanes : 0);
             if (rc) return rc;
         }
     if (coef > SIZE_MAX || resid > SIZE_MAX || samples > SIZE_MAX) return SRSW_ELIMIT;

@@ -60,15 +60,16 @@ static int check_options(const srsw_encode_options *o) {
     if (o->coords < 0 || o->coords > 1 || o->threads < 0) return SRSW_EINVAL;
     if (o->cpu != SRSW_CPU_AUTO && o->cpu != SRSW_CPU_C) return SRSW_EINVAL;
     if (o->effort != 0 && o->effort != SRSW_EFFORT_FAST) return SRSW_EINVAL;
-    for (int i = 0; i < 8; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    for (int i = 0; i < 7; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    if (o->filter != 0 && !tile_rule_valid(o->filter)) return SRSW_EINVAL;
     return SRSW_OK;
 }
 
 /* Automatic number of levels: split while a direction of the nominal tile
  * is still long enough, at most DEFAULT_MAX_LEVELS. */
-static uint32_t useful_levels(uint32_t tw, uint32_t th, uint32_t cap) {
+static uint32_t useful_levels(int rule, uint32_t tw, uint32_t th, uint32_t cap) {
     uint32_t l = 0;
-    while (l < cap && (tf_splits(tile_axis_len(tw, l)) || tf_splits(tile_axis_len(th, l)))) l++;
+    while (l < cap && (sd_detail_len(rule, 0, tile_axis_len(rule, tw, l)) || sd_detail_len(rule, 0, tile_axis_len(rule, th, l)))) l++;
     return l;
 }
 
@@ -95,9 +96,9 @@ static double chroma_factor(int quality, int bounded) {
 static int make_steps(rsw_header *h, tf_cache *tc, double delta, double chroma) {
     double nc[MAX_LEVELS + 1], no[MAX_LEVELS + 1], nd[MAX_LEVELS + 1];
     for (uint32_t l = 1; l <= h->levels; l++) {
-        int rc = tile_synthesis_norm(tc, l, 0, (int)h->coords, &nc[l]);
-        if (!rc) rc = tile_synthesis_norm(tc, l, 1, (int)h->coords, &no[l]);
-        if (!rc) rc = tile_synthesis_norm(tc, l, 2, (int)h->coords, &nd[l]);
+        int rc = tile_synthesis_norm(tc, (int)h->filter, l, 0, (int)h->coords, &nc[l]);
+        if (!rc) rc = tile_synthesis_norm(tc, (int)h->filter, l, 1, (int)h->coords, &no[l]);
+        if (!rc) rc = tile_synthesis_norm(tc, (int)h->filter, l, 2, (int)h->coords, &nd[l]);
         if (rc) return rc;
     }
     for (uint32_t p = 0; p < h->nplanes; p++) {
@@ -489,14 +490,14 @@ static int header_for(rsw_header *h, uint32_t width, uint32_t height, uint32_t c
     h->width = width; h->height = height;
     h->channels = channels; h->bit_depth = bit_depth;
     h->colour = channels >= 3 ? 1 : 0;
-    h->filter = RSW_FILTER_CUBIC_BSPLINE;
+    h->filter = opt->filter ? (uint32_t)opt->filter : RSW_FILTER_CUBIC_BSPLINE;
     h->coords = (uint32_t)opt->coords;
     h->tile_size = opt->tile_size ? (uint32_t)opt->tile_size : DEFAULT_TILE;
     uint32_t tw = h->width < h->tile_size ? h->width : h->tile_size;
     uint32_t th = h->height < h->tile_size ? h->height : h->tile_size;
     /* Levels where no direction of the nominal tile splits would be empty:
      * a request for more is clamped to the useful number. */
-    h->levels = useful_levels(tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
+    h->levels = useful_levels((int)h->filter, tw, th, opt->levels ? (uint32_t)opt->levels : DEFAULT_MAX_LEVELS);
     h->quality = opt->max_error >= 0 ? 0 : (uint32_t)opt->quality;
     h->rho = RHO64;
     h->max_error = opt->max_error;

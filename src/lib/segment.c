@@ -10,7 +10,7 @@ int tile_state_init(tile_state *ts, const rsw_header *h, uint32_t t, srsw_mem *m
 
 int tile_state_alloc(tile_state *ts, const rsw_header *h, srsw_mem *mem) {
     for (uint32_t p = 0; p < h->nplanes; p++) {
-        int rc = tile_plane_alloc(&ts->plane[p], ts->w, ts->h, h->levels, mem);
+        int rc = tile_plane_alloc(&ts->plane[p], (int)h->filter, ts->w, ts->h, h->levels, mem);
         if (rc) { tile_state_free(ts, mem); return rc; }
     }
     return SRSW_OK;
@@ -24,7 +24,7 @@ void tile_state_free(tile_state *ts, srsw_mem *mem) {
 }
 
 uint64_t tile_state_coef_need(const rsw_header *h, uint32_t w, uint32_t ht, uint32_t level) {
-    return tile_coef_count_above(w, ht, h->levels, level) * h->nplanes;
+    return tile_coef_count_above((int)h->filter, w, ht, h->levels, level) * h->nplanes;
 }
 
 uint64_t tile_state_resid_need(const rsw_header *h, uint32_t w, uint32_t ht) {
@@ -35,9 +35,9 @@ void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t l
                      int32_t *resid) {
     memset(ts, 0, sizeof *ts);
     tile_rect(h, t, &ts->x0, &ts->y0, &ts->w, &ts->h);
-    size_t per = (size_t)tile_coef_count_above(ts->w, ts->h, h->levels, level);
+    size_t per = (size_t)tile_coef_count_above((int)h->filter, ts->w, ts->h, h->levels, level);
     for (uint32_t p = 0; p < h->nplanes; p++)
-        tile_plane_layout(&ts->plane[p], ts->w, ts->h, h->levels, level, coef + p * per);
+        tile_plane_layout(&ts->plane[p], (int)h->filter, ts->w, ts->h, h->levels, level, coef + p * per);
     ts->resid = resid;
     ts->bound = 1;
 }
@@ -56,7 +56,7 @@ static void band_parent(const tile_plane *tp, uint32_t l, int o, bc_parent *par)
     memset(par, 0, sizeof *par);
     if (l >= tp->levels) return;
     uint32_t pw, ph;
-    tile_band_size(tp->w, tp->h, l + 1, o, &pw, &ph);
+    tile_band_size(tp->rule, tp->w, tp->h, l + 1, o, &pw, &ph);
     if (!pw) return;
     par->data = tp->band[l + 1][o]; par->w = pw; par->h = ph; par->shift = 1;
 }
@@ -183,7 +183,7 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
     seg_coder sc;
     int rc = coder_open(&sc, h, NULL, mem);
     if (!rc && s == 0) {
-        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
+        uint32_t w = tile_axis_len((int)h->filter, ts->w, h->levels), ht = tile_axis_len((int)h->filter, ts->h, h->levels);
         int32_t *scr = mem_alloc_array(mem, (size_t)w * ht, sizeof *scr);
         if (!scr) rc = SRSW_ENOMEM;
         for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
@@ -197,7 +197,7 @@ int seg_encode(const rsw_header *h, tile_state *ts, uint32_t s, const seg_rdo *r
         for (uint32_t p = 0; p < h->nplanes && !rc; p++)
             for (int o = 0; o < 3 && !rc; o++) {
                 uint32_t bw, bh;
-                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
+                tile_band_size((int)h->filter, ts->w, ts->h, l, o, &bw, &bh);
                 if (!bw) continue;
                 bc_parent par;
                 band_parent_luma(h, ts, p, l, o, &par);
@@ -233,7 +233,7 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
     rc_dec d;
     rc_dec_init(&d, data, n);
     if (!rc && s == 0) {
-        uint32_t w = tile_axis_len(ts->w, h->levels), ht = tile_axis_len(ts->h, h->levels);
+        uint32_t w = tile_axis_len((int)h->filter, ts->w, h->levels), ht = tile_axis_len((int)h->filter, ts->h, h->levels);
         for (uint32_t p = 0; p < h->nplanes && !rc; p++) {
             int cls = 6 + plane_chroma(h, p);
             rc = sc.v2 ? bc2_decode_ll(&d, sc.ctx, cls, ts->plane[p].ll, w, ht, sc.wk)
@@ -244,7 +244,7 @@ int seg_decode(const rsw_header *h, tile_state *ts, uint32_t s, const uint8_t *d
         for (uint32_t p = 0; p < h->nplanes && !rc; p++)
             for (int o = 0; o < 3 && !rc; o++) {
                 uint32_t bw, bh;
-                tile_band_size(ts->w, ts->h, l, o, &bw, &bh);
+                tile_band_size((int)h->filter, ts->w, ts->h, l, o, &bw, &bh);
                 if (!bw) continue;
                 bc_parent par;
                 band_parent_luma(h, ts, p, l, o, &par);
@@ -330,9 +330,9 @@ void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
  * coefficients holds a tile (the caller must decode it again to reuse it). */
 static int tile_planes(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level, uint32_t nsegs,
                        tile_scratch *scr, int consume, int32_t *out[MAX_PLANES]) {
-    uint32_t ow = tile_axis_len(ts->w, level), oh = tile_axis_len(ts->h, level);
+    uint32_t ow = tile_axis_len((int)h->filter, ts->w, level), oh = tile_axis_len((int)h->filter, ts->h, level);
     size_t area = (size_t)ow * oh;
-    int in_place = consume && tile_coef_count_above(ts->w, ts->h, h->levels, level) >= area;
+    int in_place = consume && tile_coef_count_above((int)h->filter, ts->w, ts->h, h->levels, level) >= area;
     int32_t *planes = in_place ? NULL
                                : mem_reuse_get(scr->mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
     if (!in_place && !planes) return SRSW_ENOMEM;
@@ -357,7 +357,7 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
     double t1 = clock_seconds();
     scr->t_transform += t1 - t0;
     if (rc) return rc;
-    uint32_t ow = tile_axis_len(ts->w, level);
+    uint32_t ow = tile_axis_len((int)h->filter, ts->w, level);
     size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
     size_t pix = (size_t)o->channels * (o->bit_depth > 8 ? 2 : 1);
     int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
@@ -373,7 +373,7 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
 
 int tile_reconstruct(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level,
                      uint32_t nsegs, int32_t *out, tile_scratch *scr) {
-    size_t area = (size_t)tile_axis_len(ts->w, level) * tile_axis_len(ts->h, level);
+    size_t area = (size_t)tile_axis_len((int)h->filter, ts->w, level) * tile_axis_len((int)h->filter, ts->h, level);
     if (nsegs == 0) {   /* nothing arrived: the empty pixel everywhere */
         int32_t px[MAX_PLANES];
         tile_empty_pixel(h, px);

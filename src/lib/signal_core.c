@@ -6,7 +6,7 @@
 /* ---- HEAD ------------------------------------------------------------------ */
 /* The fixed part has the image HEAD's offsets (kind at 26), with these
  * meanings: 1 length, 5 pieces, 9 channels, 10 bit depth, 11 colour (0),
- * 12 rule, 13 coords (0), 14 tile length (signals; 0 for curves), 18
+ * 12 rule, 13 coords (1: details in orthonormal coordinates), 14 tile length (signals; 0 for curves), 18
  * levels, 19 quality, 20 rho, 21 flags, 22 max_error, 28 stream id.  Then
  * L + 1 step codes (level 1 .. L, then the coarse band), nbounds, bounds,
  * and for curves the starts of pieces 1 .. pieces-1. */
@@ -26,7 +26,7 @@ void sig_header_write(const sig_header *h, uint8_t *o) {
     o[0] = (uint8_t)h->version;
     wr32(o + 1, h->length); wr32(o + 5, h->pieces);
     o[9] = (uint8_t)h->channels; o[10] = (uint8_t)h->bit_depth;
-    o[12] = (uint8_t)h->rule;
+    o[12] = (uint8_t)h->rule; o[13] = (uint8_t)h->coords;
     wr32(o + 14, h->tile_length);
     o[18] = (uint8_t)h->levels; o[19] = (uint8_t)h->quality;
     o[20] = (uint8_t)(int8_t)h->rho; o[21] = (uint8_t)h->flags;
@@ -65,6 +65,8 @@ static int check_fields(const sig_header *h) {
     if (!sd_rule_valid((int)h->rule, h->closed)) return h->rule > SD_RULE_MAX ? SRSW_EUNSUPPORTED : SRSW_ECORRUPT;
     if (h->levels > MAX_LEVELS || h->quality > 100) return SRSW_ECORRUPT;
     if (h->flags & ~(SIG_FLAG_RESIDUAL | SIG_FLAG_CLOSED | SIG_FLAG_PREDICT)) return SRSW_ECORRUPT;
+    /* orthonormal coordinates: a pyramid of data of at most 24 bits */
+    if (h->coords > 1 || (h->coords && (sig_predictive(h) || h->bit_depth > SD_ORTHO_MAX_DEPTH))) return SRSW_ECORRUPT;
     /* predictive: bounded, no pyramid, blocks of 16 .. 65536 (and within a
      * signal's tiles) */
     if (sig_predictive(h) && (h->levels != 0 || !sig_residual(h) || h->block_length < SRSW_SIGNAL_MIN_TILE ||
@@ -97,8 +99,8 @@ int sig_header_parse(sig_header *h, const uint8_t *o, size_t n, srsw_mem *mem, u
     h->version = o[0];
     h->length = rd32(o + 1); h->pieces = rd32(o + 5);
     h->channels = o[9]; h->bit_depth = o[10];
-    if (o[11] || o[13]) return SRSW_ECORRUPT;   /* colour, coords: none yet */
-    h->rule = o[12];
+    if (o[11]) return SRSW_ECORRUPT;   /* colour: none yet */
+    h->rule = o[12]; h->coords = o[13];
     h->tile_length = rd32(o + 14);
     h->levels = o[18]; h->quality = o[19];
     h->rho = (int8_t)o[20]; h->flags = o[21];
@@ -141,36 +143,6 @@ int sig_header_parse(sig_header *h, const uint8_t *o, size_t n, srsw_mem *mem, u
 
 int64_t sig_sample_min(const sig_header *h) { return -((int64_t)1 << (h->bit_depth - 1)); }
 int64_t sig_sample_max(const sig_header *h) { return ((int64_t)1 << (h->bit_depth - 1)) - 1; }
-
-/* ---- lines ------------------------------------------------------------------ */
-
-void sig_lines_init(sig_lines *c, srsw_mem *mem, int factors) {
-    memset(c, 0, sizeof *c);
-    c->mem = mem;
-    c->factors = factors;
-}
-
-void sig_lines_free(sig_lines *c) {
-    for (uint32_t i = 0; i < c->count; i++) { sd_line_free(c->line[i], c->mem); mem_free(c->mem, c->line[i]); }
-    c->count = 0;
-}
-
-const sd_line *sig_lines_get(sig_lines *c, int rule, int closed, uint32_t m) {
-    for (uint32_t i = 0; i < c->count; i++)
-        if (c->line[i]->m == m && c->line[i]->rule == rule && c->line[i]->closed == closed) return c->line[i];
-    /* pieces have at most a few lengths (tiles and the last one; contours
-     * differ), so evicting the oldest is rare */
-    if (c->count == 64) {
-        sd_line_free(c->line[0], c->mem); mem_free(c->mem, c->line[0]);
-        memmove(c->line, c->line + 1, 63 * sizeof c->line[0]);
-        c->count--;
-    }
-    sd_line *t = mem_alloc(c->mem, sizeof *t);
-    if (!t) return NULL;
-    if (sd_line_build(t, rule, closed, m, c->factors, c->mem)) { mem_free(c->mem, t); return NULL; }
-    c->line[c->count++] = t;
-    return t;
-}
 
 /* ---- pieces ------------------------------------------------------------------ */
 
@@ -268,18 +240,19 @@ int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t 
 
 /* Channel c's values after `level` splits into *result (cur or next:
  * the two buffers alternate, one synthesis per level that split). */
-static int reconstruct_channel(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t c,
+static int reconstruct_channel(const sig_header *h, const sig_piece *p, sd_cache *lines, uint32_t c,
                                uint32_t level, uint32_t nsegs, int64_t *cur, int64_t *next, int64_t *det,
-                               const int64_t **result) {
+                               int64_t *acc, const int64_t **result) {
     const uint32_t L = h->levels;
     for (uint32_t i = 0; i < p->axis[L]; i++) cur[i] = sig_dequant(p->ll[c][i], h->step[0], h->rho);
     for (uint32_t l = L; l > level; l--) {
         if (!p->dlen[l]) continue;   /* the line did not split */
         uint32_t m = sd_fit_len((int)h->rule, h->closed, p->axis[l - 1]);
-        const sd_line *t = sig_lines_get(lines, (int)h->rule, h->closed, m);
+        const sd_line *t = sd_cache_get(lines, (int)h->rule, h->closed, m);
         if (!t) return SRSW_ENOMEM;
         int have = nsegs > L + 1 - l;
         for (uint32_t k = 0; k < p->dlen[l]; k++) det[k] = have ? sig_dequant(p->det[c][l][k], h->step[l], h->rho) : 0;
+        if (h->coords && have) sd_from_ortho(&t->fq, det, acc);
         sd_synth(t, cur, det, next);
         int64_t *sw = cur; cur = next; next = sw;
     }
@@ -287,7 +260,7 @@ static int reconstruct_channel(const sig_header *h, const sig_piece *p, sig_line
     return SRSW_OK;
 }
 
-int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t level, uint32_t nsegs,
+int sig_reconstruct(const sig_header *h, const sig_piece *p, sd_cache *lines, uint32_t level, uint32_t nsegs,
                     int32_t *out, int64_t *work) {
     const uint32_t len = p->len + 2;
     const uint32_t C = h->channels;
@@ -296,9 +269,9 @@ int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, u
     const int with_resid = level == 0 && sig_residual(h) && nsegs == h->nsegments;
     const int64_t rstep = 2 * (int64_t)h->max_error + 1;
     for (uint32_t c = 0; c < C; c++) {
-        int64_t *a = work, *b = work + len, *det = work + 2 * (size_t)len;
+        int64_t *a = work, *b = work + len, *det = work + 2 * (size_t)len, *acc = work + 3 * (size_t)len;
         const int64_t *x;
-        int rc = reconstruct_channel(h, p, lines, c, level, nsegs, a, b, det, &x);
+        int rc = reconstruct_channel(h, p, lines, c, level, nsegs, a, b, det, acc, &x);
         if (rc) return rc;
         for (uint32_t i = 0; i < p->axis[level]; i++) {
             int64_t v = fx_floor_shift(x[i] + (1 << (SD_FRAC - 1)), SD_FRAC);

@@ -25,7 +25,7 @@
 enum { SIG_CLS_DETAIL = 0, SIG_CLS_DETAIL_OTHER = 3, SIG_CLS_LL = 6, SIG_CLS_RESID0 = 8, SIG_CLS_RESID = 9 };
 
 typedef struct sig_header {
-    uint32_t version, kind, length, pieces, channels, bit_depth, rule, tile_length, levels, quality, flags;
+    uint32_t version, kind, length, pieces, channels, bit_depth, rule, coords, tile_length, levels, quality, flags;
     int rho;
     int32_t max_error;
     uint32_t stream_id;
@@ -58,11 +58,6 @@ void sig_header_free(sig_header *h, srsw_mem *mem);
 int64_t sig_sample_min(const sig_header *h);
 int64_t sig_sample_max(const sig_header *h);
 
-/* Lines by fitted length, with the analysis factors for the encoder. */
-typedef struct sig_lines { srsw_mem *mem; int factors; uint32_t count; sd_line *line[64]; } sig_lines;
-void sig_lines_init(sig_lines *c, srsw_mem *mem, int factors);
-void sig_lines_free(sig_lines *c);
-const sd_line *sig_lines_get(sig_lines *c, int rule, int closed, uint32_t m);
 
 /* One piece of `len` samples: lengths of the pyramid and the quantized
  * values of every channel, in one allocation. */
@@ -88,9 +83,10 @@ int sig_seg_encode(const sig_header *h, sig_piece *p, uint32_t s, rc_enc *e, bc_
 int sig_seg_decode(const sig_header *h, sig_piece *p, uint32_t s, const uint8_t *data, size_t n, bc_work *wk);
 
 /* The piece after `level` splits from its first nsegs segments, as final
- * samples (interleaved, channels x p->axis[level]).  work: 3 * (len + 2)
- * int64 values. */
-int sig_reconstruct(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t level, uint32_t nsegs,
+ * samples (interleaved, channels x p->axis[level]).  work: SIG_WORK_LINES
+ * * (len + 2) int64 values. */
+#define SIG_WORK_LINES 4
+int sig_reconstruct(const sig_header *h, const sig_piece *p, sd_cache *lines, uint32_t level, uint32_t nsegs,
                     int32_t *out, int64_t *work);
 
 /* ---- predictive coding (signal_pred.c; spec 17.6) ---- */

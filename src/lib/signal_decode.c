@@ -202,11 +202,11 @@ static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_r
         for (uint32_t k = 0; k < out->pieces; k++) out->piece_start[k] = h->piece_start[k];
         return render_pred(ds, out->samples, render_rc);
     }
-    sig_lines lines;
-    sig_lines_init(&lines, ds->mem, 0);
+    sd_cache lines;
+    sd_cache_init(&lines, ds->mem, 0);
     bc_work wk;
     bc_work_init(&wk, ds->mem);
-    int64_t *work = mem_alloc_array(ds->mem, 3 * ((size_t)longest + 2), sizeof *work);
+    int64_t *work = mem_alloc_array(ds->mem, SIG_WORK_LINES * ((size_t)longest + 2), sizeof *work);
     int rc = work ? SRSW_OK : SRSW_ENOMEM;
     uint32_t at = 0;
     for (uint32_t k = 0; k < h->pieces && !rc; k++) {
@@ -234,7 +234,7 @@ static int render(dec_state *ds, uint32_t level, srsw_signal *out, int *render_r
     }
     mem_free(ds->mem, work);
     bc_work_free(&wk);
-    sig_lines_free(&lines);
+    sd_cache_free(&lines);
     return rc;
 }
 
@@ -247,6 +247,7 @@ static void fill_info(const dec_state *ds, srsw_signal_info *info) {
     info->levels = h->levels; info->tile_length = h->tile_length; info->pieces = h->pieces;
     info->max_error = h->max_error;
     info->block_length = sig_predictive(h) ? h->block_length : 0;
+    info->coords = h->coords;
     info->segments = h->nsegments;
     uint32_t done = h->nsegments;
     for (uint32_t k = 0; k < h->pieces; k++) { uint32_t s = piece_segments(ds, k); if (s < done) done = s; }

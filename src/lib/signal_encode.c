@@ -18,7 +18,8 @@ void srsw_signal_options_default(srsw_signal_options *o) {
 }
 
 int sig_check_input(const srsw_signal *s, const srsw_signal_options *o) {
-    for (int i = 0; i < 3; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    for (int i = 0; i < 2; i++) if (o->reserved[i]) return SRSW_EINVAL;
+    if (o->coords < SRSW_SIGNAL_COORDS_AUTO || o->coords > SRSW_SIGNAL_COORDS_ORTHO) return SRSW_EINVAL;
     if (o->method < SRSW_METHOD_AUTO || o->method > SRSW_METHOD_PREDICT) return SRSW_EINVAL;
     if (o->kind != SRSW_KIND_SIGNAL && o->kind != SRSW_KIND_CURVE) return SRSW_EINVAL;
     if (!sd_rule_valid(o->rule, o->closed)) return SRSW_EINVAL;
@@ -28,6 +29,7 @@ int sig_check_input(const srsw_signal *s, const srsw_signal_options *o) {
     if (o->tile_length && o->tile_length < SRSW_SIGNAL_MIN_TILE) return SRSW_EINVAL;
     if (!s || !s->samples || s->length == 0 || s->channels < 1 || s->channels > SRSW_SIGNAL_MAX_CHANNELS) return SRSW_EINVAL;
     if (s->bit_depth < SRSW_SIGNAL_MIN_DEPTH || s->bit_depth > SRSW_SIGNAL_MAX_DEPTH) return SRSW_EINVAL;
+    if (o->coords == SRSW_SIGNAL_COORDS_ORTHO && s->bit_depth > SD_ORTHO_MAX_DEPTH) return SRSW_EINVAL;
     if (o->kind == SRSW_KIND_SIGNAL && s->pieces > 1) return SRSW_EINVAL;
     if (s->pieces > SRSW_SIGNAL_MAX_PIECES || (s->pieces > 1 && !s->piece_start)) return SRSW_EINVAL;
     if (s->pieces > 1) {
@@ -58,9 +60,9 @@ static uint32_t auto_levels(const sig_header *h) {
  * of band `l` (0: the coarse band) of a piece of p's geometry, through the
  * decoder's synthesis, so that steps can give every band the same
  * distortion per coefficient. */
-static double synthesis_norm(const sig_header *h, const sig_piece *p, sig_lines *lines, uint32_t l, int64_t *w) {
+static double synthesis_norm(const sig_header *h, const sig_piece *p, sd_cache *lines, uint32_t l, int64_t *w) {
     const uint32_t L = h->levels, len = p->len + 2;
-    int64_t *cur = w, *next = w + len, *det = w + 2 * (size_t)len;
+    int64_t *cur = w, *next = w + len, *det = w + 2 * (size_t)len, *acc = w + 3 * (size_t)len;
     const int64_t amp = (int64_t)1 << 24;
     uint32_t n0 = l == 0 ? p->axis[L] : p->dlen[l];
     if (!n0) return 1.0;
@@ -68,10 +70,11 @@ static double synthesis_norm(const sig_header *h, const sig_piece *p, sig_lines 
     if (l == 0) cur[n0 / 2] = amp;
     for (uint32_t k = L; k >= 1; k--) {
         if (!p->dlen[k]) continue;
-        const sd_line *t = sig_lines_get(lines, (int)h->rule, h->closed, sd_fit_len((int)h->rule, h->closed, p->axis[k - 1]));
+        const sd_line *t = sd_cache_get(lines, (int)h->rule, h->closed, sd_fit_len((int)h->rule, h->closed, p->axis[k - 1]));
         if (!t) return 1.0;
         memset(det, 0, p->dlen[k] * sizeof *det);
         if (k == l) det[n0 / 2] = amp;
+        if (k == l && h->coords) sd_from_ortho(&t->fq, det, acc);
         sd_synth(t, cur, det, next);
         int64_t *s = cur; cur = next; next = s;
     }
@@ -85,12 +88,12 @@ static double synthesis_norm(const sig_header *h, const sig_piece *p, sig_lines 
  * delta over its synthesis norm.  Above 24 bits a step is at least
  * 2^(depth - 23) samples, so that every index (|coefficient| < 2^(depth+1))
  * stays below the band coder's 2^25. */
-static int make_steps(sig_header *h, sig_lines *lines, double delta, srsw_mem *mem) {
+static int make_steps(sig_header *h, sd_cache *lines, double delta, srsw_mem *mem) {
     uint32_t longest = 0, k0 = 0;
     for (uint32_t k = 0; k < h->pieces; k++) if (piece_len(h, k) > longest) { longest = piece_len(h, k); k0 = k; }
     sig_piece p;
     int rc = sig_piece_alloc(&p, h, piece_len(h, k0), mem);
-    int64_t *w = rc ? NULL : mem_alloc_array(mem, 3 * ((size_t)p.len + 2), sizeof *w);
+    int64_t *w = rc ? NULL : mem_alloc_array(mem, SIG_WORK_LINES * ((size_t)p.len + 2), sizeof *w);
     if (!rc && !w) rc = SRSW_ENOMEM;
     for (uint32_t l = 0; l <= h->levels && !rc; l++) {
         double s = delta / synthesis_norm(h, &p, lines, l, w);
@@ -118,7 +121,7 @@ typedef struct enc_state {
     const srsw_signal *sig;
     sig_header h;
     srsw_mem *mem;
-    sig_lines lines;
+    sd_cache lines;
     bc_work wk;
     seg_bytes *segs;          /* [s * pieces + k] */
     int32_t *rec;             /* one piece, interleaved */
@@ -138,9 +141,10 @@ static int analyze_channel(enc_state *es, sig_piece *p, uint32_t k, uint32_t c) 
         if (!p->dlen[l]) continue;
         uint32_t m0 = p->axis[l - 1], m = sd_fit_len((int)h->rule, h->closed, m0);
         if (m > m0) cur[m - 1] = cur[m0 - 1];   /* repeat the last value */
-        const sd_line *t = sig_lines_get(&es->lines, (int)h->rule, h->closed, m);
+        const sd_line *t = sd_cache_get(&es->lines, (int)h->rule, h->closed, m);
         if (!t) return SRSW_ENOMEM;
         sd_analyze(t, cur, next, es->work64, es->dwork);
+        if (h->coords) sd_to_ortho(&t->fq, es->work64, es->work64 + p->len + 2);
         for (uint32_t i = 0; i < p->dlen[l]; i++) p->det[c][l][i] = quantize(es->work64[i], h->step[l], es->theta);
         int64_t *s = cur; cur = next; next = s;
     }
@@ -273,13 +277,13 @@ static void enc_free(enc_state *es) {
     mem_free(es->mem, es->rec); mem_free(es->mem, es->x); mem_free(es->mem, es->a); mem_free(es->mem, es->b);
     mem_free(es->mem, es->work64); mem_free(es->mem, es->dwork);
     bc_work_free(&es->wk);
-    sig_lines_free(&es->lines);
+    sd_cache_free(&es->lines);
     sig_header_free(&es->h, es->mem);
 }
 
 /* How one encode is made: the pyramid with base step delta, or (block >
  * 0) prediction in blocks of that many samples. */
-typedef struct enc_plan { double delta; uint32_t block; } enc_plan;
+typedef struct enc_plan { double delta; uint32_t block; int coords; } enc_plan;
 
 static int build_header(sig_header *h, const srsw_signal *s, const srsw_signal_options *o, const enc_plan *pl,
                         srsw_mem *mem) {
@@ -309,6 +313,7 @@ static int build_header(sig_header *h, const srsw_signal *s, const srsw_signal_o
         h->levels = 0;
     } else {
         h->levels = o->levels ? o->levels : auto_levels(h);
+        h->coords = (uint32_t)pl->coords;
     }
     h->nsegments = sig_nsegments(h);
     h->nbounds = sig_residual(h) ? h->nsegments : 0;
@@ -321,7 +326,7 @@ static int encode_once(const srsw_signal *s, const srsw_signal_options *o, const
     memset(&es, 0, sizeof es);
     es.sig = s; es.mem = mem;
     es.theta = o->max_error >= 0 ? 0.5 : 0.375;
-    sig_lines_init(&es.lines, mem, 1);
+    sd_cache_init(&es.lines, mem, 1);
     bc_work_init(&es.wk, mem);
     es.popts = (sig_pred_opts){SIG_PRED_MAX_ORDER, 7, {7, 9, 11, 13}, 3};
     int rc = build_header(&es.h, s, o, pl, mem);
@@ -334,7 +339,7 @@ static int encode_once(const srsw_signal *s, const srsw_signal_options *o, const
         es.rec = mem_alloc_array(mem, L2 * s->channels, sizeof *es.rec);
         es.a = mem_alloc_array(mem, L2, sizeof *es.a);
         es.b = mem_alloc_array(mem, L2, sizeof *es.b);
-        es.work64 = mem_alloc_array(mem, 3 * L2, sizeof *es.work64);
+        es.work64 = mem_alloc_array(mem, SIG_WORK_LINES * L2, sizeof *es.work64);
         es.dwork = mem_alloc_array(mem, 3 * L2, sizeof *es.dwork);
         if (!es.segs || !es.rec || !es.a || !es.b || !es.work64 || !es.dwork) rc = SRSW_ENOMEM;
     }
@@ -375,19 +380,32 @@ static double bounded_delta(int32_t D, int k) {
     return (D == 0 ? 3.0 : 1.2 * (2.0 * D + 1.0)) * mul[k];
 }
 
+/* The coordinates to try (HEAD values, spec 17.5): as asked; auto tries
+ * orthonormal ones (where the depth allows) and, for bounded files, the
+ * paper's too. */
+static int coords_to_try(const srsw_signal *s, const srsw_signal_options *o, int *list) {
+    if (o->coords == SRSW_SIGNAL_COORDS_PAPER || s->bit_depth > SD_ORTHO_MAX_DEPTH) { list[0] = 0; return 1; }
+    list[0] = 1;
+    if (o->coords == SRSW_SIGNAL_COORDS_ORTHO || o->max_error < 0) return 1;
+    list[1] = 0;
+    return 2;
+}
+
 /* The encodes a bounded file tries, the smallest kept: three base steps
- * of the pyramid, prediction with blocks of 2^10 .. 2^16 samples (within a
- * tile; a short signal also as one block). */
+ * of the pyramid in each coordinates to try, prediction with blocks of
+ * 2^10 .. 2^16 samples (within a tile; a short signal also as one block). */
+#define MAX_PLANS (3 * 2 + 8)
 static int bounded_plans(const srsw_signal *s, const srsw_signal_options *o, enc_plan *pl) {
-    int n = 0;
+    int n = 0, coords[2], nc = coords_to_try(s, o, coords);
     if (o->method != SRSW_METHOD_PREDICT)
-        for (int k = 0; k < 3; k++) pl[n++] = (enc_plan){bounded_delta(o->max_error, k), 0};
+        for (int c = 0; c < nc; c++)
+            for (int k = 0; k < 3; k++) pl[n++] = (enc_plan){bounded_delta(o->max_error, k), 0, coords[c]};
     if (o->method == SRSW_METHOD_SUBDIV) return n;
     uint32_t cap = o->kind == SRSW_KIND_CURVE ? SIG_PRED_MAX_BLOCK : o->tile_length ? o->tile_length : SIG_DEFAULT_TILE;
     if (s->length < cap) cap = s->length;
     if (cap < SRSW_SIGNAL_MIN_TILE) cap = SRSW_SIGNAL_MIN_TILE;
     for (uint32_t b = 1024; b <= SIG_PRED_MAX_BLOCK; b *= 2) {
-        pl[n++] = (enc_plan){0, b < cap ? b : cap};
+        pl[n++] = (enc_plan){0, b < cap ? b : cap, 0};
         if (b >= cap) break;
     }
     return n;
@@ -406,10 +424,12 @@ int srsw_signal_encode(const srsw_signal *s, const srsw_signal_options *opt, con
     memset(&best, 0, sizeof best);
     int32_t bound = -1;
     if (opt->max_error < 0) {
-        enc_plan pl = {lossy_delta(s, opt->quality), 0};
+        int coords[2];
+        coords_to_try(s, opt, coords);
+        enc_plan pl = {lossy_delta(s, opt->quality), 0, coords[0]};
         rc = encode_once(s, opt, meta, meta_count, &mem, alloc, &pl, &best, &bound);
     } else {
-        enc_plan plans[3 + 8];
+        enc_plan plans[MAX_PLANS];
         int n = bounded_plans(s, opt, plans);
         for (int k = 0; k < n; k++) {
             obuf trial;

@@ -119,23 +119,23 @@ static void build_columns(sd_line *t) {
     }
 }
 
-/* ---- envelope LDL^T (encoder) ------------------------------------------------ */
+/* ---- envelope LDL^T ------------------------------------------------------------ */
 
 static void ldl_free(sd_ldl *f, srsw_mem *mem) {
     mem_free(mem, f->first); mem_free(mem, f->off); mem_free(mem, f->l); mem_free(mem, f->d);
+    mem_free(mem, f->li);
     memset(f, 0, sizeof *f);
 }
 
-/* The Gram matrix of den*P (q = 0) or den*Q (q = 1) into the envelope of
- * its structure, then factored in place. */
-static int ldl_build(sd_ldl *f, const sd_line *t, int q, srsw_mem *mem) {
+/* The envelope of the Gram matrix of den*P (q = 0) or den*Q (q = 1):
+ * first[i] is the smallest column that shares a row with column i. */
+static int ldl_structure(sd_ldl *f, const sd_line *t, int q, srsw_mem *mem) {
     uint32_t n = q ? t->e : t->n;
     memset(f, 0, sizeof *f);
     f->n = n;
     f->first = mem_alloc_array(mem, n ? n : 1, sizeof *f->first);
     f->off = mem_alloc_array(mem, (size_t)n + 1, sizeof *f->off);
-    f->d = mem_alloc_array(mem, n ? n : 1, sizeof *f->d);
-    if (!f->first || !f->off || !f->d) { ldl_free(f, mem); return SRSW_ENOMEM; }
+    if (!f->first || !f->off) return SRSW_ENOMEM;
     for (uint32_t i = 0; i < n; i++) f->first[i] = i;
     for (uint32_t r = 0; r < t->m; r++) {
         const sd_row *row = &t->rows[r];
@@ -148,8 +148,12 @@ static int ldl_build(sd_ldl *f, const sd_line *t, int q, srsw_mem *mem) {
             }
     }
     for (uint32_t i = 0; i < n; i++) f->off[i + 1] = f->off[i] + (i - f->first[i]);
-    f->l = mem_alloc_array(mem, f->off[n] ? f->off[n] : 1, sizeof *f->l);
-    if (!f->l) { ldl_free(f, mem); return SRSW_ENOMEM; }
+    return SRSW_OK;
+}
+
+/* The exact integer Gram matrix: strict lower part in the envelope layout
+ * (g), diagonal gd. */
+static void gram_int(const sd_ldl *f, const sd_line *t, int q, int64_t *g, int64_t *gd) {
     for (uint32_t r = 0; r < t->m; r++) {
         const sd_row *row = &t->rows[r];
         int cnt = q ? row->nq : row->np;
@@ -157,12 +161,16 @@ static int ldl_build(sd_ldl *f, const sd_line *t, int q, srsw_mem *mem) {
         for (int a = 0; a < cnt; a++)
             for (int b = 0; b < cnt; b++) {
                 uint32_t i = (uint32_t)cols[a], j = (uint32_t)cols[b];
-                double v = (double)ws[a] * ws[b];
-                if (i == j) f->d[i] += v;
-                else if (j < i) f->l[f->off[i] + (j - f->first[i])] += v;
+                int64_t v = (int64_t)ws[a] * ws[b];
+                if (i == j) gd[i] += v;
+                else if (j < i) g[f->off[i] + (j - f->first[i])] += v;
             }
     }
-    for (uint32_t i = 0; i < n; i++) {
+}
+
+/* Double factor (encoder) of the Gram matrix in place (l = g, d = gd). */
+static void factor_double(sd_ldl *f) {
+    for (uint32_t i = 0; i < f->n; i++) {
         double *li = f->l + f->off[i];
         for (uint32_t j = f->first[i]; j < i; j++) {
             const double *lj = f->l + f->off[j];
@@ -175,7 +183,63 @@ static int ldl_build(sd_ldl *f, const sd_line *t, int q, srsw_mem *mem) {
         for (uint32_t k = f->first[i]; k < i; k++) d -= li[k - f->first[i]] * li[k - f->first[i]] * f->d[k];
         f->d[i] = d;
     }
-    return SRSW_OK;
+}
+
+static inline int64_t sfmul(int64_t a, int64_t b) { return fx_floor_shift(a * b, SD_FB); }
+
+/* Integer factor (normative, spec 17.5) of the Gram matrix over den^2:
+ * entries a = floor(G 2^SD_FB / den^2), then the envelope LDL^T with every
+ * product and quotient floored; a pivot below 1 counts as 1.  g is
+ * overwritten by the factor's entries, gd by the pivots. */
+static void factor_int(sd_ldl *f, int64_t *g, int64_t *gd, int32_t den) {
+    const int64_t den2 = (int64_t)den * den;
+    for (size_t i = 0; i < f->off[f->n]; i++) g[i] = fx_floor_div(g[i] * ((int64_t)1 << SD_FB), den2);
+    for (uint32_t i = 0; i < f->n; i++) gd[i] = fx_floor_div(gd[i] * ((int64_t)1 << SD_FB), den2);
+    for (uint32_t i = 0; i < f->n; i++) {
+        int64_t *li = g + f->off[i];
+        for (uint32_t j = f->first[i]; j < i; j++) {
+            const int64_t *lj = g + f->off[j];
+            uint32_t k0 = f->first[i] > f->first[j] ? f->first[i] : f->first[j];
+            int64_t s = li[j - f->first[i]];
+            for (uint32_t k = k0; k < j; k++) s -= sfmul(sfmul(li[k - f->first[i]], lj[k - f->first[j]]), gd[k]);
+            li[j - f->first[i]] = fx_floor_div(s * ((int64_t)1 << SD_FB), gd[j]);
+        }
+        int64_t d = gd[i];
+        for (uint32_t k = f->first[i]; k < i; k++) d -= sfmul(sfmul(li[k - f->first[i]], li[k - f->first[i]]), gd[k]);
+        gd[i] = d < 1 ? 1 : d;
+    }
+}
+
+/* The integer factor of den*P (q = 0) or den*Q (q = 1), and the double
+ * one when `dbl`. */
+static int ldl_build(sd_ldl *f, const sd_line *t, int q, int dbl, srsw_mem *mem) {
+    int rc = ldl_structure(f, t, q, mem);
+    const size_t nl = f->off[f->n] ? f->off[f->n] : 1, nd = f->n ? f->n : 1;
+    int64_t *g = rc ? NULL : mem_alloc_array(mem, nl, sizeof *g);
+    int64_t *gd = g ? mem_alloc_array(mem, nd, sizeof *gd) : NULL;
+    if (!rc && !gd) rc = SRSW_ENOMEM;
+    if (!rc) {
+        memset(g, 0, nl * sizeof *g);
+        memset(gd, 0, nd * sizeof *gd);
+        gram_int(f, t, q, g, gd);
+    }
+    if (!rc && dbl) {
+        f->l = mem_alloc_array(mem, nl, sizeof *f->l);
+        f->d = mem_alloc_array(mem, nd, sizeof *f->d);
+        if (!f->l || !f->d) rc = SRSW_ENOMEM;
+        for (size_t i = 0; !rc && i < f->off[f->n]; i++) f->l[i] = (double)g[i];
+        for (uint32_t i = 0; !rc && i < f->n; i++) f->d[i] = (double)gd[i];
+        if (!rc) factor_double(f);
+    }
+    if (!rc) {
+        factor_int(f, g, gd, t->den);
+        f->li = g;
+        g = NULL;
+    }
+    mem_free(mem, g);
+    mem_free(mem, gd);
+    if (rc) ldl_free(f, mem);
+    return rc;
 }
 
 /* z = (L D L^T)^{-1} z in place. */
@@ -207,8 +271,8 @@ int sd_line_build(sd_line *t, int rule, int closed, uint32_t m, int factors, srs
     int rc = SRSW_OK;
     if (rule == SD_CUBIC && !closed) { t->den = 48; rc = build_cubic_open(t, mem); }
     else build_columns(t);
-    if (!rc && factors) rc = ldl_build(&t->fp, t, 0, mem);
-    if (!rc && factors) rc = ldl_build(&t->fq, t, 1, mem);
+    if (!rc) rc = ldl_build(&t->fp, t, 0, factors, mem);
+    if (!rc) rc = ldl_build(&t->fq, t, 1, factors, mem);
     if (rc) sd_line_free(t, mem);
     return rc;
 }
@@ -260,3 +324,59 @@ void sd_analyze(const sd_line *t, const int64_t *x, int64_t *c, int64_t *e, doub
     ldl_solve(&t->fq, h);
     for (uint32_t k = 0; k < t->e; k++) e[k] = round_half_up64(h[k]);
 }
+
+static inline int64_t clamp_o(int64_t v) { return v < -SD_OVMAX ? -SD_OVMAX : v > SD_OVMAX ? SD_OVMAX : v; }
+static inline int64_t round_fb(int64_t a) { return fx_floor_shift(a + ((int64_t)1 << (SD_FB - 1)), SD_FB); }
+
+/* acc[k] = sum over rows i > k of L[i][k] v[i], all v as given. */
+void sd_to_ortho(const sd_ldl *f, int64_t *v, int64_t *acc) {
+    memset(acc, 0, f->n * sizeof *acc);
+    for (uint32_t i = 0; i < f->n; i++) {
+        const int64_t *li = f->li + f->off[i], vi = clamp_o(v[i]);
+        for (uint32_t k = f->first[i]; k < i; k++) acc[k] += li[k - f->first[i]] * vi;
+    }
+    for (uint32_t k = 0; k < f->n; k++) v[k] = clamp_o(v[k]) + round_fb(acc[k]);
+}
+
+/* From the last entry down: v[i] is final once every row below has added
+ * its L[r][i] v[r] to acc[i]. */
+void sd_from_ortho(const sd_ldl *f, int64_t *v, int64_t *acc) {
+    memset(acc, 0, f->n * sizeof *acc);
+    for (uint32_t i = f->n; i-- > 0;) {
+        const int64_t *li = f->li + f->off[i];
+        const int64_t vi = clamp_o(clamp_o(v[i]) - round_fb(acc[i]));
+        v[i] = vi;
+        for (uint32_t k = f->first[i]; k < i; k++) acc[k] += li[k - f->first[i]] * vi;
+    }
+}
+
+/* ---- cache ------------------------------------------------------------------ */
+
+void sd_cache_init(sd_cache *c, srsw_mem *mem, int factors) {
+    memset(c, 0, sizeof *c);
+    c->mem = mem;
+    c->factors = factors;
+}
+
+void sd_cache_free(sd_cache *c) {
+    for (uint32_t i = 0; i < c->count; i++) { sd_line_free(c->line[i], c->mem); mem_free(c->mem, c->line[i]); }
+    c->count = 0;
+}
+
+const sd_line *sd_cache_get(sd_cache *c, int rule, int closed, uint32_t m) {
+    for (uint32_t i = 0; i < c->count; i++)
+        if (c->line[i]->m == m && c->line[i]->rule == rule && c->line[i]->closed == closed) return c->line[i];
+    /* pieces have at most a few lengths (tiles and the last one; contours
+     * differ), so evicting the oldest is rare */
+    if (c->count == 64) {
+        sd_line_free(c->line[0], c->mem); mem_free(c->mem, c->line[0]);
+        memmove(c->line, c->line + 1, 63 * sizeof c->line[0]);
+        c->count--;
+    }
+    sd_line *t = mem_alloc(c->mem, sizeof *t);
+    if (!t) return NULL;
+    if (sd_line_build(t, rule, closed, m, c->factors, c->mem)) { mem_free(c->mem, t); return NULL; }
+    c->line[c->count++] = t;
+    return t;
+}
+

@@ -24,7 +24,12 @@
  * Values are int64 with SD_FRAC fractional bits.  Analysis (encoder only)
  * solves the normal equations in double precision with an envelope
  * ("skyline") LDL^T: banded for open rules, banded plus full last rows for
- * closed ones (the extra full columns of the factor in eq. 44). */
+ * closed ones (the extra full columns of the factor in eq. 44).
+ *
+ * Orthonormal coordinates (normative, spec 17.5): the details may be coded
+ * as e'' = L_Q^T E, with Q^T Q = L_Q D_Q L_Q^T factored in SD_FB fixed
+ * point by exact integer arithmetic on the same envelope.  The change is an
+ * integer lifting: sd_from_ortho undoes sd_to_ortho bit for bit. */
 #ifndef SRSW_SUBDIV_H
 #define SRSW_SUBDIV_H
 
@@ -37,6 +42,13 @@
 /* Decoder clamp of every transform value: keeps sums of corrupt data
  * within int64 (8 terms of weight <= 80 times 2^50 < 2^60). */
 #define SD_VMAX ((int64_t)1 << 50)
+#define SD_FB 20              /* fractional bits of the integer factor */
+/* Values entering and leaving the coordinate change are clamped to
+ * +-SD_OVMAX (files with orthonormal coordinates have depths <= 24, whose
+ * details stay below 2^34): a column of L has at most 2 SD_MAX_W + 2
+ * entries below 2^(SD_FB+1), so its sums stay below 2^62. */
+#define SD_OVMAX ((int64_t)1 << 36)
+#define SD_ORTHO_MAX_DEPTH 24
 
 enum { SD_CUBIC = 1, SD_CHAIKIN = 2, SD_FABER = 3, SD_DLG = 4, SD_RULE_MAX = 4 };
 
@@ -60,13 +72,16 @@ typedef struct sd_row {
     int32_t qc[SD_MAX_W], qw[SD_MAX_W];  /* of den*Q */
 } sd_row;
 
-/* Envelope LDL^T of an n x n SPD matrix (double): row i holds the
- * factor's entries in columns first[i] .. i-1 at l[off[i] ..]. */
+/* Envelope LDL^T of an n x n SPD matrix: row i holds the factor's
+ * entries in columns first[i] .. i-1 at l[off[i] ..] (double, encoder's
+ * analysis) and at li[off[i] ..] (integer, SD_FB fractional bits: the
+ * coordinate change). */
 typedef struct sd_ldl {
     uint32_t n;
     uint32_t *first;
     size_t *off;
     double *l, *d;
+    int64_t *li;
 } sd_ldl;
 
 typedef struct sd_line {
@@ -74,11 +89,12 @@ typedef struct sd_line {
     uint32_t m, n, e;    /* fine (fitted) length, coarse, details */
     int32_t den;
     sd_row *rows;        /* m rows */
-    sd_ldl fp, fq;       /* factors of P^T P and Q^T Q (encoder) */
+    sd_ldl fp, fq;       /* factors of P^T P and Q^T Q (li always, l and d with factors) */
 } sd_line;
 
-/* Tables (and, with factors, the normal-equation factors) for a fitted
- * length m >= sd_min_len.  SRSW_EINVAL for a bad length or rule. */
+/* Tables, the integer factors and (with factors) the double
+ * normal-equation factors for a fitted length m >= sd_min_len.
+ * SRSW_EINVAL for a bad length or rule. */
 int sd_line_build(sd_line *t, int rule, int closed, uint32_t m, int factors, srsw_mem *mem);
 void sd_line_free(sd_line *t, srsw_mem *mem);
 
@@ -89,5 +105,19 @@ void sd_synth(const sd_line *t, const int64_t *c, const int64_t *e, int64_t *x);
 /* Analysis (encoder): C rounds the LS solution of P C = x, E that of
  * Q E = x - P C with the rounded C.  work: m + n + e doubles. */
 void sd_analyze(const sd_line *t, const int64_t *x, int64_t *c, int64_t *e, double *work);
+/* Coordinate change of f->n values with an integer factor (t->fq: the
+ * details; t->fp: an image band's coarse direction): to_ortho (encoder)
+ * replaces v by L^T v, every sum rounded; from_ortho (normative) undoes it
+ * from the last entry to the first.  acc: f->n int64 values. */
+void sd_to_ortho(const sd_ldl *f, int64_t *v, int64_t *acc);
+void sd_from_ortho(const sd_ldl *f, int64_t *v, int64_t *acc);
+
+/* Lines by (rule, closed, fitted length), with the analysis factors when
+ * `factors`; owned by one encoder or decoder worker. */
+typedef struct sd_cache { srsw_mem *mem; int factors; uint32_t count; sd_line *line[64]; } sd_cache;
+void sd_cache_init(sd_cache *c, srsw_mem *mem, int factors);
+void sd_cache_free(sd_cache *c);
+/* The line, or NULL when out of memory or m is not a fitted length. */
+const sd_line *sd_cache_get(sd_cache *c, int rule, int closed, uint32_t m);
 
 #endif

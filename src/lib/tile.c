@@ -3,54 +3,56 @@
 #include <math.h>
 #include "tile.h"
 
-uint32_t tile_axis_len(uint32_t m, uint32_t l) {
-    while (l-- > 0) m = tf_coarse_len(m);
+uint32_t tile_axis_len(int rule, uint32_t m, uint32_t l) {
+    while (l-- > 0) m = sd_coarse_len(rule, 0, m);
     return m;
 }
 
-void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh) {
-    uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
-    *bw = o == BAND_LH ? tf_coarse_len(mw) : tf_detail_len(mw);
-    *bh = o == BAND_HL ? tf_coarse_len(mh) : tf_detail_len(mh);
+void tile_band_size(int rule, uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh) {
+    uint32_t mw = tile_axis_len(rule, w, l - 1), mh = tile_axis_len(rule, h, l - 1);
+    *bw = o == BAND_LH ? sd_coarse_len(rule, 0, mw) : sd_detail_len(rule, 0, mw);
+    *bh = o == BAND_HL ? sd_coarse_len(rule, 0, mh) : sd_detail_len(rule, 0, mh);
     if (*bw == 0 || *bh == 0) *bw = *bh = 0;
 }
 
-uint64_t tile_coef_count_above(uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from) {
-    uint64_t n = (uint64_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
+uint64_t tile_coef_count_above(int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from) {
+    uint64_t n = (uint64_t)tile_axis_len(rule, w, levels) * tile_axis_len(rule, h, levels);
     for (uint32_t l = keep_from + 1; l <= levels; l++)
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(w, h, l, o, &bw, &bh);
+            tile_band_size(rule, w, h, l, o, &bw, &bh);
             n += (uint64_t)bw * bh;
         }
     return n;
 }
 
-uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels) { return tile_coef_count_above(w, h, levels, 0); }
+uint64_t tile_coef_count(int rule, uint32_t w, uint32_t h, uint32_t levels) {
+    return tile_coef_count_above(rule, w, h, levels, 0);
+}
 
-int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem) {
+int tile_plane_alloc(tile_plane *tp, int rule, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem) {
     memset(tp, 0, sizeof *tp);
-    if (levels > MAX_LEVELS) return SRSW_EINVAL;
-    uint64_t n = tile_coef_count(w, h, levels);
+    if (levels > MAX_LEVELS || !tile_rule_valid(rule)) return SRSW_EINVAL;
+    uint64_t n = tile_coef_count(rule, w, h, levels);
     if (n > SIZE_MAX / sizeof(int32_t)) return SRSW_ELIMIT;
     int32_t *storage = mem_alloc_array(mem, (size_t)n, sizeof(int32_t));
     if (!storage) return SRSW_ENOMEM;
-    tile_plane_layout(tp, w, h, levels, 0, storage);
+    tile_plane_layout(tp, rule, w, h, levels, 0, storage);
     tp->storage = storage;
     return SRSW_OK;
 }
 
-void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
+void tile_plane_layout(tile_plane *tp, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
                        int32_t *storage) {
     memset(tp, 0, sizeof *tp);
-    tp->w = w; tp->h = h; tp->levels = levels;
+    tp->rule = rule; tp->w = w; tp->h = h; tp->levels = levels;
     int32_t *p = storage;
     tp->ll = p;
-    p += (size_t)tile_axis_len(w, levels) * tile_axis_len(h, levels);
+    p += (size_t)tile_axis_len(rule, w, levels) * tile_axis_len(rule, h, levels);
     for (uint32_t l = levels; l > keep_from; l--)
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(w, h, l, o, &bw, &bh);
+            tile_band_size(rule, w, h, l, o, &bw, &bh);
             tp->band[l][o] = p;
             p += (size_t)bw * bh;
         }
@@ -58,16 +60,19 @@ void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, 
 
 /* Scratch of tile_inverse: three arrays of the largest level synthesized
  * (the one rendered), the bands of a level, 16 lines. */
-static void inverse_sizes(uint32_t w, uint32_t h, uint32_t level, size_t *big, size_t *line) {
-    uint32_t maxw = tf_ext_len(tile_axis_len(w, level)) + 4, maxh = tf_ext_len(tile_axis_len(h, level)) + 4;
+void tile_inverse_sizes(int rule, uint32_t w, uint32_t h, uint32_t level, size_t *big, size_t *line) {
+    uint32_t maxw = sd_fit_len(rule, 0, tile_axis_len(rule, w, level)) + 4;
+    uint32_t maxh = sd_fit_len(rule, 0, tile_axis_len(rule, h, level)) + 4;
     *big = (size_t)maxw * maxh * sizeof(int32_t);
     *line = (size_t)maxw * sizeof(int32_t);
 }
 
-int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes) {
+int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes) {
     size_t big, line;
-    inverse_sizes(w, h, level, &big, &line);
-    size_t area = (size_t)tile_axis_len(w, level) * tile_axis_len(h, level) * sizeof(int32_t);
+    tile_inverse_sizes(rule, w, h, level, &big, &line);
+    size_t area = (size_t)tile_axis_len(rule, w, level) * tile_axis_len(rule, h, level) * sizeof(int32_t);
+    if (rule != SD_CUBIC && !mem_reuse_get(s->mem, &s->buf[TS_WORK], tile_rule_line_bytes(rule, w, h, level)))
+        return SRSW_ENOMEM;
     for (int i = TS_A; i <= TS_BANDS; i++) if (!mem_reuse_get(s->mem, &s->buf[i], big)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_X], 16 * line)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
@@ -135,6 +140,7 @@ static void analyze_rows(const srsw_dsp *dsp, const tf_line *t, const int32_t *a
 
 int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, const tile_quant *tq,
                  tile_plane *tp, tile_scratch *scr) {
+    if (tp->rule != SD_CUBIC) return tile_forward_rule(tc, samples, st, tq, tp, scr);
     uint32_t w = tp->w, h = tp->h, maxlen = (w > h ? w : h) + 2;
     size_t area = (size_t)w * h;
     const srsw_dsp *dsp = scr->dsp;
@@ -168,7 +174,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
         }
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(w, h, l, o, &bw, &bh);
+            tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
             if (!bw) continue;
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
@@ -189,7 +195,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
 /* fx_round_shift(v, TF_FRAC) of n values, in int32 (|v| <= vmax <= 2^30
  * leaves room for the rounding term); blocks of 8 on distinct arrays, which
  * the compiler turns into vector code even at -O2. */
-static void samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out) {
+void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out) {
     enum { HALF = 1 << (TF_FRAC - 1) };
     size_t i = 0;
     for (; i + 8 <= n; i += 8) {
@@ -203,24 +209,25 @@ static void samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *res
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr) {
+    if (tp->rule != SD_CUBIC) return tile_inverse_rule(tc, tp, st, tq, level, have_level, out, scr);
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
     /* every entry of the scratch is written before it is read, so it is
      * not cleared */
     size_t big, line;
-    inverse_sizes(w, h, level, &big, &line);
+    tile_inverse_sizes(SD_CUBIC, w, h, level, &big, &line);
     int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], big);
     int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
     int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
     int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
     int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 16 * line);
     if (!a || !lo || !hi || !bands || !t8) return SRSW_ENOMEM;
-    uint32_t cw = tile_axis_len(w, L), ch = tile_axis_len(h, L);
+    uint32_t cw = tile_axis_len(SD_CUBIC, w, L), ch = tile_axis_len(SD_CUBIC, h, L);
     uint64_t s = q_code_step(st->ll);
     const srsw_dsp *dsp = scr->dsp;
     const int32_t vmax = tq->vmax;
     dsp->dequant(tp->ll, (size_t)cw * ch, s, 0, vmax, a);
     for (uint32_t l = L; l > level; l--) {
-        uint32_t mw = tile_axis_len(w, l - 1), mh = tile_axis_len(h, l - 1);
+        uint32_t mw = tile_axis_len(SD_CUBIC, w, l - 1), mh = tile_axis_len(SD_CUBIC, h, l - 1);
         const tf_line *lx = tf_splits(mw) ? tf_cache_get(tc, tf_ext_len(mw)) : NULL;
         const tf_line *ly = tf_splits(mh) ? tf_cache_get(tc, tf_ext_len(mh)) : NULL;
         if ((tf_splits(mw) && !lx) || (tf_splits(mh) && !ly)) return SRSW_ENOMEM;
@@ -230,7 +237,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         size_t off = 0;
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(w, h, l, o, &bw, &bh);
+            tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
             band[o] = bands + off;
             size_t n = (size_t)bw * bh;
             off += n;
@@ -261,7 +268,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                 int32_t *row = a + (size_t)y * mw;
                 dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, row, vmax);
                 /* the last level: to samples while the row is in cache */
-                if (l == level + 1) samples_from_fixed(row, mw, out + (size_t)y * mw);
+                if (l == level + 1) tile_samples_from_fixed(row, mw, out + (size_t)y * mw);
             }
             if (l == level + 1) return SRSW_OK;
         } else {
@@ -269,13 +276,14 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         }
         cw = mw; ch = mh;
     }
-    samples_from_fixed(a, (size_t)cw * ch, out);
+    tile_samples_from_fixed(a, (size_t)cw * ch, out);
     return SRSW_OK;
 }
 
 /* ---- statistics for the encoder's step weights --------------------------- */
 
-int tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords, double *norm_out) {
+int tile_synthesis_norm(tf_cache *tc, int rule, uint32_t l, int kind, int coords, double *norm_out) {
+    if (rule != SD_CUBIC) return tile_synthesis_norm_rule(tc, rule, l, kind, coords, norm_out);
     /* A line long enough that level l is well inside; the response of an
      * impulse of amplitude 2^20 through the integer synthesis is linear to
      * far better than the precision needed here. */

@@ -5,8 +5,13 @@
  * Levels are numbered 1 (finest) .. L (coarsest).  Level l splits the
  * level-(l-1) coarse signal (level 0 = the tile) into LL and three detail
  * bands: HL (detail horizontally, coarse vertically), LH (coarse
- * horizontally, detail vertically) and HH.  A direction shorter than
- * TF_MIN_LEN does not split, and bands of zero size are empty. */
+ * horizontally, detail vertically) and HH.  A direction shorter than the
+ * rule's shortest split (TF_MIN_LEN for the cubic rule) does not split, and
+ * bands of zero size are empty.
+ *
+ * The rule (the HEAD's filter: SD_CUBIC, SD_CHAIKIN or SD_FABER, open) is
+ * the image's; the cubic one runs on the dsp kernels, the others on the
+ * 1-D lines of subdiv.h (tile_rule.c), one line at a time. */
 #ifndef SRSW_TILE_H
 #define SRSW_TILE_H
 
@@ -19,30 +24,33 @@
 
 enum { BAND_HL = 0, BAND_LH = 1, BAND_HH = 2 };
 
+/* Is `rule` one an image may use? */
+static inline int tile_rule_valid(int rule) { return rule >= SD_CUBIC && rule <= SD_FABER; }
 /* Length of the coarse signal after `l` levels of a direction of length m. */
-uint32_t tile_axis_len(uint32_t m, uint32_t l);
+uint32_t tile_axis_len(int rule, uint32_t m, uint32_t l);
 /* Size of band o of level l (1..L) of a w x h tile. */
-void tile_band_size(uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh);
+void tile_band_size(int rule, uint32_t w, uint32_t h, uint32_t l, int o, uint32_t *bw, uint32_t *bh);
 /* Number of coefficients of one plane of a w x h tile with L levels: all
  * of them, or those of LL and of the levels above `keep_from` (a render at
  * level K needs no band of levels 1..K). */
-uint64_t tile_coef_count(uint32_t w, uint32_t h, uint32_t levels);
-uint64_t tile_coef_count_above(uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from);
+uint64_t tile_coef_count(int rule, uint32_t w, uint32_t h, uint32_t levels);
+uint64_t tile_coef_count_above(int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from);
 
 /* Quantized coefficients of one tile plane, in one allocation. */
 typedef struct tile_plane {
+    int rule;
     uint32_t w, h, levels;
     int32_t *ll;                        /* tile_axis_len(w,L) x tile_axis_len(h,L) */
     int32_t *band[MAX_LEVELS + 1][3];   /* [l][o], l = 1..L */
     int32_t *storage;
 } tile_plane;
 
-int tile_plane_alloc(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem);
+int tile_plane_alloc(tile_plane *tp, int rule, uint32_t w, uint32_t h, uint32_t levels, srsw_mem *mem);
 void tile_plane_free(tile_plane *tp, srsw_mem *mem);
 /* Lay LL and the bands of levels above `keep_from`, coarse to fine, out in
  * caller storage of tile_coef_count_above(w, h, levels, keep_from) values
  * (the others stay NULL; the storage is not owned). */
-void tile_plane_layout(tile_plane *tp, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
+void tile_plane_layout(tile_plane *tp, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t keep_from,
                        int32_t *storage);
 
 /* Work buffers of one worker, reused from tile to tile. */
@@ -64,7 +72,7 @@ void tile_scratch_free(tile_scratch *s);
 /* Grow s to what tile_inverse (and tile_reconstruct, for nplanes planes)
  * of a w x h tile at `level` needs, so that a worker can be given all its
  * memory before it starts. */
-int tile_scratch_reserve(tile_scratch *s, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes);
+int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes);
 
 /* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
 typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;
@@ -93,6 +101,21 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
  * kind 0 (coarse, B-spline coordinates), 1 (coarse, orthonormal when
  * coords) or 2 (detail) at level l: encoder statistics for the step
  * weights.  Returns 0 and sets *norm, or SRSW_ENOMEM. */
-int tile_synthesis_norm(tf_cache *tc, uint32_t l, int kind, int coords, double *norm);
+int tile_synthesis_norm(tf_cache *tc, int rule, uint32_t l, int kind, int coords, double *norm);
+
+/* The other rules' transforms (tile_rule.c), called by tile_forward and
+ * tile_inverse with their arguments. */
+int tile_forward_rule(tf_cache *tc, const int32_t *samples, const plane_steps *st, const tile_quant *tq,
+                      tile_plane *tp, tile_scratch *scr);
+int tile_inverse_rule(tf_cache *tc, const tile_plane *tp, const plane_steps *st, const tile_quant *tq,
+                      uint32_t level, const uint8_t *have_level, int32_t *out, tile_scratch *scr);
+int tile_synthesis_norm_rule(tf_cache *tc, int rule, uint32_t l, int kind, int coords, double *norm);
+/* fx_round_shift(v, TF_FRAC) of n values (to integer samples). */
+void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out);
+/* Scratch of a tile_inverse at `level`: bytes of each of its large arrays
+ * and of one line. */
+void tile_inverse_sizes(int rule, uint32_t w, uint32_t h, uint32_t level, size_t *big, size_t *line);
+/* Scratch bytes of tile_inverse_rule beyond tile_inverse's (TS_WORK). */
+size_t tile_rule_line_bytes(int rule, uint32_t w, uint32_t h, uint32_t level);
 
 #endif

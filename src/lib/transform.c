@@ -203,11 +203,16 @@ void tf_line_free(tf_line *t, srsw_mem *mem) {
     t->p48t = t->q48t = NULL;
 }
 
-void tf_cache_init(tf_cache *c, srsw_mem *mem) { memset(c, 0, sizeof *c); c->mem = mem; }
+void tf_cache_init(tf_cache *c, srsw_mem *mem) {
+    memset(c, 0, sizeof *c);
+    c->mem = mem;
+    sd_cache_init(&c->rules, mem, 1);
+}
 
 void tf_cache_free(tf_cache *c) {
     for (uint32_t i = 0; i < c->count; i++) { tf_line_free(c->lines[i], c->mem); mem_free(c->mem, c->lines[i]); }
     c->count = 0;
+    sd_cache_free(&c->rules);
 }
 
 const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {

@@ -20,6 +20,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include "common.h"
+#include "subdiv.h"
 
 #define TF_FRAC 8     /* fractional bits of samples and coefficients */
 #define TF_FB 24      /* fractional bits of the LDL^T factor entries */
@@ -62,11 +63,14 @@ typedef struct tf_line {
     tf_ldl fp, fq;           /* factors of P^T P (n) and Q^T Q (e) */
 } tf_line;
 
-/* Cache of tf_line by length; owned by one encoder or decoder. */
+/* Cache of tf_line by length, and of the lines of the image's other
+ * rules (subdiv.h, with the analysis factors); owned by one encoder or
+ * decoder worker. */
 typedef struct tf_cache {
     srsw_mem *mem;
     tf_line *lines[64];
     uint32_t count;
+    sd_cache rules;
 } tf_cache;
 
 void tf_cache_init(tf_cache *c, srsw_mem *mem);
