@@ -463,7 +463,7 @@ typedef struct srsw_signal_options {
 } srsw_signal_options;
 /* The coordinates a pyramid's details are quantized in: the paper's
  * (||Q||_inf = 1) or orthonormal ones (L^T E with Q^T Q = L D L^T, spec
- * 17.5; data of at most 24 bits).  Auto: orthonormal for lossy files, for
+ * 17.4; data of at most 24 bits).  Auto: orthonormal for lossy files, for
  * bounded ones the smaller file of both. */
 enum { SRSW_SIGNAL_COORDS_AUTO = 0, SRSW_SIGNAL_COORDS_PAPER = 1, SRSW_SIGNAL_COORDS_ORTHO = 2 };
 /* How a bounded or lossless signal or curve is coded: auto (the smaller

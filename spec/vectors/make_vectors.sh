@@ -3,10 +3,11 @@
 #
 # Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh [--keep]
 #
-# --keep: do not re-encode the encoded vectors (keep the committed ones);
-# only remake the crafted and derived vectors of make_crafted.py,
-# SHA256SUMS and ERRORS.  Use it when vectors are added, so that an encoder
-# change does not change the existing ones.
+# --keep: do not re-encode the encoded vectors (keep the committed ones):
+# encode only the signal and curve vectors that are missing, then remake the
+# crafted and derived vectors of make_crafted.py, SHA256SUMS and ERRORS.
+# Use it when vectors are added, so that an encoder change does not change
+# the existing ones.
 #
 # The format-version-1 vectors (names without the v2_ prefix) are never
 # re-encoded: the encoder now writes version 2 only.  They were made by
@@ -482,7 +483,14 @@ enc v2_gray12_q90.rsw        "$W/gray12.pam"      -q 90
 enc v2_gray8_wide_tile64.rsw "$W/gray8_wide.pam"  -q 50 --tile 64
 enc v2_gray8_tall_q70.rsw    "$W/gray8_tall.pam"  -q 70
 
+fi
+
 # ---- signals and curves (format version 2, kind 1 and 2) -------------------------
+# The sources are made in both modes; with --keep, senc only encodes a
+# vector that is missing (one added since the last run).  The vectors of
+# the paper's coordinates (`coords` = 0) say --coords paper: the encoder's
+# default for lossy pyramids is orthonormal details since they were made
+# (with these options it writes the same bytes as then).
 # series N C BITS SEED SHAPE, wav N C BITS SEED, curve Z SEED N0 N1 ... (see vecgen)
 $G series 300 1 8 21 0 "$W/sig8.csv"
 $G series 300 2 16 22 0 "$W/sig16x2.csv"
@@ -496,28 +504,34 @@ $G curve 0 31 "$W/crv2.csv" 150 91
 $G curve 1 32 "$W/crv3.csv" 150 91
 # shellcheck disable=SC2046
 $G curve 0 33 "$W/crvmany.csv" $(for k in $(seq 0 149); do echo $((8 + k % 5)); done)
-senc() { "$ENC" "$2" -o "$OUT/$1" "${@:3}"; }
-senc v2_sig_cubic_q75.rsw            "$W/sig8.csv"       -q 75
-senc v2_sig_chaikin_t128_q60.rsw     "$W/sig16x2.csv"    -q 60 --filter chaikin --tile 128
-senc v2_sig_faber_maxerr2.rsw        "$W/sig8.csv"       --max-error 2 --method pyramid --filter faber
-senc v2_sig_lossless_t100.rsw        "$W/sig16x3.csv"    --lossless --method pyramid --tile 100
+senc() {
+    [ "$KEEP" = 1 ] && [ -f "$OUT/$1" ] && return 0
+    "$ENC" "$2" -o "$OUT/$1" "${@:3}"
+}
+senc v2_sig_cubic_q75.rsw            "$W/sig8.csv"       -q 75 --coords paper
+senc v2_sig_chaikin_t128_q60.rsw     "$W/sig16x2.csv"    -q 60 --filter chaikin --tile 128 --coords paper
+senc v2_sig_faber_maxerr2.rsw        "$W/sig8.csv"       --max-error 2 --method pyramid --filter faber --coords paper
+senc v2_sig_lossless_t100.rsw        "$W/sig16x3.csv"    --lossless --method pyramid --tile 100 --coords paper
 senc v2_sig_pred_lossless.rsw        "$W/st16.wav"       --lossless --method predict
 senc v2_sig_pred_blocks.rsw          "$W/sig_blocks.csv" --max-error 2 --method predict
 senc v2_sig_pred_t64.rsw             "$W/sig16x2.csv"    --max-error 1 --method predict --tile 64
-senc v2_sig_wav24_maxerr100.rsw      "$W/m24.wav"        --max-error 100 --method pyramid
-senc v2_sig_wav8_chaikin_q30.rsw     "$W/m8.wav"         -q 30 --filter chaikin
-senc v2_sig_edges_maxerr10.rsw       "$W/sig_edges.csv"  --max-error 10 --method pyramid
-senc v2_crv_cubic_closed_q70.rsw     "$W/crv2.csv"       --closed -q 70
-senc v2_crv_chaikin_closed_q70.rsw   "$W/crv2.csv"       --closed --filter chaikin -q 70
-senc v2_crv_faber_closed_maxerr1.rsw "$W/crv2.csv"       --closed --filter faber --max-error 1 --method pyramid
-senc v2_crv_dlg_closed_q70.rsw       "$W/crv2.csv"       --closed --filter dlg -q 70
-senc v2_crv_dlg_lossless.rsw         "$W/crv3.csv"       --closed --filter dlg --lossless --method pyramid
-senc v2_crv_chaikin_open_q60.rsw     "$W/crv2.csv"       --curve --filter chaikin -q 60
-senc v2_crv_faber_open_q60.rsw       "$W/crv2.csv"       --curve --filter faber -q 60
-senc v2_crv_cubic_open_maxerr2.rsw   "$W/crv3.csv"       --curve --max-error 2 --method pyramid
+senc v2_sig_wav24_maxerr100.rsw      "$W/m24.wav"        --max-error 100 --method pyramid --coords paper
+senc v2_sig_wav8_chaikin_q30.rsw     "$W/m8.wav"         -q 30 --filter chaikin --coords paper
+senc v2_sig_edges_maxerr10.rsw       "$W/sig_edges.csv"  --max-error 10 --method pyramid --coords paper
+senc v2_crv_cubic_closed_q70.rsw     "$W/crv2.csv"       --closed -q 70 --coords paper
+senc v2_crv_chaikin_closed_q70.rsw   "$W/crv2.csv"       --closed --filter chaikin -q 70 --coords paper
+senc v2_crv_faber_closed_maxerr1.rsw "$W/crv2.csv"       --closed --filter faber --max-error 1 --method pyramid --coords paper
+senc v2_crv_dlg_closed_q70.rsw       "$W/crv2.csv"       --closed --filter dlg -q 70 --coords paper
+senc v2_crv_dlg_lossless.rsw         "$W/crv3.csv"       --closed --filter dlg --lossless --method pyramid --coords paper
+senc v2_crv_chaikin_open_q60.rsw     "$W/crv2.csv"       --curve --filter chaikin -q 60 --coords paper
+senc v2_crv_faber_open_q60.rsw       "$W/crv2.csv"       --curve --filter faber -q 60 --coords paper
+senc v2_crv_cubic_open_maxerr2.rsw   "$W/crv3.csv"       --curve --max-error 2 --method pyramid --coords paper
 senc v2_crv_pred_closed.rsw          "$W/crv3.csv"       --closed --lossless --method predict
-senc v2_crv_many_q80.rsw             "$W/crvmany.csv"    --closed -q 80
-fi
+senc v2_crv_many_q80.rsw             "$W/crvmany.csv"    --closed -q 80 --coords paper
+# orthonormal details (`coords` = 1, §17.4)
+senc v2_sig_ortho_t128_q60.rsw       "$W/sig16x2.csv"    -q 60 --tile 128 --coords ortho
+senc v2_crv_ortho_dlg_closed_q70.rsw "$W/crv2.csv"       --closed --filter dlg -q 70 --coords ortho
+senc v2_sig_ortho_wav24_maxerr3.rsw  "$W/m24.wav"        --max-error 3 --method pyramid --filter chaikin --coords ortho
 
 # ---- crafted and derived vectors (need gray8_q75_meta.rsw, ga12_1x97_q90.rsw,
 # v2_gray8_q75_meta.rsw, v2_gray12_q90.rsw, v2_sig_chaikin_t128_q60.rsw,
@@ -558,6 +572,20 @@ sighashline() {
 mid_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 8 + int($4 / 2) }'; }
 # byte offset of the end of chunk number N (after its CRC)
 end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 + $4 }'; }
+# u32 (big-endian) at byte offset OFF of FILE
+u32_at() { od -An -tu1 -j "$2" -N 4 "$1" | awk '{ print (($1 * 256 + $2) * 256 + $3) * 256 + $4 }'; }
+# byte offset right after piece K's segment in LEVL chunk number N of a
+# signal or curve file (LEVL data: index and stream id, then the length and
+# CRC of each of the HEAD's `pieces` segments, then the segments; the HEAD
+# data starts at 16, `pieces` at its byte 5)
+end_of_piece() {
+    local f="$OUT/$1" off pieces at k
+    off=$("$G" chunks "$f" | awk -v n="$2" '$1 == n { print $3 }')
+    pieces=$(u32_at "$f" 21)
+    at=$((off + 8 + 5 + 8 * pieces))
+    for ((k = 0; k <= $3; k++)); do at=$((at + $(u32_at "$f" $((off + 8 + 5 + 8 * k))))); done
+    echo "$at"
+}
 
 {
     echo "# rsw conformance vectors: SHA-256 of the decoded samples (see README.md)."
@@ -623,7 +651,8 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
              v2_crv_cubic_closed_q70.rsw v2_crv_chaikin_closed_q70.rsw v2_crv_faber_closed_maxerr1.rsw \
              v2_crv_dlg_closed_q70.rsw v2_crv_dlg_lossless.rsw v2_crv_chaikin_open_q60.rsw \
              v2_crv_faber_open_q60.rsw v2_crv_cubic_open_maxerr2.rsw v2_crv_pred_closed.rsw v2_crv_many_q80.rsw \
-             v2_crv_empty_segment.rsw; do
+             v2_crv_empty_segment.rsw v2_sig_ortho_t128_q60.rsw v2_crv_ortho_dlg_closed_q70.rsw \
+             v2_sig_ortho_wav24_maxerr3.rsw; do
         sighashline "$f" 0 -
     done
     # reduced levels: coarse signals, control polygons (the coarsest of each);
@@ -642,8 +671,11 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     sighashline v2_crv_faber_open_q60.rsw 6 -
     sighashline v2_crv_empty_segment.rsw 5 -
     sighashline v2_crv_many_q80.rsw 1 -
+    sighashline v2_sig_ortho_t128_q60.rsw 2 -
+    sighashline v2_crv_ortho_dlg_closed_q70.rsw 3 -
+    sighashline v2_sig_ortho_wav24_maxerr3.rsw 4 -
     # prefixes: right after HEAD (zeros); after LEVL 0 (the coarse band
-    # only); inside LEVL 2 (pieces 0 and 1 have it); after the last detail
+    # only); inside LEVL 2 (inside piece 0's segment); after the last detail
     # level of a bounded file (no residual); inside the one LEVL of a
     # predictive file (its first pieces, the others zeros); inside LEVL 3 of
     # a curve, and the same prefix at level 2
@@ -654,6 +686,13 @@ end_of_chunk() { "$G" chunks "$OUT/$1" | awk -v n="$2" '$1 == n { print $3 + 12 
     sighashline v2_sig_pred_t64.rsw 0 "$(mid_of_chunk v2_sig_pred_t64.rsw 2)"
     sighashline v2_crv_dlg_closed_q70.rsw 0 "$(mid_of_chunk v2_crv_dlg_closed_q70.rsw 5)"
     sighashline v2_crv_dlg_closed_q70.rsw 2 "$(mid_of_chunk v2_crv_dlg_closed_q70.rsw 5)"
+    # orthonormal details: 10 bytes into piece 1's segment of LEVL 2 (piece 0
+    # has its details of level L - 1 and changes them back, pieces 1 and 2
+    # render them as zeros); 5 bytes into piece 1's segment of LEVL 3 of the
+    # curve; after the last detail level of the bounded file (no residual)
+    sighashline v2_sig_ortho_t128_q60.rsw 0 "$(( $(end_of_piece v2_sig_ortho_t128_q60.rsw 4 0) + 10 ))"
+    sighashline v2_crv_ortho_dlg_closed_q70.rsw 0 "$(( $(end_of_piece v2_crv_ortho_dlg_closed_q70.rsw 5 0) + 5 ))"
+    sighashline v2_sig_ortho_wav24_maxerr3.rsw 0 "$(end_of_chunk v2_sig_ortho_wav24_maxerr3.rsw 8)"
 } >"$OUT/SHA256SUMS"
 
 # ---- ERRORS ------------------------------------------------------------------------

@@ -449,6 +449,9 @@ SIG_COARSE_RHO = True
 SIG_M_FLOOR = 0
 SIG_CLAMP_BEFORE_RESIDUAL = True
 SIG_HEAD_MAX = 32 + 2 * 17 + 1 + 4 * 18 + 4 * 65536   # §17.2: the longest HEAD a signal decoder reads
+SIG_FB = 20                  # §17.4: fractional bits of the integer factor of Q^T Q (coords = 1)
+SIG_OVMAX = 1 << 36          # §17.4: values entering and leaving from_ortho within ±2^36
+SIG_ORTHO_MAX_DEPTH = 24     # §17.2: coords = 1 only up to 24-bit samples
 
 # §17.3: per (rule, closed): the smallest length that splits, the wanted
 # parity of the fitted length f (1: odd, 0: even), n(f), den, and the
@@ -512,6 +515,38 @@ class SigLine:
             for r, w in c: self.P[r][j] = self.P[r].get(j, 0) + w
         for k, c in enumerate(Q):
             for r, w in c: self.Q[r][k] = self.Q[r].get(k, 0) + w
+        self.fq = None                            # the factor of Q^T Q, when a file needs it
+
+    def factor(self):  # §17.4 (coords = 1): the integer envelope LDL^T of Q^T Q, made once
+        if self.fq is None:
+            e, den2 = self.e, self.den * self.den
+            first = list(range(e))                # (a) smallest column sharing a row with column i
+            for row in self.Q:
+                for i in row:
+                    for j in row:
+                        first[i] = min(first[i], j)
+            G = [dict() for _ in range(e)]        # (b) G[i][j], first[i] <= j <= i, exact
+            for row in self.Q:
+                for i, wi in row.items():
+                    for j, wj in row.items():
+                        if j <= i: G[i][j] = G[i].get(j, 0) + wi * wj
+            fmul = lambda a, b: (a * b) >> SIG_FB                 # floor
+            L, d = [], [0] * e                    # (c) L[i][j - first[i]] for first[i] <= j < i
+            for i in range(e):
+                fi = first[i]
+                li = [(G[i].get(j, 0) << SIG_FB) // den2 for j in range(fi, i)]   # floor
+                for j in range(fi, i):
+                    s, fj = li[j - fi], first[j]
+                    for k in range(max(fi, fj), j):
+                        s -= fmul(fmul(li[k - fi], L[j][k - fj]), d[k])
+                    li[j - fi] = (s << SIG_FB) // d[j]          # floor, d[j] >= 1
+                dd = (G[i][i] << SIG_FB) // den2
+                for k in range(fi, i):
+                    dd -= fmul(fmul(li[k - fi], li[k - fi]), d[k])
+                d[i] = max(1, dd)
+                L.append(li)
+            self.fq = (first, L)
+        return self.fq
 
     @classmethod
     def get(cls, rule, closed, m):
@@ -528,6 +563,17 @@ class SigLine:
             for k, w in self.Q[i].items(): s += w * E[k]
             out.append(clamp(s // self.den, -SIG_MAX, SIG_MAX))   # floor
         return out
+
+
+def sig_from_ortho(fq, v):  # §17.4 (d), in place: from the last entry to the first
+    first, L = fq
+    acc = [0] * len(v)
+    for i in range(len(v) - 1, -1, -1):
+        vi = clamp(clamp(v[i], -SIG_OVMAX, SIG_OVMAX) - ((acc[i] + (1 << (SIG_FB - 1))) >> SIG_FB),
+                   -SIG_OVMAX, SIG_OVMAX)
+        v[i] = vi
+        for k in range(first[i], i):
+            acc[k] += L[i][k - first[i]] * vi
 
 
 def sig_splits(H, m): return m >= RULES[(H['rule'], H['closed'])][0]
@@ -556,7 +602,7 @@ def parse_signal_head(d):  # §17.2, checks in the order of its table (after che
     H['closed'] = (H['flags'] >> 1) & 1
     pred, resid = H['flags'] & 4, H['flags'] & 1
     C, L, ln, np_, T = H['C'], H['L'], H['length'], H['npieces'], H['T']
-    if H['colour'] or H['coords']: raise Corrupt("colour or coords")                        # 1
+    if H['colour']: raise Corrupt("colour")                                                  # 1
     if L > 16: raise Corrupt("levels")                                                      # 2
     pos = 32 + (4 if pred else 2 * (L + 1))
     if len(d) < pos + 1: raise Corrupt("HEAD short")                                        # 3
@@ -575,15 +621,17 @@ def parse_signal_head(d):  # §17.2, checks in the order of its table (after che
         raise Corrupt("rule %d" % H['rule'], 'EUNSUPPORTED' if H['rule'] > 4 else 'ECORRUPT')
     if H['quality'] > 100: raise Corrupt("quality")                                         # 9
     if H['flags'] & ~7: raise Corrupt("flags")                                              # 10
-    if pred and (L != 0 or not resid or not 16 <= H['block'] <= 65536 or                    # 11
+    if H['coords'] > 1 or (H['coords'] and (pred or H['depth'] > SIG_ORTHO_MAX_DEPTH)):     # 11
+        raise Corrupt("coords")
+    if pred and (L != 0 or not resid or not 16 <= H['block'] <= 65536 or                    # 12
                  (H['kind'] == 1 and H['block'] > T)):
         raise Corrupt("predictive file")
-    if not (0 <= H['D'] <= (1 << 30) - 1 if resid else H['D'] == -1): raise Corrupt("max_error")   # 12
-    if H['kind'] == 1:                                                                      # 13
+    if not (0 <= H['D'] <= (1 << 30) - 1 if resid else H['D'] == -1): raise Corrupt("max_error")   # 13
+    if H['kind'] == 1:                                                                      # 14
         if T < 16 or np_ != -(-ln // T): raise Corrupt("tile_length or pieces")
     elif T != 0 or np_ > 65536:
         raise Corrupt("tile_length or pieces")
-    if nb not in (0, H['nseg']) or any(b < 0 for b in H['bounds']): raise Corrupt("bounds")   # 14, 15
+    if nb not in (0, H['nseg']) or any(b < 0 for b in H['bounds']): raise Corrupt("bounds")   # 15
     if any((v >> 11) > 30 for v in H['steps']): raise Corrupt("step code")                  # 16
     npt = np_ - 1 if H['kind'] == 2 else 0
     if len(d) != pos + 4 * nb + 4 * npt: raise Corrupt("HEAD length")                      # 17
@@ -652,6 +700,8 @@ def render_piece(H, pc, K):
             sl = SigLine.get(H['rule'], H['closed'], m)
             if L + 1 - l < k:
                 E = [sig_dequant(q, step(H['steps'][l - 1]), H['rho']) for q in pc['det'][(c, l)]]
+                if H['coords'] == 1:                  # orthonormal details: back to the paper's
+                    sig_from_ortho(sl.factor(), E)
             else:
                 E = [0] * sl.e
             x = sl.synth(x, E)[:m]

@@ -187,7 +187,7 @@ static void factor_double(sd_ldl *f) {
 
 static inline int64_t sfmul(int64_t a, int64_t b) { return fx_floor_shift(a * b, SD_FB); }
 
-/* Integer factor (normative, spec 17.5) of the Gram matrix over den^2:
+/* Integer factor (normative, spec 17.4) of the Gram matrix over den^2:
  * entries a = floor(G 2^SD_FB / den^2), then the envelope LDL^T with every
  * product and quotient floored; a pivot below 1 counts as 1.  g is
  * overwritten by the factor's entries, gd by the pivots. */

@@ -26,7 +26,7 @@
  * ("skyline") LDL^T: banded for open rules, banded plus full last rows for
  * closed ones (the extra full columns of the factor in eq. 44).
  *
- * Orthonormal coordinates (normative, spec 17.5): the details may be coded
+ * Orthonormal coordinates (normative, spec 17.4): the details may be coded
  * as e'' = L_Q^T E, with Q^T Q = L_Q D_Q L_Q^T factored in SD_FB fixed
  * point by exact integer arithmetic on the same envelope.  The change is an
  * integer lifting: sd_from_ortho undoes sd_to_ortho bit for bit. */
