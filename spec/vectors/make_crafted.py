@@ -19,6 +19,8 @@ Called by make_vectors.sh.  It writes:
                            samples: depth 16 keeps the bound 2^30)
   v2_gray12_clamps.rsw     crafted, version 2, depth 12: values reach every
                            clamp at 2^26 (§10.8)
+  v2_gray12_faber_clamps.rsw  the same with the open Faber rule (filter 3):
+                           every clamp of §10.9 at 2^26
   v2_spliced_levl.rsw      error: LEVL chunks of v2_gray12_q90.rsw after the
                            HEAD of v2_gray8_q75_meta.rsw (stream id, §6.2)
   v2_bad_digest.rsw        error: the same splice with the stream ids
@@ -43,9 +45,10 @@ Called by make_vectors.sh.  It writes:
 Everything is deterministic (a fixed linear congruential generator, zlib
 level 9), so the same bytes are written everywhere.  The derived ones need
 the encoded vectors they are made from.  The script also checks, with
-refdec.py, that each file exercises what it is made for: gray16_clamps.rsw
-and v2_gray12_clamps.rsw must decode differently when any one of the clamps
-is left out, v2_sig_rho.rsw when the coarse band ignores rho or 64|q| + rho
+refdec.py, that each file exercises what it is made for: gray16_clamps.rsw,
+v2_gray12_clamps.rsw and v2_gray12_faber_clamps.rsw must decode differently
+when any one of the clamps is left out (the last also with §10.4's
+placement of the coordinate change's clamp), v2_sig_rho.rsw when the coarse band ignores rho or 64|q| + rho
 may be negative, the encoded v2_sig_edges_maxerr10.rsw when the residual is
 added before the sample clamp (§17.4), v2_crv_empty_segment.rsw when a
 segment of no value is checked for overrun (and it must give the samples of
@@ -98,9 +101,9 @@ def split_chunks(data):
 
 
 def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, flags=0, D=-1, bounds=(),
-         version=1, stream_id=0):
-    """steps[p] = (detail[l][o] for l = 1..L as a dict {(l, o): code}, ll code)."""
-    d = struct.pack('>BIIBBBBBIBBbBi', version, width, height, C, depth, colour, 1, coords, T, L, quality, rho,
+         version=1, stream_id=0, filt=1):
+    """steps[p] = (detail[l][o] for l = 1..L as a dict {(l, o): code}, ll code); filt: the rule (§3.1)."""
+    d = struct.pack('>BIIBBBBBIBBbBi', version, width, height, C, depth, colour, filt, coords, T, L, quality, rho,
                     flags, D) + bytes([0, 2 if version >= 2 else 0])   # kind 0 (image), revision (§3.1)
     if version >= 2:
         d += struct.pack('>I', stream_id)            # §3.1: stream_id at 28..31
@@ -308,13 +311,13 @@ def med_residuals(v, w, h):
 
 def tile_segments(H, w, h, planes):
     """The L + 1 segments of one tile.  planes[p] = {'LL': values, (l, o): values}."""
-    L, C, v2 = H['L'], H['C'], H.get('version', 1) >= 2
+    L, C, v2, rule = H['L'], H['C'], H.get('version', 1) >= 2, H.get('filter', 1)
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
     segs = []
     for s in range(L + 1):
         rc, cx = RCEnc(), new_ctx(H.get('version', 1))
         if s == 0:
-            cw, ch = refdec.axis_len(w, L), refdec.axis_len(h, L)
+            cw, ch = refdec.axis_len(w, L, rule), refdec.axis_len(h, L, rule)
             for p in range(C):
                 res = med_residuals(planes[p]['LL'], cw, ch)
                 assert max(abs(x) for x in res) <= (1 << 27) + 1
@@ -323,12 +326,12 @@ def tile_segments(H, w, h, planes):
             l = L + 1 - s
             for p in range(C):
                 for o in range(3):
-                    bw, bh = refdec.band_size(w, h, l, o)
+                    bw, bh = refdec.band_size(w, h, l, o, rule)
                     if bw == 0:
                         continue
                     parent = None
                     if l < L:
-                        pw, ph = refdec.band_size(w, h, l + 1, o)
+                        pw, ph = refdec.band_size(w, h, l + 1, o, rule)
                         if pw:
                             parent = (planes[p][(l + 1, o)], pw, ph)
                     encode_band(rc, cx, o + 3 * chroma(p), planes[p][(l, o)], bw, bh, parent, v2)
@@ -337,7 +340,7 @@ def tile_segments(H, w, h, planes):
 
 
 def crafted_file(H, tile_planes, steps):
-    """H: width, height, C, depth, colour, coords, T, L, rho [, version]; tile_planes(t, w, h) -> planes."""
+    """H: width, height, C, depth, colour, coords, T, L, rho [, version, filter]; tile_planes(t, w, h) -> planes."""
     tx, ty = -(-H['width'] // H['T']), -(-H['height'] // H['T'])
     allsegs = []
     for t in range(tx * ty):
@@ -347,14 +350,14 @@ def crafted_file(H, tile_planes, steps):
     version = H.get('version', 1)
     sid = stream_id([allsegs[t][s] for s in range(H['L'] + 1) for t in range(tx * ty)])  # segment by segment
     out = SIG + head(H['width'], H['height'], H['C'], H['depth'], H['colour'], H['coords'], H['T'], H['L'], 0,
-                     H['rho'], steps, version=version, stream_id=sid)
+                     H['rho'], steps, version=version, stream_id=sid, filt=H.get('filter', 1))
     for s in range(H['L'] + 1):
         out += levl(s, [allsegs[t][s] for t in range(tx * ty)], version, sid)
     return out + chunk(b'IEND', b'')
 
 
-def band_sizes(w, h, L):
-    return {(l, o): refdec.band_size(w, h, l, o) for l in range(1, L + 1) for o in range(3)}
+def band_sizes(w, h, L, rule=1):
+    return {(l, o): refdec.band_size(w, h, l, o, rule) for l in range(1, L + 1) for o in range(3)}
 
 
 def ll_towards(target, w, h):
@@ -400,18 +403,31 @@ def ll_towards(target, w, h):
 #
 # v2_gray12_clamps.rsw: the same layout in a version-2 file of depth 12,
 # where every transform value is clamped at +-2^26 (§10.8).  The LL step is
-# 1 sample unit and the LL values of the loud part lie between 2^15 and 2^21
-# (|c| from 2^23 to 2^29, across the clamp); the quiet part ramps within
-# 0..4095.  make_crafted.py checks that it decodes differently if any one of
+# 1 sample unit and the LL values of the loud part lie between 2^15 and
+# 2^15 + 65535 (Rng.range spans at most 2^16 values: |c| from 2^23 to about
+# 2^24.6, below the clamp, which tile 1's LL values reach); the quiet part
+# ramps within 0..4095.  make_crafted.py checks that it decodes differently if any one of
 # the four clamps at 2^26 (LL and detail dequantization, coordinate change,
 # synthesis) is left out, and with the version-1 bound.
-def clamps_file(version=1, depth=16):
-    H = dict(width=82, height=41, C=1, depth=depth, colour=0, coords=1, T=41, L=2, rho=-128, version=version)
+#
+# v2_gray12_faber_clamps.rsw: v2_gray12_clamps.rsw's layout and values with
+# the open Faber rule (`filter` 3, §10.9: 41 -> 21 -> 11, the integer factors
+# of §17.4 for P^T P and Q^T Q), except that the loud LL values of tile 0
+# have |c| from 2^26 to 2^29, and its details are quiet in a strip of the
+# first columns: there LL values of opposite signs beyond the clamp meet in
+# the synthesis without details that would saturate it anyway.  make_crafted.py checks that it decodes
+# differently if any one clamp at 2^26 is left out (the dequantizations, the
+# clamp after each pass of the coordinate change, the synthesis), with the
+# version-1 bound, and with §10.4's placement of the coordinate change's
+# clamp (at VMAX inside the back-substitution instead of after it).
+def clamps_file(version=1, depth=16, rule=1):
+    H = dict(width=82, height=41, C=1, depth=depth, colour=0, coords=1, T=41, L=2, rho=-128, version=version,
+             filter=rule)
     deep = depth > 12
     w = h = 41
-    sizes = band_sizes(w, h, H['L'])
+    sizes = band_sizes(w, h, H['L'], rule)
     big = (1 << 27) + 1
-    cw, ch = refdec.axis_len(w, 2), refdec.axis_len(h, 2)
+    cw, ch = refdec.axis_len(w, 2, rule), refdec.axis_len(h, 2, rule)
     quiet = lambda x, y, bw, bh: 5 * x >= 3 * bw or 5 * y >= 3 * bh
 
     def tile0(r):
@@ -425,15 +441,19 @@ def clamps_file(version=1, depth=16):
                     target.append((500 + 160 * x + 90 * y + r.range(0, 60)) // 2)   # samples
                 elif deep:
                     target.append((1 if (x + y) % 2 else -1) * r.range(1 << 18, 1 << 26))
-                else:
+                elif rule == 1:
                     target.append((1 if (x + y) % 2 else -1) * r.range(1 << 15, 1 << 21))
+                else:   # |c| from 2^26 to 2^29 (r.range spans at most 2^16)
+                    target.append((1 if (x + y) % 2 else -1) * ((1 << 18) + 28 * r.range(0, 65535)))
         planes['LL'] = ll_towards(target, cw, ch)
         for (l, o), (bw, bh) in sizes.items():
             vals = []
             for y in range(bh):
                 for x in range(bw):
                     u = r.next() % 8
-                    if quiet(x, y, bw, bh):
+                    if quiet(x, y, bw, bh) or (rule != 1 and x < (6 if l == 1 else 3)):
+                        # (the other rules: also a strip of quiet details under loud LL values,
+                        # where the LL clamp is not hidden by the synthesis clamp)
                         v = r.range(0, 2)             # dequantizes to 0 (rho = -128)
                     elif u == 0:
                         v = r.range(1, 2)             # 64|q| + rho <= 0: dequantizes to 0
@@ -602,11 +622,29 @@ def _synth_unclamped(self, C, E, vmax):
     return out
 
 
-def _variants(version):
+def _rule_from_ortho_inside(f, v, vmax):
+    """§17.4 (d) with §10.4's placement of the clamp: at VMAX, inside."""
+    first, L = f
+    acc = [0] * len(v)
+    for i in range(len(v) - 1, -1, -1):
+        vi = refdec.clamp(v[i] - ((acc[i] + (1 << (refdec.SIG_FB - 1))) >> refdec.SIG_FB), -vmax, vmax)
+        v[i] = vi
+        for k in range(first[i], i):
+            acc[k] += L[i][k - first[i]] * vi
+
+
+def _variants(version, rule=1):
     """(name, module attribute, replacement) for each clamp left out."""
     dq = refdec.dequant
-    out = [('coordinate change clamp', 'from_ortho', _from_ortho_unclamped),
-           ('synthesis clamp', 'Line.synth', _synth_unclamped)]
+    if rule == 1:
+        out = [('coordinate change clamp', 'from_ortho', _from_ortho_unclamped),
+               ('synthesis clamp', 'Line.synth', _synth_unclamped)]
+    else:   # §10.9
+        synth = refdec.SigLine.synth
+        out = [('coordinate change clamp', 'rule_from_ortho', lambda f, v, vmax: refdec.sig_from_ortho(f, v)),
+               ("coordinate change clamp at VMAX inside (§10.4's placement)", 'rule_from_ortho',
+                _rule_from_ortho_inside),
+               ('synthesis clamp', 'SigLine.synth', lambda self, C, E, vmax=None: synth(self, C, E))]
     if version == 1:
         out.append(('dequantizer saturation', 'Q_VMAX', 1 << 62))
     else:
@@ -619,16 +657,17 @@ def _variants(version):
 
 def _patched(attr, value):
     """Decode with one attribute of refdec replaced; returns a restore function."""
-    obj, name = (refdec.Line, 'synth') if attr == 'Line.synth' else (refdec, attr)
+    obj, name = (refdec.Line, 'synth') if attr == 'Line.synth' else \
+        (refdec.SigLine, 'synth') if attr == 'SigLine.synth' else (refdec, attr)
     saved = getattr(obj, name)
     setattr(obj, name, value)
     return lambda: setattr(obj, name, saved)
 
 
-def check_clamps(name, data, version, depth):
+def check_clamps(name, data, version, depth, rule=1):
     """Each clamp must matter: leaving any one out changes the decode."""
     ref, _ = full_hash(data)
-    for what, attr, value in _variants(version):
+    for what, attr, value in _variants(version, rule):
         restore = _patched(attr, value)
         try:
             hsh = full_hash(data)[0]
@@ -830,7 +869,8 @@ def check_second_head(name, data, base, code, idx, hdr_end, crc_end, after):
 def main():
     out = sys.argv[1] if len(sys.argv) > 1 else HERE
     files = {'gray16_clamps.rsw': clamps_file(), 'rgba8_colour0_tile16.rsw': colour0_file(),
-             'v2_gray16_clamps.rsw': clamps_file(2, 16), 'v2_gray12_clamps.rsw': clamps_file(2, 12)}
+             'v2_gray16_clamps.rsw': clamps_file(2, 16), 'v2_gray12_clamps.rsw': clamps_file(2, 12),
+             'v2_gray12_faber_clamps.rsw': clamps_file(2, 12, 3)}
     base = open(os.path.join(out, 'gray8_q75_meta.rsw'), 'rb').read()
     files['gray8_bad_ancillary.rsw'] = bad_ancillary_file(base)
     base2 = open(os.path.join(out, 'ga12_1x97_q90.rsw'), 'rb').read()
@@ -853,6 +893,7 @@ def main():
         print('make_crafted: %s, %d bytes' % (name, len(data)))
     check_clamps('gray16_clamps.rsw', files['gray16_clamps.rsw'], 1, 16)
     check_clamps('v2_gray12_clamps.rsw', files['v2_gray12_clamps.rsw'], 2, 12)
+    check_clamps('v2_gray12_faber_clamps.rsw', files['v2_gray12_faber_clamps.rsw'], 2, 12, 3)
     # version 2 keeps the bound 2^30 for 16-bit samples: the same image as version 1
     assert full_hash(files['v2_gray16_clamps.rsw'])[0] == full_hash(files['gray16_clamps.rsw'])[0]
     # the damaged chunks change nothing: same image, same items as the base

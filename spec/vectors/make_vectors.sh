@@ -4,8 +4,9 @@
 # Run from anywhere, after `make all`:   bash spec/vectors/make_vectors.sh [--keep]
 #
 # --keep: do not re-encode the encoded vectors (keep the committed ones):
-# encode only the signal and curve vectors that are missing, then remake the
-# crafted and derived vectors of make_crafted.py, SHA256SUMS and ERRORS.
+# encode only the signal and curve vectors and the images with the Chaikin
+# and Faber rules that are missing, then remake the crafted and derived
+# vectors of make_crafted.py, SHA256SUMS and ERRORS.
 # Use it when vectors are added, so that an encoder change does not change
 # the existing ones.
 #
@@ -485,6 +486,22 @@ enc v2_gray8_tall_q70.rsw    "$W/gray8_tall.pam"  -q 70
 
 fi
 
+# ---- images with the open Chaikin and Faber rules (`filter` 2 and 3, §10.9) ------
+# The sources are made in both modes; with --keep, ienc only encodes a
+# vector that is missing.  The bounded one says --fast (one base step):
+# the search over four (§15.5) keeps an all-zero base on this source, which
+# would leave the rule's synthesis nothing to do.
+$G pam 37 23 1 255 41 "$W/gray8_odd.pam"
+$G pam 45 37 3 255 45 "$W/rgb8_b.pam"
+$G pam 40 36 1 65535 4 "$W/gray16.pam"
+ienc() {
+    [ "$KEEP" = 1 ] && [ -f "$OUT/$1" ] && return 0
+    "$ENC" --threads 1 "$2" -o "$OUT/$1" "${@:3}"
+}
+ienc v2_gray8_faber_q60.rsw        "$W/gray8_odd.pam" -q 60 --filter faber --tile 16
+ienc v2_rgb8_chaikin_maxerr2.rsw   "$W/rgb8_b.pam"    --max-error 2 --fast --filter chaikin
+ienc v2_gray16_faber_paper_q80.rsw "$W/gray16.pam"    -q 80 --coords paper --filter faber
+
 # ---- signals and curves (format version 2, kind 1 and 2) -------------------------
 # The sources are made in both modes; with --keep, senc only encodes a
 # vector that is missing (one added since the last run).  The vectors of
@@ -642,6 +659,25 @@ end_of_piece() {
     hashline v2_gray16_q80.rsw 0 - "$(end_of_chunk v2_gray16_q80.rsw 3)"
     hashline v2_gray8_maxerr3.rsw 0 - "$(end_of_chunk v2_gray8_maxerr3.rsw 5)"
     hashline v2_rgba8_q85.rsw 0 - "$(mid_of_chunk v2_rgba8_q85.rsw 1)"
+    # the open Chaikin and Faber rules (filter 2 and 3, §10.9): full decodes,
+    # reduced levels, a region across four tiles, prefixes inside LEVL 1 and
+    # 2, after the last lossy LEVL of the bounded file and after LEVL 2; the
+    # crafted v2_gray12_faber_clamps.rsw (make_crafted.py) at levels 0 and 1
+    for f in v2_gray8_faber_q60.rsw v2_rgb8_chaikin_maxerr2.rsw v2_gray16_faber_paper_q80.rsw \
+             v2_gray12_faber_clamps.rsw; do
+        hashline "$f" 0 - -
+    done
+    hashline v2_gray12_faber_clamps.rsw 1 - -
+    hashline v2_gray8_faber_q60.rsw 1 - -
+    hashline v2_gray8_faber_q60.rsw 3 - -
+    hashline v2_gray8_faber_q60.rsw 1 10,5,20,15 -
+    hashline v2_gray8_faber_q60.rsw 0 - "$(mid_of_chunk v2_gray8_faber_q60.rsw 3)"
+    hashline v2_rgb8_chaikin_maxerr2.rsw 2 - -
+    hashline v2_rgb8_chaikin_maxerr2.rsw 4 - -
+    hashline v2_rgb8_chaikin_maxerr2.rsw 0 - "$(mid_of_chunk v2_rgb8_chaikin_maxerr2.rsw 2)"
+    hashline v2_rgb8_chaikin_maxerr2.rsw 0 - "$(end_of_chunk v2_rgb8_chaikin_maxerr2.rsw 5)"
+    hashline v2_gray16_faber_paper_q80.rsw 2 - -
+    hashline v2_gray16_faber_paper_q80.rsw 0 - "$(end_of_chunk v2_gray16_faber_paper_q80.rsw 3)"
     # ---- signals and curves (format version 2, kind 1 and 2): width = samples
     # per channel at that level (all pieces), height 1; chunk 1 is the layout
     # meta item, LEVL(s) is chunk 2 + s ----

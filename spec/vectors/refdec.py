@@ -3,7 +3,9 @@
 
 It shares no code with libsrsw; its purpose is to show that the format
 document is enough to decode the conformance vectors bit-exactly, in format
-versions 1 and 2: images, and (version 2) signals and curves (§17). It is
+versions 1 and 2: images (version 2: with every `filter`, the cubic rule of
+§10.1-§10.8 and the Chaikin and Faber rules of §10.9), and (version 2)
+signals and curves (§17). It is
 slow (pure Python) and meant for the small vectors only.
 
     python3 spec/vectors/refdec.py                  check every line of SHA256SUMS and ERRORS
@@ -58,22 +60,26 @@ class Corrupt(Exception):
 
 
 # ---- §5 line lengths ---------------------------------------------------------
-def splits(m): return m >= 9
-def ext(m): return m | 1
-def coarse_len(m): return (ext(m) + 3) // 2 if splits(m) else m
-def detail_len(m): return (ext(m) - 3) // 2 if splits(m) else 0
+# rule: the image's `filter` (§3.1): 1 open cubic, 2 open Chaikin, 3 open
+# Faber; min, parity of the fitted length and n are the open rows of
+# §17.3's table (RULES, below).
+def ext(m): return m | 1                          # the cubic rule's fitted length
+def splits(m, rule=1): return m >= RULES[(rule, 0)][0]
+def fit_len(m, rule=1): return m if m % 2 == RULES[(rule, 0)][1] else m + 1
+def coarse_len(m, rule=1): return RULES[(rule, 0)][2](fit_len(m, rule)) if splits(m, rule) else m
+def detail_len(m, rule=1): return fit_len(m, rule) - coarse_len(m, rule) if splits(m, rule) else 0
 
 
-def axis_len(m, l):
+def axis_len(m, l, rule=1):
     for _ in range(l):
-        m = coarse_len(m)
+        m = coarse_len(m, rule)
     return m
 
 
-def band_size(w, h, l, o):
-    mw, mh = axis_len(w, l - 1), axis_len(h, l - 1)
-    bw = coarse_len(mw) if o == 1 else detail_len(mw)
-    bh = coarse_len(mh) if o == 0 else detail_len(mh)
+def band_size(w, h, l, o, rule=1):
+    mw, mh = axis_len(w, l - 1, rule), axis_len(h, l - 1, rule)
+    bw = coarse_len(mw, rule) if o == 1 else detail_len(mw, rule)
+    bh = coarse_len(mh, rule) if o == 0 else detail_len(mh, rule)
     return (0, 0) if bw == 0 or bh == 0 else (bw, bh)
 
 
@@ -435,6 +441,67 @@ def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax):  # §10.7
     return [(v + 128) >> 8 for v in a], cw, ch
 
 
+def rule_from_ortho(f, v, vmax):  # §10.9: §17.4 (d) (clamps at ±2^36), then every value clamped to ±VMAX
+    sig_from_ortho(f, v)
+    v[:] = [clamp(x, -vmax, vmax) for x in v]
+
+
+def inverse_plane_rule(tp, rule, w, h, L, steps, rho, coords, K, have, vmax):  # §10.9: filter 2 and 3
+    """As inverse_plane, on the open lines of §17.3 (SigLine, below) with
+    the integer factors of §17.4 (of P^T P too) and the clamps to VMAX."""
+    cw, ch = axis_len(w, L, rule), axis_len(h, L, rule)
+    a = dequant_ll(tp['LL'], step(steps['LL']), vmax)
+    for l in range(L, K, -1):
+        mw, mh = axis_len(w, l - 1, rule), axis_len(h, l - 1, rule)
+        nw, ew = coarse_len(mw, rule), detail_len(mw, rule)
+        tx = SigLine.get(rule, 0, mw) if splits(mw, rule) else None
+        ty = SigLine.get(rule, 0, mh) if splits(mh, rule) else None
+        B = {}
+        for o in range(3):
+            bw, bh = band_size(w, h, l, o, rule)
+            if bw == 0:
+                B[o] = []
+                continue
+            if not have[l]:
+                B[o] = [0] * (bw * bh)
+                continue
+            b = dequant_detail(tp[(l, o)], step(steps[(l, o)]), rho, vmax)
+            if coords == 1:                           # along y first (columns), then along x (rows)
+                fx = tx.factor('P' if o == 1 else 'Q') if tx else None
+                fy = ty.factor('P' if o == 0 else 'Q') if ty else None
+                if fy:
+                    for x in range(bw):
+                        col = b[x::bw]
+                        rule_from_ortho(fy, col, vmax)
+                        b[x::bw] = col
+                if fx:
+                    for y in range(bh):
+                        row = b[y * bw:(y + 1) * bw]
+                        rule_from_ortho(fx, row, vmax)
+                        b[y * bw:(y + 1) * bw] = row
+            B[o] = b
+        # vertical: [LL; LH] -> lo (mh rows of nw), [HL; HH] -> hi (mh rows of ew); the first mh of f values
+        if ty:
+            nh, eh = ty.n, ty.e
+            lo = [[0] * nw for _ in range(mh)]
+            for j in range(nw):
+                col = ty.synth([a[i * nw + j] for i in range(nh)], [B[1][i * nw + j] for i in range(eh)], vmax)
+                for i in range(mh): lo[i][j] = col[i]
+            hi = [[0] * ew for _ in range(mh)]
+            for j in range(ew):
+                col = ty.synth([B[0][i * ew + j] for i in range(nh)], [B[2][i * ew + j] for i in range(eh)], vmax)
+                for i in range(mh): hi[i][j] = col[i]
+        else:
+            lo = [a[i * nw:(i + 1) * nw] for i in range(mh)]
+            hi = [B[0][i * ew:(i + 1) * ew] for i in range(mh)] if ew else [[] for _ in range(mh)]
+        # horizontal: the first mw of f values per row
+        a = []
+        for y in range(mh):
+            a += tx.synth(lo[y], hi[y], vmax)[:mw] if tx else lo[y]
+        cw, ch = mw, mh
+    return [(v + 128) >> 8 for v in a], cw, ch
+
+
 # ---- §17 signals and curves ------------------------------------------------------
 # A signal (kind 1) or curve (kind 2) file: the image container with pieces
 # in the place of tiles (§17.1), its own HEAD (§17.2), one line per piece and
@@ -515,24 +582,27 @@ class SigLine:
             for r, w in c: self.P[r][j] = self.P[r].get(j, 0) + w
         for k, c in enumerate(Q):
             for r, w in c: self.Q[r][k] = self.Q[r].get(k, 0) + w
-        self.fq = None                            # the factor of Q^T Q, when a file needs it
+        self.fac = {}                             # the factors of Q^T Q and P^T P, when a file needs them
 
-    def factor(self):  # §17.4 (coords = 1): the integer envelope LDL^T of Q^T Q, made once
-        if self.fq is None:
-            e, den2 = self.e, self.den * self.den
-            first = list(range(e))                # (a) smallest column sharing a row with column i
-            for row in self.Q:
+    def factor(self, of='Q'):
+        """§17.4 (coords = 1): the integer envelope LDL^T of Q^T Q, made once;
+        of = 'P': the same of P^T P (an image band's coarse direction, §10.9)."""
+        if of not in self.fac:
+            M, N = (self.Q, self.e) if of == 'Q' else (self.P, self.n)
+            den2 = self.den * self.den
+            first = list(range(N))                # (a) smallest column sharing a row with column i
+            for row in M:
                 for i in row:
                     for j in row:
                         first[i] = min(first[i], j)
-            G = [dict() for _ in range(e)]        # (b) G[i][j], first[i] <= j <= i, exact
-            for row in self.Q:
+            G = [dict() for _ in range(N)]        # (b) G[i][j], first[i] <= j <= i, exact
+            for row in M:
                 for i, wi in row.items():
                     for j, wj in row.items():
                         if j <= i: G[i][j] = G[i].get(j, 0) + wi * wj
             fmul = lambda a, b: (a * b) >> SIG_FB                 # floor
-            L, d = [], [0] * e                    # (c) L[i][j - first[i]] for first[i] <= j < i
-            for i in range(e):
+            L, d = [], [0] * N                    # (c) L[i][j - first[i]] for first[i] <= j < i
+            for i in range(N):
                 fi = first[i]
                 li = [(G[i].get(j, 0) << SIG_FB) // den2 for j in range(fi, i)]   # floor
                 for j in range(fi, i):
@@ -545,8 +615,8 @@ class SigLine:
                     dd -= fmul(fmul(li[k - fi], li[k - fi]), d[k])
                 d[i] = max(1, dd)
                 L.append(li)
-            self.fq = (first, L)
-        return self.fq
+            self.fac[of] = (first, L)
+        return self.fac[of]
 
     @classmethod
     def get(cls, rule, closed, m):
@@ -555,13 +625,13 @@ class SigLine:
             cls.cache[key] = SigLine(rule, closed, m)
         return cls.cache[key]
 
-    def synth(self, C, E):  # §17.4: f values, of which the caller keeps the first m
+    def synth(self, C, E, vmax=SIG_MAX):  # §17.4 (§10.9: VMAX): f values, of which the caller keeps the first m
         out, h = [], self.den // 2
         for i in range(self.f):
             s = h
             for j, w in self.P[i].items(): s += w * C[j]
             for k, w in self.Q[i].items(): s += w * E[k]
-            out.append(clamp(s // self.den, -SIG_MAX, SIG_MAX))   # floor
+            out.append(clamp(s // self.den, -vmax, vmax))   # floor
         return out
 
 
@@ -838,7 +908,8 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
     H['nseg'] = L + 1 + (H['flags'] & 1)
     ok = (1 <= H['width'] <= 65535 and 1 <= H['height'] <= 65535 and 1 <= H['depth'] <= 16 and
           H['colour'] <= 1 and (H['colour'] == 0 or C >= 3))
-    if ok and H['filter'] != 1: raise Corrupt("filter", 'EUNSUPPORTED')
+    if ok and not (H['filter'] == 1 or H['version'] >= 2 and H['filter'] in (2, 3)):   # version 1: cubic only
+        raise Corrupt("filter", 'EUNSUPPORTED')
     ok = (ok and H['coords'] <= 1 and
           16 <= H['T'] <= 65535 and H['quality'] <= 100 and not (H['flags'] & 0xFE) and
           (H['D'] >= 0 if H['flags'] & 1 else H['D'] == -1) and H['D'] <= 65535 and
@@ -861,22 +932,22 @@ def decode_segment(H, tile, s, data):  # §6.3
     if H['kind']:
         return decode_signal_segment(H, tile, s, data)
     rc, cx = RC(data), Ctx(H['version'])
-    L, C, v2 = H['L'], H['C'], H['version'] >= 2
+    L, C, v2, rule = H['L'], H['C'], H['version'] >= 2, H['filter']
     w, h = tile['w'], tile['h']
     chroma = lambda p: 1 if H['colour'] == 1 and p in (1, 2) else 0
     if s == 0:
         for p in range(C):
-            tile['planes'][p]['LL'] = decode_ll(rc, cx, 6 + chroma(p), axis_len(w, L), axis_len(h, L), v2)
+            tile['planes'][p]['LL'] = decode_ll(rc, cx, 6 + chroma(p), axis_len(w, L, rule), axis_len(h, L, rule), v2)
     elif s <= L:
         l = L + 1 - s
         for p in range(C):
             for o in range(3):
-                bw, bh = band_size(w, h, l, o)
+                bw, bh = band_size(w, h, l, o, rule)
                 if bw == 0:
                     continue
                 parent = None
                 if l < L:
-                    pw, ph = band_size(w, h, l + 1, o)
+                    pw, ph = band_size(w, h, l + 1, o, rule)
                     if pw:
                         parent = (tile['planes'][p][(l + 1, o)], pw, ph)
                 luma = tile['planes'][0][(l, o)] if v2 and chroma(p) else None
@@ -1042,18 +1113,21 @@ def read_file(data):
 
 # ---- §11-§12 reconstruction ------------------------------------------------------
 def render_tile(H, tile, K):
-    L, C, k = H['L'], H['C'], tile['segs']
+    L, C, k, rule = H['L'], H['C'], tile['segs'], H['filter']
     w, h = tile['w'], tile['h']
     maxv = (1 << H['depth']) - 1
-    ow, oh = axis_len(w, K), axis_len(h, K)
+    ow, oh = axis_len(w, K, rule), axis_len(h, K, rule)
     have = {l: (L + 1 - l < k) for l in range(1, L + 1)}
     planes = []
     for p in range(C):
         if k == 0:
             planes.append([0] * (ow * oh))
-        else:
+        elif rule == 1:
             planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have,
                                         vmax_of(H))[0])
+        else:                # §10.9: filter 2 (Chaikin) or 3 (Faber)
+            planes.append(inverse_plane_rule(tile['planes'][p], rule, w, h, L, H['steps'][p], H['rho'], H['coords'],
+                                             K, have, vmax_of(H))[0])
     mid = (maxv + 1) // 2 if k == 0 else 0
     out = []
     for i in range(ow * oh):  # §11.3
@@ -1125,9 +1199,9 @@ def add_residual(out, c, r, pred, w, h, D, maxv):  # §13.1, channel c of the ti
                     if Bb[k] > 0: Bb[k] = 0
 
 
-def axis_part(full, T, K, a, b, i):
+def axis_part(full, T, K, a, b, i, rule=1):
     m = min(T, full - i * T)
-    n = axis_len(m, K)
+    n = axis_len(m, K, rule)
     x0 = i * T
     la, lb = max(a - x0, 0), min(b - x0, m)
     lo, hi = la * n // m, -(-lb * n // m)
@@ -1145,10 +1219,10 @@ def render(H, tiles, K, region=None):
     T = H['T']
     rows = []
     for ty in range(ay // T, (by - 1) // T + 1):
-        y0, y1 = axis_part(H['height'], T, K, ay, by, ty)
+        y0, y1 = axis_part(H['height'], T, K, ay, by, ty, H['filter'])
         band = [[] for _ in range(y1 - y0)]
         for tx in range(ax // T, (bx - 1) // T + 1):
-            x0, x1 = axis_part(H['width'], T, K, ax, bx, tx)
+            x0, x1 = axis_part(H['width'], T, K, ax, bx, tx, H['filter'])
             px, ow, oh = render_tile(H, tiles[ty * H['tx'] + tx], K)
             for yy in range(y0, y1):
                 band[yy - y0] += px[yy * ow + x0: yy * ow + x1]

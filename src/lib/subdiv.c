@@ -365,9 +365,17 @@ void sd_cache_free(sd_cache *c) {
 
 const sd_line *sd_cache_get(sd_cache *c, int rule, int closed, uint32_t m) {
     for (uint32_t i = 0; i < c->count; i++)
-        if (c->line[i]->m == m && c->line[i]->rule == rule && c->line[i]->closed == closed) return c->line[i];
+        if (c->line[i]->m == m && c->line[i]->rule == rule && c->line[i]->closed == closed) {
+            /* most recently used last: the eviction below never frees a
+             * line its caller still holds from the previous call (a tile
+             * holds its x line while it gets its y line) */
+            sd_line *t = c->line[i];
+            memmove(c->line + i, c->line + i + 1, (c->count - 1 - i) * sizeof c->line[0]);
+            c->line[c->count - 1] = t;
+            return t;
+        }
     /* pieces have at most a few lengths (tiles and the last one; contours
-     * differ), so evicting the oldest is rare */
+     * differ), so evicting the least recently used is rare */
     if (c->count == 64) {
         sd_line_free(c->line[0], c->mem); mem_free(c->mem, c->line[0]);
         memmove(c->line, c->line + 1, 63 * sizeof c->line[0]);

@@ -216,10 +216,19 @@ void tf_cache_free(tf_cache *c) {
 }
 
 const tf_line *tf_cache_get(tf_cache *c, uint32_t m) {
-    for (uint32_t i = 0; i < c->count; i++) if (c->lines[i]->m == m) return c->lines[i];
+    for (uint32_t i = 0; i < c->count; i++)
+        if (c->lines[i]->m == m) {
+            /* most recently used last, so that an eviction never frees the
+             * line a caller got just before (a tile's x line while it gets
+             * its y line) */
+            tf_line *t = c->lines[i];
+            memmove(c->lines + i, c->lines + i + 1, (c->count - 1 - i) * sizeof c->lines[0]);
+            c->lines[c->count - 1] = t;
+            return t;
+        }
     /* Tiles have at most two distinct sizes per axis and each level halves
-     * them, so 64 entries are never exhausted in practice; evict the oldest
-     * if they are. */
+     * them, so 64 entries are rarely exhausted (the encoder's step norms
+     * add lines of their own); evict the least recently used if they are. */
     if (c->count == 64) {
         tf_line_free(c->lines[0], c->mem); mem_free(c->mem, c->lines[0]);
         memmove(c->lines, c->lines + 1, 63 * sizeof c->lines[0]);
