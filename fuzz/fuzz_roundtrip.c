@@ -3,7 +3,9 @@
  *
  * Input: 9 parameter bytes, then pixel bytes (cycled when short; none
  * means all zero).
- *   b0  width  = 1 + b0 % 64
+ *   b0  width  = 1 + b0 % 64; bits 6-7 the rule (options.filter): 0 the
+ *       default (cubic), 1 open Chaikin, 2 open Faber, 3 cubic asked by
+ *       name (SRSW_RULE_CUBIC: the default's bytes)
  *   b1  height = 1 + b1 % 64
  *   b2  bits 0-1 channels - 1; bit 2 coords (0 paper, 1 ortho);
  *       bit 3 threads (1 or 2); bits 4-5 pixel source (0 the bytes,
@@ -23,7 +25,8 @@
  *       SRSW_EFFORT_FAST: a third of the work, so more inputs per second)
  *
  * Checked (abort() on failure): srsw_encode succeeds; the decoded image has
- * the source's width, height, channels and depth; max_error 0 decodes
+ * the source's width, height, channels and depth (and the HEAD the rule
+ * and coordinates asked); max_error 0 decodes
  * bit-exact, max_error D within D on every sample, and the measured error
  * equals the encoder's certified bound; with b8 bit 0 every level boundary
  * of the progressive file decodes within info.level_bound[k]; renders at
@@ -146,6 +149,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     eo.coords = (data[2] >> 2) & 1;
     eo.threads = 1 + ((data[2] >> 3) & 1);
     eo.effort = (data[8] & 8) ? 0 : SRSW_EFFORT_FAST;
+    /* the two spare bits of b0 (seeds of fuzz/make_seeds.sh have them 0) */
+    static const int filters[4] = {0, SRSW_RULE_CHAIKIN, SRSW_RULE_FABER, SRSW_RULE_CUBIC};
+    eo.filter = filters[data[0] >> 6];
     uint8_t flags = data[8];
 
     uint8_t *enc = NULL;
@@ -212,6 +218,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         FUZZ_CHECK(in.width == src.width && in.height == src.height && in.channels == src.channels &&
                    in.bit_depth == src.bit_depth && in.tile_size == (uint32_t)eo.tile_size);
         FUZZ_CHECK(in.max_error == eo.max_error);
+        FUZZ_CHECK(in.filter_id == (uint32_t)(eo.filter ? eo.filter : SRSW_RULE_CUBIC));
+        FUZZ_CHECK(in.coords == (uint32_t)eo.coords);
         /* the encoder may use fewer levels than asked (no useless ones) */
         FUZZ_CHECK(in.levels <= (eo.levels ? (uint32_t)eo.levels : 16u));
         if (!cl.c[i].levl) continue;

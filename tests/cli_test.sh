@@ -159,6 +159,46 @@ expect 0 "decode it" "$DEC" --threads 1 "$T/opt.rsw" -o "$T/opt.ppm"
 expect 0 "options file within bound 1" "$H" cmp "$s" "$T/opt.ppm" 1
 expect 0 "--quality=60 form" "$ENC" --quality=60 "$s" -o "$T/q60.rsw"
 
+# ---- the image's rules: --filter cubic|chaikin|faber ---------------------------
+# lossless exact and --max-error 3 within 3 with each rule (PNG and PNM in,
+# 8 and 16 bits), --info names the rule; dlg (a closed rule) and unknown
+# names are usage errors that write nothing
+for r in cubic chaikin faber; do
+    for src in "$T/srcpng_3_8.png" "$T/srcpng_1_16.png" "$T/src_3_8.ppm"; do
+        b=$(basename "$src")
+        expect 0 "--filter $r lossless encode $b" "$ENC" --filter $r --lossless "$src" -o "$T/fr.rsw"
+        expect 0 "--filter $r lossless decode $b" "$DEC" "$T/fr.rsw" -o "$T/fr.png"
+        expect 0 "--filter $r lossless $b identical" "$H" cmp "$src" "$T/fr.png" 0
+        expect 0 "--filter $r --max-error 3 encode $b" "$ENC" --filter $r --max-error 3 "$src" -o "$T/fr3.rsw"
+        expect 0 "--filter $r --max-error 3 decode $b" "$DEC" "$T/fr3.rsw" -o "$T/fr3.png"
+        expect 0 "--filter $r --max-error 3 $b within 3" "$H" cmp "$src" "$T/fr3.png" 3
+    done
+    expect 0 "rswdec --info of a --filter $r file" "$DEC" --info "$T/fr.rsw"
+    case $r in
+        cubic) want="filter: 1 (open cubic B-spline" ;;
+        chaikin) want="filter: 2 (open Chaikin" ;;
+        faber) want="filter: 3 (open Faber" ;;
+    esac
+    if grep -qF "$want" "$T/out"; then ok; else bad "rswdec --info names the filter $r ('$want')"; fi
+    # lossy, paper's coordinates, small tiles, a level render
+    expect 0 "--filter $r -q 50 --coords paper --tile 16" "$ENC" --filter $r -q 50 --coords paper --tile 16 \
+        "$T/srcpng_3_8.png" -o "$T/frq.rsw"
+    expect 0 "--filter $r lossy decode" "$DEC" "$T/frq.rsw" -o "$T/frq.png"
+    if [ "$(dims "$T/frq.png")" = "$W $HGT 3 8" ]; then ok; else bad "--filter $r lossy decode keeps shape"; fi
+    expect 0 "--filter $r --level 1" "$DEC" --level 1 "$T/frq.rsw" -o "$T/frq1.png"
+    if "$DEC" --info "$T/frq.rsw" | grep -qF "coordinates: 0 (paper)"; then ok; else bad "--filter $r --coords paper: --info"; fi
+done
+expect 0 "--filter=faber form" "$ENC" --filter=faber --lossless "$T/srcpng_1_8.png" -o "$T/fe.rsw"
+expect 0 "--filter=faber decode" "$DEC" "$T/fe.rsw" -o "$T/fe.png"
+expect 0 "--filter=faber identical" "$H" cmp "$T/srcpng_1_8.png" "$T/fe.png" 0
+for r in dlg bogus DLG ""; do
+    rm -f "$T/fx.rsw"
+    expect 1 "rswenc --filter '$r' on a PNG" "$ENC" "$T/srcpng_3_8.png" --filter "$r" -o "$T/fx.rsw"
+    if [ -s "$T/err" ] && [ ! -e "$T/fx.rsw" ]; then ok; else bad "--filter '$r' on a PNG: a message, nothing written"; fi
+done
+if "$ENC" "$T/srcpng_3_8.png" --filter dlg -o "$T/fx.rsw" 2>&1 | grep -q "dlg"; then ok; else bad "--filter dlg: the message names dlg"; fi
+expect 1 "rswenc --filter without a value" "$ENC" "$T/srcpng_3_8.png" -o "$T/fx.rsw" --filter
+
 # ---- verbose and --psnr ----------------------------------------------------
 expect 0 "rswenc -v --psnr" "$ENC" -v --psnr --max-error 2 "$s" -o "$T/v.rsw"
 if grep -q "bpp" "$T/err" && grep -q "37x29" "$T/err"; then ok; else bad "-v reports size and bpp"; fi

@@ -62,6 +62,33 @@ head -c 300 "$T/d.rsw" > "$T/cut.rsw"; ./rswdec "$T/cut.rsw" -o "$T/cut.csv" 2>/
 ./rswenc "$T/h.csv" -o "$T/h2.rsw" --max-error 1.2 && ./rswdec "$T/h2.rsw" -o "$T/h2.csv" && \
   paste -d, "$T/h.csv" "$T/h2.csv" | awk -F, 'NR>1 { for (k = 1; k <= 2; k++) { d = $k - $(k+2); if (d < 0) d = -d; if (d > 1.2 + 1e-9) bad = 1 } } END { exit bad }' \
   && ok || bad "coarser grid: --max-error 1.2"
+# --coords: orthonormal details (lossy default, or asked), the paper's; --info says which;
+# lossless round trips in both; an unknown value is a usage error; orthonormal asked for data
+# of more than 24 bits fails and writes nothing
+./rswenc "$T/s.csv" -o "$T/co.rsw" --coords ortho && ./rswdec "$T/co.rsw" --info > "$T/info" \
+  && grep -q "^coordinates: orthonormal" "$T/info" && ./rswdec "$T/co.rsw" -o "$T/co.csv" && [ -s "$T/co.csv" ] && ok || bad "--coords ortho: --info"
+./rswenc "$T/s.csv" -o "$T/ca.rsw" -q 60 && ./rswdec "$T/ca.rsw" --info | grep -q "^coordinates: orthonormal" && ok || bad "lossy default: orthonormal"
+./rswenc "$T/s.csv" -o "$T/cp.rsw" --coords paper && ./rswdec "$T/cp.rsw" --info | grep -q "^coordinates: paper's" && ok || bad "--coords paper: --info"
+for c in ortho paper auto; do
+  for m in pyramid auto; do
+    ./rswenc "$T/s.csv" -o "$T/cl.rsw" --lossless --coords $c --method $m && ./rswdec "$T/cl.rsw" -o "$T/cl.csv" && cmp -s "$T/s.csv" "$T/cl.csv" \
+      && ok || bad "--coords $c --method $m lossless"
+  done
+  ./rswenc "$T/c.csv" -o "$T/cc.rsw" --closed --filter dlg --coords $c --max-error 2 --method pyramid && ./rswdec "$T/cc.rsw" -o "$T/ccb.csv" \
+    && paste -d, "$T/c.csv" "$T/ccb.csv" | awk -F, 'NR>1 { for (k = 1; k <= 2; k++) { d = $k - $(k+2); if (d < 0) d = -d; if (d > 2) bad = 1 } } END { exit bad }' \
+    && ok || bad "--coords $c closed dlg curve --max-error 2"
+done
+./rswenc "$T/s.csv" -o "$T/clp.rsw" --lossless --coords ortho --method pyramid && ./rswdec "$T/clp.rsw" --info | grep -q "^coordinates: orthonormal" \
+  && ./rswdec "$T/clp.rsw" -o "$T/clp1.csv" --level 1 && ok || bad "--coords ortho --method pyramid: --info, --level 1"
+./rswenc "$T/c.csv" -o "$T/cco.rsw" --closed --coords ortho && ./rswdec "$T/cco.rsw" --info | grep -q "^coordinates: orthonormal" && ok || bad "curve --coords ortho: --info"
+for c in bogus ORTHO ""; do
+  rm -f "$T/x.rsw"; ./rswenc "$T/s.csv" -o "$T/x.rsw" --coords "$c" 2> "$T/err"; st=$?
+  [ $st = 1 ] && [ -s "$T/err" ] && [ ! -e "$T/x.rsw" ] && ok || bad "--coords '$c': exit $st (want 1), output $([ -e "$T/x.rsw" ] && echo written || echo none)"
+done
+awk 'BEGIN { print "a"; for (i = 0; i < 200; i++) printf "%d\n", (i * i * 123457 + i * 7) % 4000000000 - 2000000000 }' > "$T/big.csv"
+./rswenc "$T/big.csv" -o "$T/big.rsw" && ./rswdec "$T/big.rsw" --info | grep -q "^coordinates: paper's" && ok || bad "31-bit data: auto gives the paper's coordinates"
+rm -f "$T/x.rsw"; ./rswenc "$T/big.csv" -o "$T/x.rsw" --coords ortho 2> "$T/err"; st=$?
+[ $st != 0 ] && [ -s "$T/err" ] && [ ! -e "$T/x.rsw" ] && ok || bad "31-bit data --coords ortho: exit $st (want an error), output $([ -e "$T/x.rsw" ] && echo written || echo none)"
 # help: the signal and curve options are listed
 ./rswenc --help > "$T/help" && grep -q -- "--max-distance" "$T/help" && grep -q -- "--curve" "$T/help" && ok || bad "rswenc --help lists --max-distance and --curve"
 ./rswdec --help | grep -q -- "--svg" && ok || bad "rswdec --help lists --svg"

@@ -1,6 +1,8 @@
 /* test_container.c - the .rsw byte layout (container.c): HEAD round trip
  * and every validation error of header_parse, chunk framing and CRC-32,
- * metadata chunks, srsw_list_chunks on a real file, srsw_strerror. */
+ * metadata chunks, srsw_list_chunks on a real file, srsw_strerror; the
+ * HEAD filter byte by version (Chaikin and Faber from version 2 on), in
+ * headers and in patched files. */
 #include "test_util.h"
 #include <zlib.h>
 #include "container.h"
@@ -553,6 +555,96 @@ static void test_many_tiles_cost_little(void **state) {
     obuf_release(&b);
 }
 
+/* The filter byte by format version: 1 (cubic) in every version, 2 and 3
+ * (open Chaikin, Faber) from version 2 on, anything else a feature this
+ * library does not have; in a header and in whole files (a version-1
+ * vector and a version-2 file, HEAD patched and its CRC fixed). */
+static int decode_patched_filter(const uint8_t *f, size_t n, uint8_t filter) {
+    uint8_t *p = malloc(n);
+    assert_non_null(p);
+    memcpy(p, f, n);
+    assert_memory_equal(p + RSW_SIG_LEN + 4, "HEAD", 4);
+    uint32_t len = rd32(p + RSW_SIG_LEN);
+    p[RSW_SIG_LEN + 8 + H_FILTER] = filter;
+    wr32(p + RSW_SIG_LEN + 8 + len, srsw_crc32(0, p + RSW_SIG_LEN + 4, 4 + (size_t)len));
+    srsw_image img;
+    int rc = srsw_decode(p, n, NULL, NULL, 0, &img);
+    if (rc == SRSW_OK) srsw_free(NULL, img.pixels);
+    else assert_null(img.pixels);
+    /* the incremental decoder says the same when the HEAD arrives */
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(NULL, NULL, &d), SRSW_OK);
+    int frc = srsw_decoder_feed(d, p, RSW_SIG_LEN + 12 + (size_t)len);
+    srsw_info info;
+    if (rc == SRSW_EUNSUPPORTED) {
+        assert_int_equal(frc, rc);
+    } else {   /* the HEAD is fine (damage, if any, comes later) */
+        assert_int_equal(frc, SRSW_OK);
+        assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
+        assert_int_equal(info.filter_id, filter);
+    }
+    srsw_decoder_destroy(d);
+    free(p);
+    return rc;
+}
+
+static void test_filter_versions(void **state) {
+    (void)state;
+    rsw_header h2 = sample_header(0), h1 = sample_header(1);
+    h1.version = 1;
+    assert_int_equal(header_finish(&h1), SRSW_OK);
+    for (uint32_t f = 0; f < 256; f++) {
+        int want2 = f >= RSW_FILTER_CUBIC_BSPLINE && f <= RSW_FILTER_FABER ? SRSW_OK : SRSW_EUNSUPPORTED;
+        int want1 = f == RSW_FILTER_CUBIC_BSPLINE ? SRSW_OK : SRSW_EUNSUPPORTED;
+        assert_int_equal(parse_u8(&h2, H_FILTER, (uint8_t)f), want2);
+        assert_int_equal(parse_u8(&h1, H_FILTER, (uint8_t)f), want1);
+    }
+    h1.filter = RSW_FILTER_CHAIKIN;
+    assert_int_equal(header_finish(&h1), SRSW_EUNSUPPORTED);
+    h1.filter = RSW_FILTER_FABER;
+    assert_int_equal(header_finish(&h1), SRSW_EUNSUPPORTED);
+    h2.filter = RSW_FILTER_FABER;
+    assert_int_equal(header_finish(&h2), SRSW_OK);
+    /* a version-1 file (a conformance vector) */
+    static const char *cands[] = {"spec/vectors/gray8_maxerr3.rsw", "../spec/vectors/gray8_maxerr3.rsw"};
+    FILE *fp = NULL;
+    for (size_t i = 0; i < 2 && !fp; i++) fp = fopen(cands[i], "rb");
+    if (fp) {
+        static uint8_t v1[1 << 16];
+        size_t n = fread(v1, 1, sizeof v1, fp);
+        fclose(fp);
+        assert_true(n > 40 && n < sizeof v1);
+        assert_int_equal(v1[RSW_SIG_LEN + 8 + H_VERSION], 1);
+        assert_int_equal(decode_patched_filter(v1, n, RSW_FILTER_CUBIC_BSPLINE), SRSW_OK);
+        assert_int_equal(decode_patched_filter(v1, n, RSW_FILTER_CHAIKIN), SRSW_EUNSUPPORTED);
+        assert_int_equal(decode_patched_filter(v1, n, RSW_FILTER_FABER), SRSW_EUNSUPPORTED);
+        assert_int_equal(decode_patched_filter(v1, n, 4), SRSW_EUNSUPPORTED);
+    } else {
+        print_message("spec/vectors/gray8_maxerr3.rsw not found: the version-1 file check skipped\n");
+    }
+    /* a version-2 file of each rule, relabelled as another */
+    srsw_image img = tu_image_make(40, 30, 1, 8, 77, TU_SMOOTH);
+    for (int rule = SRSW_RULE_CUBIC; rule <= SRSW_RULE_FABER; rule++) {
+        srsw_encode_options o = tu_opts(70, -2, -2, 16, 1);
+        o.filter = rule;
+        uint8_t *f;
+        size_t n;
+        assert_int_equal(srsw_encode(&img, &o, NULL, 0, NULL, &f, &n, NULL), SRSW_OK);
+        assert_int_equal(f[RSW_SIG_LEN + 8 + H_VERSION], 2);
+        assert_int_equal(f[RSW_SIG_LEN + 8 + H_FILTER], rule);
+        for (uint8_t g = 0; g <= 5; g++) {
+            int rc = decode_patched_filter(f, n, g);
+            /* another rule decodes (band sizes can disagree with the
+             * data: then the damage is reported, still no crash) */
+            if (g == rule) assert_int_equal(rc, SRSW_OK);
+            else if (g < 1 || g > 3) assert_int_equal(rc, SRSW_EUNSUPPORTED);
+            else assert_true(rc == SRSW_OK || rc == SRSW_ECORRUPT);
+        }
+        srsw_free(NULL, f);
+    }
+    tu_image_free(&img);
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
@@ -563,6 +655,7 @@ int main(void) {
         cmocka_unit_test(test_list_chunks),
         cmocka_unit_test(test_strerror),
         cmocka_unit_test(test_many_tiles_cost_little),
+        cmocka_unit_test(test_filter_versions),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

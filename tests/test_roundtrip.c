@@ -11,10 +11,17 @@
  *   - input stride != packed, output stride != packed;
  *   - option and image validation (SRSW_EINVAL);
  *   - custom allocator hooks are used and every block is released;
- *   - the encoded bytes do not depend on the thread count.
+ *   - the encoded bytes do not depend on the thread count;
+ *   - the open Chaikin and Faber rules (options.filter, HEAD filter 2, 3)
+ *     beside the cubic one, in both coordinates: lossless exact, bounded
+ *     within the bound and every prefix of segments within its certified
+ *     bound, lossy decodes; every level has the size tile_axis_len gives,
+ *     regions are the rectangles of the whole render; the same bytes for
+ *     every thread count, kernel set and the row-fed encoder.
  * No compressed size or PSNR value of the current tuning is hard-coded. */
 #include "test_util.h"
 #include <pthread.h>
+#include "tile.h"
 
 #define PSNR_MIN_Q90 30.0
 
@@ -617,6 +624,270 @@ static void test_depth_clipping(void **state) {
     tu_image_free(&img);
 }
 
+/* ---- the image's rules: cubic (filter 0 / 1), open Chaikin (2), open Faber (3) ---- */
+
+static const int k_filters[] = {0, SRSW_RULE_CHAIKIN, SRSW_RULE_FABER};
+#define NFILTERS (sizeof k_filters / sizeof k_filters[0])
+
+static srsw_decoder *decoder_of(const uint8_t *f, size_t n, srsw_info *info) {
+    srsw_decoder *d;
+    assert_int_equal(srsw_decoder_create(NULL, NULL, &d), SRSW_OK);
+    assert_int_equal(srsw_decoder_feed(d, f, n), SRSW_OK);
+    assert_int_equal(srsw_decoder_info(d, info), SRSW_OK);
+    return d;
+}
+
+static srsw_image render_at(srsw_decoder *d, const srsw_info *info, uint32_t K, uint32_t x, uint32_t y, uint32_t w,
+                            uint32_t h) {
+    uint32_t ow, oh;
+    assert_int_equal(srsw_decoder_render_size(d, K, x, y, w, h, &ow, &oh), SRSW_OK);
+    srsw_image im = tu_image_alloc(ow, oh, info->channels, info->bit_depth, 0, 1);
+    int rc = srsw_decoder_render(d, K, x, y, w, h, &im);
+    if (rc) fail_msg("render level %u (%u,%u %ux%u): %d (%s)", K, x, y, w, h, rc, srsw_strerror(rc));
+    return im;
+}
+
+/* Level-K length of the tiles before tile i of an axis of length F, tiles T. */
+static uint32_t rule_axis_base(int rule, uint32_t F, uint32_t T, uint32_t K, uint32_t i) {
+    uint32_t b = 0;
+    for (uint32_t j = 0; j < i; j++) b += tile_axis_len(rule, F - j * T < T ? F - j * T : T, K);
+    return b;
+}
+
+/* Every level of a file: the render sizes of tile_axis_len, level 0 the
+ * image decoded; at level 0 regions are crops of it, at every level a
+ * whole tile is the rectangle of the full render at the tile's level-K
+ * place. */
+static void check_levels_and_regions(const uint8_t *f, size_t n, const srsw_image *full, int rule, const char *what) {
+    srsw_info info;
+    srsw_decoder *d = decoder_of(f, n, &info);
+    const uint32_t W = info.width, H = info.height, T = info.tile_size;
+    for (uint32_t K = 0; K <= info.levels; K++) {
+        srsw_image lv = render_at(d, &info, K, 0, 0, 0, 0);
+        if (lv.width != rule_axis_base(rule, W, T, K, info.tiles_x) || lv.height != rule_axis_base(rule, H, T, K, info.tiles_y))
+            fail_msg("%s: level %u is %ux%u, expected %ux%u", what, K, lv.width, lv.height,
+                     rule_axis_base(rule, W, T, K, info.tiles_x), rule_axis_base(rule, H, T, K, info.tiles_y));
+        if (K == 0) assert_int_equal(tu_max_abs_diff(&lv, full), 0);
+        if (K == 0) {
+            const uint32_t rects[][4] = {{0, 0, 1, 1}, {W / 3, H / 2, W / 2 + 1, H / 3 + 1}, {W - 1, H - 1, 5, 5},
+                                         {W / 2, 0, W, H}, {T - 1 < W ? T - 1 : 0, 0, 3, H}};
+            for (size_t i = 0; i < sizeof rects / sizeof rects[0]; i++) {
+                const uint32_t *q = rects[i];
+                srsw_image reg = render_at(d, &info, 0, q[0], q[1], q[2], q[3]);
+                srsw_image crop = tu_image_crop(full, q[0], q[1], q[2], q[3]);
+                if (tu_max_abs_diff(&reg, &crop) != 0)
+                    fail_msg("%s: region (%u,%u %ux%u) is not the crop of the full decode", what, q[0], q[1], q[2], q[3]);
+                tu_image_free(&reg);
+                tu_image_free(&crop);
+            }
+        }
+        /* the last tile of each direction, whole */
+        uint32_t tx = info.tiles_x - 1, ty = info.tiles_y - 1;
+        srsw_image reg = render_at(d, &info, K, tx * T, ty * T, W - tx * T, H - ty * T);
+        assert_int_equal(reg.width, tile_axis_len(rule, W - tx * T, K));
+        assert_int_equal(reg.height, tile_axis_len(rule, H - ty * T, K));
+        if (!tu_equal_at(&lv, rule_axis_base(rule, W, T, K, tx), rule_axis_base(rule, H, T, K, ty), &reg))
+            fail_msg("%s: level %u tile (%u,%u) is not that rectangle of the whole render", what, K, tx, ty);
+        tu_image_free(&reg);
+        tu_image_free(&lv);
+    }
+    uint32_t w, h;
+    assert_int_equal(srsw_decoder_render_size(d, info.levels + 1, 0, 0, 0, 0, &w, &h), SRSW_EINVAL);
+    srsw_decoder_destroy(d);
+}
+
+static void rule_case(const srsw_image *img, int filter, int coords, int tile, const char *shape) {
+    const int rule = filter ? filter : SRSW_RULE_CUBIC;
+    static const int Ds[] = {0, 3, -1};
+    for (size_t k = 0; k < 3; k++) {
+        srsw_encode_options o = tu_opts(60, Ds[k], -2, tile, -2);
+        o.filter = filter; o.coords = coords;
+        char what[128];
+        snprintf(what, sizeof what, "%s filter %d coords %d max_error %d", shape, filter, coords, Ds[k]);
+        size_t n;
+        srsw_encode_stats st;
+        uint8_t *f = encode_ok(img, &o, &n, &st, what);
+        srsw_info info;
+        srsw_decoder *d = decoder_of(f, n, &info);
+        srsw_decoder_destroy(d);
+        assert_int_equal(info.filter_id, (uint32_t)rule);
+        assert_int_equal(info.coords, (uint32_t)coords);
+        assert_int_equal(info.format_version, SRSW_FORMAT_VERSION);
+        if (img->width >= 16 && img->height >= 16 && info.levels < 2)
+            fail_msg("%s: %u levels (a 16-sample tile splits twice)", what, info.levels);
+        srsw_image out = decode_ok(f, n, what);
+        long m = tu_max_abs_diff(img, &out);
+        assert_true(m >= 0);
+        if (Ds[k] >= 0) {
+            if (m > Ds[k] || st.certified_bound < m || st.certified_bound > Ds[k])
+                fail_msg("%s: max error %ld, certified %g (%zu bytes)", what, m, st.certified_bound, n);
+        } else {
+            assert_true(st.certified_bound == -1);
+        }
+        check_levels_and_regions(f, n, &out, rule, what);
+        srsw_free(NULL, out.pixels);
+        srsw_free(NULL, f);
+    }
+}
+
+static void test_rules_roundtrip(void **state) {
+    (void)state;
+    static const struct { uint32_t w, h; int tile; } sizes[] = {{1, 1, 0}, {3, 5, 0}, {9, 9, 0}, {17, 31, 0},
+                                                               {64, 64, 16}, {200, 130, 64}};
+    static const struct { uint32_t c, d; } fmts[] = {{1, 8}, {3, 8}, {1, 16}};
+    uint64_t seed = 1800;
+    for (size_t si = 0; si < sizeof sizes / sizeof sizes[0]; si++)
+        for (size_t fi = 0; fi < 3; fi++) {
+            srsw_image img = tu_image_make(sizes[si].w, sizes[si].h, fmts[fi].c, fmts[fi].d, seed, (int)(seed % 3));
+            seed++;
+            char shape[64];
+            snprintf(shape, sizeof shape, "%ux%u c%u d%u tile %d", sizes[si].w, sizes[si].h, fmts[fi].c, fmts[fi].d,
+                     sizes[si].tile);
+            for (size_t r = 0; r < NFILTERS; r++)
+                for (int coords = 0; coords <= 1; coords++) rule_case(&img, k_filters[r], coords, sizes[si].tile, shape);
+            tu_image_free(&img);
+        }
+}
+
+/* Bounded files of every rule: after each segment the decode is within
+ * the HEAD's certified bound of that many segments. */
+static void test_rules_level_bounds(void **state) {
+    (void)state;
+    srsw_image img = tu_image_make(70, 50, 3, 8, 1850, TU_MIXED);
+    for (size_t r = 0; r < NFILTERS; r++)
+        for (int coords = 0; coords <= 1; coords++) {
+            srsw_encode_options o = tu_opts(-2, 2, -2, 32, -2);
+            o.filter = k_filters[r]; o.coords = coords;
+            size_t n;
+            uint8_t *f = encode_ok(&img, &o, &n, NULL, "level bounds");
+            srsw_decoder *d;
+            assert_int_equal(srsw_decoder_create(NULL, NULL, &d), SRSW_OK);
+            size_t pos = 8;
+            uint32_t seen = 0;
+            assert_int_equal(srsw_decoder_feed(d, f, pos), SRSW_OK);   /* the signature */
+            while (pos + 12 <= n) {
+                uint32_t len = (uint32_t)f[pos] << 24 | (uint32_t)f[pos + 1] << 16 | (uint32_t)f[pos + 2] << 8 | f[pos + 3];
+                int levl = !memcmp(f + pos + 4, "LEVL", 4);
+                assert_int_equal(srsw_decoder_feed(d, f + pos, 12 + (size_t)len), SRSW_OK);
+                pos += 12 + (size_t)len;
+                if (!levl) continue;
+                srsw_info info;
+                assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
+                assert_int_equal(info.levels_complete, ++seen);
+                srsw_image out = render_at(d, &info, 0, 0, 0, 0, 0);
+                long m = tu_max_abs_diff(&img, &out);
+                if (info.level_bound[seen] < 0 || m > info.level_bound[seen])
+                    fail_msg("filter %d coords %d: after %u segments error %ld, bound %d", k_filters[r], coords, seen,
+                             m, info.level_bound[seen]);
+                tu_image_free(&out);
+            }
+            assert_int_equal(pos, n);
+            srsw_info info;
+            assert_int_equal(srsw_decoder_info(d, &info), SRSW_OK);
+            assert_true(info.complete && seen == info.segments && info.levels >= 2);
+            srsw_decoder_destroy(d);
+            srsw_free(NULL, f);
+        }
+    tu_image_free(&img);
+}
+
+/* Lossy quality of the other rules on smooth images (reported; a floor
+ * well below the cubic rule's), and the error falls with quality. */
+static void test_rules_lossy(void **state) {
+    (void)state;
+    srsw_image img = tu_image_make(160, 120, 3, 8, 1860, TU_SMOOTH);
+    for (size_t r = 0; r < NFILTERS; r++) {
+        double last = 0;
+        for (int q = 30; q <= 90; q += 30) {
+            srsw_encode_options o = tu_opts(q, -2, -2, 64, -2);
+            o.filter = k_filters[r];
+            char what[64];
+            snprintf(what, sizeof what, "filter %d q%d", k_filters[r], q);
+            double p = roundtrip(&img, &o, -1, what);
+            print_message("%s: PSNR %.2f dB\n", what, p);
+            assert_true(p > last - 0.5);
+            last = p;
+        }
+        assert_true(last > 30.0);
+    }
+    tu_image_free(&img);
+}
+
+/* The bytes of a rule do not depend on threads, kernels or the row-fed
+ * encoder (lossy: the same bytes as srsw_encode); explicit cubic is the
+ * default; other values are refused. */
+static void test_rules_options(void **state) {
+    (void)state;
+    srsw_image img = tu_image_make(150, 90, 3, 8, 1870, TU_MIXED);
+    srsw_encode_options o;
+    srsw_encode_options_default(&o);
+    assert_int_equal(o.filter, 0);
+    for (size_t r = 0; r < NFILTERS + 1; r++)
+        for (int D = -1; D <= 1; D++) {
+            o = tu_opts(70, D, -2, 64, 1);
+            o.filter = r < NFILTERS ? k_filters[r] : SRSW_RULE_CUBIC;
+            size_t n1, n2;
+            uint8_t *f1 = encode_ok(&img, &o, &n1, NULL, "threads 1");
+            srsw_encode_options o2 = o;
+            o2.threads = 3;
+            uint8_t *f2 = encode_ok(&img, &o2, &n2, NULL, "threads 3");
+            if (n1 != n2 || memcmp(f1, f2, n1)) fail_msg("filter %d D %d: threads 3 differ", o.filter, D);
+            srsw_free(NULL, f2);
+            o2 = o;
+            o2.cpu = SRSW_CPU_C;
+            f2 = encode_ok(&img, &o2, &n2, NULL, "cpu c");
+            if (n1 != n2 || memcmp(f1, f2, n1)) fail_msg("filter %d D %d: SRSW_CPU_C differs", o.filter, D);
+            srsw_free(NULL, f2);
+            if (o.filter == SRSW_RULE_CUBIC) {   /* explicit cubic: the default's bytes */
+                o2 = o;
+                o2.filter = 0;
+                f2 = encode_ok(&img, &o2, &n2, NULL, "filter 0");
+                assert_true(n1 == n2 && !memcmp(f1, f2, n1));
+                srsw_free(NULL, f2);
+            }
+            /* decoding with the C kernels and several threads: the same image */
+            srsw_image a = decode_ok(f1, n1, "decode");
+            srsw_decode_options dopt;
+            srsw_decode_options_default(&dopt);
+            dopt.cpu = SRSW_CPU_C; dopt.threads = 2;
+            srsw_image b;
+            assert_int_equal(srsw_decode(f1, n1, &dopt, NULL, 0, &b), SRSW_OK);
+            assert_int_equal(tu_max_abs_diff(&a, &b), 0);
+            srsw_free(NULL, a.pixels);
+            srsw_free(NULL, b.pixels);
+            if (D < 0) {   /* the row-fed encoder, in strips of 7 rows */
+                srsw_encoder *e;
+                assert_int_equal(srsw_encoder_create(img.width, img.height, 3, 8, &o, NULL, &e), SRSW_OK);
+                for (uint32_t y = 0; y < img.height; y += 7) {
+                    uint32_t rows = img.height - y < 7 ? img.height - y : 7;
+                    assert_int_equal(srsw_encoder_push_rows(e, (uint8_t *)img.pixels + (size_t)y * tu_stride(&img),
+                                                            tu_stride(&img), rows), SRSW_OK);
+                }
+                sink k = {0};
+                assert_int_equal(srsw_encoder_finish(e, sink_write, &k, NULL), SRSW_OK);
+                srsw_encoder_destroy(e);
+                if (k.len != n1 || memcmp(k.buf, f1, n1)) fail_msg("filter %d: the row-fed encoder differs", o.filter);
+                free(k.buf);
+            }
+            srsw_free(NULL, f1);
+        }
+    /* refused: DLG (closed only), unknown rules */
+    static const int bad[] = {SRSW_RULE_DLG, 5, 7, -1, 255};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        o = tu_opts(-2, -2, -2, -2, -2);
+        o.filter = bad[i];
+        assert_int_equal(enc_rc(&img, &o), SRSW_EINVAL);
+        o.max_error = 0;
+        assert_int_equal(enc_rc(&img, &o), SRSW_EINVAL);
+        srsw_encoder *e = (srsw_encoder *)&o;
+        assert_int_equal(srsw_encoder_create(10, 10, 1, 8, &o, NULL, &e), SRSW_EINVAL);
+    }
+    o = tu_opts(-2, -2, -2, -2, -2);
+    o.reserved[6] = 1;
+    assert_int_equal(enc_rc(&img, &o), SRSW_EINVAL);
+    tu_image_free(&img);
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
@@ -633,6 +904,10 @@ int main(void) {
         cmocka_unit_test(test_threads_identical),
         cmocka_unit_test(test_encode_write),
         cmocka_unit_test(test_depth_clipping),
+        cmocka_unit_test(test_rules_roundtrip),
+        cmocka_unit_test(test_rules_level_bounds),
+        cmocka_unit_test(test_rules_lossy),
+        cmocka_unit_test(test_rules_options),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -12,7 +12,14 @@
  *   - srsw_curve_encode_within: fewer points, every original point within
  *     the distance of the decoded polyline (checked here against every
  *     segment), the kept points re-encoded at the file's bound give the
- *     same file. */
+ *     same file;
+ *   - detail coordinates (HEAD byte 13): paper's and orthonormal for every
+ *     rule, 1..3 channels, awkward lengths: lossless exact, bounded within
+ *     the bound, lossy decodes, info.coords as asked, every level; auto
+ *     (orthonormal when lossy up to 24 bits, the smaller when bounded);
+ *     orthonormal above 24 bits refused; HEADs patched to coords 2, coords
+ *     with prediction or above 24 bits are SRSW_ECORRUPT; every LEVL
+ *     boundary of orthonormal files decodes within its bound. */
 #include "test_util.h"
 #include "subdiv.h"
 #include "container.h"
@@ -533,6 +540,276 @@ static void test_curve_within(void **state) {
     free(pts);
 }
 
+/* ---- detail coordinates (spec 17.5): paper's and orthonormal ---------------- */
+
+/* HEAD data at 16 (8 signature, 8 chunk header): 10 bit depth, 13 coords, 21 flags */
+enum { SIG_H = 16, SIG_H_DEPTH = 10, SIG_H_COORDS = 13, SIG_H_FLAGS = 21 };
+
+static uint8_t *encode_coords(const srsw_signal *sig, const rule_case *rc, int coords, int method, int32_t D,
+                              int quality, size_t *n, int32_t *bound) {
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    o.rule = rc->rule; o.closed = rc->closed; o.max_error = D; o.coords = coords; o.method = method;
+    if (quality > 0) o.quality = quality;
+    if (rc->closed) o.kind = SRSW_KIND_CURVE;
+    else o.tile_length = 300;
+    uint8_t *buf = NULL;
+    int erc = srsw_signal_encode(sig, &o, NULL, 0, NULL, &buf, n, bound);
+    if (erc)
+        fail_msg("rule %d closed %d len %u C %u depth %u coords %d method %d D %d: %d (%s)", rc->rule, rc->closed,
+                 sig->length, sig->channels, sig->bit_depth, coords, method, D, erc, srsw_strerror(erc));
+    return buf;
+}
+
+/* The coarse length of the whole signal or curve after K splits. */
+static uint32_t coarse_total(const rule_case *rc, uint32_t len, uint32_t K) {
+    if (rc->closed) return sd_axis_len(rc->rule, rc->closed, len, K);
+    uint32_t expect = 0;
+    for (uint32_t s = 0; s < len; s += 300) expect += sd_axis_len(rc->rule, rc->closed, len - s < 300 ? len - s : 300, K);
+    return expect;
+}
+
+/* One signal in the coordinates asked: lossless exact, D = 3 within 3 with
+ * the certified bound measured, lossy decodes; the HEAD says the
+ * coordinates asked; every level has the coarse length. */
+static void coords_case(const rule_case *rc, uint32_t len, uint32_t C, uint32_t depth, int coords, tu_rng *r) {
+    srsw_signal sig = {C, len, depth, make_signal(len, C, depth, r), 0, NULL};
+    const uint32_t want = coords == SRSW_SIGNAL_COORDS_ORTHO ? 1 : 0;
+    static const int32_t Ds[] = {0, 3, -1};
+    for (size_t k = 0; k < 3; k++) {
+        const int32_t D = Ds[k];
+        size_t n; int32_t bound;
+        uint8_t *buf = encode_coords(&sig, rc, coords, D >= 0 ? SRSW_METHOD_SUBDIV : SRSW_METHOD_AUTO, D, 60, &n,
+                                     &bound);
+        srsw_signal out; srsw_signal_info info;
+        int drc = srsw_signal_decode(buf, n, 0, NULL, NULL, &out, &info, NULL, NULL);
+        if (drc) fail_msg("decode rule %d closed %d len %u coords %d D %d: %d", rc->rule, rc->closed, len, coords, D, drc);
+        assert_int_equal(out.length, len);
+        assert_int_equal(out.channels, C);
+        assert_int_equal(info.coords, want);
+        assert_int_equal(info.block_length, 0);
+        int64_t err = max_diff(sig.samples, out.samples, (size_t)len * C);
+        if (D >= 0) {
+            if (err > D || err != bound)
+                fail_msg("rule %d closed %d len %u C %u depth %u coords %d D %d: error %lld, certified %d", rc->rule,
+                         rc->closed, len, C, depth, coords, D, (long long)err, bound);
+            assert_true(bound <= D);
+            assert_int_equal(info.level_bound[info.segments], bound);
+        } else {
+            assert_int_equal(bound, -1);
+            assert_true(err < ((int64_t)1 << (depth - 1)));
+        }
+        srsw_signal_free(NULL, &out, NULL, 0);
+        for (uint32_t K = 1; K <= info.levels; K++) {
+            assert_int_equal(srsw_signal_decode(buf, n, K, NULL, NULL, &out, NULL, NULL, NULL), SRSW_OK);
+            assert_int_equal(out.length, coarse_total(rc, len, K));
+            srsw_signal_free(NULL, &out, NULL, 0);
+        }
+        srsw_free(NULL, buf);
+    }
+    free(sig.samples);
+}
+
+static void test_coords_roundtrip(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 1750);
+    static const uint32_t lens[] = {1, 5, 17, 100, 1000, 4099};
+    static const uint32_t depths[] = {8, 16, 24};
+    for (size_t k = 0; k < NRULES; k++)
+        for (uint32_t C = 1; C <= 3; C++)
+            for (size_t li = 0; li < sizeof lens / sizeof lens[0]; li++) {
+                uint32_t depth = depths[(k + C + li) % 3];
+                coords_case(&k_rules[k], lens[li], C, depth, SRSW_SIGNAL_COORDS_PAPER, &r);
+                coords_case(&k_rules[k], lens[li], C, depth, SRSW_SIGNAL_COORDS_ORTHO, &r);
+            }
+}
+
+/* Auto: orthonormal for lossy files of up to 24 bits, the paper's above;
+ * bounded files the smaller of both; orthonormal asked above 24 bits is
+ * refused, as are unknown values. */
+static void test_coords_auto_and_refusals(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 1751);
+    for (size_t k = 0; k < NRULES; k++)
+        for (uint32_t depth = 8; depth <= 32; depth += 8) {
+            srsw_signal sig = {2, 700, depth, make_signal(700, 2, depth, &r), 0, NULL};
+            size_t n; int32_t bound;
+            uint8_t *buf = encode_coords(&sig, &k_rules[k], SRSW_SIGNAL_COORDS_AUTO, SRSW_METHOD_AUTO, -1, 0, &n, &bound);
+            srsw_signal out; srsw_signal_info info;
+            assert_int_equal(srsw_signal_decode(buf, n, 0, NULL, NULL, &out, &info, NULL, NULL), SRSW_OK);
+            assert_int_equal(info.coords, depth <= 24 ? 1 : 0);
+            srsw_signal_free(NULL, &out, NULL, 0);
+            srsw_free(NULL, buf);
+            /* bounded: auto is no larger than either */
+            size_t na, np, no;
+            srsw_free(NULL, encode_coords(&sig, &k_rules[k], SRSW_SIGNAL_COORDS_AUTO, SRSW_METHOD_SUBDIV, 2, 0, &na, &bound));
+            srsw_free(NULL, encode_coords(&sig, &k_rules[k], SRSW_SIGNAL_COORDS_PAPER, SRSW_METHOD_SUBDIV, 2, 0, &np, &bound));
+            if (depth <= 24) {
+                srsw_free(NULL, encode_coords(&sig, &k_rules[k], SRSW_SIGNAL_COORDS_ORTHO, SRSW_METHOD_SUBDIV, 2, 0, &no, &bound));
+                assert_true(na <= np && na <= no);
+            } else {
+                assert_int_equal(na, np);
+            }
+            /* orthonormal asked for more than 24 bits */
+            srsw_signal_options o;
+            srsw_signal_options_default(&o);
+            o.rule = k_rules[k].rule; o.closed = k_rules[k].closed;
+            if (o.closed) o.kind = SRSW_KIND_CURVE;
+            o.coords = SRSW_SIGNAL_COORDS_ORTHO;
+            for (int32_t D = -1; D <= 1; D++) {
+                o.max_error = D;
+                buf = NULL;
+                assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL),
+                                 depth > 24 ? SRSW_EINVAL : SRSW_OK);
+                srsw_free(NULL, buf);
+            }
+            free(sig.samples);
+        }
+    int32_t s[40] = {0};
+    srsw_signal sig = {1, 40, 16, s, 0, NULL};
+    srsw_signal_options o;
+    srsw_signal_options_default(&o);
+    assert_int_equal(o.coords, SRSW_SIGNAL_COORDS_AUTO);
+    uint8_t *buf; size_t n;
+    o.coords = 3;
+    assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
+    o.coords = -1;
+    assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
+    o.coords = SRSW_SIGNAL_COORDS_AUTO;
+    o.reserved[1] = 1;
+    assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_EINVAL);
+    /* predictive files have no details: coords asked or not, 0 */
+    o.reserved[1] = 0;
+    o.coords = SRSW_SIGNAL_COORDS_ORTHO; o.max_error = 0; o.method = SRSW_METHOD_PREDICT;
+    assert_int_equal(srsw_signal_encode(&sig, &o, NULL, 0, NULL, &buf, &n, NULL), SRSW_OK);
+    srsw_signal out; srsw_signal_info info;
+    assert_int_equal(srsw_signal_decode(buf, n, 0, NULL, NULL, &out, &info, NULL, NULL), SRSW_OK);
+    assert_true(info.block_length > 0);
+    assert_int_equal(info.coords, 0);
+    srsw_signal_free(NULL, &out, NULL, 0);
+    srsw_free(NULL, buf);
+}
+
+/* A patched HEAD (CRCs fixed): coords 1 with prediction, coords 2, coords
+ * 1 above 24 bits are corrupt; decode gives no signal and says so. */
+static void expect_corrupt_head(const uint8_t *file, size_t n, size_t at, uint8_t v, size_t at2, uint8_t v2) {
+    uint8_t *p = malloc(n);
+    assert_non_null(p);
+    memcpy(p, file, n);
+    p[SIG_H + at] = v;
+    if (at2) p[SIG_H + at2] = v2;
+    fix_crcs(p, n);
+    srsw_signal out; srsw_signal_info info;
+    int rc = srsw_signal_decode(p, n, 0, NULL, NULL, &out, &info, NULL, NULL);
+    if (rc != SRSW_ECORRUPT) fail_msg("HEAD byte %zu = %u (and %zu = %u): %d, not SRSW_ECORRUPT", at, v, at2, v2, rc);
+    assert_null(out.samples);
+    srsw_signal_free(NULL, &out, NULL, 0);
+    free(p);
+}
+
+static void test_coords_bad_head(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 1752);
+    srsw_signal sig = {2, 500, 16, make_signal(500, 2, 16, &r), 0, NULL};
+    const rule_case cubic = {SRSW_RULE_CUBIC, 0};
+    size_t n; int32_t bound;
+    /* the unpatched files decode, and a rewritten CRC alone changes nothing */
+    uint8_t *ortho = encode_coords(&sig, &cubic, SRSW_SIGNAL_COORDS_ORTHO, SRSW_METHOD_SUBDIV, 1, 0, &n, &bound);
+    assert_int_equal(ortho[SIG_H + SIG_H_COORDS], 1);
+    fix_crcs(ortho, n);
+    assert_int_equal(decode_check(ortho, n, 16), SRSW_OK);
+    expect_corrupt_head(ortho, n, SIG_H_COORDS, 2, 0, 0);
+    expect_corrupt_head(ortho, n, SIG_H_COORDS, 255, 0, 0);
+    expect_corrupt_head(ortho, n, SIG_H_DEPTH, 25, 0, 0);               /* coords 1 with 25 bits */
+    expect_corrupt_head(ortho, n, SIG_H_DEPTH, 32, 0, 0);
+    expect_corrupt_head(ortho, n, SIG_H_FLAGS, ortho[SIG_H + SIG_H_FLAGS] | 4, 0, 0);   /* and prediction */
+    /* the paper's file with coords set decodes (to other values: not checked) */
+    uint8_t *paper = encode_coords(&sig, &cubic, SRSW_SIGNAL_COORDS_PAPER, SRSW_METHOD_SUBDIV, 1, 0, &n, &bound);
+    assert_int_equal(paper[SIG_H + SIG_H_COORDS], 0);
+    uint8_t *p = malloc(n);
+    memcpy(p, paper, n);
+    p[SIG_H + SIG_H_COORDS] = 1;
+    fix_crcs(p, n);
+    decode_check(p, n, 16);
+    free(p);
+    expect_corrupt_head(paper, n, SIG_H_COORDS, 2, 0, 0);
+    expect_corrupt_head(paper, n, SIG_H_COORDS, 1, SIG_H_DEPTH, 25);
+    srsw_free(NULL, paper);
+    srsw_free(NULL, ortho);
+    /* a predictive file claiming orthonormal coordinates */
+    uint8_t *pred;
+    n = encode_method(&sig, SRSW_METHOD_PREDICT, 0, 300, &pred, &bound);
+    assert_int_equal(pred[SIG_H + SIG_H_COORDS], 0);
+    expect_corrupt_head(pred, n, SIG_H_COORDS, 1, 0, 0);
+    srsw_free(NULL, pred);
+    /* a 32-bit paper's file claiming them */
+    free(sig.samples);
+    sig = (srsw_signal){1, 300, 32, make_signal(300, 1, 32, &r), 0, NULL};
+    uint8_t *deep = encode_coords(&sig, &cubic, SRSW_SIGNAL_COORDS_AUTO, SRSW_METHOD_SUBDIV, -1, 50, &n, &bound);
+    assert_int_equal(deep[SIG_H + SIG_H_DEPTH], 32);
+    assert_int_equal(deep[SIG_H + SIG_H_COORDS], 0);
+    expect_corrupt_head(deep, n, SIG_H_COORDS, 1, 0, 0);
+    srsw_free(NULL, deep);
+    free(sig.samples);
+}
+
+/* Every LEVL boundary (and a byte either side) of orthonormal files, lossy
+ * and bounded, signals in tiles and a closed curve: a signal of the full
+ * length, SRSW_ETRUNCATED, the bound of the segments complete; every
+ * level renders. */
+static void test_coords_prefixes(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 1753);
+    static const rule_case rules[] = {{SRSW_RULE_CUBIC, 0}, {SRSW_RULE_DLG, 1}, {SRSW_RULE_FABER, 0}};
+    for (size_t k = 0; k < 3; k++)
+        for (int32_t D = -1; D <= 2; D += 3) {
+            const uint32_t len = 1500, C = 2;
+            srsw_signal sig = {C, len, 24, make_signal(len, C, 24, &r), 0, NULL};
+            size_t n; int32_t bound;
+            uint8_t *buf = encode_coords(&sig, &rules[k], SRSW_SIGNAL_COORDS_ORTHO, SRSW_METHOD_SUBDIV, D, 70, &n, &bound);
+            size_t cuts[64], nc = 0, pos = 8;
+            while (pos + 12 <= n && nc + 3 <= 64) {
+                uint32_t l = rd32(buf + pos);
+                pos += 12 + (size_t)l;
+                if (!memcmp(buf + pos - l - 8, "LEVL", 4)) { cuts[nc++] = pos - 1; cuts[nc++] = pos; cuts[nc++] = pos + 1; }
+            }
+            assert_true(nc >= 6);
+            uint32_t last_done = 0, segs = 0;
+            for (size_t i = 0; i < nc; i++) {
+                size_t cut = cuts[i] < n ? cuts[i] : n;
+                srsw_signal out; srsw_signal_info info;
+                int rc = srsw_signal_decode(buf, cut, 0, NULL, NULL, &out, &info, NULL, NULL);
+                assert_int_equal(rc, cut == n ? SRSW_OK : SRSW_ETRUNCATED);
+                assert_non_null(out.samples);
+                assert_int_equal(out.length, len);
+                assert_int_equal(info.coords, 1);
+                assert_true(info.segments_complete >= last_done);
+                last_done = info.segments_complete;
+                segs = info.segments;
+                for (size_t j = 0; j < (size_t)len * C; j++)
+                    assert_true(out.samples[j] >= -(1 << 23) && out.samples[j] < (1 << 23));
+                if (D >= 0 && info.segments_complete >= 1) {
+                    int64_t e = max_diff(sig.samples, out.samples, (size_t)len * C);
+                    assert_true(e <= info.level_bound[info.segments_complete]);
+                }
+                srsw_signal_free(NULL, &out, NULL, 0);
+                for (uint32_t K = 1; K <= info.levels; K++) {
+                    rc = srsw_signal_decode(buf, cut, K, NULL, NULL, &out, NULL, NULL, NULL);
+                    assert_int_equal(rc, cut == n ? SRSW_OK : SRSW_ETRUNCATED);
+                    assert_int_equal(out.length, coarse_total(&rules[k], len, K));
+                    srsw_signal_free(NULL, &out, NULL, 0);
+                }
+            }
+            assert_int_equal(last_done, segs);
+            srsw_free(NULL, buf);
+            free(sig.samples);
+        }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_refusals),
@@ -542,6 +819,10 @@ int main(void) {
         cmocka_unit_test(test_predictive),
         cmocka_unit_test(test_predictive_damage),
         cmocka_unit_test(test_curve_within),
+        cmocka_unit_test(test_coords_roundtrip),
+        cmocka_unit_test(test_coords_auto_and_refusals),
+        cmocka_unit_test(test_coords_bad_head),
+        cmocka_unit_test(test_coords_prefixes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

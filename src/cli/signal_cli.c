@@ -190,10 +190,17 @@ static int is_signal_name(const char *s) {
     return cli_ends_with(s, ".wav") || cli_ends_with(s, ".csv") || cli_ends_with(s, ".tsv");
 }
 
+static int is_image_name(const char *s) {
+    static const char *ext[] = {".png", ".ppm", ".pgm", ".pnm", ".pam", ".pbm"};
+    for (size_t i = 0; i < sizeof ext / sizeof *ext; i++) if (cli_ends_with(s, ext[i])) return 1;
+    return 0;
+}
+
 int rswenc_signal_wanted(int argc, char **argv) {
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--closed") || !strcmp(argv[i], "--curve") || !strcmp(argv[i], "--method")) return 1;
-        /* images take the open rules too: only the closed-only one says "signal" */
+        /* images take the open rules too: only the closed-only one says
+         * "signal" (an image input with it is refused by the signal CLI) */
         if (!strcmp(argv[i], "--filter") && i + 1 < argc && !strcmp(argv[i + 1], "dlg")) return 1;
         if (!strcmp(argv[i], "--max-distance")) return 1;
         if (!strcmp(argv[i], "-o") || !strcmp(argv[i], "-q") || !strcmp(argv[i], "--max-error") ||
@@ -428,6 +435,9 @@ int rswenc_signal_main(int argc, char **argv) {
         else return usage("unknown option '%s'", a);
     }
     if (!in || !outp) return usage("%s", "an input and -o OUTPUT are needed");
+    if (is_image_name(in))
+        return usage("'%s' is an image: --curve, --closed, --method, --max-distance and --filter dlg are for "
+                     "signals and curves (an image takes --filter cubic, chaikin or faber)", in);
     if (o.rule == SRSW_RULE_DLG && !o.closed) return usage("%s", "dlg is a closed (periodic) rule: add --closed");
     if (within > 0 && (!curve || D >= 0 || quality_asked))
         return usage("%s", "--max-distance is for curves (--curve) and replaces -q, --max-error and --lossless");
@@ -447,6 +457,11 @@ int rswenc_signal_main(int argc, char **argv) {
                        curve ? s.contour_start : NULL};
     int status = S_EXIT_OK;
     if (sig.bit_depth > 32) { fprintf(stderr, "rswenc: %s: values need more than 32 bits\n", in); status = S_EXIT_INPUT; }
+    if (!status && o.coords == SRSW_SIGNAL_COORDS_ORTHO && sig.bit_depth > 24) {
+        fprintf(stderr, "rswenc: --coords ortho takes data of at most 24 bits; the values of %s need %u "
+                        "(use --coords paper or auto)\n", in, sig.bit_depth);
+        status = S_EXIT_USAGE;
+    }
     int32_t Dg = within > 0 ? grid_units(&s, within) : 0;
     if (!status && within > 0 && Dg < 1) {
         fprintf(stderr, "rswenc: --max-distance %g is below the grid step of %s\n", within, in);

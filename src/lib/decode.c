@@ -906,11 +906,10 @@ static int workers_verdict(srsw_decoder *d, int nw) {
  * come as tiles need them: if those do not fit beside the other workers,
  * the pass runs again on one worker, with their memory given back (the
  * output is the same, tiles are simply written again). */
-static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
+/* The end of a pass of nrows tile rows that ran with rc on *nw workers. */
+static int pass_retry(render_job *j, uint32_t nrows, int *nw, int rc) {
     srsw_decoder *d = j->d;
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
-    j->row0 = row0;
-    int rc = srsw_pool_run(d->pool, *nw, ncols * nrows, render_tile, j);
     if (rc == SRSW_ENOMEM && *nw > 1) {
         for (int i = 1; i < *nw; i++) { worker_free(d, d->workers[i]); d->workers[i] = NULL; }
         *nw = 1;
@@ -918,6 +917,12 @@ static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
         rc = srsw_pool_run(d->pool, 1, ncols * nrows, render_tile, j);
     }
     return rc;
+}
+
+static int render_pass(render_job *j, uint32_t row0, uint32_t nrows, int *nw) {
+    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
+    j->row0 = row0;
+    return pass_retry(j, nrows, nw, srsw_pool_run(j->d->pool, *nw, ncols * nrows, render_tile, j));
 }
 
 /* Output bytes of a region render (0 for the whole image). */
@@ -949,6 +954,34 @@ int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y,
     return rc;
 }
 
+/* Rows of strip `st` (output rows y0 ..) to fn, max_rows at a time. */
+static int strip_out(const srsw_image *st, uint32_t y0, uint32_t max_rows, srsw_rows_fn fn, void *user) {
+    for (uint32_t done = 0; done < st->height;) {
+        uint32_t k = max_rows && max_rows < st->height - done ? max_rows : st->height - done;
+        if (fn(user, y0 + done, k, (const uint8_t *)st->pixels + (size_t)done * st->stride, st->stride))
+            return SRSW_EIO;
+        done += k;
+    }
+    return SRSW_OK;
+}
+
+/* Tile row r of the job into strip st: started on the pool's threads when
+ * *async (cleared when the pool cannot take it: then it is rendered here). */
+static int row_begin(render_job *j, uint32_t r, srsw_image *st, int nw, int *async) {
+    j->out = st;
+    j->out_y0 = j->yoff[r];
+    j->row0 = r;
+    st->height = j->yoff[r + 1] - j->yoff[r];
+    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
+    if (*async) *async = srsw_pool_start(j->d->pool, nw, ncols, render_tile, j);
+    return SRSW_OK;
+}
+
+static int row_end(render_job *j, int *nw, int async) {
+    if (!async) return render_pass(j, j->row0, 1, nw);
+    return pass_retry(j, 1, nw, srsw_pool_finish(j->d->pool));
+}
+
 int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                              uint32_t max_rows, srsw_rows_fn fn, void *user) {
     uint32_t ow, oh;
@@ -960,35 +993,42 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
     uint32_t ncols = j.sx.t1 - j.sx.t0 + 1, nrows = j.sy.t1 - j.sy.t0 + 1;
     int nw = 1;
     if (!rc) rc = workers_ready(d, ncols, level, region_output_bytes(d, w, ow, oh), &nw);
-    /* one strip holds the tallest tile row */
+    /* a strip holds the tallest tile row; with threads a second one lets
+     * the workers render the next tile row while fn takes this one (when
+     * max_memory has room for it) */
     uint32_t tall = 0;
     for (uint32_t r = 0; r < nrows && !rc; r++)
         if (j.yoff[r + 1] - j.yoff[r] > tall) tall = j.yoff[r + 1] - j.yoff[r];
-    srsw_image strip = {ow, tall, d->h.channels, d->h.bit_depth, 0, NULL};
-    strip.stride = srsw_image_row_bytes(ow, strip.channels, strip.bit_depth);
+    srsw_image strip[2] = {{ow, tall, d->h.channels, d->h.bit_depth, 0, NULL},
+                           {ow, tall, d->h.channels, d->h.bit_depth, 0, NULL}};
+    strip[0].stride = strip[1].stride = srsw_image_row_bytes(ow, d->h.channels, d->h.bit_depth);
     size_t bytes = 0;
-    if (!rc && !size_mul(strip.stride, tall, &bytes)) rc = SRSW_ELIMIT;
+    if (!rc && !size_mul(strip[0].stride, tall, &bytes)) rc = SRSW_ELIMIT;
     if (!rc) {
-        strip.pixels = mem_alloc_scratch(&d->mem, bytes ? bytes : 1);
-        if (!strip.pixels) rc = SRSW_ENOMEM;
+        strip[0].pixels = mem_alloc_scratch(&d->mem, bytes ? bytes : 1);
+        if (!strip[0].pixels) rc = SRSW_ENOMEM;
     }
-    int damaged = SRSW_OK;
+    if (!rc && nw > 1 && nrows > 1) strip[1].pixels = mem_alloc_scratch(&d->mem, bytes ? bytes : 1);
+    int damaged = SRSW_OK, cur = 0, async = 0;
+    if (!rc) rc = row_begin(&j, 0, &strip[0], nw, &async);
+    if (!rc) rc = row_end(&j, &nw, async);
     for (uint32_t r = 0; r < nrows && !rc; r++) {
-        uint32_t rows = j.yoff[r + 1] - j.yoff[r];
-        j.out = &strip;
-        j.out_y0 = j.yoff[r];
-        strip.height = rows;
-        rc = render_pass(&j, r, 1, &nw);
-        if (!rc && !damaged) damaged = workers_verdict(d, nw);
-        for (uint32_t done = 0; done < rows && !rc;) {
-            uint32_t k = max_rows && max_rows < rows - done ? max_rows : rows - done;
-            if (fn(user, j.yoff[r] + done, k, (const uint8_t *)strip.pixels + (size_t)done * strip.stride,
-                   strip.stride))
-                rc = SRSW_EIO;
-            done += k;
+        if (!damaged) damaged = workers_verdict(d, nw);
+        /* the next row: at once on the threads when there is a second
+         * strip, else after this one is out */
+        async = strip[1].pixels != NULL;
+        int next = r + 1 < nrows;
+        if (next && async) rc = row_begin(&j, r + 1, &strip[1 - cur], nw, &async);
+        int orc = strip_out(&strip[cur], j.yoff[r], max_rows, fn, user);
+        if (next && !rc) {
+            if (!strip[1].pixels) row_begin(&j, r + 1, &strip[cur], nw, &async);
+            rc = row_end(&j, &nw, async);
         }
+        if (!rc) rc = orc;
+        if (strip[1].pixels) cur = 1 - cur;
     }
-    mem_free(&d->mem, strip.pixels);
+    mem_free(&d->mem, strip[0].pixels);
+    mem_free(&d->mem, strip[1].pixels);
     job_free(&j);
     return rc ? rc : damaged;
 }

@@ -135,6 +135,21 @@ typedef struct enc_worker {
     double t_transform, t_entropy, t_bound;   /* seconds in encode_tile's stages */
 } enc_worker;
 
+/* One pass over some tiles: the header (its steps) and where the coded
+ * bytes go; trials have their own of both. */
+typedef struct enc_job {
+    srsw_encoder *e;
+    const rsw_header *h;
+    const srsw_image *img;  /* the source rows ... */
+    uint32_t img_y0;        /* ... from this image row on */
+    obuf *segs;             /* [s * ntiles + t] */
+    const uint32_t *only;   /* job k: tile only[k]; NULL: tile first + k */
+    uint32_t first;
+    int final;              /* the file's pass: bounds measured, tiles verified */
+    int theta64;
+    double lambda;
+} enc_job;
+
 struct srsw_encoder {
     srsw_mem mem;               /* every allocation of the encode */
     srsw_encode_options opt;
@@ -150,26 +165,19 @@ struct srsw_encoder {
     obuf *out_buf;              /* srsw_encode: the output, reserved at its size */
     srsw_image strip;           /* rows strip_y0 .. strip_y0 + strip.height - 1 (owned) */
     uint32_t strip_y0, strip_fill;
+    /* With threads, a strip's tile row is coded on the pool while the
+     * caller fills the other strip: strip_busy and its job (pending) */
+    srsw_pool *pool;
+    uint8_t *strip_spare;       /* the second strip's rows, or NULL */
+    srsw_image strip_busy;
+    enc_job pending;
+    int pending_on;
     uint32_t rows_in;           /* rows received */
     srsw_metadata *meta;        /* copies */
     size_t nmeta;
     double t0;
 };
 
-/* One pass over some tiles: the header (its steps) and where the coded
- * bytes go; trials have their own of both. */
-typedef struct enc_job {
-    srsw_encoder *e;
-    const rsw_header *h;
-    const srsw_image *img;  /* the source rows ... */
-    uint32_t img_y0;        /* ... from this image row on */
-    obuf *segs;             /* [s * ntiles + t] */
-    const uint32_t *only;   /* job k: tile only[k]; NULL: tile first + k */
-    uint32_t first;
-    int final;              /* the file's pass: bounds measured, tiles verified */
-    int theta64;
-    double lambda;
-} enc_job;
 
 /* The caller's hooks, as the encoder keeps them (coded segments are
  * allocated with them directly, like srsw_encode's output). */
@@ -477,7 +485,38 @@ static int run_tiles(srsw_encoder *e, const rsw_header *h, obuf *segs, const uin
                      uint32_t count, const srsw_image *img, uint32_t img_y0, int final) {
     enc_job j = {e, h, img, img_y0, segs, tiles, first, final, THETA64, LAMBDA};
     int nw = (uint32_t)e->nw < count ? e->nw : (int)count;
-    return srsw_parallel_for(nw, count, encode_tile, &j);
+    return srsw_pool_run(e->pool, nw, count, encode_tile, &j);
+}
+
+/* The tile row started on the pool, done (its result). */
+static int pending_finish(srsw_encoder *e) {
+    if (!e->pending_on) return SRSW_OK;
+    e->pending_on = 0;
+    int rc = srsw_pool_finish(e->pool);
+    e->strip_spare = e->strip_busy.pixels;
+    e->strip_busy.pixels = NULL;
+    return rc;
+}
+
+/* Tile row ty of the strip: on the pool's threads while the caller fills
+ * the spare strip, when there is one; else here. */
+static int strip_code(srsw_encoder *e, uint32_t ty) {
+    const rsw_header *h = &e->h;
+    int rc = pending_finish(e);
+    if (rc || !e->strip_spare)
+        return rc ? rc : run_tiles(e, h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
+    e->strip_busy = e->strip;
+    e->strip.pixels = e->strip_spare;
+    e->strip_spare = NULL;
+    e->pending = (enc_job){e, h, &e->strip_busy, e->strip_y0, e->segs, NULL, ty * h->tiles_x, 1, THETA64, LAMBDA};
+    int nw = (uint32_t)e->nw < h->tiles_x ? e->nw : (int)h->tiles_x;
+    e->pending_on = srsw_pool_start(e->pool, nw, h->tiles_x, encode_tile, &e->pending);
+    if (!e->pending_on) {
+        rc = srsw_parallel_for(1, h->tiles_x, encode_tile, &e->pending);
+        e->strip_spare = e->strip_busy.pixels;
+        e->strip_busy.pixels = NULL;
+    }
+    return rc;
 }
 
 /* ---- set-up ------------------------------------------------------------------- */
@@ -627,6 +666,8 @@ static int choose_steps(srsw_encoder *e, const uint32_t *tiles, uint32_t count, 
 
 static void encoder_free(srsw_encoder *e) {
     srsw_mem *m = &e->mem;
+    pending_finish(e);   /* its threads use what is freed below */
+    srsw_pool_destroy(e->pool);
     segs_release(e->segs, seg_slots(&e->h));
     mem_free(m, e->segs);
     mem_free(m, e->tile_bounds);
@@ -638,7 +679,7 @@ static void encoder_free(srsw_encoder *e) {
     }
     for (size_t i = 0; i < e->nmeta; i++) mem_free(m, (void *)(uintptr_t)e->meta[i].data);
     mem_free(m, e->meta);
-    if (!e->whole) mem_free(m, e->strip.pixels);
+    if (!e->whole) { mem_free(m, e->strip.pixels); mem_free(m, e->strip_spare); }
 }
 
 void srsw_encoder_destroy(srsw_encoder *e) {
@@ -693,7 +734,10 @@ static int encoder_open(uint32_t width, uint32_t height, uint32_t channels, uint
         size_t bytes;
         if (!size_mul(row_bytes, e->strip.height, &bytes)) rc = SRSW_ELIMIT;
         else if (!(e->strip.pixels = mem_alloc_scratch(&e->mem, bytes))) rc = SRSW_ENOMEM;
+        /* the second strip is optional: without it, rows wait for the coding */
+        if (!rc && e->nw > 1 && h.tiles_y > 1) e->strip_spare = mem_alloc_scratch(&e->mem, bytes);
     }
+    if (!rc) rc = srsw_pool_create(&e->pool, e->nw, &e->mem);
     if (!rc) rc = workers_ready(e);
     /* lossy files know their steps now; bounded ones after their trials */
     if (!rc && opt.max_error < 0) rc = choose_steps(e, NULL, 0, NULL, 0);
@@ -736,7 +780,7 @@ static int strip_done(srsw_encoder *e) {
         uint32_t sample[TRIAL_TILES];
         rc = choose_steps(e, sample, trial_sample(h->tiles_x, sample), &e->strip, e->strip_y0);
     }
-    if (!rc) rc = run_tiles(e, &e->h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
+    if (!rc) rc = strip_code(e, ty);
     e->strip_y0 += e->strip_fill;
     e->strip_fill = 0;
     return rc;
@@ -903,6 +947,8 @@ int srsw_encoder_finish(srsw_encoder *e, srsw_write_fn write, void *user, srsw_e
     if (!e || !write) return SRSW_EINVAL;
     if (e->err) return e->err;
     if (e->rows_in != e->h.height) return e->err = SRSW_EINVAL;   /* rows missing */
+    int prc = pending_finish(e);
+    if (prc) return e->err = prc;
     sink *k = mem_alloc_scratch(&e->mem, sizeof *k);
     if (!k) return e->err = SRSW_ENOMEM;
     k->write = write; k->user = user; k->fill = 0; k->rc = SRSW_OK;

@@ -144,8 +144,8 @@ int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem) {
 
 int srsw_pool_size(const srsw_pool *p) { return p ? p->nthreads + 1 : 1; }
 
-int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
-    if (!p || workers <= 1 || n <= 1 || p->nthreads == 0) return srsw_parallel_for(1, n, fn, arg);
+int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
+    if (!p || workers <= 1 || n <= 1 || p->nthreads == 0) return 0;
     pthread_mutex_lock(&p->lock);
     p->job.next = 0; p->job.n = n; p->job.rc = 0; p->job.fn = fn; p->job.arg = arg;
     p->active = workers - 1 < p->nthreads ? workers - 1 : p->nthreads;
@@ -153,12 +153,21 @@ int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint3
     p->gen++;
     pthread_cond_broadcast(&p->wake);
     pthread_mutex_unlock(&p->lock);
+    return 1;
+}
+
+int srsw_pool_finish(srsw_pool *p) {
     pool_work(p, 0);
     pthread_mutex_lock(&p->lock);
     while (p->running > 0) pthread_cond_wait(&p->done, &p->lock);
     int rc = p->job.rc;
     pthread_mutex_unlock(&p->lock);
     return rc;
+}
+
+int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
+    if (!srsw_pool_start(p, workers, n, fn, arg)) return srsw_parallel_for(1, n, fn, arg);
+    return srsw_pool_finish(p);
 }
 
 void srsw_pool_destroy(srsw_pool *p) {

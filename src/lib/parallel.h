@@ -25,5 +25,13 @@ int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem);
 int srsw_pool_size(const srsw_pool *p);   /* workers, 1 for NULL */
 /* srsw_parallel_for on the pool's threads, at most `workers` of them. */
 int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
+/* The same in two steps, so that the caller can do other work while the
+ * pool's threads (workers 1 ..) start on the items: srsw_pool_start
+ * returns at once (1 when the job was started, 0 when the pool cannot
+ * take it: then run it with srsw_pool_run), srsw_pool_finish works on the
+ * items left as worker 0 and returns the job's result once every item is
+ * done.  A started job must be finished before the next. */
+int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
+int srsw_pool_finish(srsw_pool *p);
 void srsw_pool_destroy(srsw_pool *p);
 #endif

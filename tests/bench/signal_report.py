@@ -23,6 +23,9 @@ import wave
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bdrate  # noqa: E402  (tests/bench/bdrate.py)
+
 NOTES = []
 FAILS = []
 
@@ -619,6 +622,64 @@ def rules(B, items, cfiles, Dsig, Dcur):
     return out
 
 
+def coords_table(B, items, cfiles, qs=(20, 35, 50, 65, 80)):
+    """Lossy files in the paper's and in orthonormal coordinates: BD-rate per
+    input and rule (PSNR over the peak-to-peak range of the values)."""
+    log("coordinates table")
+    rl, crl = ["cubic", "chaikin", "faber"], ["cubic", "chaikin", "faber", "dlg"]
+    out = ["### Lossy files: orthonormal against the paper's coordinates\n",
+           "`rswenc -q Q --filter R --coords paper|ortho` for Q = %s; rate = bits per value, PSNR over the "
+           "peak-to-peak range of the input's values (CSVs as their numeric columns; curves `--curve --closed`, "
+           "x and y), both measured on `rswdec`'s output. Each cell is the BD-rate of `--coords ortho` against "
+           "`--coords paper` (negative: orthonormal coordinates need fewer bits for the same PSNR), the "
+           "reason `--coords auto` codes lossy files in orthonormal coordinates. '–' = rule not run.\n"
+           % ", ".join(str(q) for q in qs)]
+    out.append("| input | " + " | ".join(crl) + " |")
+    out.append("|---|" + "---|" * len(crl))
+
+    def values(path, kind):
+        if kind == "wav":
+            return read_wav(path)[0].astype(np.float64).ravel()
+        cols = numeric_columns(path)
+        if kind == "curve":
+            cols = [c for c in cols if c[0] in ("x", "y")]
+        return np.concatenate([c[2].astype(np.float64) for c in cols])
+
+    def curve_of(src, kind, args, ref, tag):
+        pts = []
+        for q in qs:
+            r = B.rsw_enc(src, ["-q", str(q)] + args, tag)
+            d = r and B.rsw_dec(r, "wav" if kind == "wav" else "csv", tag)
+            if not d:
+                return None
+            got = values(d, kind)
+            if got.shape != ref.shape:
+                fail("%s %s: decoded %d values, not %d" % (tag, " ".join(args), got.size, ref.size))
+                return None
+            mse = float(np.mean((got - ref) ** 2))
+            pp = float(ref.max() - ref.min()) or 1.0
+            pts.append((os.path.getsize(r) * 8.0 / ref.size, 10 * math.log10(pp * pp / max(mse, 1e-12))))
+        return pts
+
+    rows = [(it["name"], it["numpath"] or it["path"], it["kind"], rl, []) for it in items]
+    rows += [(os.path.basename(f), f, "curve", crl, ["--curve", "--closed"]) for f in cfiles]
+    for name, src, kind, rules_, extra in rows:
+        ref = values(src, kind)
+        cells = []
+        for r in crl:
+            if r not in rules_:
+                cells.append("–")
+                continue
+            a = extra + ["--filter", r]
+            pa = curve_of(src, kind, a + ["--coords", "paper"], ref, name)
+            po = curve_of(src, kind, a + ["--coords", "ortho"], ref, name)
+            bd = bdrate.bd_rate(pa, po) if pa and po else None
+            cells.append("FAIL" if bd is None else "%+.1f %%" % bd)
+        out.append("| %s | %s |" % (name, " | ".join(cells)))
+    out.append("")
+    return out
+
+
 # ---------------------------------------------------------------------------
 def main():
     ap = argparse.ArgumentParser()
@@ -663,6 +724,7 @@ def main():
         note("no curve in %s" % cdir)
     if items or cfiles:
         body += rules(B, items, cfiles, a.rule_d, a.rule_curve_d)
+        body += coords_table(B, items, cfiles)
     if a.svg and cfiles:
         f = next((c for c in cfiles if "glyph_g" in c), cfiles[0])
         r = B.rsw_enc(f, ["--lossless", "--curve", "--closed", "--method", "pyramid"], "svg")
