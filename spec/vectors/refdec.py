@@ -388,74 +388,45 @@ def from_ortho(f, v, vmax):  # §10.4, in place
         v[j] = clamp(t, -vmax, vmax)
 
 
-def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax):  # §10.7
-    cw, ch = axis_len(w, L), axis_len(h, L)
-    a = dequant_ll(tp['LL'], step(steps['LL']), vmax)
-    for l in range(L, K, -1):
-        mw, mh = axis_len(w, l - 1), axis_len(h, l - 1)
-        nw, ew = coarse_len(mw), detail_len(mw)
-        tx = Line.get(ext(mw)) if splits(mw) else None
-        ty = Line.get(ext(mh)) if splits(mh) else None
-        B = {}
-        for o in range(3):
-            bw, bh = band_size(w, h, l, o)
-            if bw == 0:
-                B[o] = []
-                continue
-            if not have[l]:
-                B[o] = [0] * (bw * bh)
-                continue
-            b = dequant_detail(tp[(l, o)], step(steps[(l, o)]), rho, vmax)
-            if coords == 1:
-                fx = (tx.fp if o == 1 else tx.fq) if tx else None
-                fy = (ty.fp if o == 0 else ty.fq) if ty else None
-                if fy:
-                    for x in range(bw):
-                        col = b[x::bw]
-                        from_ortho(fy, col, vmax)
-                        b[x::bw] = col
-                if fx:
-                    for y in range(bh):
-                        row = b[y * bw:(y + 1) * bw]
-                        from_ortho(fx, row, vmax)
-                        b[y * bw:(y + 1) * bw] = row
-            B[o] = b
-        # vertical: lo is (rows) x nw, hi rows x ew; keep rows 0..mh-1
-        if ty:
-            nh, eh = ty.n, ty.e
-            lo = [[0] * nw for _ in range(mh)]
-            for j in range(nw):
-                col = ty.synth([a[i * nw + j] for i in range(nh)], [B[1][i * nw + j] for i in range(eh)], vmax)
-                for i in range(mh): lo[i][j] = col[i]
-            hi = [[0] * ew for _ in range(mh)]
-            for j in range(ew):
-                col = ty.synth([B[0][i * ew + j] for i in range(nh)], [B[2][i * ew + j] for i in range(eh)], vmax)
-                for i in range(mh): hi[i][j] = col[i]
-        else:
-            lo = [a[i * nw:(i + 1) * nw] for i in range(mh)]
-            hi = [B[0][i * ew:(i + 1) * ew] for i in range(mh)] if ew else [[] for _ in range(mh)]
-        a = []
-        for y in range(mh):
-            a += tx.synth(lo[y], hi[y], vmax)[:mw] if tx else lo[y]
-        cw, ch = mw, mh
-    return [(v + 128) >> 8 for v in a], cw, ch
-
-
 def rule_from_ortho(f, v, vmax):  # §10.9: §17.4 (d) (clamps at ±2^36), then every value clamped to ±VMAX
     sig_from_ortho(f, v)
     v[:] = [clamp(x, -vmax, vmax) for x in v]
 
 
-def inverse_plane_rule(tp, rule, w, h, L, steps, rho, coords, K, have, vmax):  # §10.9: filter 2 and 3
-    """As inverse_plane, on the open lines of §17.3 (SigLine, below) with
-    the integer factors of §17.4 (of P^T P too) and the clamps to VMAX."""
+class CubicLines:  # §10: the lines, factors and coordinate change of filter 1
+    @staticmethod
+    def line(m):
+        return Line.get(ext(m)) if splits(m) else None
+
+    @staticmethod
+    def factor(t, which):
+        return t.fp if which == 'P' else t.fq
+
+    change = staticmethod(from_ortho)
+
+
+class RuleLines:  # §10.9: those of filter 2 and 3, on the open lines of §17.3 (SigLine, below)
+    def __init__(self, rule):
+        self.rule = rule
+
+    def line(self, m):
+        return SigLine.get(self.rule, 0, m) if splits(m, self.rule) else None
+
+    @staticmethod
+    def factor(t, which):
+        return t.factor(which)
+
+    change = staticmethod(rule_from_ortho)
+
+
+def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax, rule=1):  # §10.7, and §10.9 for filter 2, 3
+    lines = CubicLines if rule == 1 else RuleLines(rule)
     cw, ch = axis_len(w, L, rule), axis_len(h, L, rule)
     a = dequant_ll(tp['LL'], step(steps['LL']), vmax)
     for l in range(L, K, -1):
         mw, mh = axis_len(w, l - 1, rule), axis_len(h, l - 1, rule)
         nw, ew = coarse_len(mw, rule), detail_len(mw, rule)
-        tx = SigLine.get(rule, 0, mw) if splits(mw, rule) else None
-        ty = SigLine.get(rule, 0, mh) if splits(mh, rule) else None
+        tx, ty = lines.line(mw), lines.line(mh)
         B = {}
         for o in range(3):
             bw, bh = band_size(w, h, l, o, rule)
@@ -467,20 +438,20 @@ def inverse_plane_rule(tp, rule, w, h, L, steps, rho, coords, K, have, vmax):  #
                 continue
             b = dequant_detail(tp[(l, o)], step(steps[(l, o)]), rho, vmax)
             if coords == 1:                           # along y first (columns), then along x (rows)
-                fx = tx.factor('P' if o == 1 else 'Q') if tx else None
-                fy = ty.factor('P' if o == 0 else 'Q') if ty else None
+                fx = lines.factor(tx, 'P' if o == 1 else 'Q') if tx else None
+                fy = lines.factor(ty, 'P' if o == 0 else 'Q') if ty else None
                 if fy:
                     for x in range(bw):
                         col = b[x::bw]
-                        rule_from_ortho(fy, col, vmax)
+                        lines.change(fy, col, vmax)
                         b[x::bw] = col
                 if fx:
                     for y in range(bh):
                         row = b[y * bw:(y + 1) * bw]
-                        rule_from_ortho(fx, row, vmax)
+                        lines.change(fx, row, vmax)
                         b[y * bw:(y + 1) * bw] = row
             B[o] = b
-        # vertical: [LL; LH] -> lo (mh rows of nw), [HL; HH] -> hi (mh rows of ew); the first mh of f values
+        # vertical: [LL; LH] -> lo (mh rows of nw), [HL; HH] -> hi (mh rows of ew); the first mh values
         if ty:
             nh, eh = ty.n, ty.e
             lo = [[0] * nw for _ in range(mh)]
@@ -494,7 +465,7 @@ def inverse_plane_rule(tp, rule, w, h, L, steps, rho, coords, K, have, vmax):  #
         else:
             lo = [a[i * nw:(i + 1) * nw] for i in range(mh)]
             hi = [B[0][i * ew:(i + 1) * ew] for i in range(mh)] if ew else [[] for _ in range(mh)]
-        # horizontal: the first mw of f values per row
+        # horizontal: the first mw values per row
         a = []
         for y in range(mh):
             a += tx.synth(lo[y], hi[y], vmax)[:mw] if tx else lo[y]
@@ -1122,12 +1093,9 @@ def render_tile(H, tile, K):
     for p in range(C):
         if k == 0:
             planes.append([0] * (ow * oh))
-        elif rule == 1:
+        else:
             planes.append(inverse_plane(tile['planes'][p], w, h, L, H['steps'][p], H['rho'], H['coords'], K, have,
-                                        vmax_of(H))[0])
-        else:                # §10.9: filter 2 (Chaikin) or 3 (Faber)
-            planes.append(inverse_plane_rule(tile['planes'][p], rule, w, h, L, H['steps'][p], H['rho'], H['coords'],
-                                             K, have, vmax_of(H))[0])
+                                        vmax_of(H), rule)[0])
     mid = (maxv + 1) // 2 if k == 0 else 0
     out = []
     for i in range(ow * oh):  # §11.3

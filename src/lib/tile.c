@@ -107,6 +107,21 @@ static void band_factors(const tf_line *lx, const tf_line *ly, int o, int coords
     if (ly) *fy = o == BAND_HL ? &ly->fp : &ly->fq;
 }
 
+void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant *tq) {
+    if (tq->defer) return;
+    uint64_t s = q_code_step(code);
+    for (size_t i = 0; i < n; i++) band[i] = q_quant(band[i], s, tq->theta64);
+}
+
+size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile_quant *tq, uint32_t l, int o,
+                         int have, const srsw_dsp *dsp, int32_t *dst, uint32_t *bw, uint32_t *bh) {
+    tile_band_size(tp->rule, tp->w, tp->h, l, o, bw, bh);
+    size_t n = (size_t)*bw * *bh;
+    if (n && !have) memset(dst, 0, n * sizeof *dst);
+    else if (n) dsp->dequant(tp->band[l][o], n, q_code_step(st->detail[l][o]), tq->rho, tq->vmax, dst);
+    return n;
+}
+
 /* ---- encoder ------------------------------------------------------------ */
 
 /* Columns analysed together: a strip of them stays in cache. */
@@ -179,9 +194,7 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_to_ortho(dsp, fx, fy, band[o], bw, bh, tmp);
-            uint64_t s = q_code_step(st->detail[l][o]);
-            if (!tq->defer)
-                for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
+            tile_band_quantize(band[o], (size_t)bw * bh, st->detail[l][o], tq);
         }
         cw = nw; ch = nh;
     }
@@ -237,14 +250,10 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         size_t off = 0;
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
             band[o] = bands + off;
-            size_t n = (size_t)bw * bh;
+            size_t n = tile_band_dequant(tp, st, tq, l, o, have_level[l], dsp, band[o], &bw, &bh);
             off += n;
-            if (!n) continue;
-            if (!have_level[l]) { memset(band[o], 0, n * sizeof(int32_t)); continue; }
-            uint64_t bs = q_code_step(st->detail[l][o]);
-            dsp->dequant(tp->band[l][o], n, bs, tq->rho, vmax, band[o]);
+            if (!n || !have_level[l]) continue;
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
             /* back from the orthonormal coordinates: y, then x */

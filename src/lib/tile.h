@@ -110,6 +110,12 @@ int tile_forward_rule(tf_cache *tc, const int32_t *samples, const plane_steps *s
 int tile_inverse_rule(tf_cache *tc, const tile_plane *tp, const plane_steps *st, const tile_quant *tq,
                       uint32_t level, const uint8_t *have_level, int32_t *out, tile_scratch *scr);
 int tile_synthesis_norm_rule(tf_cache *tc, int rule, uint32_t l, int kind, int coords, double *norm);
+/* Shared by both transforms: band o of level l quantized in place with
+ * its step (unless tq->defer), and dequantized (normative) into dst, or
+ * zero when the level is missing; the latter returns the band's size. */
+void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant *tq);
+size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile_quant *tq, uint32_t l, int o,
+                         int have, const srsw_dsp *dsp, int32_t *dst, uint32_t *bw, uint32_t *bh);
 /* fx_round_shift(v, TF_FRAC) of n values (to integer samples). */
 void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out);
 /* Scratch of a tile_inverse at `level`: bytes of each of its large arrays

@@ -113,9 +113,7 @@ int tile_forward_rule(tf_cache *tc, const int32_t *samples, const plane_steps *s
             const sd_ldl *fx, *fy;
             rule_band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_ortho(fx, fy, band[o], bw, bh, 0, TF_VMAX, line);
-            uint64_t s = q_code_step(st->detail[l][o]);
-            if (!tq->defer)
-                for (size_t i = 0; i < (size_t)bw * bh; i++) band[o][i] = q_quant(band[o][i], s, tq->theta64);
+            tile_band_quantize(band[o], (size_t)bw * bh, st->detail[l][o], tq);
         }
         cw = nw; ch = nh;
     }
@@ -179,13 +177,10 @@ int tile_inverse_rule(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         size_t off = 0;
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            tile_band_size(rule, w, h, l, o, &bw, &bh);
             band[o] = bands + off;
-            size_t n = (size_t)bw * bh;
+            size_t n = tile_band_dequant(tp, st, tq, l, o, have_level[l], dsp, band[o], &bw, &bh);
             off += n;
-            if (!n) continue;
-            if (!have_level[l]) { memset(band[o], 0, n * sizeof(int32_t)); continue; }
-            dsp->dequant(tp->band[l][o], n, q_code_step(st->detail[l][o]), tq->rho, vmax, band[o]);
+            if (!n || !have_level[l]) continue;
             const sd_ldl *fx, *fy;
             rule_band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_ortho(fx, fy, band[o], bw, bh, 1, vmax, line);
