@@ -161,7 +161,10 @@ demo: all
 	./rswdec --info build/sample.rsw
 	@echo "demo: wrote build/sample.rsw, build/sample_decoded.png, build/sample_level2.png"
 
+# The per-kernel table of the speed section comes from test_checkasm --bench
+# (it needs cmocka: without it the bench runs and says the table is missing).
 bench: all
+	@$(MAKE) --no-print-directory build/tests/test_checkasm || echo "bench: test_checkasm not built (cmocka missing?): no per-kernel table"
 	bash tests/bench/run.sh
 
 # Fuzzers need clang with libFuzzer.

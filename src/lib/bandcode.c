@@ -258,32 +258,72 @@ static int ll_unpredict(int32_t *q, uint32_t w, uint32_t h) {
  * sign and magnitude (it needs no zero decision), then the values after it
  * one by one as usual.  At about 1 bit per sample most of a fine
  * band is such groups: one decision instead of eight, and no context to
- * form.  The contexts are read from a padded plane of values clipped to
- * +-15, so that neighbours need no bounds tests. */
+ * form.
+ *
+ * How it is computed (not normative: any order giving the same contexts
+ * will do).  Each position's neighbourhood sum is A + 2|W| + |WW|, with
+ * the "above" sum A = 2|N| + |NW| + |NE| + |NN| (values clipped to +-15,
+ * +-127 in a wide band) and |W|, |WW| carried in registers along the row.
+ * The above sums are not gathered: a nonzero value adds its share to the
+ * sums of the two rows below it when it is coded (three rolling rows of
+ * sums), so that zeros, most of a band, cost nothing there.  A group is
+ * quiet when W, WW and its eight above sums are zero.  The signs of W and N
+ * come from two rolling rows of clipped values.  The loops are compiled
+ * once for each kind of band (parent or not, luma or not, wide or not), so
+ * that the per-position work has no tests of the band's kind. */
 
-/* The clipped plane: rows of w + 4 (2 zero columns each side), 2 zero rows
- * on top; (x, y) of the band is at plane[(y + 2) * S + x + 2]. */
-typedef struct bc2_plane { int8_t *p; size_t S; } bc2_plane;
+/* The band's rolling rows, reused from band to band. */
+typedef struct bc2_plane {
+    uint16_t *sums;   /* 3 rows of SS = w + BC_GROUP + 2: above sums, x = 0 at index 1 */
+    int8_t *vals;     /* 2 rows of S = w + 4: clipped values, x = 0 at index 2 */
+    size_t S, SS;
+} bc2_plane;
 
-static int bc2_plane_make(bc_work *wk, uint32_t w, uint32_t h, bc2_plane *pl) {
+static int bc2_plane_make(bc_work *wk, uint32_t w, bc2_plane *pl) {
     pl->S = (size_t)w + 4;
-    size_t n = pl->S * ((size_t)h + 2);
-    pl->p = mem_reuse_get(wk->mem, &wk->plane, n);
-    if (!pl->p) return SRSW_ENOMEM;
-    memset(pl->p, 0, 2 * pl->S);
+    pl->SS = (size_t)w + BC_GROUP + 2;
+    size_t sums = 3 * pl->SS * sizeof(uint16_t), vals = 2 * pl->S;
+    /* the sums first, so that they stay aligned */
+    uint8_t *m = mem_reuse_get(wk->mem, &wk->plane, sums + vals);
+    if (!m) return SRSW_ENOMEM;
+    memset(m, 0, sums + vals);
+    pl->sums = (uint16_t *)(void *)m;
+    pl->vals = (int8_t *)(m + sums);
     return SRSW_OK;
-}
-
-/* Row y of the plane, its pads cleared; returns the position of x = 0. */
-static inline int8_t *bc2_row(bc2_plane *pl, uint32_t y, uint32_t w) {
-    int8_t *r = pl->p + ((size_t)y + 2) * pl->S;
-    r[0] = r[1] = 0;
-    r[w + 2] = r[w + 3] = 0;
-    return r + 2;
 }
 
 static inline uint32_t abs8(int8_t v) { return (uint32_t)(v < 0 ? -v : v); }
 static inline int sgn8(int8_t v) { return (v > 0) - (v < 0); }
+
+/* The rows of one row of the band. */
+typedef struct bc2_rows {
+    int8_t *cur;            /* row y's values, x = 0 at cur[0] (cur[-2], cur[-1], cur[w], cur[w+1] zero) */
+    const int8_t *up;       /* row y - 1's (zeros above the band) */
+    const uint16_t *above;  /* above sums of row y */
+    uint16_t *next, *next2; /* sums of rows y + 1 and y + 2 (index -1 .. w valid) */
+} bc2_rows;
+
+/* Row y: its values cleared, the sums of row y + 2 cleared. */
+static bc2_rows bc2_row(bc2_plane *pl, uint32_t y) {
+    bc2_rows r;
+    r.cur = pl->vals + 2 + (size_t)(y & 1) * pl->S;
+    r.up = pl->vals + 2 + (size_t)(~y & 1) * pl->S;
+    memset(r.cur - 2, 0, pl->S);
+    uint16_t *s0 = pl->sums + 1;
+    r.above = s0 + (size_t)(y % 3) * pl->SS;
+    r.next = s0 + (size_t)((y + 1) % 3) * pl->SS;
+    r.next2 = s0 + (size_t)((y + 2) % 3) * pl->SS;
+    memset(r.next2 - 1, 0, pl->SS * sizeof *r.next2);
+    return r;
+}
+
+/* A value of clipped magnitude m at x: its share of the sums below. */
+static inline void bc2_spread(const bc2_rows *r, uint32_t x, uint32_t m) {
+    r->next[(ptrdiff_t)x - 1] = (uint16_t)(r->next[(ptrdiff_t)x - 1] + m);
+    r->next[x] = (uint16_t)(r->next[x] + 2 * m);
+    r->next[x + 1] = (uint16_t)(r->next[x + 1] + m);
+    r->next2[x] = (uint16_t)(r->next2[x] + m);
+}
 
 /* Parent buckets at the child's resolution, rows of (w >> 1) + 2, so that
  * the bucket of child (x, y) is pmap[min(y >> 1, ph - 1)][x >> 1]. */
@@ -335,15 +375,10 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
 }
 
 /* The buffers of one band, for encoder and decoder alike. */
-static int bc2_band_begin(bc_work *wk, const bc_parent *parent, uint32_t w, uint32_t h, bc2_plane *pl,
-                          bc2_parent *pp) {
-    int rc = bc2_plane_make(wk, w, h, pl);
+static int bc2_band_begin(bc_work *wk, const bc_parent *parent, uint32_t w, bc2_plane *pl, bc2_parent *pp) {
+    int rc = bc2_plane_make(wk, w, pl);
     return rc ? rc : bc2_parent_make(wk, parent, w, pp);
 }
-
-/* Does the group at x take the group decision (x = 0 mod 8, in the band,
- * every causal neighbour zero)? */
-static inline int bc2_group_here(const int8_t *row, size_t S, uint32_t x, uint32_t w);
 
 static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
     if (!pp->p) return NULL;
@@ -351,20 +386,16 @@ static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
     return pp->p + (size_t)(py < pp->ph ? py : pp->ph - 1) * pp->S;
 }
 
-/* Context of the value at c (its plane position), parent bucket pb. */
-/* Neighbourhood sum s (0..120) -> bucket, without the test of zbucket. */
+/* Neighbourhood sum s (0..120) -> bucket. */
 static const uint8_t zb_tab[121] = {
     0, 1, 2, 3, 4, 5, 5, 6, 6, 6, 7, 7, 7, 7, 7, 8, 8, 8, 8, 8, 8, 8, 8, 9, 9, 9, 9, 9, 9, 9, 9,
     9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
     9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9,
     9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9};
-/* Bucket of the neighbourhood sum of the value at plane position c: all the
- * zero decision needs, with the parent bucket. */
-static inline int bc2_zbucket(const int8_t *c, size_t S, int side) {
-    const ptrdiff_t s1 = (ptrdiff_t)S;
-    uint32_t s = 2 * abs8(c[-1]) + 2 * abs8(c[-s1]) + abs8(c[-s1 - 1]) + abs8(c[-s1 + 1]) + abs8(c[-2]) +
-                 abs8(c[-2 * s1]);
-    if (!(side & BC2_WIDE)) return zb_tab[s];
+/* Bucket of the neighbourhood sum s = above + 2|W| + |WW|: all the zero
+ * decision needs, with the side. */
+static inline int bc2_zbucket(uint32_t s, int wide) {
+    if (!wide) return zb_tab[s];
     /* wide: half steps of log2 s, 0..20 for s <= 8 * 127 */
     if (s == 0) return 0;
     int k = 31 - __builtin_clz(s);
@@ -372,8 +403,8 @@ static inline int bc2_zbucket(const int8_t *c, size_t S, int side) {
 }
 
 /* Plane value of v: clipped to +-15, or +-127 in a wide band. */
-static inline int8_t bc2_clip(int32_t v, int side) {
-    int32_t m = side & BC2_WIDE ? 127 : 15;
+static inline int8_t bc2_clip(int32_t v, int wide) {
+    int32_t m = wide ? 127 : 15;
     return (int8_t)(v > m ? m : v < -m ? -m : v);
 }
 
@@ -388,9 +419,12 @@ typedef struct bc2_sides {
     int wide;              /* BC2_WIDE or 0 */
 } bc2_sides;
 
-static inline int bc2_side(const bc2_sides *sd, uint32_t x) {
-    int side = (sd->prow ? sd->prow[x >> 1] : 0) | sd->wide;
-    if (sd->lrow) {
+/* The kind of a band: which sides it has (constants in the loops). */
+enum { BK_PARENT = 1, BK_LUMA = 2, BK_WIDE = 4, BK_KINDS = 8 };
+
+static inline int bc2_side(const bc2_sides *sd, uint32_t x, int kind) {
+    int side = (kind & BK_PARENT ? sd->prow[x >> 1] : 0) | (kind & BK_WIDE ? BC2_WIDE : 0);
+    if (kind & BK_LUMA) {
         int32_t v = sd->lrow[x];
         uint32_t a = (uint32_t)iabs32(v);
         side |= (a > 2 ? 2 : (int)a) << 2 | ((v > 0) - (v < 0) + 2) << 4;
@@ -403,55 +437,53 @@ static inline int bc2_zctx(int zb, int side) {
     return (side & BC2_WIDE ? zb : zb * 3 + (side & 3)) + 30 * ((side >> 2) & 3);
 }
 
-/* The full context (v1's values, with the luma of the side) from that
- * bucket. */
-static inline nbhd bc2_nbhd(const int8_t *c, size_t S, int zb, int side) {
-    nbhd r;
-    r.zctx = bc2_zctx(zb, side);
-    r.egctx = side & BC2_WIDE ? zb / 5 : (zb + (side & 3)) / 3;
-    if (r.egctx >= BC_EGCTX) r.egctx = BC_EGCTX - 1;
-    r.sctx = 3 * (sgn8(c[-1]) + 1) + (sgn8(c[-(ptrdiff_t)S]) + 1);
-    if ((side >> 4) & 3) r.sctx += 9 * (((side >> 4) & 3) - 1);
-    return r;
+/* The full context (v1's values, with the luma of the side) of the value
+ * at x of the row, from its zero bucket. */
+static inline nbhd bc2_nbhd(const bc2_rows *r, uint32_t x, int zb, int side) {
+    nbhd n;
+    n.zctx = bc2_zctx(zb, side);
+    n.egctx = side & BC2_WIDE ? zb / 5 : (zb + (side & 3)) / 3;
+    if (n.egctx >= BC_EGCTX) n.egctx = BC_EGCTX - 1;
+    n.sctx = 3 * (sgn8(r->cur[(ptrdiff_t)x - 1]) + 1) + (sgn8(r->up[x]) + 1);
+    if ((side >> 4) & 3) n.sctx += 9 * (((side >> 4) & 3) - 1);
+    return n;
 }
 
-static inline nbhd bc2_context(const int8_t *c, size_t S, int side) {
-    return bc2_nbhd(c, S, bc2_zbucket(c, S, side), side);
+/* The neighbourhood sum at x, with |W| and |WW| carried along the row. */
+static inline uint32_t bc2_sum(const bc2_rows *r, uint32_t x, uint32_t mw, uint32_t mww) {
+    return r->above[x] + 2 * mw + mww;
 }
 
-/* Decoder: one value at plane position pos, the zero decision first with
- * only the context it needs; sign and magnitude contexts for a nonzero one
- * (bc2_dec_one, below). */
+static inline uint64_t ld64(const void *p) { uint64_t v; memcpy(&v, p, 8); return v; }
 
-static inline uint64_t ld64(const int8_t *p) { uint64_t v; memcpy(&v, p, 8); return v; }
-static inline uint16_t ld16(const int8_t *p) { uint16_t v; memcpy(&v, p, 2); return v; }
-
-/* May the group at c (x = 0 mod 8, x + 8 <= w) take the group decision? */
-static inline int bc2_quiet(const int8_t *c, size_t S) {
-    const int8_t *n = c - S, *nn = c - 2 * S;
-    return (ld16(c - 2) | ld64(n - 1) | ld16(n + 7) | ld64(nn)) == 0;
-}
-
-static inline int bc2_group_here(const int8_t *row, size_t S, uint32_t x, uint32_t w) {
-    return (x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && bc2_quiet(row + x, S);
+/* Does the group at x take the group decision (x = 0 mod 8, in the band,
+ * W, WW and the rows above zero)? */
+static inline int bc2_group_here(const bc2_rows *r, uint32_t x, uint32_t w, uint32_t mw, uint32_t mww) {
+    return (x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && (mw | mww) == 0 &&
+           (ld64(r->above + x) | ld64(r->above + x + 4)) == 0;
 }
 
 /* Context of a group decision: OR of the parent buckets of its positions. */
-static inline int bc2_group_ctx(const uint8_t *prow, uint32_t x) {
-    if (!prow) return 0;
-    const uint8_t *p = prow + (x >> 1);
+static inline int bc2_group_ctx(const bc2_sides *sd, uint32_t x, int kind) {
+    if (!(kind & BK_PARENT)) return 0;
+    const uint8_t *p = sd->prow + (x >> 1);
     return p[0] | p[1] | p[2] | p[3];
 }
 
-
-
-__attribute__((always_inline)) static inline void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, int8_t *pos, size_t S,
-                                                              int side, int32_t *out) {
-    int zb = bc2_zbucket(pos, S, side);
-    if (!rc_dec_bit(d, &c->zero[cls][bc2_zctx(zb, side)])) { *out = 0; *pos = 0; return; }
-    *out = dec_nonzero(d, c, cls, bc2_nbhd(pos, S, zb, side));
-    *pos = bc2_clip(*out, side);
+/* The sides of row y of a band of that kind. */
+static inline bc2_sides bc2_row_sides(const bc2_parent *pp, const bc_parent *parent, uint32_t y, uint32_t w,
+                                      int kind) {
+    bc2_sides sd = {kind & BK_PARENT ? bc2_parent_row(pp, y) : NULL,
+                    kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL, kind & BK_WIDE ? BC2_WIDE : 0};
+    return sd;
 }
+
+static int bc2_kind(const bc_parent *parent, const bc2_parent *pp) {
+    return (pp->p ? BK_PARENT : 0) | (parent && parent->luma ? BK_LUMA : 0) |
+           (parent && parent->wide ? BK_WIDE : 0);
+}
+
+/* ---- decoder ---- */
 
 /* The tree of a group's first nonzero position: node 1, then 2 + b2, then
  * 4 + 2 b2 + b1; the position is 4 b2 + 2 b1 + b0. */
@@ -461,51 +493,93 @@ static inline uint32_t bc2_dec_first(rc_dec *d, rc_prob *tree) {
     return node - BC_GROUP;
 }
 
-/* A group that is not all zero, at x of the row (plane row `row`, output
- * `out`). */
-static void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, int8_t *row, size_t S, const bc2_sides *sd, uint32_t x,
-                          int32_t *out) {
-    uint32_t k = bc2_dec_first(d, c->first[cls]), end = x + BC_GROUP;
-    memset(out + x, 0, k * sizeof *out);
-    memset(row + x, 0, k);
-    x += k;
-    int side = bc2_side(sd, x);
-    out[x] = dec_nonzero(d, c, cls, bc2_context(row + x, S, side));
-    row[x] = bc2_clip(out[x], side);
-    for (x++; x < end; x++) bc2_dec_one(d, c, cls, row + x, S, bc2_side(sd, x), &out[x]);
+#define BC2_INLINE __attribute__((always_inline)) static inline
+
+/* A nonzero value v at x of the row: its plane value and share of the sums;
+ * returns its clipped magnitude (|W| of the next position). */
+BC2_INLINE uint32_t bc2_put(const bc2_rows *r, uint32_t x, int32_t v, int kind) {
+    int8_t p = bc2_clip(v, kind & BK_WIDE);
+    uint32_t m = abs8(p);
+    r->cur[x] = p;
+    bc2_spread(r, x, m);
+    return m;
 }
 
-int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
-                    const bc_parent *parent, bc_work *wk) {
-    bc2_plane pl;
-    bc2_parent pp;
-    int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
-    if (rc) return rc;
-    const int wide = parent && parent->wide ? BC2_WIDE : 0;
+/* The value at x (out[x] is 0 before), its zero decision first with only
+ * the context it needs; *mw, *mww: |W| and |WW| of the next position. */
+BC2_INLINE void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, const bc2_sides *sd, uint32_t x,
+                            int32_t *out, uint32_t *mw, uint32_t *mww, int kind) {
+    int side = bc2_side(sd, x, kind);
+    int zb = bc2_zbucket(bc2_sum(r, x, *mw, *mww), kind & BK_WIDE);
+    *mww = *mw;
+    *mw = 0;
+    if (rc_dec_bit(d, &c->zero[cls][bc2_zctx(zb, side)])) {
+        out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side));
+        *mw = bc2_put(r, x, out[x], kind);
+    }
+}
+
+/* A group that is not all zero, at x of the row (output `out`, zeros). */
+BC2_INLINE void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, const bc2_sides *sd, uint32_t x,
+                              int32_t *out, uint32_t *mw, uint32_t *mww, int kind) {
+    uint32_t end = x + BC_GROUP;
+    x += bc2_dec_first(d, c->first[cls]);
+    /* W and WW are zero: the group was quiet and its values before x are 0 */
+    int side = bc2_side(sd, x, kind);
+    int zb = bc2_zbucket(r->above[x], kind & BK_WIDE);
+    out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side));
+    *mww = 0;
+    *mw = bc2_put(r, x, out[x], kind);
+    for (x++; x < end; x++) bc2_dec_one(d, c, cls, r, sd, x, out, mw, mww, kind);
+}
+
+BC2_INLINE int bc2_decode_rows(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                               const bc_parent *parent, bc2_plane *pl, const bc2_parent *pp, int kind) {
     for (uint32_t y = 0; y < h; y++) {
-        int8_t *row = bc2_row(&pl, y, w);
-        const uint8_t *prow = bc2_parent_row(&pp, y);
-        const int32_t *lrow = parent && parent->luma ? parent->luma + (size_t)y * w : NULL;
-        const bc2_sides sd = {prow, lrow, wide};
+        const bc2_rows r = bc2_row(pl, y);
+        const bc2_sides sd = bc2_row_sides(pp, parent, y, w, kind);
         int32_t *out = q + (size_t)y * w;
+        /* zeros are not written one by one */
+        memset(out, 0, (size_t)w * sizeof *out);
+        uint32_t mw = 0, mww = 0;
         for (uint32_t x = 0; x < w;) {
-            if (bc2_group_here(row, pl.S, x, w)) {
-                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(sd.prow, x)])) {
-                    bc2_dec_group(d, c, cls, row, pl.S, &sd, x, out);
-                } else {
-                    memset(out + x, 0, BC_GROUP * sizeof *out);
-                    memset(row + x, 0, BC_GROUP);
-                }
+            if (bc2_group_here(&r, x, w, mw, mww)) {
+                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(&sd, x, kind)]))
+                    bc2_dec_group(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
                 x += BC_GROUP;
                 continue;
             }
-            bc2_dec_one(d, c, cls, row + x, pl.S, bc2_side(&sd, x), &out[x]);
+            bc2_dec_one(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
             x++;
         }
         if (rc_dec_overrun(d)) return SRSW_ECORRUPT;
     }
     return SRSW_OK;
 }
+
+/* One copy of the loops for each kind of band. */
+#define BC2_DEC_KIND(k)                                                                                       \
+    static int bc2_decode_k##k(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,            \
+                               const bc_parent *parent, bc2_plane *pl, const bc2_parent *pp) {               \
+        return bc2_decode_rows(d, c, cls, q, w, h, parent, pl, pp, k);                                      \
+    }
+BC2_DEC_KIND(0) BC2_DEC_KIND(1) BC2_DEC_KIND(2) BC2_DEC_KIND(3)
+BC2_DEC_KIND(4) BC2_DEC_KIND(5) BC2_DEC_KIND(6) BC2_DEC_KIND(7)
+
+int bc2_decode_band(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, bc_work *wk) {
+    typedef int (*rows_fn)(rc_dec *, bc_ctx *, int, int32_t *, uint32_t, uint32_t, const bc_parent *, bc2_plane *,
+                           const bc2_parent *);
+    static const rows_fn by_kind[BK_KINDS] = {bc2_decode_k0, bc2_decode_k1, bc2_decode_k2, bc2_decode_k3,
+                                              bc2_decode_k4, bc2_decode_k5, bc2_decode_k6, bc2_decode_k7};
+    bc2_plane pl;
+    bc2_parent pp;
+    int rc = bc2_band_begin(wk, parent, w, &pl, &pp);
+    if (rc) return rc;
+    return by_kind[bc2_kind(parent, &pp)](d, c, cls, q, w, h, parent, &pl, &pp);
+}
+
+/* ---- encoder ---- */
 
 /* Encoder.  rdo NULL: q holds the values.  Otherwise q holds coefficients,
  * quantized here as in bc_encode_band_rdo, and a quiet group is zero when
@@ -568,40 +642,49 @@ static double first_cost(const rc_prob *tree, uint32_t k, const float *tab) {
     return b;
 }
 
-/* The values a quiet group at x (input in[0..7], plane pos) would be
- * coded with: each picked as bc2_enc_one would, with the probabilities as
- * they are now, into v[]; returns the position of the first nonzero one,
- * or BC_GROUP when there is none.  With rdo, *j_code gets the
- * rate-distortion cost (squared steps + lambda bits) of coding them and
- * *j_zero that of zeroing the group.  The plane row is left as it was. */
-static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *pos, size_t S, const bc2_sides *sd,
+/* The full context of the value at x (|W| = mw, |WW| = mww). */
+static inline nbhd bc2_context(const bc2_rows *r, const bc2_sides *sd, uint32_t x, uint32_t mw, uint32_t mww,
+                               int kind) {
+    int side = bc2_side(sd, x, kind);
+    return bc2_nbhd(r, x, bc2_zbucket(bc2_sum(r, x, mw, mww), kind & BK_WIDE), side);
+}
+
+/* The values a quiet group at x (input in[0..7]) would be coded with: each
+ * picked as bc2_enc_one would, with the probabilities as they are now,
+ * into v[]; returns the position of the first nonzero one, or BC_GROUP
+ * when there is none.  With rdo, *j_code gets the rate-distortion cost
+ * (squared steps + lambda bits) of coding them and *j_zero that of zeroing
+ * the group.  The plane row is left as it was. */
+static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc2_rows *r, const bc2_sides *sd,
                            uint32_t x, int gctx, const bc_rdo *rdo, int32_t v[BC_GROUP], double *j_code,
-                           double *j_zero) {
+                           double *j_zero, int kind) {
     int8_t saved[BC_GROUP];
-    memcpy(saved, pos, BC_GROUP);
-    uint32_t first = BC_GROUP;
+    memcpy(saved, r->cur + x, BC_GROUP);
+    uint32_t first = BC_GROUP, mw = 0, mww = 0;
     double jc = 0, jz = 0;
     for (uint32_t k = 0; k < BC_GROUP; k++) {
-        int side = bc2_side(sd, x + k);
-        nbhd n = bc2_context(pos + k, S, side);
+        nbhd n = bc2_context(r, sd, x + k, mw, mww, kind);
         v[k] = rdo ? rdo_pick(c, cls, n, in[k], rdo) : in[k];
         if (v[k] && first == BC_GROUP) first = k;
         if (rdo) {
-            double a = fabs((double)in[k]) * rdo->inv_unit, r = v[k] ? (double)iabs32(v[k]) + rdo->off : 0.0;
+            double a = fabs((double)in[k]) * rdo->inv_unit, rv = v[k] ? (double)iabs32(v[k]) + rdo->off : 0.0;
             jz += a * a;
             /* values before the first nonzero one are implied by its position,
              * and it needs no zero decision */
             if (first <= k) {
                 double bits = value_cost(c, cls, n, v[k], rdo->cost);
                 if (first == k) bits -= bit_cost(&c->zero[cls][n.zctx], 1, rdo->cost);
-                jc += (a - r) * (a - r) + rdo->lambda * bits;
+                jc += (a - rv) * (a - rv) + rdo->lambda * bits;
             } else {
                 jc += a * a;   /* a zero before the first nonzero value: no bits, its error */
             }
         }
-        pos[k] = bc2_clip(v[k], side);
+        int8_t p = bc2_clip(v[k], kind & BK_WIDE);
+        r->cur[x + k] = p;
+        mww = mw;
+        mw = abs8(p);
     }
-    memcpy(pos, saved, BC_GROUP);
+    memcpy(r->cur + x, saved, BC_GROUP);
     if (rdo) {
         jz += rdo->lambda * bit_cost(&c->group[cls][gctx], 0, rdo->cost);
         jc += rdo->lambda * bit_cost(&c->group[cls][gctx], 1, rdo->cost);
@@ -612,41 +695,41 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, int8_t *
     return first;
 }
 
-static void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, int8_t *pos, size_t S, int side,
-                        const bc_rdo *rdo) {
-    nbhd n = bc2_context(pos, S, side);
+static inline void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, const bc2_rows *r, const bc2_sides *sd,
+                               uint32_t x, uint32_t *mw, uint32_t *mww, const bc_rdo *rdo, int kind) {
+    nbhd n = bc2_context(r, sd, x, *mw, *mww, kind);
     if (rdo) *v = rdo_pick(c, cls, n, *v, rdo);
     enc_value(e, c, cls, n, *v);
-    *pos = bc2_clip(*v, side);
+    *mww = *mw;
+    *mw = *v ? bc2_put(r, x, *v, kind) : 0;
 }
 
 /* A quiet group at x: its decision, and (bc2_dec_group) its values. */
-static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, int8_t *row, size_t S, const bc2_sides *sd,
-                          uint32_t x, const bc_rdo *rdo) {
-    int gctx = bc2_group_ctx(sd->prow, x);
+static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, const bc2_rows *r, const bc2_sides *sd,
+                          uint32_t x, uint32_t *mw, uint32_t *mww, const bc_rdo *rdo, int kind) {
+    int gctx = bc2_group_ctx(sd, x, kind);
     int32_t v[BC_GROUP];
     double j_code = 0, j_zero = 0;
     uint32_t first = BC_GROUP;
     int any = 0;
     for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
-    if (any) first = group_plan(c, cls, in + x, row + x, S, sd, x, gctx, rdo, v, &j_code, &j_zero);
+    if (any) first = group_plan(c, cls, in + x, r, sd, x, gctx, rdo, v, &j_code, &j_zero, kind);
     if (first < BC_GROUP && rdo && j_code >= j_zero) first = BC_GROUP;
     rc_enc_bit(e, &c->group[cls][gctx], first < BC_GROUP);
+    /* the row's plane values start as zeros */
     if (first == BC_GROUP) {
         memset(in + x, 0, BC_GROUP * sizeof *in);
-        memset(row + x, 0, BC_GROUP);
         return;
     }
     bc2_enc_first(e, c->first[cls], first);
     uint32_t end = x + BC_GROUP;
     memset(in + x, 0, first * sizeof *in);
-    memset(row + x, 0, first);
     x += first;
     in[x] = v[first];
-    int side = bc2_side(sd, x);
-    enc_nonzero(e, c, cls, bc2_context(row + x, S, side), in[x]);
-    row[x] = bc2_clip(in[x], side);
-    for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], row + x, S, bc2_side(sd, x), rdo);
+    enc_nonzero(e, c, cls, bc2_context(r, sd, x, 0, 0, kind), in[x]);
+    *mww = 0;
+    *mw = bc2_put(r, x, in[x], kind);
+    for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], r, sd, x, mw, mww, rdo, kind);
 }
 
 int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
@@ -656,22 +739,21 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
     if (rdo_in) { derived = rdo_derive(rdo_in); rdo = &derived; }
     bc2_plane pl;
     bc2_parent pp;
-    int rc = bc2_band_begin(wk, parent, w, h, &pl, &pp);
+    int rc = bc2_band_begin(wk, parent, w, &pl, &pp);
     if (rc) return rc;
-    const int wide = parent && parent->wide ? BC2_WIDE : 0;
+    const int kind = bc2_kind(parent, &pp);
     for (uint32_t y = 0; y < h; y++) {
-        int8_t *row = bc2_row(&pl, y, w);
-        const uint8_t *prow = bc2_parent_row(&pp, y);
-        const int32_t *lrow = parent && parent->luma ? parent->luma + (size_t)y * w : NULL;
-        const bc2_sides sd = {prow, lrow, wide};
+        const bc2_rows r = bc2_row(&pl, y);
+        const bc2_sides sd = bc2_row_sides(&pp, parent, y, w, kind);
         int32_t *in = q + (size_t)y * w;
+        uint32_t mw = 0, mww = 0;
         for (uint32_t x = 0; x < w;) {
-            if (bc2_group_here(row, pl.S, x, w)) {
-                bc2_enc_group(e, c, cls, in, row, pl.S, &sd, x, rdo);
+            if (bc2_group_here(&r, x, w, mw, mww)) {
+                bc2_enc_group(e, c, cls, in, &r, &sd, x, &mw, &mww, rdo, kind);
                 x += BC_GROUP;
                 continue;
             }
-            bc2_enc_one(e, c, cls, &in[x], row + x, pl.S, bc2_side(&sd, x), rdo);
+            bc2_enc_one(e, c, cls, &in[x], &r, &sd, x, &mw, &mww, rdo, kind);
             x++;
         }
     }
