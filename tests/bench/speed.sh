@@ -5,7 +5,11 @@
 #
 # Image: the bench's 4096x4096 (16.8 MP) RGB mosaic of the corpus photos
 # (run.sh's "large" image), cached in BENCH_OUT/speed, timed from a PPM in
-# /dev/shm.  Decoders write PPM there.  Median of SPEED_RUNS runs.
+# /dev/shm.  Decoders write PPM there.  A first pass runs every case's encode
+# and decode once (the files, bpp, metrics; not timed into the medians), then
+# SPEED_RUNS rounds each time every case's encode and then decode once, the
+# cases in the same order each round, so that the machine's speed drift hits
+# all cases alike; the table gives the median of each case's round times.
 #   rsw  -q Q (~1 bpp; searched once on the 2048x2048 top-left and cached),
 #        --max-error 2, --lossless; each with --threads 1 and --threads 2
 #   OpenJPEG  opj_compress -I -r R (R = 24 / rsw's bpp) -threads 1,
@@ -16,8 +20,11 @@
 #
 # Environment:
 #   RSWENC, RSWDEC     tools under test (default ./rswenc ./rswdec)
-#   SPEED_RUNS=N       runs per measurement (default 3); a measurement whose
-#                      first run takes over SPEED_LONG s (default 20) runs once
+#   SPEED_RUNS=N       timed rounds (default 3); a measurement (a case's encode
+#                      or decode) whose first-pass run takes over SPEED_LONG s
+#                      (default 20) is not run again: that run is its one sample
+#                      (and one whose round run takes over SPEED_LONG s is not
+#                      run in the later rounds)
 #   SPEED_QUICK=1      2048x2048 (4.2 MP) image
 #   SPEED_IMAGE=PPM    time this RGB PPM instead of the mosaic
 #   SPEED_RSW_Q=Q      skip the quality search
@@ -37,6 +44,7 @@ cd "$BL_ROOT" || exit 1
 RSWENC=${RSWENC:-$BL_ROOT/rswenc}
 RSWDEC=${RSWDEC:-$BL_ROOT/rswdec}
 RUNS=${SPEED_RUNS:-3}
+[[ $RUNS =~ ^[1-9][0-9]*$ ]] || { bl_log "SPEED_RUNS=$RUNS: not a positive integer"; exit 2; }
 LONG=${SPEED_LONG:-20}
 QUICK=${SPEED_QUICK:-0}
 PARTS=${SPEED_PARTS:-table,hooks}
@@ -97,8 +105,11 @@ read -r W H < <(bl_ppm_size "$S/in.ppm")
 NPIX=$((W * H))
 MP=$(awk -v n=$NPIX 'BEGIN{printf "%.1f", n / 1e6}')
 
-# ---- one measurement: encode RUNS times, decode RUNS times -------------------
-# mcase CODEC MODE PARAM THREADS  (PARAM: qN, e2, ll, rR, sS)
+# ---- the cases: a first pass, then RUNS interleaved rounds ---------------------
+# pcase CODEC MODE PARAM THREADS  (PARAM: qN, e2, ll, rR, sS) adds a case and runs
+# its encode and decode once (the first pass: makes and checks the file, the bpp
+# and the metrics); then rounds() times every case that passed, one encode and
+# one decode per case per round, the cases in the same order each round.
 enc_cmd() { # CODEC PARAM THREADS OUT
     local c=$1 p=$2 t=$3 o=$4
     case $c in
@@ -124,47 +135,93 @@ dec_cmd() { # CODEC FILE THREADS OUT
 }
 ext_of() { case $1 in rsw) echo rsw ;; opj) echo j2k ;; ojph) echo j2c ;; esac; }
 pin_for() { [ "$1" = 1 ] && echo "${SPEED_PIN:-}"; }
+over_long() { awk -v t="$1" -v l="$LONG" 'BEGIN{exit !(t > l)}'; }
+since() { awk -v u=$(( $(bl_usec "$EPOCHREALTIME") - $(bl_usec "$1") )) 'BEGIN{printf "%.1f", u / 1e6}'; } # T0 -> s
 
-# timeloop LABEL PIN CMD... -> LW (walls, comma list), LC (cpu), LR (max RSS KiB); 1 on failure
-timeloop() {
-    local label=$1 pin=$2; shift 2
-    local i w=() c=() r=0
-    for ((i = 1; i <= RUNS; i++)); do
-        if ! BL_PIN=$pin bl_run "$S/run" "$@"; then
-            note "$label failed (exit $TM_RC): $(grep -v '^Command exited' "$S/run.err" | head -c 300 | tr '\n' ' ')"
-            return 1
-        fi
-        w+=("$TM_WALL"); c+=("${TM_CPU:-NA}")
-        [ -n "$TM_RSS" ] && [ "$TM_RSS" -gt $r ] && r=$TM_RSS
-        awk -v t="$TM_WALL" -v l="$LONG" 'BEGIN{exit !(t > l)}' && break
-    done
-    LW=$(IFS=,; echo "${w[*]}") LC=$(IFS=,; echo "${c[*]}") LR=$r
-    bl_log "  $label: ${LW//,/ } s"
+# Per case K (0, 1, ... in table order): codec, mode, param, threads, file, status
+# (ok, FAIL_enc, FAIL_dec), bytes, PSNR-Y, max error; per "K.enc" / "K.dec": the
+# timed samples (walls, CPU s: comma lists), the max RSS (KiB) over all its runs,
+# and NOMORE (set: no more timed runs, the LONG rule).
+CC=() CM=() CP=() CT=() CF=() CS=() CB=() CPSY=() CMX=()
+declare -A SW=() SC=() SR=() NOMORE=()
+
+# onerun K enc|dec: one run of case K's encode (writes its file) or decode (writes
+# $S/dec.ppm) under bl_run; 1, with a note, when it fails or writes nothing
+onerun() {
+    local k=$1 w=$2 out label
+    label="${CC[k]} ${CM[k]} $([ "$w" = enc ] && echo encode || echo decode), ${CT[k]} thread(s)"
+    if [ "$w" = enc ]; then out=${CF[k]}; else out=$S/dec.ppm; fi
+    rm -f "$out"
+    # shellcheck disable=SC2046
+    if [ "$w" = enc ]; then set -- $(enc_cmd "${CC[k]}" "${CP[k]}" "${CT[k]}" "$out")
+    else set -- $(dec_cmd "${CC[k]}" "${CF[k]}" "${CT[k]}" "$out"); fi
+    if ! BL_PIN=$(pin_for "${CT[k]}") bl_run "$S/run" "$@"; then
+        note "$label failed (exit $TM_RC): $(grep -v '^Command exited' "$S/run.err" | head -c 300 | tr '\n' ' ')"
+        return 1
+    fi
+    [ -s "$out" ] || { note "$label wrote no output"; return 1; }
+    [ -n "$TM_RSS" ] && [ "$TM_RSS" -gt "${SR[$k.$w]:-0}" ] && SR[$k.$w]=$TM_RSS
+    return 0
+}
+keep() { # K enc|dec: the last run is a sample
+    SW[$1.$2]=${SW[$1.$2]:+${SW[$1.$2]},}$TM_WALL
+    SC[$1.$2]=${SC[$1.$2]:+${SC[$1.$2]},}${TM_CPU:-NA}
 }
 
-mcase() {
-    local c=$1 mode=$2 p=$3 t=$4 ext; ext=$(ext_of "$c")
-    local f=$S/$c.$mode.t$t.$ext
-    bl_log "$c $mode $p, $t thread(s)"
-    rm -f "$f"
-    # shellcheck disable=SC2046
-    if ! timeloop "$c $mode encode" "$(pin_for "$t")" $(enc_cmd "$c" "$p" "$t" "$f") || [ ! -s "$f" ]; then
-        printf '%s\t%s\t%s\t%s\t%s\tFAIL_enc\n' "$c" "$mode" "$p" "$t" "$NPIX" >> "$TSV.$$"; return 1
-    fi
-    local ew=$LW ec=$LC er=$LR bytes; bytes=$(stat -c %s "$f")
-    rm -f "$S/dec.ppm"
-    # shellcheck disable=SC2046
-    if ! timeloop "$c $mode decode" "$(pin_for "$t")" $(dec_cmd "$c" "$f" "$t" "$S/dec.ppm") || [ ! -s "$S/dec.ppm" ]; then
-        printf '%s\t%s\t%s\t%s\t%s\tFAIL_dec\t%s\n' "$c" "$mode" "$p" "$t" "$NPIX" "$bytes" >> "$TSV.$$"; return 1
-    fi
-    local m psy=NA mx=NA
+pcase() {
+    local c=$1 mode=$2 p=$3 t=$4 k=${#CC[@]} w m
+    CC+=("$c") CM+=("$mode") CP+=("$p") CT+=("$t") CF+=("$S/$c.$mode.t$t.$(ext_of "$c")")
+    CS+=(ok) CB+=("") CPSY+=(NA) CMX+=(NA)
+    bl_log "$c $mode $p, $t thread(s): first pass"
+    for w in enc dec; do
+        onerun "$k" $w || { CS[k]=FAIL_$w; rm -f "$S/dec.ppm"; return 1; }
+        [ $w = enc ] && CB[k]=$(stat -c %s "${CF[k]}")
+        # the LONG rule: over LONG s, the first run is the measurement's one sample
+        if over_long "$TM_WALL"; then keep "$k" $w; NOMORE[$k.$w]=1; bl_log "  $w $TM_WALL s (over $LONG s: no more runs)"
+        else bl_log "  $w $TM_WALL s"; fi
+    done
     if m=$("$BENCH_BIN/metrics" "$S/in.ppm" "$S/dec.ppm" 2> /dev/null); then
-        psy=$(sed -n 's/.*psnr_y=\([^ ]*\).*/\1/p' <<< "$m"); mx=$(sed -n 's/.*maxerr=\([^ ]*\).*/\1/p' <<< "$m")
+        CPSY[k]=$(sed -n 's/.*psnr_y=\([^ ]*\).*/\1/p' <<< "$m"); CMX[k]=$(sed -n 's/.*maxerr=\([^ ]*\).*/\1/p' <<< "$m")
     fi
     rm -f "$S/dec.ppm"
-    printf '%s\t%s\t%s\t%s\t%s\tok\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$c" "$mode" "$p" "$t" "$NPIX" \
-        "$bytes" "$psy" "$mx" "$ew" "$ec" "$er" "$LW" "$LC" "$LR" >> "$TSV.$$"
-    LASTBPP=$(bl_bpp "$f" $NPIX)
+    LASTBPP=$(bl_bpp "${CF[k]}" $NPIX)
+}
+
+rounds() {
+    local r k w t0 line
+    for ((r = 1; r <= RUNS; r++)); do
+        t0=$EPOCHREALTIME
+        for ((k = 0; k < ${#CC[@]}; k++)); do
+            [ "${CS[k]}" = ok ] || continue
+            line=
+            for w in enc dec; do
+                [ -n "${NOMORE[$k.$w]:-}" ] && continue
+                onerun "$k" $w || { CS[k]=FAIL_$w; line+=" $w failed"; break; }
+                keep "$k" $w
+                [ $w = enc ] && [ "$(stat -c %s "${CF[k]}")" != "${CB[k]}" ] &&
+                    note "${CC[k]} ${CM[k]}, ${CT[k]} thread(s): round $r's file has $(stat -c %s "${CF[k]}") bytes, the first pass's ${CB[k]}"
+                over_long "$TM_WALL" && NOMORE[$k.$w]=1
+                line+=" $w $TM_WALL s"
+            done
+            rm -f "$S/dec.ppm"
+            [ -n "$line" ] && bl_log "round $r/$RUNS ${CC[k]} ${CM[k]}, ${CT[k]} thread(s):$line"
+        done
+        bl_log "round $r/$RUNS took $(since "$t0") s"
+    done
+}
+
+write_tsv() {
+    local k
+    for ((k = 0; k < ${#CC[@]}; k++)); do
+        case ${CS[k]} in
+        FAIL_enc) printf '%s\t%s\t%s\t%s\t%s\tFAIL_enc\n' "${CC[k]}" "${CM[k]}" "${CP[k]}" "${CT[k]}" "$NPIX" ;;
+        FAIL_dec) printf '%s\t%s\t%s\t%s\t%s\tFAIL_dec\t%s\n' "${CC[k]}" "${CM[k]}" "${CP[k]}" "${CT[k]}" "$NPIX" "${CB[k]}" ;;
+        *) printf '%s\t%s\t%s\t%s\t%s\tok\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "${CC[k]}" "${CM[k]}" "${CP[k]}" "${CT[k]}" "$NPIX" \
+               "${CB[k]}" "${CPSY[k]}" "${CMX[k]}" "${SW[$k.enc]:-}" "${SC[$k.enc]:-}" "${SR[$k.enc]:-0}" \
+               "${SW[$k.dec]:-}" "${SC[$k.dec]:-}" "${SR[$k.dec]:-0}" ;;
+        esac
+    done > "$TSV.$$"
+    mv "$TSV.$$" "$TSV"
 }
 
 # ojph_qstep TARGET_BPP: log bisection on the image itself (OpenJPH is fast), cached
@@ -195,26 +252,28 @@ fi
 
 OPJ_R= OJPH_S=
 if [[ ,$PARTS, == *,table,* ]]; then
-    : > "$TSV.$$"
     LASTBPP=
-    mcase rsw lossy "q$Q" 1
+    T0=$EPOCHREALTIME
+    pcase rsw lossy "q$Q" 1
     RSWBPP=${LASTBPP:-1}
-    [ $THR_OPT = 1 ] && mcase rsw lossy "q$Q" 2
+    [ $THR_OPT = 1 ] && pcase rsw lossy "q$Q" 2
     if [ $HAVE_OPJ = 1 ]; then
         OPJ_R=$(awk -v b="$RSWBPP" 'BEGIN{printf "%.4f", 24 / b}')
-        mcase opj lossy "r$OPJ_R" 1
+        pcase opj lossy "r$OPJ_R" 1
     fi
     if [ $HAVE_OJPH = 1 ]; then
         bl_log "OpenJPH: searching -qstep for $RSWBPP bpp"
-        OJPH_S=$(ojph_qstep "$RSWBPP") && mcase ojph lossy "s$OJPH_S" 1
+        OJPH_S=$(ojph_qstep "$RSWBPP") && pcase ojph lossy "s$OJPH_S" 1
     fi
-    mcase rsw maxerr2 e2 1
-    [ $THR_OPT = 1 ] && mcase rsw maxerr2 e2 2
-    mcase rsw lossless ll 1
-    [ $THR_OPT = 1 ] && mcase rsw lossless ll 2
-    [ $HAVE_OPJ = 1 ] && mcase opj lossless ll 1
-    [ $HAVE_OJPH = 1 ] && mcase ojph lossless ll 1
-    mv "$TSV.$$" "$TSV"
+    pcase rsw maxerr2 e2 1
+    [ $THR_OPT = 1 ] && pcase rsw maxerr2 e2 2
+    pcase rsw lossless ll 1
+    [ $THR_OPT = 1 ] && pcase rsw lossless ll 2
+    [ $HAVE_OPJ = 1 ] && pcase opj lossless ll 1
+    [ $HAVE_OJPH = 1 ] && pcase ojph lossless ll 1
+    bl_log "first pass took $(since "$T0") s; $RUNS timed round(s)"
+    rounds
+    write_tsv
 fi
 
 # ---- hooks: checkasm --bench, -v time breakdowns -------------------------------
@@ -265,8 +324,10 @@ export SPEED_HLEVEL=${SPEED_HLEVEL:-2} SPEED_RUNS=$RUNS
     echo "- date: $(date -u '+%Y-%m-%d %H:%M UTC'); rsw binaries $RSWENC_ORIG, $RSWDEC_ORIG (md5 $RSW_ID)"
     echo "- image: ${W}x$H RGB 8-bit ($MP MP), $IMGDESC; PPM in $(dirname "$S"), decoders write PPM there"
     if [[ ,$PARTS, == *,table,* ]]; then
-        echo "- median of $RUNS run(s) (one run when the first took over $LONG s: marked \\*); wall time;" \
-            "one-thread runs $([ -n "${SPEED_PIN:-}" ] && echo "pinned to CPU $SPEED_PIN" || echo "not pinned"); peak RSS from /usr/bin/time -v (max over the runs)"
+        echo "- median of $RUNS run(s) interleaved in rounds (after a first pass that makes and checks the files," \
+            "each round times every case's encode and then decode once, in table order, so that the machine's speed drift hits all rows alike;" \
+            "a measurement whose first-pass run took over $LONG s has that one run only: marked \\*); wall time;" \
+            "one-thread runs $([ -n "${SPEED_PIN:-}" ] && echo "pinned to CPU $SPEED_PIN" || echo "not pinned"); peak RSS from /usr/bin/time -v (max over the runs, first pass included)"
         echo "- rsw \`-q $Q\` (~1 bpp on the 2048x2048 search image), \`--max-error 2\`, \`--lossless\`;" \
             "OpenJPEG $(pkgver libopenjp2-tools) \`opj_compress -I -r ${OPJ_R:-R} -threads 1\` (same bpp as rsw)," \
             "lossless without -I, \`opj_decompress -threads 1\`; OpenJPH $(pkgver openjph-tools) \`-qstep ${OJPH_S:-S}\` (searched for rsw's bpp), lossless \`-reversible true\`"
