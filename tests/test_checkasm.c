@@ -10,7 +10,8 @@
  * depths up to 12, where the int32 kernels run, and TF_VMAX).
  *
  * `test_checkasm --bench` instead prints nanoseconds per output value for
- * each kernel and variant (a 1024-sample tile level's worth of work). */
+ * each kernel and variant (a 1024-sample tile level's worth of work; for
+ * store_row, per pixel of 8-bit RGB). */
 #include <time.h>
 #include "test_util.h"
 #include "dsp/dsp.h"
@@ -202,6 +203,9 @@ static void test_store_row(void **state) {
             pl[c] = malloc(n * 4);
             assert_non_null(pl[c]);
             for (size_t i = 0; i < n; i++) pl[c][i] = (int32_t)tu_range(&r, -maxv / 2 - 40, maxv + 40);
+            /* without the colour transform, values anywhere in the clamp */
+            for (size_t i = 0; i < n && !colour; i++)
+                if (tu_below(&r, 8) == 0) pl[c][i] = (int32_t)tu_range(&r, -TF_VMAX, TF_VMAX);
         }
         const int32_t *rows[4] = {pl[0], pl[1], pl[2], pl[3]};
         size_t bytes = n * C * bps;
@@ -352,6 +356,15 @@ static double now(void) {
         printf("| %-18s | %-6s | %8.3f |\n", label, g_v[v]->name, best * 1e9 / (values)); \
     } while (0)
 
+/* `rows` rows of m pixels of 8-bit RGB from the planes in v (3 m values a
+ * row), all into px. */
+static void store_rows(const srsw_dsp *d, const int32_t *v, uint32_t m, uint32_t rows, uint8_t *px) {
+    for (uint32_t y = 0; y < rows; y++) {
+        const int32_t *row = v + (size_t)y * 3 * m, *pl[4] = {row, row + m, row + 2 * m, NULL};
+        d->store_row(pl, m, 3, 1, 255, px);
+    }
+}
+
 static int bench(void) {
     setup(NULL);
     tu_rng r;
@@ -361,10 +374,11 @@ static int bench(void) {
     if (!t) return 1;
     size_t big = (size_t)m * lanes;
     int32_t *c = malloc(big * 4), *e = malloc(big * 4), *x = malloc((big + 8) * 4), *tmp = malloc(8 * (size_t)m * 4);
-    int32_t *q = malloc(big * 4);
+    int32_t *q = malloc(big * 4), *o = malloc(big * 4);
+    uint8_t *px = malloc(3 * (size_t)m);
     double *work = malloc((size_t)m * 64 * sizeof *work);
     tmp = realloc(tmp, 16 * 3 * (size_t)m * 4);
-    if (!c || !e || !x || !tmp || !q || !work) return 1;
+    if (!c || !e || !x || !tmp || !q || !o || !px || !work) return 1;
     for (size_t i = 0; i < big; i++) {
         c[i] = (int32_t)tu_range(&r, -(1 << 16), 1 << 16);
         e[i] = (int32_t)tu_range(&r, -(1 << 12), 1 << 12);
@@ -382,8 +396,14 @@ static int bench(void) {
         BENCH("dequant", (double)big, d->dequant(q, big, 1 << 16, 4, TF_VMAX32, x));
         BENCH("analyze_lanes", (double)m * 64, d->analyze_lanes(t, c, lanes, e, lanes, x, lanes, 64, work));
         BENCH("analyze_rows", (double)m * 64, d->analyze_rows(t, c, m, 64, e, t->n, x, t->e, work, tmp));
+        /* values of -1..1, so that the 15 multiplications by L^T stay in int32 */
+        for (size_t i = 0; i < big; i++) o[i] = (int32_t)tu_range(&r, -1, 1);
+        BENCH("to_ortho_lanes", (double)t->n * lanes, d->to_ortho_lanes(&t->fp, o, lanes));
+        for (size_t i = 0; i < big; i++) o[i] = (int32_t)tu_range(&r, -1, 1);
+        BENCH("to_ortho_rows", (double)t->n * lanes, d->to_ortho_rows(&t->fp, o, t->n, lanes, tmp));
+        BENCH("store_row", (double)m * 64, store_rows(d, c, m, 64, px));
     }
-    free(c); free(e); free(x); free(tmp); free(q); free(work);
+    free(c); free(e); free(x); free(tmp); free(q); free(o); free(px); free(work);
     teardown(NULL);
     return 0;
 }

@@ -64,20 +64,23 @@ const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c
                              tf_analyze_lanes, analyze_rows_c, to_ortho_lanes_c, to_ortho_rows_c, store_row_c};
 
 #if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))
+const srsw_dsp *srsw_dsp_sse41(void) { return NULL; }
 const srsw_dsp *srsw_dsp_avx2(void) { return NULL; }
 #endif
 
 int srsw_dsp_all(const srsw_dsp **out, int max) {
+    const srsw_dsp *all[3] = {&srsw_dsp_c, srsw_dsp_sse41(), srsw_dsp_avx2()};
     int n = 0;
-    if (n < max) out[n++] = &srsw_dsp_c;
-    const srsw_dsp *a = srsw_dsp_avx2();
-    if (a && n < max) out[n++] = a;
+    for (int k = 0; k < 3; k++)
+        if (all[k] && n < max) out[n++] = all[k];
     return n;
 }
 
+/* AUTO: the widest the processor runs, AVX2, then SSE4.1, then C. */
 const srsw_dsp *srsw_dsp_get(int cpu) {
     if (cpu == SRSW_CPU_C) return &srsw_dsp_c;
     const srsw_dsp *a = srsw_dsp_avx2();
+    if (!a) a = srsw_dsp_sse41();
     return a ? a : &srsw_dsp_c;
 }
 

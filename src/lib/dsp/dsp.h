@@ -1,18 +1,21 @@
 /* dsp.h - the decoder's per-sample kernels, one table per instruction set.
  *
  * Every kernel family has a portable C reference (the normative arithmetic
- * of spec section 10) and, on x86-64, AVX2 versions chosen at run time from
- * cpuid.  Every variant gives the same bits as the reference for every
- * input (tests/checkasm.c compares them); a variant that cannot for some
- * input (a clamp above what its int32 lanes hold) hands that call to the
- * reference.  Tables are constant: selecting one changes no global state. */
+ * of spec section 10) and, on x86-64, SSE4.1 and AVX2 versions
+ * (transform_sse41.c, transform_avx2.c), one chosen at run time from cpuid:
+ * AVX2 when the processor has it, else SSE4.1, else C.  The SSE4.1 table
+ * uses the reference for the encoder's analysis.  Every variant gives the
+ * same bits as the reference for every input (tests/test_checkasm.c
+ * compares them); a variant that cannot for some input (a clamp above what
+ * its int32 lanes hold) hands that call to the reference.  Tables are
+ * constant: selecting one changes no global state. */
 #ifndef SRSW_DSP_H
 #define SRSW_DSP_H
 
 #include "transform.h"
 
 typedef struct srsw_dsp {
-    const char *name;   /* "c", "avx2" */
+    const char *name;   /* "c", "sse41", "avx2" */
     /* synthesis of `lanes` parallel lines stored as rows of `lanes` values
      * (c: t->n rows, e: t->e rows, x: t->m rows) */
     void (*synth_lanes)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
@@ -48,12 +51,14 @@ typedef struct srsw_dsp {
 
 /* SRSW_CPU_* of srsw.h: AUTO picks the best the processor runs. */
 const srsw_dsp *srsw_dsp_get(int cpu);
-/* Every table this build has that this processor runs, C first; returns
- * how many (at most max). */
+/* Every table this build has that this processor runs, C first (c, sse41,
+ * avx2); returns how many (at most max). */
 int srsw_dsp_all(const srsw_dsp **out, int max);
 
-/* The C reference and the variants (NULL when not built). */
+/* The C reference and the variants (NULL when not built or when the
+ * processor lacks the instructions). */
 extern const srsw_dsp srsw_dsp_c;
+const srsw_dsp *srsw_dsp_sse41(void);
 const srsw_dsp *srsw_dsp_avx2(void);
 
 #endif

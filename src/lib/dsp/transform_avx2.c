@@ -12,6 +12,7 @@
  * (a recurrence along the row) blocks of 8 rows are transposed so that the
  * rows become lanes. */
 #include "dsp.h"
+#include "dsp_simd.h"
 #include "quant.h"
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
@@ -20,17 +21,9 @@
 #define AVX2 __attribute__((target("avx2")))
 #define INLINE_AVX2 __attribute__((target("avx2"), always_inline)) static inline
 
-static int row_div6(const tf_row *p, const tf_row *q) {
-    for (int k = 0; k < 3; k++)
-        if (p->w[k] % 6 || q->w[k] % 6) return 0;
-    return 1;
-}
-
 AVX2 static inline __m256i clamp8(__m256i v, __m256i lo, __m256i hi) {
     return _mm256_min_epi32(_mm256_max_epi32(v, lo), hi);
 }
-
-static inline int32_t clamp1(int32_t v, int32_t vmax) { return v < -vmax ? -vmax : v > vmax ? vmax : v; }
 
 /* ---- synthesis along lanes ----------------------------------------------- */
 
@@ -43,35 +36,22 @@ static void synth_lanes_avx2(const tf_line *t, const int32_t *c, const int32_t *
     }
     const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
     for (uint32_t i = 0; i < t->m; i++) {
-        const tf_row *p = &t->p48[i], *q = &t->q48[i];
-        if (!row_div6(p, q)) {
+        dsp_taps6 tp;
+        if (!dsp_taps6_get(t, i, c, e, lanes, &tp)) {
             tf_synth_rows(t, i, i + 1, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
             continue;
         }
-        /* as in the reference, a zero weight past the band reads column 0 */
-        const int32_t *s[6];
-        s[0] = c + (size_t)p->col * lanes;
-        s[1] = p->w[1] ? s[0] + lanes : s[0];
-        s[2] = p->w[2] ? s[0] + 2 * lanes : s[0];
-        s[3] = e + (size_t)q->col * lanes;
-        s[4] = q->w[1] ? s[3] + lanes : s[3];
-        s[5] = q->w[2] ? s[3] + 2 * lanes : s[3];
-        const int32_t w[6] = {p->w[0] / 6, p->w[1] / 6, p->w[2] / 6, q->w[0] / 6, q->w[1] / 6, q->w[2] / 6};
         __m256i W[6];
-        for (int k = 0; k < 6; k++) W[k] = _mm256_set1_epi32(w[k]);
+        for (int k = 0; k < 6; k++) W[k] = _mm256_set1_epi32(tp.w[k]);
         int32_t *xo = x + (size_t)i * lanes;
         size_t j = 0;
         for (; j + 8 <= lanes; j += 8) {
             __m256i acc = four;
             for (int k = 0; k < 6; k++)
-                if (w[k]) acc = _mm256_add_epi32(acc, _mm256_mullo_epi32(W[k], _mm256_loadu_si256((const __m256i *)(s[k] + j))));
+                if (tp.w[k]) acc = _mm256_add_epi32(acc, _mm256_mullo_epi32(W[k], _mm256_loadu_si256((const __m256i *)(tp.s[k] + j))));
             _mm256_storeu_si256((__m256i *)(xo + j), clamp8(_mm256_srai_epi32(acc, 3), lo, hi));
         }
-        for (; j < lanes; j++) {
-            int32_t acc = 4;
-            for (int k = 0; k < 6; k++) acc += w[k] * s[k][j];
-            xo[j] = clamp1(acc >> 3, vmax);
-        }
+        dsp_taps6_tail(&tp, j, lanes, xo, vmax);
     }
 }
 
@@ -137,20 +117,17 @@ static void from_ortho_lanes_avx2(const tf_ldl *f, int32_t *v, size_t lanes, int
     const __m256i hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
     uint32_t n = f->n;
     for (uint32_t jj = n; jj-- > 0;) {
-        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
-        if (!l1 && !l2) continue;
-        int32_t *r = v + (size_t)jj * lanes;
-        const int32_t *r1 = r + lanes, *r2 = jj + 2 < n ? r + 2 * lanes : r1;
-        const __m256i L1 = _mm256_set1_epi32((int32_t)l1), L2 = _mm256_set1_epi32((int32_t)l2);
+        dsp_lift_row lr;
+        if (!dsp_lift_row_get(f, jj, v, lanes, &lr)) continue;
+        const __m256i L1 = _mm256_set1_epi32((int32_t)lr.l1), L2 = _mm256_set1_epi32((int32_t)lr.l2);
         size_t k = 0;
         for (; k + 8 <= lanes; k += 8) {
-            __m256i a = _mm256_loadu_si256((const __m256i *)(r + k));
-            __m256i a1 = _mm256_loadu_si256((const __m256i *)(r1 + k));
-            __m256i a2 = _mm256_loadu_si256((const __m256i *)(r2 + k));
-            _mm256_storeu_si256((__m256i *)(r + k), ortho8(a, a1, a2, L1, L2, lo, hi));
+            __m256i a = _mm256_loadu_si256((const __m256i *)(lr.r + k));
+            __m256i a1 = _mm256_loadu_si256((const __m256i *)(lr.r1 + k));
+            __m256i a2 = _mm256_loadu_si256((const __m256i *)(lr.r2 + k));
+            _mm256_storeu_si256((__m256i *)(lr.r + k), ortho8(a, a1, a2, L1, L2, lo, hi));
         }
-        for (; k < lanes; k++)
-            r[k] = clamp_i32((int64_t)r[k] - fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB), -vmax, vmax);
+        dsp_from_ortho_tail(&lr, k, lanes, vmax);
     }
 }
 
@@ -260,19 +237,17 @@ SRSW_NO_COVERAGE AVX2
 static void to_ortho_lanes_avx2(const tf_ldl *f, int32_t *v, size_t lanes) {
     uint32_t n = f->n;
     for (uint32_t jj = 0; jj < n; jj++) {
-        int64_t l1 = jj + 1 < n ? f->l1[jj] : 0, l2 = jj + 2 < n ? f->l2[jj] : 0;
-        if (!l1 && !l2) continue;
-        int32_t *r = v + (size_t)jj * lanes;
-        const int32_t *r1 = r + lanes, *r2 = jj + 2 < n ? r + 2 * lanes : r1;
-        const __m256i L1 = _mm256_set1_epi32((int32_t)l1), L2 = _mm256_set1_epi32((int32_t)l2);
+        dsp_lift_row lr;
+        if (!dsp_lift_row_get(f, jj, v, lanes, &lr)) continue;
+        const __m256i L1 = _mm256_set1_epi32((int32_t)lr.l1), L2 = _mm256_set1_epi32((int32_t)lr.l2);
         size_t k = 0;
         for (; k + 8 <= lanes; k += 8) {
-            __m256i a1 = _mm256_loadu_si256((const __m256i *)(r1 + k));
-            __m256i a2 = _mm256_loadu_si256((const __m256i *)(r2 + k));
-            __m256i a = _mm256_loadu_si256((const __m256i *)(r + k));
-            _mm256_storeu_si256((__m256i *)(r + k), _mm256_add_epi32(a, lift8(a1, a2, L1, L2)));
+            __m256i a1 = _mm256_loadu_si256((const __m256i *)(lr.r1 + k));
+            __m256i a2 = _mm256_loadu_si256((const __m256i *)(lr.r2 + k));
+            __m256i a = _mm256_loadu_si256((const __m256i *)(lr.r + k));
+            _mm256_storeu_si256((__m256i *)(lr.r + k), _mm256_add_epi32(a, lift8(a1, a2, L1, L2)));
         }
-        for (; k < lanes; k++) r[k] += (int32_t)fx_round_shift(l1 * r1[k] + l2 * r2[k], TF_FB);
+        dsp_to_ortho_tail(&lr, k, lanes);
     }
 }
 
@@ -485,7 +460,7 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
         __m256i a = _mm256_abs_epi32(v);
         __m256i big = _mm256_or_si256(_mm256_cmpgt_epi32(a, lim), _mm256_cmpgt_epi32(zero, a));
         if (!_mm256_testz_si256(big, big)) {
-            for (size_t k = i; k < i + 8; k++) out[k] = clamp_i32(q_dequant(q[k], step, rho), -vmax, vmax);
+            dsp_dequant_ref(q, i, i + 8, step, rho, vmax, out);
             continue;
         }
         __m256i m = _mm256_max_epi32(_mm256_add_epi32(_mm256_slli_epi32(a, 6), RHO), zero);
@@ -496,7 +471,7 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
         __m256i mag = _mm256_blend_epi32(pe, _mm256_slli_epi64(po, 32), 0xAA);
         _mm256_storeu_si256((__m256i *)(out + i), _mm256_sign_epi32(mag, v));
     }
-    for (; i < n; i++) out[i] = clamp_i32(q_dequant(q[i], step, rho), -vmax, vmax);
+    dsp_dequant_ref(q, i, n, step, rho, vmax, out);
 }
 
 /* ---- output samples ------------------------------------------------------------ */
@@ -552,11 +527,7 @@ static void store_row_avx2(const int32_t *const p[4], size_t n, uint32_t C, int 
     size_t done = 0;
     if (maxv == 255 && colour && C == 3) done = store_rgb8(p, n, out);
     else if (maxv == 255 && C == 1) done = store_gray8(p[0], n, out);
-    if (done < n) {
-        const int32_t *rest[4] = {p[0] + done, C > 1 ? p[1] + done : NULL, C > 2 ? p[2] + done : NULL,
-                                  C > 3 ? p[3] + done : NULL};
-        srsw_dsp_c.store_row(rest, n - done, C, colour, maxv, out + done * C);
-    }
+    dsp_store_row_rest(p, done, n, C, colour, maxv, out);
 }
 
 static const srsw_dsp dsp_avx2 = {"avx2", synth_lanes_avx2, synth_row_avx2, from_ortho_lanes_avx2,
