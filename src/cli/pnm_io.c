@@ -103,6 +103,10 @@ static int pnm_convert(const uint8_t *src, size_t count, long maxval,
 {
     int wide = maxval >= 256;
     size_t i;
+    if (maxval == 255) {   /* every byte is a valid sample */
+        if (dst != src) memmove(dst, src, count);
+        return 0;
+    }
     for (i = 0; i < count; i++) {
         const uint8_t *s = src + (wide ? 2 * i : i);
         uint32_t v = wide ? (uint32_t)(s[0] << 8 | s[1]) : s[0];

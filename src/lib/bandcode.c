@@ -598,6 +598,41 @@ static bc_rdo rdo_derive(const bc_rdo *rdo) {
     return r;
 }
 
+/* The Exp-Golomb part of value_cost for a magnitude a >= 3, added to b
+ * term by term as value_cost adds it. */
+static inline double eg_cost(const bc_ctx *c, int cls, nbhd n, uint32_t a, double b, const float *tab) {
+    uint32_t r = a - 2;
+    int k = 31 - __builtin_clz(r);
+    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
+    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
+    return b + (k > 0 ? k : 0);
+}
+
+/* value_cost of the magnitudes k and k - 1 (k >= 1), their common
+ * decisions costed once: the same sums in the same order, so the same
+ * doubles. */
+static void pair_cost(const bc_ctx *c, int cls, nbhd n, uint32_t k, const float *tab, double *ck, double *ck1) {
+    const rc_prob *z = &c->zero[cls][n.zctx], *g1 = &c->gt1[cls][n.zctx], *g2 = &c->gt2[cls][n.zctx];
+    double base = bit_cost(z, 1, tab) + bit_cost(&c->sign[cls][n.sctx], 0, tab);
+    if (k == 1) {
+        *ck = base + bit_cost(g1, 0, tab);
+        *ck1 = bit_cost(z, 0, tab);
+        return;
+    }
+    double big = base + bit_cost(g1, 1, tab);
+    if (k == 2) {
+        *ck = big + bit_cost(g2, 0, tab);
+        *ck1 = base + bit_cost(g1, 0, tab);
+        return;
+    }
+    double big3 = big + bit_cost(g2, 1, tab);
+    *ck = eg_cost(c, cls, n, k, big3, tab);
+    *ck1 = k == 3 ? big + bit_cost(g2, 0, tab) : eg_cost(c, cls, n, k - 1, big3, tab);
+}
+
+/* The cheaper of the dead-zone index k and k - 1 in D + lambda R (the
+ * rate of either as if the value were positive: both nonzero candidates
+ * pay the same sign). */
 static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rdo *rdo) {
     uint32_t m = (uint32_t)iabs32(v);
     if (m < rdo->zero_below) return 0;
@@ -607,12 +642,11 @@ static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rd
     if (k > Q_MAX_MAG) k = Q_MAX_MAG;
     int32_t best = k;
     if (k > 0) {
-        double best_j = 1e300;
-        for (int32_t cand = k; cand >= k - 1 && cand >= 0; cand--) {
-            double r = cand ? cand + off : 0.0, dd = (a - r) * (a - r);
-            double j = dd + rdo->lambda * value_cost(c, cls, n, cand, rdo->cost);
-            if (j < best_j) { best_j = j; best = cand; }
-        }
+        double ck, ck1;
+        pair_cost(c, cls, n, (uint32_t)k, rdo->cost, &ck, &ck1);
+        double r = k + off, r1 = k - 1 ? (k - 1) + off : 0.0;
+        double jk = (a - r) * (a - r) + rdo->lambda * ck, j1 = (a - r1) * (a - r1) + rdo->lambda * ck1;
+        if (j1 < jk) best = k - 1;
     }
     return v < 0 ? -best : best;
 }

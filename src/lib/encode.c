@@ -197,24 +197,36 @@ static void image_row(const enc_job *j, uint32_t y, uint32_t x0, uint32_t w, int
     }
 }
 
+/* One row of w pixels of C interleaved samples into planes p[c] (restrict
+ * and the layout in locals, so that the loops are vectorized). */
+static void row_to_planes(const int32_t *restrict px, uint32_t w, uint32_t C, int colour, int32_t *restrict p0,
+                          int32_t *restrict p1, int32_t *restrict p2, int32_t *restrict p3) {
+    if (colour && C == 3) {
+        for (uint32_t x = 0; x < w; x++) ycocg_forward(px[3 * x], px[3 * x + 1], px[3 * x + 2], &p0[x], &p1[x], &p2[x]);
+    } else if (colour) {
+        for (uint32_t x = 0; x < w; x++) {
+            ycocg_forward(px[4 * x], px[4 * x + 1], px[4 * x + 2], &p0[x], &p1[x], &p2[x]);
+            p3[x] = px[4 * x + 3];
+        }
+    } else {
+        int32_t *p[4] = {p0, p1, p2, p3};
+        for (uint32_t c = 0; c < C; c++)
+            for (uint32_t x = 0; x < w; x++) p[c][x] = px[(size_t)x * C + c];
+    }
+}
+
 /* Planes of one tile from the image: YCoCg-R for colour, alpha as is. */
 SRSW_NO_COVERAGE
 static void tile_samples(const enc_job *j, const tile_state *ts, int32_t *planes, int32_t *row) {
     const rsw_header *h = j->h;
-    size_t area = (size_t)ts->w * ts->h;
-    uint32_t C = h->channels;
+    const size_t area = (size_t)ts->w * ts->h;
+    const uint32_t C = h->channels, w = ts->w;
+    const int colour = h->colour == 1;
     for (uint32_t y = 0; y < ts->h; y++) {
-        image_row(j, ts->y0 + y, ts->x0, ts->w, row);
-        int32_t *p0 = planes + (size_t)y * ts->w;
-        for (uint32_t x = 0; x < ts->w; x++) {
-            const int32_t *px = row + (size_t)x * C;
-            if (h->colour == 1) {
-                ycocg_forward(px[0], px[1], px[2], &p0[x], &p0[area + x], &p0[2 * area + x]);
-                if (C == 4) p0[3 * area + x] = px[3];
-            } else {
-                for (uint32_t c = 0; c < C; c++) p0[c * area + x] = px[c];
-            }
-        }
+        image_row(j, ts->y0 + y, ts->x0, w, row);
+        int32_t *p0 = planes + (size_t)y * w;
+        row_to_planes(row, w, C, colour, p0, C > 1 ? p0 + area : NULL, C > 2 ? p0 + 2 * area : NULL,
+                      C > 3 ? p0 + 3 * area : NULL);
     }
 }
 
@@ -598,9 +610,16 @@ static uint32_t trial_sample(uint32_t avail, uint32_t sample[TRIAL_TILES]) {
 }
 
 /* The trials' tile grid: the file's header on TRIAL_TILE tiles, or the
- * file's own when its tiles are not larger multiples of it. */
+ * file's own when its tiles are not larger multiples of it, or hold no
+ * more than four such squares (a 600 x 400 photo: its centre square is a
+ * quarter of it, too little to choose by when two steps come close). */
 static int trial_grid(const srsw_encoder *e, rsw_header *grid) {
-    if (e->h.tile_size <= TRIAL_TILE || e->h.tile_size % TRIAL_TILE) { *grid = e->h; return SRSW_OK; }
+    uint64_t tw = e->h.width < e->h.tile_size ? e->h.width : e->h.tile_size;
+    uint64_t th = e->h.height < e->h.tile_size ? e->h.height : e->h.tile_size;
+    if (e->h.tile_size <= TRIAL_TILE || e->h.tile_size % TRIAL_TILE || tw * th <= 4 * TRIAL_TILE * TRIAL_TILE) {
+        *grid = e->h;
+        return SRSW_OK;
+    }
     srsw_encode_options o = e->opt;
     o.tile_size = (int)TRIAL_TILE;
     return header_for(grid, e->h.width, e->h.height, e->h.channels, e->h.bit_depth, &o);

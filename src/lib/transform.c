@@ -312,28 +312,38 @@ void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, doub
     tf_analyze_lanes(t, x, 1, c, 1, e, 1, 1, scratch);
 }
 
-/* ---- analysis in double precision (encoder; reference of the kernels) ---- */
+/* ---- analysis in single precision (encoder; reference of the kernels) ---- */
 
+/* The encoder's analysis is in single precision: it only has to be a good
+ * least-squares fit (the decoder's arithmetic is the integer synthesis),
+ * and floats give the SIMD kernels twice the lanes of doubles.  Sums of
+ * products are no longer exact, so their order is fixed: every sum below
+ * adds its terms in increasing row order, starting from zero, as the
+ * kernels of dsp/ do, and every variant gives these bits.  The relative
+ * error (2^-24 of the values) is far below the quantizer's steps; lossless
+ * and bounded files correct the base with a residual whatever it is. */
 /* Solve (L D L^T) z = g in place for `lanes` parallel right-hand sides
  * (element j of lane k at g[j * lanes + k]). */
 SRSW_NO_COVERAGE
-static void ldl_solve_lanes(const tf_ldl *f, double *g, size_t lanes) {
+static void ldl_solve_lanes(const tf_ldl *f, float *g, size_t lanes) {
     uint32_t n = f->n;
     for (uint32_t j = 1; j < n; j++) {
-        double *r = g + (size_t)j * lanes;
-        const double *r1 = r - lanes, *r2 = r - 2 * lanes;
-        double a = f->l1f[j - 1], b = j >= 2 ? f->l2f[j - 2] : 0;
+        float *r = g + (size_t)j * lanes;
+        const float *r1 = r - lanes, *r2 = r - 2 * lanes;
+        float a = (float)f->l1f[j - 1], b = j >= 2 ? (float)f->l2f[j - 2] : 0.0f;
         for (size_t k = 0; k < lanes; k++) {
             r[k] = r[k] - a * r1[k];
             if (j >= 2) r[k] = r[k] - b * r2[k];
         }
     }
-    for (uint32_t j = 0; j < n; j++)
-        for (size_t k = 0; k < lanes; k++) g[(size_t)j * lanes + k] *= f->invdf[j];
+    for (uint32_t j = 0; j < n; j++) {
+        float d = (float)f->invdf[j];
+        for (size_t k = 0; k < lanes; k++) g[(size_t)j * lanes + k] *= d;
+    }
     for (uint32_t j = n - 1; j-- > 0;) {
-        double *r = g + (size_t)j * lanes;
-        const double *r1 = r + lanes, *r2 = r + 2 * lanes;
-        double a = f->l1f[j], b = j + 2 < n ? f->l2f[j] : 0;
+        float *r = g + (size_t)j * lanes;
+        const float *r1 = r + lanes, *r2 = r + 2 * lanes;
+        float a = (float)f->l1f[j], b = j + 2 < n ? (float)f->l2f[j] : 0.0f;
         for (size_t k = 0; k < lanes; k++) {
             r[k] = r[k] - a * r1[k];
             if (j + 2 < n) r[k] = r[k] - b * r2[k];
@@ -341,41 +351,41 @@ static void ldl_solve_lanes(const tf_ldl *f, double *g, size_t lanes) {
     }
 }
 
-static inline int32_t round_half_up(double v) { return (int32_t)floor(v + 0.5); }
+static inline int32_t round_half_up(float v) { return (int32_t)floorf(v + 0.5f); }
 
 SRSW_NO_COVERAGE
 void tf_analyze_lanes(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
                       ptrdiff_t es, size_t lanes, double *work) {
-    double *g = work, *h = work + (size_t)t->n * lanes;
-    memset(work, 0, ((size_t)t->n + t->e) * lanes * sizeof *work);
-    /* g = (48 P)^T x, exact in doubles */
+    float *g = (float *)(void *)work, *h = g + (size_t)t->n * lanes;
+    memset(g, 0, ((size_t)t->n + t->e) * lanes * sizeof *g);
+    /* g = (48 P)^T x */
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i];
         for (int k = 0; k < 3; k++) {
             if (!p->w[k]) continue;
-            double w = p->w[k], *gr = g + (size_t)(p->col + k) * lanes;
-            for (size_t j = 0; j < lanes; j++) gr[j] += w * (double)x[i * xs + (ptrdiff_t)j];
+            float w = (float)p->w[k], *gr = g + (size_t)(p->col + k) * lanes;
+            for (size_t j = 0; j < lanes; j++) gr[j] += w * (float)x[i * xs + (ptrdiff_t)j];
         }
     }
     ldl_solve_lanes(&t->fp, g, lanes);   /* g = 48 C */
     for (uint32_t i = 0; i < t->n; i++)
         for (size_t j = 0; j < lanes; j++) {
-            int32_t v = round_half_up(g[(size_t)i * lanes + j] * (1.0 / 48.0));
+            int32_t v = round_half_up(g[(size_t)i * lanes + j] * TF_AN_INV48);
             c[i * cs + (ptrdiff_t)j] = v;
-            g[(size_t)i * lanes + j] = v;
+            g[(size_t)i * lanes + j] = (float)v;
         }
-    /* h = (48 Q)^T (48 x - (48 P) C), exact in doubles */
+    /* h = (48 Q)^T (48 x - (48 P) C) */
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i], *q = &t->q48[i];
         for (size_t j = 0; j < lanes; j++) {
-            double r = 48.0 * (double)x[i * xs + (ptrdiff_t)j];
+            float r = 48.0f * (float)x[i * xs + (ptrdiff_t)j];
             for (int k = 0; k < 3; k++)
-                if (p->w[k]) r -= (double)p->w[k] * g[(size_t)(p->col + k) * lanes + j];
+                if (p->w[k]) r -= (float)p->w[k] * g[(size_t)(p->col + k) * lanes + j];
             for (int k = 0; k < 3; k++)
-                if (q->w[k]) h[(size_t)(q->col + k) * lanes + j] += (double)q->w[k] * r;
+                if (q->w[k]) h[(size_t)(q->col + k) * lanes + j] += (float)q->w[k] * r;
         }
     }
     ldl_solve_lanes(&t->fq, h, lanes);   /* h = 2304 E */
     for (uint32_t i = 0; i < t->e; i++)
-        for (size_t j = 0; j < lanes; j++) e[i * es + (ptrdiff_t)j] = round_half_up(h[(size_t)i * lanes + j] * (1.0 / 2304.0));
+        for (size_t j = 0; j < lanes; j++) e[i * es + (ptrdiff_t)j] = round_half_up(h[(size_t)i * lanes + j] * TF_AN_INV2304);
 }

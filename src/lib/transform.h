@@ -93,9 +93,13 @@ void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c,
  * case of tf_analyze_lanes. */
 void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, double *scratch /* m */);
 /* Analysis of `lanes` parallel lines, element i of lane j at x[i*xs + j]
- * (c, e likewise), in double precision: C rounds the least-squares
- * solution of P C = x, E that of Q E = x - P C (with the rounded C).
- * work: (t->n + t->e) * lanes doubles.  The reference of the dsp kernels. */
+ * (c, e likewise), in single precision (transform.c says why): C rounds
+ * the least-squares solution of P C = x, E that of Q E = x - P C (with the
+ * rounded C).  work: (t->n + t->e) * lanes floats (the type says double:
+ * callers size it in doubles, twice what it needs).  The reference of the
+ * dsp kernels. */
+#define TF_AN_INV48 (1.0f / 48.0f)
+#define TF_AN_INV2304 (1.0f / 2304.0f)
 void tf_analyze_lanes(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
                       ptrdiff_t es, size_t lanes, double *work);
 /* Coordinate change for lanes: to_ortho multiplies by L^T (encoder),

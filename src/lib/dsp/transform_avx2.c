@@ -262,57 +262,59 @@ static void to_ortho_rows_avx2(const tf_ldl *f, int32_t *v, size_t stride, uint3
     for (; y < rows; y++) tf_to_ortho(f, v + (size_t)y * stride, 1, 1);
 }
 
-/* ---- analysis (encoder), double precision, 4 lanes -------------------------- */
+/* ---- analysis (encoder), single precision, 8 lanes ------------------------- */
 
-/* The analysis of tf_analyze_lanes for nv groups of 4 lanes (nv = 1, 2 or
+/* The analysis of tf_analyze_lanes for nv groups of 8 lanes (nv = 1, 2 or
  * 4: independent groups hide the latency of the solves' recurrences, four
- * of them fully), work g[j * 4 nv + k]: the same operations in the same
- * order. */
+ * of them fully), work g[j * 8 nv + k]: the same operations in the same
+ * order, each sum over increasing rows from zero. */
 
-INLINE_AVX2 __m256d load4(const int32_t *p) { return _mm256_cvtepi32_pd(_mm_loadu_si128((const __m128i *)p)); }
+INLINE_AVX2 __m256 load8f(const int32_t *p) { return _mm256_cvtepi32_ps(_mm256_loadu_si256((const __m256i *)p)); }
 
 /* floor(v * k + 0.5), as in the reference */
-INLINE_AVX2 __m256d round4(__m256d v, double k) {
-    return _mm256_floor_pd(_mm256_add_pd(_mm256_mul_pd(v, _mm256_set1_pd(k)), _mm256_set1_pd(0.5)));
+INLINE_AVX2 __m256 round8(__m256 v, float k) {
+    return _mm256_floor_ps(_mm256_add_ps(_mm256_mul_ps(v, _mm256_set1_ps(k)), _mm256_set1_ps(0.5f)));
 }
 
-/* The solve of ldl_solve_lanes for nv groups of 4 lanes (g[j * 4 nv + k]),
+/* The solve of ldl_solve_lanes for nv groups of 8 lanes (g[j * 8 nv + k]),
  * each step's two predecessors kept in registers: the forward pass stores
  * z[j] / d[j] and carries z[j]; the backward pass hands each final value
  * to out(j, v) (rounded by the caller) instead of storing it.  The same
  * operations in the same order as the reference. */
 #define LDL_SOLVE_NV(f, g, nv, OUT)                                                                           \
     do {                                                                                                      \
-        const size_t W_ = 4 * (size_t)(nv);                                                                    \
+        const size_t W_ = 8 * (size_t)(nv);                                                                    \
         const uint32_t n_ = (f)->n;                                                                           \
-        __m256d p1[4], p2[4];                                                                                 \
+        __m256 p1[4], p2[4];                                                                                  \
         for (int v = 0; v < (nv); v++) {                                                                      \
-            p1[v] = _mm256_loadu_pd((g) + 4 * v);                                                             \
-            _mm256_storeu_pd((g) + 4 * v, _mm256_mul_pd(p1[v], _mm256_set1_pd((f)->invdf[0])));              \
+            p1[v] = _mm256_loadu_ps((g) + 8 * v);                                                             \
+            _mm256_storeu_ps((g) + 8 * v, _mm256_mul_ps(p1[v], _mm256_set1_ps((float)(f)->invdf[0])));       \
             p2[v] = p1[v];                                                                                    \
         }                                                                                                     \
         for (uint32_t j = 1; j < n_; j++) {                                                                   \
-            __m256d a = _mm256_set1_pd((f)->l1f[j - 1]), b = _mm256_set1_pd(j >= 2 ? (f)->l2f[j - 2] : 0);   \
-            __m256d d = _mm256_set1_pd((f)->invdf[j]);                                                        \
+            __m256 a = _mm256_set1_ps((float)(f)->l1f[j - 1]);                                                \
+            __m256 b = _mm256_set1_ps(j >= 2 ? (float)(f)->l2f[j - 2] : 0.0f);                               \
+            __m256 d = _mm256_set1_ps((float)(f)->invdf[j]);                                                  \
             for (int v = 0; v < (nv); v++) {                                                                  \
-                double *r = (g) + W_ * j + 4 * v;                                                             \
-                __m256d x = _mm256_sub_pd(_mm256_loadu_pd(r), _mm256_mul_pd(a, p1[v]));                       \
-                if (j >= 2) x = _mm256_sub_pd(x, _mm256_mul_pd(b, p2[v]));                                    \
-                _mm256_storeu_pd(r, _mm256_mul_pd(x, d));                                                     \
+                float *r = (g) + W_ * j + 8 * v;                                                              \
+                __m256 x = _mm256_sub_ps(_mm256_loadu_ps(r), _mm256_mul_ps(a, p1[v]));                        \
+                if (j >= 2) x = _mm256_sub_ps(x, _mm256_mul_ps(b, p2[v]));                                    \
+                _mm256_storeu_ps(r, _mm256_mul_ps(x, d));                                                     \
                 p2[v] = p1[v];                                                                                \
                 p1[v] = x;                                                                                    \
             }                                                                                                 \
         }                                                                                                     \
         for (int v = 0; v < (nv); v++) {                                                                      \
-            p1[v] = _mm256_loadu_pd((g) + W_ * (n_ - 1) + 4 * v);                                             \
+            p1[v] = _mm256_loadu_ps((g) + W_ * (n_ - 1) + 8 * v);                                             \
             p2[v] = p1[v];                                                                                    \
             OUT(n_ - 1, v, p1[v]);                                                                            \
         }                                                                                                     \
         for (uint32_t j = n_ - 1; j-- > 0;) {                                                                 \
-            __m256d a = _mm256_set1_pd((f)->l1f[j]), b = _mm256_set1_pd(j + 2 < n_ ? (f)->l2f[j] : 0);       \
+            __m256 a = _mm256_set1_ps((float)(f)->l1f[j]);                                                    \
+            __m256 b = _mm256_set1_ps(j + 2 < n_ ? (float)(f)->l2f[j] : 0.0f);                               \
             for (int v = 0; v < (nv); v++) {                                                                  \
-                __m256d x = _mm256_sub_pd(_mm256_loadu_pd((g) + W_ * j + 4 * v), _mm256_mul_pd(a, p1[v]));   \
-                if (j + 2 < n_) x = _mm256_sub_pd(x, _mm256_mul_pd(b, p2[v]));                                \
+                __m256 x = _mm256_sub_ps(_mm256_loadu_ps((g) + W_ * j + 8 * v), _mm256_mul_ps(a, p1[v]));     \
+                if (j + 2 < n_) x = _mm256_sub_ps(x, _mm256_mul_ps(b, p2[v]));                                \
                 p2[v] = p1[v];                                                                                \
                 p1[v] = x;                                                                                    \
                 OUT(j, v, x);                                                                                 \
@@ -320,97 +322,100 @@ INLINE_AVX2 __m256d round4(__m256d v, double k) {
         }                                                                                                     \
     } while (0)
 
-/* out[4 v + k] = sum over the column's rows r of w[r] x[r][4 v + k], for the
- * nv groups (exact: integers in doubles, so the order of the terms does
- * not matter) */
-INLINE_AVX2 void col_sums_i32(const tf_col *col, const int32_t *x, ptrdiff_t xs, double *out, const int nv) {
-    __m256d acc[4];
-    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_pd();
+/* out[8 v + k] = sum over the column's rows r, in increasing order from
+ * zero, of w[r] x[r][8 v + k], for the nv groups; x int32 (xs apart) or
+ * float (xs apart) */
+INLINE_AVX2 void col_sums_i32(const tf_col *col, const int32_t *x, ptrdiff_t xs, float *out, const int nv) {
+    __m256 acc[4];
+    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_ps();
     for (int r = 0; r < col->cnt; r++) {
         if (!col->w[r]) continue;
-        const __m256d w = _mm256_set1_pd(col->w[r]);
+        const __m256 w = _mm256_set1_ps((float)col->w[r]);
         const int32_t *xr = x + (col->row + r) * xs;
-        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_pd(acc[v], _mm256_mul_pd(w, load4(xr + 4 * v)));
+        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_ps(acc[v], _mm256_mul_ps(w, load8f(xr + 8 * v)));
     }
-    for (int v = 0; v < nv; v++) _mm256_storeu_pd(out + 4 * v, acc[v]);
+    for (int v = 0; v < nv; v++) _mm256_storeu_ps(out + 8 * v, acc[v]);
 }
 
-INLINE_AVX2 void col_sums_f64(const tf_col *col, const double *x, size_t xs, double *out, const int nv) {
-    __m256d acc[4];
-    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_pd();
+INLINE_AVX2 void col_sums_f32(const tf_col *col, const float *x, size_t xs, float *out, const int nv) {
+    __m256 acc[4];
+    for (int v = 0; v < nv; v++) acc[v] = _mm256_setzero_ps();
     for (int r = 0; r < col->cnt; r++) {
         if (!col->w[r]) continue;
-        const __m256d w = _mm256_set1_pd(col->w[r]);
-        const double *xr = x + (size_t)(col->row + r) * xs;
-        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_pd(acc[v], _mm256_mul_pd(w, _mm256_loadu_pd(xr + 4 * v)));
+        const __m256 w = _mm256_set1_ps((float)col->w[r]);
+        const float *xr = x + (size_t)(col->row + r) * xs;
+        for (int v = 0; v < nv; v++) acc[v] = _mm256_add_ps(acc[v], _mm256_mul_ps(w, _mm256_loadu_ps(xr + 8 * v)));
     }
-    for (int v = 0; v < nv; v++) _mm256_storeu_pd(out + 4 * v, acc[v]);
+    for (int v = 0; v < nv; v++) _mm256_storeu_ps(out + 8 * v, acc[v]);
 }
 
-/* work: g (n rows), h (e rows), res (m rows), each of 4 nv lanes */
+/* work: g (n rows), h (e rows), res (m rows), each of 8 nv lanes */
 INLINE_AVX2 void analyze_nv(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
-                            ptrdiff_t es, double *g, const int nv) {
-    const size_t W = 4 * (size_t)nv;
-    double *h = g + W * t->n, *res = h + W * t->e;
+                            ptrdiff_t es, float *g, const int nv) {
+    const size_t W = 8 * (size_t)nv;
+    float *h = g + W * t->n, *res = h + W * t->e;
     /* g = (48 P)^T x, column by column */
     for (uint32_t j = 0; j < t->n; j++) col_sums_i32(&t->p48t[j], x, xs, g + W * j, nv);
     /* g = 48 C, rounded to C as each value is final */
-#define OUT_C(j, v, val)                                                                       \
-    do {                                                                                      \
-        __m256d r_ = round4(val, 1.0 / 48.0);                                                 \
-        _mm_storeu_si128((__m128i *)(c + (ptrdiff_t)(j) * cs + 4 * (v)), _mm256_cvttpd_epi32(r_)); \
-        _mm256_storeu_pd(g + W * (j) + 4 * (v), r_);                                          \
+#define OUT_C(j, v, val)                                                                         \
+    do {                                                                                        \
+        __m256 r_ = round8(val, TF_AN_INV48);                                                   \
+        _mm256_storeu_si256((__m256i *)(c + (ptrdiff_t)(j) * cs + 8 * (v)), _mm256_cvttps_epi32(r_)); \
+        _mm256_storeu_ps(g + W * (j) + 8 * (v), r_);                                            \
     } while (0)
     LDL_SOLVE_NV(&t->fp, g, nv, OUT_C);
 #undef OUT_C
-    /* res = 48 x - (48 P) C, row by row (exact) */
-    const __m256d k48 = _mm256_set1_pd(48.0);
+    /* res = 48 x - (48 P) C, row by row */
+    const __m256 k48 = _mm256_set1_ps(48.0f);
     for (uint32_t i = 0; i < t->m; i++) {
         const tf_row *p = &t->p48[i];
         for (int v = 0; v < nv; v++) {
-            __m256d r = _mm256_mul_pd(k48, load4(x + i * xs + 4 * v));
+            __m256 r = _mm256_mul_ps(k48, load8f(x + i * xs + 8 * v));
             for (int k = 0; k < 3; k++)
                 if (p->w[k])
-                    r = _mm256_sub_pd(r, _mm256_mul_pd(_mm256_set1_pd(p->w[k]), _mm256_loadu_pd(g + W * (size_t)(p->col + k) + 4 * v)));
-            _mm256_storeu_pd(res + W * i + 4 * v, r);
+                    r = _mm256_sub_ps(r, _mm256_mul_ps(_mm256_set1_ps((float)p->w[k]),
+                                                       _mm256_loadu_ps(g + W * (size_t)(p->col + k) + 8 * v)));
+            _mm256_storeu_ps(res + W * i + 8 * v, r);
         }
     }
-    /* h = (48 Q)^T res, column by column (exact) */
-    for (uint32_t j = 0; j < t->e; j++) col_sums_f64(&t->q48t[j], res, W, h + W * j, nv);
+    /* h = (48 Q)^T res, column by column */
+    for (uint32_t j = 0; j < t->e; j++) col_sums_f32(&t->q48t[j], res, W, h + W * j, nv);
     /* h = 2304 E, rounded to E */
 #define OUT_E(j, v, val) \
-    _mm_storeu_si128((__m128i *)(e + (ptrdiff_t)(j) * es + 4 * (v)), _mm256_cvttpd_epi32(round4(val, 1.0 / 2304.0)))
+    _mm256_storeu_si256((__m256i *)(e + (ptrdiff_t)(j) * es + 8 * (v)), _mm256_cvttps_epi32(round8(val, TF_AN_INV2304)))
     LDL_SOLVE_NV(&t->fq, h, nv, OUT_E);
 #undef OUT_E
 }
 
 SRSW_NO_COVERAGE AVX2
-static void analyze16(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
-                      ptrdiff_t es, double *g) {
+static void analyze32(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                      ptrdiff_t es, float *g) {
     analyze_nv(t, x, xs, c, cs, e, es, g, 4);
 }
 
 SRSW_NO_COVERAGE AVX2
-static void analyze8(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
-                     ptrdiff_t es, double *g) {
+static void analyze16(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                      ptrdiff_t es, float *g) {
     analyze_nv(t, x, xs, c, cs, e, es, g, 2);
 }
 
 SRSW_NO_COVERAGE AVX2
-static void analyze4(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
-                     ptrdiff_t es, double *g) {
+static void analyze8(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs, int32_t *e,
+                     ptrdiff_t es, float *g) {
     analyze_nv(t, x, xs, c, cs, e, es, g, 1);
 }
 
-/* Groups of 16, 8 and 4 lanes, the rest through the reference (lanes are
- * independent, so the results are the same). */
+/* Groups of 32, 16 and 8 lanes, the rest through the reference (lanes are
+ * independent, so the results are the same).  work holds (m + n + e) * 32
+ * floats (dsp.h: (m + n + e) * 16 doubles). */
 SRSW_NO_COVERAGE AVX2
 static void analyze_lanes_avx2(const tf_line *t, const int32_t *x, ptrdiff_t xs, int32_t *c, ptrdiff_t cs,
                                int32_t *e, ptrdiff_t es, size_t lanes, double *work) {
+    float *g = (float *)(void *)work;
     size_t j = 0;
-    for (; j + 16 <= lanes; j += 16) analyze16(t, x + j, xs, c + j, cs, e + j, es, work);
-    for (; j + 8 <= lanes; j += 8) analyze8(t, x + j, xs, c + j, cs, e + j, es, work);
-    for (; j + 4 <= lanes; j += 4) analyze4(t, x + j, xs, c + j, cs, e + j, es, work);
+    for (; j + 32 <= lanes; j += 32) analyze32(t, x + j, xs, c + j, cs, e + j, es, g);
+    for (; j + 16 <= lanes; j += 16) analyze16(t, x + j, xs, c + j, cs, e + j, es, g);
+    for (; j + 8 <= lanes; j += 8) analyze8(t, x + j, xs, c + j, cs, e + j, es, g);
     if (j < lanes) tf_analyze_lanes(t, x + j, xs, c + j, cs, e + j, es, lanes - j, work);
 }
 
