@@ -166,12 +166,14 @@ struct srsw_encoder {
     srsw_image strip;           /* rows strip_y0 .. strip_y0 + strip.height - 1 (owned) */
     uint32_t strip_y0, strip_fill;
     /* With threads, a strip's tile row is coded on the pool while the
-     * caller fills the other strip: strip_busy and its job (pending) */
+     * caller fills the other strip: busy[] and their jobs (pending[]),
+     * oldest busy_first % SRSW_POOL_JOBS; two for a moment, so that the
+     * next tile row starts before the last tiles of this one end */
     srsw_pool *pool;
     uint8_t *strip_spare;       /* the second strip's rows, or NULL */
-    srsw_image strip_busy;
-    enc_job pending;
-    int pending_on;
+    srsw_image busy[SRSW_POOL_JOBS];
+    enc_job pending[SRSW_POOL_JOBS];
+    uint32_t busy_first, busy_n;
     uint32_t rows_in;           /* rows received */
     srsw_metadata *meta;        /* copies */
     size_t nmeta;
@@ -500,34 +502,38 @@ static int run_tiles(srsw_encoder *e, const rsw_header *h, obuf *segs, const uin
     return srsw_pool_run(e->pool, nw, count, encode_tile, &j);
 }
 
-/* The tile row started on the pool, done (its result). */
+/* The oldest tile row started on the pool, done: its strip is the spare
+ * (there is none while two buffers are busy).  Its result. */
 static int pending_finish(srsw_encoder *e) {
-    if (!e->pending_on) return SRSW_OK;
-    e->pending_on = 0;
+    if (!e->busy_n) return SRSW_OK;
     int rc = srsw_pool_finish(e->pool);
-    e->strip_spare = e->strip_busy.pixels;
-    e->strip_busy.pixels = NULL;
+    srsw_image *b = &e->busy[e->busy_first % SRSW_POOL_JOBS];
+    e->strip_spare = b->pixels;
+    b->pixels = NULL;
+    e->busy_first++;
+    e->busy_n--;
     return rc;
 }
 
 /* Tile row ty of the strip: on the pool's threads while the caller fills
- * the spare strip, when there is one; else here. */
+ * the spare strip, when there is one (or the strip of the row before,
+ * once that row is done: the two rows overlap meanwhile); else here. */
 static int strip_code(srsw_encoder *e, uint32_t ty) {
     const rsw_header *h = &e->h;
-    int rc = pending_finish(e);
-    if (rc || !e->strip_spare)
-        return rc ? rc : run_tiles(e, h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
-    e->strip_busy = e->strip;
+    if (!e->strip_spare && !e->busy_n)
+        return run_tiles(e, h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
+    uint32_t k = (e->busy_first + e->busy_n) % SRSW_POOL_JOBS;
+    e->busy[k] = e->strip;
+    e->pending[k] = (enc_job){e, h, &e->busy[k], e->strip_y0, e->segs, NULL, ty * h->tiles_x, 1, THETA64, LAMBDA};
+    int nw = (uint32_t)e->nw < h->tiles_x ? e->nw : (int)h->tiles_x;
+    if (!srsw_pool_start(e->pool, nw > 1 ? nw : 2, h->tiles_x, encode_tile, &e->pending[k])) {
+        e->busy[k].pixels = NULL;
+        return srsw_parallel_for(1, h->tiles_x, encode_tile, &e->pending[k]);
+    }
+    e->busy_n++;
+    int rc = e->strip_spare ? SRSW_OK : pending_finish(e);
     e->strip.pixels = e->strip_spare;
     e->strip_spare = NULL;
-    e->pending = (enc_job){e, h, &e->strip_busy, e->strip_y0, e->segs, NULL, ty * h->tiles_x, 1, THETA64, LAMBDA};
-    int nw = (uint32_t)e->nw < h->tiles_x ? e->nw : (int)h->tiles_x;
-    e->pending_on = srsw_pool_start(e->pool, nw, h->tiles_x, encode_tile, &e->pending);
-    if (!e->pending_on) {
-        rc = srsw_parallel_for(1, h->tiles_x, encode_tile, &e->pending);
-        e->strip_spare = e->strip_busy.pixels;
-        e->strip_busy.pixels = NULL;
-    }
     return rc;
 }
 
@@ -685,7 +691,7 @@ static int choose_steps(srsw_encoder *e, const uint32_t *tiles, uint32_t count, 
 
 static void encoder_free(srsw_encoder *e) {
     srsw_mem *m = &e->mem;
-    pending_finish(e);   /* its threads use what is freed below */
+    while (e->busy_n) pending_finish(e);   /* its threads use what is freed below */
     srsw_pool_destroy(e->pool);
     segs_release(e->segs, seg_slots(&e->h));
     mem_free(m, e->segs);
@@ -966,7 +972,11 @@ int srsw_encoder_finish(srsw_encoder *e, srsw_write_fn write, void *user, srsw_e
     if (!e || !write) return SRSW_EINVAL;
     if (e->err) return e->err;
     if (e->rows_in != e->h.height) return e->err = SRSW_EINVAL;   /* rows missing */
-    int prc = pending_finish(e);
+    int prc = SRSW_OK;
+    while (e->busy_n) {
+        int r = pending_finish(e);
+        if (!prc) prc = r;
+    }
     if (prc) return e->err = prc;
     sink *k = mem_alloc_scratch(&e->mem, sizeof *k);
     if (!k) return e->err = SRSW_ENOMEM;

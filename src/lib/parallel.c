@@ -1,6 +1,7 @@
 /* parallel.c - a minimal tile-parallel loop on POSIX threads. */
 #include <pthread.h>
 #include <unistd.h>
+#include <string.h>
 #include "parallel.h"
 
 int srsw_worker_count(int requested, uint32_t jobs) {
@@ -66,53 +67,62 @@ int srsw_parallel_for(int workers, uint32_t n, int (*fn)(void *, uint32_t, int),
 
 /* ---- the pool ------------------------------------------------------------------ */
 
+/* Started jobs, oldest first: threads take the items of the oldest job
+ * that has items left, so that a second job fills the threads that the
+ * first one's last items leave idle. */
+typedef struct pool_job {
+    uint32_t next, n, done;   /* items handed out, in all, finished */
+    int rc, active;           /* first failure; threads 1 .. active take part */
+    int (*fn)(void *, uint32_t, int);
+    void *arg;
+} pool_job;
+
 struct srsw_pool {
     srsw_mem *mem;
     pthread_mutex_t lock;
     pthread_cond_t wake, done;
     pthread_t th[SRSW_MAX_THREADS];
     int nthreads;         /* threads started (workers 1 .. nthreads) */
-    uint64_t gen;         /* one per job */
-    int active, running;  /* threads taking part in the job / still in it */
+    uint64_t first, end;  /* jobs first .. end - 1 are started and not finished */
     int quit;
-    pf_state job;         /* next, n, rc, fn, arg (lock: the pool's) */
+    pool_job jobs[SRSW_POOL_JOBS];   /* job k at jobs[k % SRSW_POOL_JOBS] */
 };
 
 typedef struct pool_thread { srsw_pool *p; int id; } pool_thread;
 
-/* Items of the current job until none is left (or one failed). */
-static void pool_work(srsw_pool *p, int id) {
-    for (;;) {
-        pthread_mutex_lock(&p->lock);
-        uint32_t i = p->job.next;
-        int stop = p->job.rc != 0 || i >= p->job.n;
-        if (!stop) p->job.next++;
-        pthread_mutex_unlock(&p->lock);
-        if (stop) return;
-        int rc = p->job.fn(p->job.arg, i, id);
-        if (rc) {
-            pthread_mutex_lock(&p->lock);
-            if (!p->job.rc) p->job.rc = rc;
-            pthread_mutex_unlock(&p->lock);
-        }
+/* With the lock held: the oldest started job with an item for thread id
+ * (and its number in *k), or NULL. */
+static pool_job *job_with_item(srsw_pool *p, int id, uint64_t *k) {
+    for (uint64_t j = p->first; j < p->end; j++) {
+        pool_job *b = &p->jobs[j % SRSW_POOL_JOBS];
+        if (id <= b->active && b->next < b->n && !b->rc) { *k = j; return b; }
     }
+    return NULL;
+}
+
+/* With the lock held: item i of job b, run without it. */
+static void run_item(srsw_pool *p, pool_job *b, int id) {
+    uint32_t i = b->next++;
+    pthread_mutex_unlock(&p->lock);
+    int rc = b->fn(b->arg, i, id);
+    pthread_mutex_lock(&p->lock);
+    if (rc && !b->rc) b->rc = rc;
+    b->done++;
+    /* a failed job hands out no more items: the ones not started count as done */
+    if (b->rc && b->next < b->n) { b->done += b->n - b->next; b->next = b->n; }
+    if (b->done == b->n) pthread_cond_broadcast(&p->done);
 }
 
 static void *pool_main(void *arg) {
     pool_thread *pt = arg;
     srsw_pool *p = pt->p;
-    int id = pt->id;
-    uint64_t seen = 0;
     pthread_mutex_lock(&p->lock);
     for (;;) {
-        while (!p->quit && p->gen == seen) pthread_cond_wait(&p->wake, &p->lock);
+        uint64_t k;
+        pool_job *b = job_with_item(p, pt->id, &k);
+        if (b) { run_item(p, b, pt->id); continue; }
         if (p->quit) break;
-        seen = p->gen;
-        if (id > p->active) continue;
-        pthread_mutex_unlock(&p->lock);
-        pool_work(p, id);
-        pthread_mutex_lock(&p->lock);
-        if (--p->running == 0) pthread_cond_signal(&p->done);
+        pthread_cond_wait(&p->wake, &p->lock);
     }
     pthread_mutex_unlock(&p->lock);
     return NULL;
@@ -123,6 +133,7 @@ int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem) {
     if (workers <= 1) return SRSW_OK;
     srsw_pool *p = mem_alloc(mem, sizeof *p + (size_t)workers * sizeof(pool_thread));
     if (!p) return SRSW_ENOMEM;
+    memset(p, 0, sizeof *p);
     p->mem = mem;
     pool_thread *pts = (pool_thread *)(void *)(p + 1);
     if (pthread_mutex_init(&p->lock, NULL)) { mem_free(mem, p); return SRSW_ENOMEM; }
@@ -145,27 +156,38 @@ int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem) {
 int srsw_pool_size(const srsw_pool *p) { return p ? p->nthreads + 1 : 1; }
 
 int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
-    if (!p || workers <= 1 || n <= 1 || p->nthreads == 0) return 0;
+    if (!p || workers <= 1 || n == 0 || p->nthreads == 0) return 0;
     pthread_mutex_lock(&p->lock);
-    p->job.next = 0; p->job.n = n; p->job.rc = 0; p->job.fn = fn; p->job.arg = arg;
-    p->active = workers - 1 < p->nthreads ? workers - 1 : p->nthreads;
-    p->running = p->active;
-    p->gen++;
-    pthread_cond_broadcast(&p->wake);
+    int room = p->end - p->first < SRSW_POOL_JOBS;
+    if (room) {
+        pool_job *b = &p->jobs[p->end % SRSW_POOL_JOBS];
+        *b = (pool_job){0, n, 0, 0, workers - 1 < p->nthreads ? workers - 1 : p->nthreads, fn, arg};
+        p->end++;
+        pthread_cond_broadcast(&p->wake);
+    }
     pthread_mutex_unlock(&p->lock);
-    return 1;
+    return room;
 }
 
 int srsw_pool_finish(srsw_pool *p) {
-    pool_work(p, 0);
     pthread_mutex_lock(&p->lock);
-    while (p->running > 0) pthread_cond_wait(&p->done, &p->lock);
-    int rc = p->job.rc;
+    pool_job *oldest = &p->jobs[p->first % SRSW_POOL_JOBS];
+    while (oldest->done < oldest->n) {
+        /* the caller is worker 0: it takes items too, the oldest job's
+         * first, then the next one's, rather than wait */
+        uint64_t k;
+        pool_job *b = job_with_item(p, 0, &k);
+        if (b) run_item(p, b, 0);
+        else pthread_cond_wait(&p->done, &p->lock);
+    }
+    int rc = oldest->rc;
+    p->first++;
     pthread_mutex_unlock(&p->lock);
     return rc;
 }
 
 int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
+    /* no job is pending (parallel.h): the one started is the oldest */
     if (!srsw_pool_start(p, workers, n, fn, arg)) return srsw_parallel_for(1, n, fn, arg);
     return srsw_pool_finish(p);
 }

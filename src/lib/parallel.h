@@ -28,9 +28,14 @@ int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, ui
 /* The same in two steps, so that the caller can do other work while the
  * pool's threads (workers 1 ..) start on the items: srsw_pool_start
  * returns at once (1 when the job was started, 0 when the pool cannot
- * take it: then run it with srsw_pool_run), srsw_pool_finish works on the
- * items left as worker 0 and returns the job's result once every item is
- * done.  A started job must be finished before the next. */
+ * take it: then run it with srsw_pool_run or srsw_parallel_for),
+ * srsw_pool_finish works on the items left as worker 0 and returns the
+ * oldest started job's result once every item of it is done.  Up to
+ * SRSW_POOL_JOBS jobs may be started at a time: threads take the items of
+ * the oldest job that has some left, so a second job keeps the threads
+ * busy while the first one's last items finish.  srsw_pool_run needs no
+ * job pending. */
+#define SRSW_POOL_JOBS 2
 int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
 int srsw_pool_finish(srsw_pool *p);
 void srsw_pool_destroy(srsw_pool *p);
