@@ -611,9 +611,10 @@ static inline double eg_cost(const bc_ctx *c, int cls, nbhd n, uint32_t a, doubl
 /* value_cost of the magnitudes k and k - 1 (k >= 1), their common
  * decisions costed once: the same sums in the same order, so the same
  * doubles. */
-static void pair_cost(const bc_ctx *c, int cls, nbhd n, uint32_t k, const float *tab, double *ck, double *ck1) {
+static void pair_cost(const bc_ctx *c, int cls, nbhd n, uint32_t k, int neg, const float *tab, double *ck,
+                      double *ck1) {
     const rc_prob *z = &c->zero[cls][n.zctx], *g1 = &c->gt1[cls][n.zctx], *g2 = &c->gt2[cls][n.zctx];
-    double base = bit_cost(z, 1, tab) + bit_cost(&c->sign[cls][n.sctx], 0, tab);
+    double base = bit_cost(z, 1, tab) + bit_cost(&c->sign[cls][n.sctx], neg, tab);
     if (k == 1) {
         *ck = base + bit_cost(g1, 0, tab);
         *ck1 = bit_cost(z, 0, tab);
@@ -631,8 +632,7 @@ static void pair_cost(const bc_ctx *c, int cls, nbhd n, uint32_t k, const float 
 }
 
 /* The cheaper of the dead-zone index k and k - 1 in D + lambda R (the
- * rate of either as if the value were positive: both nonzero candidates
- * pay the same sign). */
+ * rates with the value's sign: it matters to k = 1 against 0). */
 static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rdo *rdo) {
     uint32_t m = (uint32_t)iabs32(v);
     if (m < rdo->zero_below) return 0;
@@ -643,7 +643,7 @@ static int32_t rdo_pick(const bc_ctx *c, int cls, nbhd n, int32_t v, const bc_rd
     int32_t best = k;
     if (k > 0) {
         double ck, ck1;
-        pair_cost(c, cls, n, (uint32_t)k, rdo->cost, &ck, &ck1);
+        pair_cost(c, cls, n, (uint32_t)k, v < 0, rdo->cost, &ck, &ck1);
         double r = k + off, r1 = k - 1 ? (k - 1) + off : 0.0;
         double jk = (a - r) * (a - r) + rdo->lambda * ck, j1 = (a - r1) * (a - r1) + rdo->lambda * ck1;
         if (j1 < jk) best = k - 1;
