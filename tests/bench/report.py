@@ -636,10 +636,16 @@ def main():
             mp = None
         out.append("Large image: %s (%.1f MP) mosaic of 500x500 mirror-extended crops of the photos (500: block edges never meet the 256 or 1024 tile grid). "
                    "Lossy rows at about 1 bpp (parameter found by bisection on the top-left quarter). "
-                   "Wall time median of 3 runs (one run when a run takes over 20 s); threads = 1 runs are "
-                   "pinned to one core with taskset. Peak RSS from /usr/bin/time. Encoders read PNM "
+                   "Wall time: median of %s runs interleaved in rounds: after a first pass that runs every row's "
+                   "encode and decode once (it makes and checks the files, bpp and PSNR; not counted), each "
+                   "round times every row's encode and then decode once, in table order, so that the "
+                   "machine's speed drift hits all rows alike (a measurement whose first-pass run takes over "
+                   "20 s has that one run only; one whose round run takes over 20 s is not run in the later "
+                   "rounds); threads = 1 runs are "
+                   "pinned to one core with taskset. Peak RSS from /usr/bin/time (max over all the runs). Encoders read PNM "
                    "(avifenc: PNG), decoders write PNM (avifdec: uncompressed PNG); outputs in tmpfs. "
-                   "The libpng-read row is the cost of decoding the input PNG, for reference.\n" % (size, mp or 0))
+                   "The libpng-read row is the cost of decoding the input PNG, for reference.\n" % (
+                       size, mp or 0, meta.get("speed_runs", "3")))
         out.append("| codec | mode | param | threads | bpp | PSNR-Y | max err | encode MP/s | encode RSS MiB | decode MP/s | decode RSS MiB |")
         out.append("|---|---|---|---|---|---|---|---|---|---|---|")
         for r in sp:

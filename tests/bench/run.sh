@@ -13,6 +13,15 @@
 #   BENCH_DIR=DIR        corpus (default ../shared/corpus): DIR/<class>/*.png
 #   BENCH_QUICK=1        few images and sweep points, 2048x2048 large image
 #   BENCH_SKIP_SPEED=1   no speed/memory and no progressive timing section
+#   BENCH_SPEED_RUNS=N   timed rounds of the speed table (default 3): after a
+#                        first pass that runs every row's encode and decode
+#                        once (files, bpp, metrics; not timed into the
+#                        medians), N rounds each time every row's encode and
+#                        then decode once, in table order, so that the
+#                        machine's speed drift hits all rows alike; median of
+#                        the rounds.  A measurement whose first-pass run takes
+#                        over 20 s has that run as its one sample (and one
+#                        whose round run does is not run in later rounds)
 #   BENCH_SKIP_MEMORY=1  no memory.sh section (big-image peak RSS)
 #   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
 #   BENCH_SKIP_SIGNAL=1  no signals-and-curves section (signal.sh, issue 16;
@@ -51,6 +60,8 @@ export NOTES=$BENCH_OUT/notes.txt
 QUICK=${BENCH_QUICK:-0}
 [ "$QUICK" = 0 ] || QUICK=1
 NJOBS=${BENCH_JOBS:-$(nproc 2>/dev/null || echo 2)}
+SPEED_RUNS=${BENCH_SPEED_RUNS:-3}
+[[ $SPEED_RUNS =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: BENCH_SPEED_RUNS=$SPEED_RUNS: not a positive integer" >&2; exit 2; }
 BENCH_ONLY=$(echo ${BENCH_ONLY:-}) # trimmed, single spaces
 for p in $BENCH_ONLY; do
     case $p in rd|ll|speed|memory|prog|seam|signal) ;;
@@ -455,36 +466,52 @@ mkscratch() {
 cleanup() { [ -n "$SCRATCH" ] && rm -rf "$SCRATCH"; }
 trap cleanup EXIT
 
-# timed NAME THREADS REPS cmd... : median wall time (s) of REPS runs and max
-# RSS (KiB) into T_BEST / T_RSS; returns non-zero if the command failed.
-# (The machine is shared: the median is steadier than the best run.)
+# once NAME THREADS cmd... : one run (threads = 1: pinned with PIN1), its wall
+# time (microseconds) into T_US and its peak RSS (KiB; 0 without /usr/bin/time)
+# into T_RSS1; returns non-zero, with the failure reported, if the command failed.
+once() {
+    local name=$1 thr=$2; shift 2
+    local pin=(); [ "$thr" = 1 ] && pin=("${PIN1[@]}")
+    local t0 t1 r m
+    t0=$EPOCHREALTIME
+    if [ $HAVE_TIME = 1 ]; then
+        /usr/bin/time -f %M -o "$SCRATCH/rss" "${pin[@]}" "$@" > /dev/null 2> "$SCRATCH/err"; r=$?
+    else
+        "${pin[@]}" "$@" > /dev/null 2> "$SCRATCH/err"; r=$?
+    fi
+    t1=$EPOCHREALTIME
+    if [ $r != 0 ]; then
+        fail "speed $name: exit $r: $(grep -v 'Command exited' "$SCRATCH/err" | head -c 300 | tr '\n' ' ')"
+        return 1
+    fi
+    T_US=$(( $(usec "$t1") - $(usec "$t0") ))
+    T_RSS1=0
+    if [ $HAVE_TIME = 1 ]; then
+        m=$(tail -1 "$SCRATCH/rss")
+        [ "${m:-0}" -gt 0 ] 2> /dev/null && T_RSS1=$m
+    fi
+    return 0
+}
+SLOW_US=20000000 # a run over 20 s: one run is enough
+# median_s USEC...: their median, in seconds (%.3f)
+median_s() {
+    printf '%s\n' "$@" | sort -n |
+        awk '{v[NR] = $1} END{printf "%.3f", ((NR % 2) ? v[(NR + 1) / 2] : int((v[NR / 2] + v[NR / 2 + 1]) / 2)) / 1e6}'
+}
+
+# timed NAME THREADS REPS cmd... : median wall time (s) of REPS runs in a row
+# into T_BEST; returns non-zero if the command failed.
+# (The machine is shared: the median is steadier than the best run.)  The
+# speed table does not use it: its rows are timed in interleaved rounds.
 timed() {
     local name=$1 thr=$2 reps=$3; shift 3
-    local pin=(); [ "$thr" = 1 ] && pin=("${PIN1[@]}")
-    local i t0 t1 dt best=0 rss=0 r all=()
+    local i all=()
     for ((i = 0; i < reps; i++)); do
-        t0=$EPOCHREALTIME
-        if [ $HAVE_TIME = 1 ]; then
-            /usr/bin/time -f %M -o "$SCRATCH/rss" "${pin[@]}" "$@" > /dev/null 2> "$SCRATCH/err"; r=$?
-        else
-            "${pin[@]}" "$@" > /dev/null 2> "$SCRATCH/err"; r=$?
-        fi
-        t1=$EPOCHREALTIME
-        if [ $r != 0 ]; then
-            fail "speed $name: exit $r: $(grep -v 'Command exited' "$SCRATCH/err" | head -c 300 | tr '\n' ' ')"
-            return 1
-        fi
-        dt=$(( $(usec "$t1") - $(usec "$t0") ))
-        all+=($dt)
-        if [ $HAVE_TIME = 1 ]; then
-            local m; m=$(tail -1 "$SCRATCH/rss")
-            [ "${m:-0}" -gt $rss ] 2> /dev/null && rss=$m
-        fi
-        [ $dt -gt 20000000 ] && break # slow: one run is enough
+        once "$name" "$thr" "$@" || return 1
+        all+=("$T_US")
+        [ "$T_US" -gt $SLOW_US ] && break # slow: one run is enough
     done
-    best=$(printf '%s\n' "${all[@]}" | sort -n | awk '{v[NR] = $1} END{print (NR % 2) ? v[(NR + 1) / 2] : int((v[NR / 2] + v[NR / 2 + 1]) / 2)}')
-    T_BEST=$(awk -v u=$best 'BEGIN{printf "%.3f", u / 1e6}')
-    T_RSS=$rss
+    T_BEST=$(median_s "${all[@]}")
     return 0
 }
 
@@ -537,30 +564,117 @@ find_param() {
     echo "$pre$best"
 }
 
-# speed_row CODEC MODE PARAM THREADS: times encode + decode of LARGE
+# The speed table's rows (cases), timed like speed.sh: speed_row adds a case
+# and runs its encode and decode once (the first pass: makes and checks the
+# file, the bpp and the metrics; a failing case is reported and gets no row);
+# then speed_rounds times every case that passed SPEED_RUNS times, one encode and
+# one decode per case per round, the cases in table order each round, so that
+# the machine's speed drift hits all rows alike; speed_write writes the rows
+# (median wall time of the rounds, max RSS over all runs) to speed.tsv.
+# First-pass times are not samples, except for a measurement whose first-pass
+# run took over SLOW_US: that run is its one sample, it is not run again (and a
+# measurement whose round run takes over SLOW_US is not run in later rounds).
+# Per case K (table order): codec, mode, param, threads, coded file, passed
+# (1/0), bytes, PSNR-Y, max error; per "K.enc" / "K.dec": the samples (usec,
+# space separated), the max RSS (KiB) and NOMORE (set: no more runs).
 SPEED_TSV=$BENCH_OUT/results/speed.tsv
+SP_C=() SP_M=() SP_P=() SP_T=() SP_F=() SP_OK=() SP_B=() SP_PSY=() SP_MX=()
+declare -A SP_W=() SP_R=() SP_NOMORE=()
+# sp_run K enc|dec: one run of case K's encode (writes its file; the
+# libpng-read case: the PNG read) or decode (writes $SCRATCH/dec.*)
+sp_run() {
+    local k=$1 w=$2 c=${SP_C[$1]}
+    local cmd=(bash "$CODECS_SH" dec "$c" "${SP_F[k]}" "$SCRATCH/dec" "${SP_T[k]}" "$LARGE")
+    if [ "$c" = libpng-read ]; then cmd=("$BENCH_BIN/imgtool" time-read "$LARGE.png")
+    elif [ "$w" = enc ]; then cmd=(bash "$CODECS_SH" enc "$c" "${SP_P[k]}" "$LARGE" "${SP_F[k]}" "${SP_T[k]}"); fi
+    if [ "$w" = enc ]; then [ -n "${SP_F[k]}" ] && rm -f "${SP_F[k]}"; else rm -f "$SCRATCH"/dec.*; fi
+    local name="$c ${SP_P[k]} $w"; [ "$c" = libpng-read ] && name="png read"
+    once "$name" "${SP_T[k]}" "${cmd[@]}" || return 1
+    [ "$T_RSS1" -gt "${SP_R[$k.$w]:-0}" ] && SP_R[$k.$w]=$T_RSS1
+    return 0
+}
+sp_secs() { awk -v u="$1" 'BEGIN{printf "%.3f", u / 1e6}'; } # usec -> s
+# speed_row CODEC MODE PARAM THREADS: adds a case, its first pass (CODEC
+# libpng-read: the PNG read of LARGE, no decode)
 speed_row() {
-    local c=$1 mode=$2 p=$3 thr=$4 ext; ext=$(bash "$CODECS_SH" ext "$c")
-    local enc=$SCRATCH/large.$ext
-    log "speed: $c $mode $p threads=$thr"
-    rm -f "$enc"
-    timed "$c $p enc" "$thr" 3 bash "$CODECS_SH" enc "$c" "$p" "$LARGE" "$enc" "$thr" || return 1
-    local te=$T_BEST re=$T_RSS
-    [ -s "$enc" ] || { fail "speed $c $p: no output"; return 1; }
-    local bytes; bytes=$(stat -c %s "$enc")
-    rm -f "$SCRATCH"/dec.*
-    timed "$c $p dec" "$thr" 3 bash "$CODECS_SH" dec "$c" "$enc" "$SCRATCH/dec" "$thr" "$LARGE" || return 1
-    local td=$T_BEST rd=$T_RSS decf m psy=NA mx=NA
-    decf=$(ls "$SCRATCH"/dec.* 2> /dev/null | head -1)
-    if [ -n "$decf" ] && m=$("$BENCH_BIN/metrics" "$LARGE.png" "$decf" 2> /dev/null); then
-        psy=$(sed -n 's/.*psnr_y=\([^ ]*\).*/\1/p' <<< "$m")
-        mx=$(sed -n 's/.*maxerr=\([^ ]*\).*/\1/p' <<< "$m")
+    local c=$1 mode=$2 p=$3 thr=$4 k=${#SP_C[@]} ext='' enc='' w
+    if [ "$c" != libpng-read ]; then ext=$(bash "$CODECS_SH" ext "$c"); enc=$SCRATCH/large_${c}_${mode}_t$thr.$ext; fi
+    SP_C+=("$c") SP_M+=("$mode") SP_P+=("$p") SP_T+=("$thr") SP_F+=("$enc") SP_OK+=(0) SP_B+=("") SP_PSY+=(NA) SP_MX+=(NA)
+    log "speed: $c $mode $p threads=$thr (first pass)"
+    for w in enc dec; do
+        [ $w = dec ] && [ -z "$enc" ] && break
+        sp_run "$k" $w || return 1
+        if [ $w = enc ] && [ -n "$enc" ]; then
+            [ -s "$enc" ] || { fail "speed $c $p: no output"; return 1; }
+            SP_B[k]=$(stat -c %s "$enc")
+        fi
+        if [ "$T_US" -gt $SLOW_US ]; then
+            SP_W[$k.$w]=$T_US SP_NOMORE[$k.$w]=1
+            log "speed:   $w $(sp_secs "$T_US") s (over $((SLOW_US / 1000000)) s: its one run)"
+        else
+            log "speed:   $w $(sp_secs "$T_US") s"
+        fi
+    done
+    if [ -n "$enc" ]; then
+        local decf m
+        decf=$(ls "$SCRATCH"/dec.* 2> /dev/null | head -1)
+        if [ -n "$decf" ] && m=$("$BENCH_BIN/metrics" "$LARGE.png" "$decf" 2> /dev/null); then
+            SP_PSY[k]=$(sed -n 's/.*psnr_y=\([^ ]*\).*/\1/p' <<< "$m")
+            SP_MX[k]=$(sed -n 's/.*maxerr=\([^ ]*\).*/\1/p' <<< "$m")
+        fi
+        rm -f "$SCRATCH"/dec.*
     fi
-    printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$c" "$mode" "$p" "$thr" "$bytes" \
-        "$(awk -v b=$bytes -v n=$LPIX 'BEGIN{printf "%.4f", b * 8 / n}')" "$psy" "$mx" \
-        "$te" "$re" "$td" "$rd" >> "$SPEED_TSV"
-    cp "$enc" "$BENCH_OUT/speed/large_${c}_${mode}_t$thr.$ext" 2> /dev/null
-    rm -f "$SCRATCH"/dec.*
+    SP_OK[k]=1
+}
+speed_rounds() {
+    local r k w t0 line n
+    for ((r = 1; r <= SPEED_RUNS; r++)); do
+        t0=$EPOCHREALTIME
+        for ((k = 0; k < ${#SP_C[@]}; k++)); do
+            [ "${SP_OK[k]}" = 1 ] || continue
+            line=
+            for w in enc dec; do
+                [ $w = dec ] && [ -z "${SP_F[k]}" ] && break
+                [ -n "${SP_NOMORE[$k.$w]:-}" ] && continue
+                if ! sp_run "$k" $w; then SP_OK[k]=0; line+=" $w failed"; break; fi
+                if [ $w = enc ] && [ -n "${SP_F[k]}" ]; then
+                    if [ ! -s "${SP_F[k]}" ]; then
+                        fail "speed ${SP_C[k]} ${SP_P[k]}: no output (round $r)"; SP_OK[k]=0; line+=" enc: no output"; break
+                    fi
+                    n=$(stat -c %s "${SP_F[k]}")
+                    [ "$n" = "${SP_B[k]}" ] ||
+                        note "speed ${SP_C[k]} ${SP_M[k]} ${SP_P[k]} threads=${SP_T[k]}: round $r's file has $n bytes, the first pass's ${SP_B[k]}"
+                fi
+                SP_W[$k.$w]="${SP_W[$k.$w]:-} $T_US"
+                [ "$T_US" -gt $SLOW_US ] && SP_NOMORE[$k.$w]=1
+                line+=" $w $(sp_secs "$T_US") s"
+            done
+            rm -f "$SCRATCH"/dec.*
+            [ -n "$line" ] && log "speed: round $r/$SPEED_RUNS ${SP_C[k]} ${SP_M[k]} ${SP_P[k]} threads=${SP_T[k]}:$line"
+        done
+        log "speed: round $r/$SPEED_RUNS took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$t0") ))) s"
+    done
+}
+# speed_write: the rows of the cases that passed, in table order (same columns
+# as ever), and their coded files copied to BENCH_OUT/speed/large_*.EXT
+speed_write() {
+    local k c te td
+    for ((k = 0; k < ${#SP_C[@]}; k++)); do
+        [ "${SP_OK[k]}" = 1 ] || continue
+        c=${SP_C[k]}
+        # shellcheck disable=SC2086 # the samples: a space-separated list
+        te=$(median_s ${SP_W[$k.enc]})
+        if [ "$c" = libpng-read ]; then
+            printf 'libpng-read\tref\t-\t1\t-\t-\t-\t-\t%s\t%s\t-\t-\n' "$te" "${SP_R[$k.enc]:-0}" >> "$SPEED_TSV"
+            continue
+        fi
+        # shellcheck disable=SC2086
+        td=$(median_s ${SP_W[$k.dec]})
+        printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$c" "${SP_M[k]}" "${SP_P[k]}" "${SP_T[k]}" "${SP_B[k]}" \
+            "$(awk -v b="${SP_B[k]}" -v n=$LPIX 'BEGIN{printf "%.4f", b * 8 / n}')" "${SP_PSY[k]}" "${SP_MX[k]}" \
+            "$te" "${SP_R[$k.enc]:-0}" "$td" "${SP_R[$k.dec]:-0}" >> "$SPEED_TSV"
+        cp "${SP_F[k]}" "$BENCH_OUT/speed/large_${c}_${SP_M[k]}_t${SP_T[k]}.${SP_F[k]##*.}" 2> /dev/null
+    done
 }
 
 : > "$SPEED_TSV"
@@ -590,9 +704,11 @@ else
             echo "$((LS / 2)) $((LS / 2)) 3 8" > "$LARGE.crop.info"
             CROP=$LARGE.crop CW=$((LS / 2)) CH=$((LS / 2)) LPIX=$((LS * LS)) TARGET=1.0
             meta large "${LS}x$LS"
+            meta speed_runs "$SPEED_RUNS"
+            # the first pass: parameter searches, every row's files and metrics
+            T_FP=$EPOCHREALTIME
             # PNG decode of the input, for reference (rswenc/avifenc read PNG or PNM)
-            timed "png read" 1 3 "$BENCH_BIN/imgtool" time-read "$LARGE.png" &&
-                printf 'libpng-read\tref\t-\t1\t-\t-\t-\t-\t%s\t%s\t-\t-\n' "$T_BEST" "$T_RSS" >> "$SPEED_TSV"
+            speed_row libpng-read ref - 1
             for c in rsw opj ojph jpeg webp jxl avif; do
                 is_avail $c || continue
                 if [ $c = opj ]; then p=r24; else
@@ -613,6 +729,11 @@ else
                 speed_row $c lossless "$p" 1
                 [ $c = rsw ] && speed_row rsw lossless "$p" 2
             done
+            log "speed: first pass took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$T_FP") ))) s; $SPEED_RUNS timed round(s)"
+            T_RO=$EPOCHREALTIME
+            speed_rounds
+            log "speed: the rounds took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$T_RO") ))) s"
+            speed_write
             # per-kernel figures (checkasm --bench) and the -v time breakdown
             if is_avail rsw; then
                 log "speed: checkasm --bench and the rswenc/rswdec -v breakdown (speed.sh hooks)"
