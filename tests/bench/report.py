@@ -676,7 +676,7 @@ def main():
         out.append("rsw at the large image's ~1 bpp quality; OpenJPEG with RPCL progression at the same "
                    "bpp (`opj_decompress -r K`). 'bytes' = smallest prefix whose decode at that "
                    "level equals the decode of the whole file at that level (binary search, ~0.4 % "
-                   "precision), as a fraction of the file; times are best-of-3 single-thread decodes "
+                   "precision), as a fraction of the file; times are medians of 3 single-thread decodes in a row "
                    "of the whole file at that level. First image: decode of level 3 from a prefix of "
                    "that many bytes read through a pipe (rsw) or file (OpenJPEG); '@10 Mbit/s' adds "
                    "the transfer time of those bytes; 'frames' = time until `rswdec --frames` fed by "
