@@ -55,6 +55,15 @@ static size_t make_bomb(uint32_t version, uint8_t *out) {
     return pos;
 }
 
+/* Default decoding options with a memory limit and a thread count. */
+static srsw_decode_options limited(uint64_t limit, int threads) {
+    srsw_decode_options o;
+    srsw_decode_options_default(&o);
+    o.max_memory = limit;
+    o.threads = threads;
+    return o;
+}
+
 static void test_bomb_is_bounded(void **state) {
     (void)state;
     for (uint32_t version = 1; version <= 2; version++) {
@@ -65,10 +74,7 @@ static void test_bomb_is_bounded(void **state) {
         for (int threads = 1; threads <= 2; threads++) {
             tu_counting c = {0, 0, 0};
             srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
-            srsw_decode_options o;
-            srsw_decode_options_default(&o);
-            o.max_memory = limit;
-            o.threads = threads;
+            srsw_decode_options o = limited(limit, threads);
             srsw_image img;
             int rc = srsw_decode(f, n, &o, &a, 1, &img);
             /* a full-size render needs 768 MiB of output and a 3 GiB tile:
@@ -117,10 +123,7 @@ static void test_limits_hold(void **state) {
             for (int threads = 1; threads <= 2; threads++) {
                 tu_counting c = {0, 0, 0};
                 srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
-                srsw_decode_options o;
-                srsw_decode_options_default(&o);
-                o.max_memory = limit;
-                o.threads = threads;
+                srsw_decode_options o = limited(limit, threads);
                 srsw_image img;
                 int rc = srsw_decode(f, n, &o, &a, 0, &img);
                 if (rc != SRSW_OK && rc != SRSW_ENOMEM) fail_msg("limit %llu: %s", (unsigned long long)limit, srsw_strerror(rc));
@@ -222,6 +225,56 @@ static void test_render_rows(void **state) {
         srsw_free(NULL, f);
         tu_image_free(&im);
     }
+}
+
+/* The row renderer under every limit, with one and two threads: two tile
+ * rows may be on the threads at once (the next starts before this one is
+ * waited for), and a worker that finds no memory for a tile sends its
+ * row back to one worker while the next row is still out: the rows come
+ * out the same, or the render says SRSW_ENOMEM, and the allocator never
+ * sees more than the limit.  (Steps of 2 %: the window in which a second
+ * worker starts but a tile's small buffers do not fit beside it is narrow;
+ * these steps land in it, with the next row out, as a probe showed.) */
+static void test_render_rows_limits(void **state) {
+    (void)state;
+    srsw_image im = tu_image_make(300, 200, 3, 8, 9, TU_MIXED);
+    size_t n;
+    uint8_t *f = encode(&im, 75, -1, 32, &n);
+    srsw_image ref;
+    assert_int_equal(srsw_decode(f, n, NULL, NULL, 0, &ref), SRSW_OK);
+    int ok_seen[3] = {0, 0, 0};
+    for (uint64_t limit = 4096; limit <= ((uint64_t)16 << 20); limit = limit * 51 / 50) {
+        for (int threads = 1; threads <= 2; threads++) {
+            tu_counting c = {0, 0, 0};
+            srsw_allocator a = {tu_cnt_alloc, tu_cnt_release, &c};
+            srsw_decode_options o = limited(limit, threads);
+            srsw_decoder *d;
+            int rc = srsw_decoder_create(&o, &a, &d);
+            if (rc == SRSW_ENOMEM) continue;
+            assert_int_equal(rc, SRSW_OK);
+            rc = srsw_decoder_feed(d, f, n);
+            if (rc == SRSW_OK) {
+                srsw_image out = tu_image_alloc(300, 200, 3, 8, 0, 1);
+                rows_sink s = {&out, 0, 0, 0};
+                rc = srsw_decoder_render_rows(d, 0, 0, 0, 0, 0, 0, rows_copy, &s);
+                if (rc == SRSW_OK) {
+                    ok_seen[threads] = 1;
+                    assert_int_equal(s.next, 200);
+                    assert_int_equal(tu_max_abs_diff(&ref, &out), 0);
+                }
+                tu_image_free(&out);
+            }
+            if (rc != SRSW_OK && rc != SRSW_ENOMEM) fail_msg("limit %llu: %s", (unsigned long long)limit, srsw_strerror(rc));
+            srsw_decoder_destroy(d);
+            if (c.peak > limit) fail_msg("limit %llu, %d threads: the allocator saw %zu bytes at once",
+                                         (unsigned long long)limit, threads, c.peak);
+            assert_int_equal(c.live, 0);
+        }
+    }
+    assert_true(ok_seen[1] && ok_seen[2]);
+    srsw_free(NULL, ref.pixels);
+    srsw_free(NULL, f);
+    tu_image_free(&im);
 }
 
 /* The row renderer holds one tile row of the image, not the image. */
@@ -657,6 +710,7 @@ int main(void) {
         cmocka_unit_test(test_limits_hold),
         cmocka_unit_test(test_render_rows),
         cmocka_unit_test(test_render_rows_memory),
+        cmocka_unit_test(test_render_rows_limits),
         cmocka_unit_test(test_keep_region),
         cmocka_unit_test(test_small_region_one_worker),
         cmocka_unit_test(test_tile_reader),

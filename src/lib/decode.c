@@ -39,6 +39,8 @@ typedef struct levl_store {
 } levl_store;
 
 /* What one worker keeps between tiles and between renders. */
+typedef struct fail_note { int rc; uint32_t tile, seg; } fail_note;
+
 typedef struct render_worker {
     tf_cache tc;
     tile_scratch scr;
@@ -46,9 +48,11 @@ typedef struct render_worker {
     mem_reuse seg;          /* a segment read again (srsw_decoder_set_tile_reader) */
     bc_work bcw;
     double t_entropy;       /* seconds in seg_decode (its scr has the others) */
-    /* first undecodable segment this worker met in the current render */
-    int fail_rc;
-    uint32_t fail_tile, fail_seg;
+    /* the first undecodable segment this worker met in the current render,
+     * one record per slot: render_rows has two tile rows out at a time,
+     * each job writes its own slot (render_job.slot), so that one row's
+     * record is read while the worker is at the next row's tiles */
+    fail_note fail[2];
 } render_worker;
 
 struct srsw_decoder {
@@ -636,6 +640,7 @@ typedef struct render_job {
     uint32_t row0;          /* first tile row of this pass (index into yoff) */
     uint32_t out_y0;        /* output row that out's first row holds */
     srsw_image *out;
+    int slot;               /* the workers' fail record it writes (render_worker.fail) */
 } render_job;
 
 static int job_init(srsw_decoder *d, render_job *j, uint32_t level, uint32_t x, uint32_t y, uint32_t w,
@@ -743,8 +748,8 @@ static int segment_bytes(srsw_decoder *d, render_worker *w, uint32_t s, uint32_t
     return SRSW_OK;
 }
 
-static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, uint32_t t, uint32_t nsegs,
-                           uint32_t *decoded) {
+static int decode_segments(srsw_decoder *d, render_worker *w, fail_note *fail, tile_state *ts, uint32_t t,
+                           uint32_t nsegs, uint32_t *decoded) {
     uint32_t s = 0;
     for (; s < nsegs; s++) {
         const uint8_t *p;
@@ -756,7 +761,7 @@ static int decode_segments(srsw_decoder *d, render_worker *w, tile_state *ts, ui
         w->t_entropy += clock_seconds() - t0;
         if (rc == SRSW_ENOMEM) return rc;
         if (rc) {
-            if (!w->fail_rc || t < w->fail_tile) { w->fail_rc = rc; w->fail_tile = t; w->fail_seg = s; }
+            if (!fail->rc || t < fail->tile) *fail = (fail_note){rc, t, s};
             break;
         }
     }
@@ -780,7 +785,7 @@ static int render_tile(void *arg, uint32_t k, int worker) {
     uint32_t nsegs = want < have ? want : have;
     tile_state ts;
     tile_state_bind(&ts, h, t, j->level, w->coef.p, w->resid.p);
-    int rc = nsegs ? decode_segments(d, w, &ts, t, nsegs, &nsegs) : SRSW_OK;
+    int rc = nsegs ? decode_segments(d, w, &w->fail[j->slot], &ts, t, nsegs, &nsegs) : SRSW_OK;
     if (rc) return rc;
     if (nsegs == 0) {
         store_empty(j->out, h, x0, x1, y0, y1, ox, oy);
@@ -879,26 +884,29 @@ static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, uint64_
         }
         if (rc) return rc;
     }
-    for (int i = 0; i < nw; i++) d->workers[i]->fail_rc = 0;
+    for (int i = 0; i < nw; i++) memset(d->workers[i]->fail, 0, sizeof d->workers[i]->fail);
     *count = nw;
     return SRSW_OK;
 }
 
 /* After a pass: a damaged segment (the lowest tile's, whatever the thread
- * count) becomes the decoder's error record, and the pass's result. */
-static int workers_verdict(srsw_decoder *d, int nw) {
-    const render_worker *worst = NULL;
+ * count) becomes the decoder's error record, and the pass's result.  The
+ * records of `slot` are read: those of the passes that wrote it, all
+ * finished (render_rows asks after each tile row, and stops asking at the
+ * first damage, so the lowest damaged tile is the first row's lowest). */
+static int workers_verdict(srsw_decoder *d, int nw, int slot) {
+    const fail_note *worst = NULL;
     for (int i = 0; i < nw; i++) {
-        const render_worker *w = d->workers[i];
-        if (w->fail_rc && (!worst || w->fail_tile < worst->fail_tile)) worst = w;
+        const fail_note *f = &d->workers[i]->fail[slot];
+        if (f->rc && (!worst || f->tile < worst->tile)) worst = f;
     }
     if (!worst) return SRSW_OK;
     if (!d->errinfo.code) {
-        const levl_store *lv = &d->levl[worst->fail_seg];
-        error_note(&d->errinfo, worst->fail_rc, (const uint8_t *)"LEVL", lv->chunk_index, lv->chunk_off,
-                   (int32_t)worst->fail_tile, (int32_t)worst->fail_seg);
+        const levl_store *lv = &d->levl[worst->seg];
+        error_note(&d->errinfo, worst->rc, (const uint8_t *)"LEVL", lv->chunk_index, lv->chunk_off,
+                   (int32_t)worst->tile, (int32_t)worst->seg);
     }
-    return worst->fail_rc;
+    return worst->rc;
 }
 
 /* Tiles of tile rows row0 .. row0 + nrows - 1 of the job.  Workers hold
@@ -913,7 +921,7 @@ static int pass_retry(render_job *j, uint32_t nrows, int *nw, int rc) {
     if (rc == SRSW_ENOMEM && *nw > 1) {
         for (int i = 1; i < *nw; i++) { worker_free(d, d->workers[i]); d->workers[i] = NULL; }
         *nw = 1;
-        d->workers[0]->fail_rc = 0;
+        d->workers[0]->fail[j->slot] = (fail_note){0, 0, 0};
         rc = srsw_pool_run(d->pool, 1, ncols * nrows, render_tile, j);
     }
     return rc;
@@ -948,7 +956,7 @@ int srsw_decoder_render(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y,
     if (!rc) {
         j.out = out;
         rc = render_pass(&j, 0, nrows, &nw);
-        if (!rc) rc = workers_verdict(d, nw);
+        if (!rc) rc = workers_verdict(d, nw, 0);
     }
     job_free(&j);
     return rc;
@@ -965,21 +973,39 @@ static int strip_out(const srsw_image *st, uint32_t y0, uint32_t max_rows, srsw_
     return SRSW_OK;
 }
 
-/* Tile row r of the job into strip st: started on the pool's threads when
- * *async (cleared when the pool cannot take it: then it is rendered here). */
-static int row_begin(render_job *j, uint32_t r, srsw_image *st, int nw, int *async) {
-    j->out = st;
-    j->out_y0 = j->yoff[r];
-    j->row0 = r;
+/* A tile row of a render_rows job on its way: its own copy of the job (the
+ * row, its strip and the strip's first output row differ from row to row),
+ * so that the next row can be on the pool's threads while this one's last
+ * tiles finish: a barrier at every tile row left a thread idle. */
+typedef struct row_pass {
+    render_job job;
+    int async;   /* started on the pool (else rendered when waited for) */
+} row_pass;
+
+static void row_start(const render_job *j, row_pass *rp, uint32_t r, srsw_image *st, int nw) {
+    rp->job = *j;
+    rp->job.out = st;
+    rp->job.out_y0 = j->yoff[r];
+    rp->job.row0 = r;
+    rp->job.slot = (int)(r & 1);
     st->height = j->yoff[r + 1] - j->yoff[r];
-    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
-    if (*async) *async = srsw_pool_start(j->d->pool, nw, ncols, render_tile, j);
-    return SRSW_OK;
+    rp->async = srsw_pool_start(j->d->pool, nw, j->sx.t1 - j->sx.t0 + 1, render_tile, &rp->job);
 }
 
-static int row_end(render_job *j, int *nw, int async) {
-    if (!async) return render_pass(j, j->row0, 1, nw);
-    return pass_retry(j, 1, nw, srsw_pool_finish(j->d->pool));
+/* Row rp rendered.  Out of memory on several workers: the row runs again
+ * on one (pass_retry), with the pool idle first: a next row already
+ * started is waited for, and rendered again when its turn comes. */
+static int row_wait(row_pass *rp, row_pass *next, int *nw) {
+    render_job *j = &rp->job;
+    srsw_pool *pool = j->d->pool;
+    int rc = rp->async ? srsw_pool_finish(pool) : srsw_pool_run(pool, *nw, j->sx.t1 - j->sx.t0 + 1, render_tile, j);
+    rp->async = 0;
+    if (rc != SRSW_ENOMEM || *nw == 1) return rc;
+    if (next && next->async) {
+        srsw_pool_finish(pool);
+        next->async = 0;
+    }
+    return pass_retry(j, 1, nw, rc);
 }
 
 int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
@@ -1009,24 +1035,23 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
         if (!strip[0].pixels) rc = SRSW_ENOMEM;
     }
     if (!rc && nw > 1 && nrows > 1) strip[1].pixels = mem_alloc_scratch(&d->mem, bytes ? bytes : 1);
-    int damaged = SRSW_OK, cur = 0, async = 0;
-    if (!rc) rc = row_begin(&j, 0, &strip[0], nw, &async);
-    if (!rc) rc = row_end(&j, &nw, async);
+    /* with two strips, row r + 1 starts on the threads before row r is
+     * waited for, and renders while fn takes row r */
+    int damaged = SRSW_OK, two = strip[1].pixels != NULL;
+    row_pass rows[2];
+    memset(rows, 0, sizeof rows);
+    if (!rc) row_start(&j, &rows[0], 0, &strip[0], nw);
     for (uint32_t r = 0; r < nrows && !rc; r++) {
-        if (!damaged) damaged = workers_verdict(d, nw);
-        /* the next row: at once on the threads when there is a second
-         * strip, else after this one is out */
-        async = strip[1].pixels != NULL;
-        int next = r + 1 < nrows;
-        if (next && async) rc = row_begin(&j, r + 1, &strip[1 - cur], nw, &async);
-        int orc = strip_out(&strip[cur], j.yoff[r], max_rows, fn, user);
-        if (next && !rc) {
-            if (!strip[1].pixels) row_begin(&j, r + 1, &strip[cur], nw, &async);
-            rc = row_end(&j, &nw, async);
-        }
-        if (!rc) rc = orc;
-        if (strip[1].pixels) cur = 1 - cur;
+        row_pass *now = &rows[r & 1], *next = r + 1 < nrows ? &rows[(r + 1) & 1] : NULL;
+        if (next && two) row_start(&j, next, r + 1, &strip[(r + 1) & 1], nw);
+        rc = row_wait(now, two ? next : NULL, &nw);
+        if (!rc && !damaged) damaged = workers_verdict(d, nw, now->job.slot);
+        if (!rc) rc = strip_out(now->job.out, j.yoff[r], max_rows, fn, user);
+        if (!rc && next && !two) row_start(&j, next, r + 1, &strip[0], nw);
     }
+    /* a row still on the threads when this one failed */
+    for (int i = 0; i < 2; i++)
+        if (rows[i].async) srsw_pool_finish(d->pool);
     mem_free(&d->mem, strip[0].pixels);
     mem_free(&d->mem, strip[1].pixels);
     job_free(&j);
