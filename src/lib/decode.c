@@ -38,9 +38,10 @@ typedef struct levl_store {
     uint64_t chunk_off;
 } levl_store;
 
-/* What one worker keeps between tiles and between renders. */
+/* An undecodable segment: its error, tile and segment. */
 typedef struct fail_note { int rc; uint32_t tile, seg; } fail_note;
 
+/* What one worker keeps between tiles and between renders. */
 typedef struct render_worker {
     tf_cache tc;
     tile_scratch scr;
