@@ -75,15 +75,15 @@ static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     }
 }
 
-/* A value known to be nonzero: sign, magnitude. */
-static int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
+/* A value known to be nonzero: sign, magnitude (inline: see bc2_decode_rows). */
+static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
 
 static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
     *out = rc_dec_bit(d, &c->zero[cls][n.zctx]) ? dec_nonzero(d, c, cls, n) : 0;
     return 0;
 }
 
-static int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n) {
+static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n) {
     int neg = rc_dec_bit(d, &c->sign[cls][n.sctx]);
     uint32_t a = 1;
     if (rc_dec_bit(d, &c->gt1[cls][n.zctx])) {
@@ -341,6 +341,19 @@ static void parent_mags(const bc_parent *par, int64_t py, uint8_t *m) {
     for (uint32_t x = 0; x < w; x++) m[x + 1] = (uint8_t)mag_clip(r[x]);
 }
 
+/* The buckets of a parent row from the magnitudes of its neighbours:
+ * sums of at most 6 * 15 in bytes, so that the loop runs 16 or 32
+ * positions a step (the pointers do not overlap). */
+SRSW_NO_COVERAGE
+static void parent_buckets(uint8_t *restrict out, const uint8_t *restrict u, const uint8_t *restrict cl,
+                           const uint8_t *restrict c, const uint8_t *restrict cr, const uint8_t *restrict d,
+                           size_t n) {
+    for (size_t x = 0; x < n; x++) {
+        uint8_t p = (uint8_t)(2 * c[x] + cl[x] + cr[x] + u[x] + d[x]);
+        out[x] = (uint8_t)((p != 0) + (p > 3));
+    }
+}
+
 SRSW_NO_COVERAGE
 static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_parent *pp) {
     pp->p = NULL;
@@ -362,10 +375,7 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
         /* left, centre, right neighbours of column x are cl[x], c[x], cr[x] */
         const uint8_t *u = rows[0] + 1, *cl = rows[1], *c = rows[1] + 1, *cr = rows[1] + 2, *d = rows[2] + 1;
         uint8_t *out = m + (size_t)py * pp->S;
-        for (size_t x = 0; x < pw; x++) {
-            uint32_t p = 2u * c[x] + cl[x] + cr[x] + u[x] + d[x];
-            out[x] = (uint8_t)(p == 0 ? 0 : p <= 3 ? 1 : 2);
-        }
+        parent_buckets(out, u, cl, c, cr, d, pw);
         /* past the parent's last column: the bucket of its last column */
         memset(out + pw, out[pw - 1], pp->S > pw ? pp->S - pw : 0);
         uint8_t *t = rows[0]; rows[0] = rows[1]; rows[1] = rows[2]; rows[2] = t;
@@ -533,8 +543,14 @@ BC2_INLINE void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, 
     for (x++; x < end; x++) bc2_dec_one(d, c, cls, r, sd, x, out, mw, mww, kind);
 }
 
-BC2_INLINE int bc2_decode_rows(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+BC2_INLINE int bc2_decode_rows(rc_dec *dp, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
                                const bc_parent *parent, bc2_plane *pl, const bc2_parent *pp, int kind) {
+    /* The coder's state in a local whose address does not leave this
+     * function, so that it stays in registers: through dp, every store to
+     * the band or to the rows of int8 values (which may alias anything)
+     * would reload it from memory. */
+    rc_dec dl = *dp, *d = &dl;
+    int rc = SRSW_OK;
     for (uint32_t y = 0; y < h; y++) {
         const bc2_rows r = bc2_row(pl, y);
         const bc2_sides sd = bc2_row_sides(pp, parent, y, w, kind);
@@ -552,9 +568,10 @@ BC2_INLINE int bc2_decode_rows(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32
             bc2_dec_one(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
             x++;
         }
-        if (rc_dec_overrun(d)) return SRSW_ECORRUPT;
+        if (rc_dec_overrun(d)) { rc = SRSW_ECORRUPT; break; }
     }
-    return SRSW_OK;
+    *dp = dl;
+    return rc;
 }
 
 /* One copy of the loops for each kind of band. */

@@ -99,15 +99,3 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len) {
     d->range = 0xFFFFFFFFu;
     for (int i = 0; i < 4; i++) d->code = (d->code << 8) | rc_next_byte(d);
 }
-
-uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
-    uint32_t v = 0;
-    while (nbits-- > 0) {
-        d->range >>= 1;
-        int bit = d->code >= d->range;
-        if (bit) d->code -= d->range;
-        v = (v << 1) | (uint32_t)bit;
-        while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | rc_next_byte(d); }
-    }
-    return v;
-}

@@ -119,7 +119,19 @@ static inline int rc_dec_bit(rc_dec *d, rc_prob *p) {
     while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | rc_next_byte(d); }
     return bit;
 }
-uint32_t rc_dec_bypass(rc_dec *d, int nbits);
+/* Inline like rc_dec_bit, so that a caller's coder state can stay in
+ * registers. */
+static inline uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
+    uint32_t v = 0;
+    while (nbits-- > 0) {
+        d->range >>= 1;
+        int bit = d->code >= d->range;
+        if (bit) d->code -= d->range;
+        v = (v << 1) | (uint32_t)bit;
+        while (d->range < RC_TOP) { d->range <<= 8; d->code = (d->code << 8) | rc_next_byte(d); }
+    }
+    return v;
+}
 static inline int rc_dec_overrun(const rc_dec *d) { return d->overrun > 0; }
 
 #endif

@@ -257,9 +257,12 @@ void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x,
     tf_synth_rows(t, 0, t->m, c, e, x, lanes, cstep, estep, xstep, vmax);
 }
 
-SRSW_NO_COVERAGE
-void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
-                   size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax) {
+/* Rows i0 .. i1 - 1 of the synthesis; inline so that the single-lane
+ * wrapper below is compiled for lanes = 1. */
+static inline __attribute__((always_inline)) void synth_rows(const tf_line *t, uint32_t i0, uint32_t i1,
+                                                             const int32_t *c, const int32_t *e, int32_t *x,
+                                                             size_t lanes, ptrdiff_t cstep, ptrdiff_t estep,
+                                                             ptrdiff_t xstep, int32_t vmax) {
     for (uint32_t i = i0; i < i1; i++) {
         const tf_row *p = &t->p48[i], *q = &t->q48[i];
         /* Rows have at most three nonzeros in consecutive columns; a column
@@ -277,6 +280,20 @@ void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c,
             xo[j] = div48_floor(s, vmax);
         }
     }
+}
+
+SRSW_NO_COVERAGE
+void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
+                   size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax) {
+    synth_rows(t, i0, i1, c, e, x, lanes, cstep, estep, xstep, vmax);
+}
+
+/* The kernels' end rows of a line (a dozen per line, each on its own:
+ * without the loop over lanes, a row is a few multiplications). */
+SRSW_NO_COVERAGE
+void tf_synth_rows1(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
+                    int32_t vmax) {
+    synth_rows(t, i0, i1, c, e, x, 1, 1, 1, 1, vmax);
 }
 
 SRSW_NO_COVERAGE

@@ -89,6 +89,9 @@ void tf_synth(const tf_line *t, const int32_t *c, const int32_t *e,
 /* The same for output rows i0 .. i1-1 only (x still points at row 0). */
 void tf_synth_rows(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
                    size_t lanes, ptrdiff_t cstep, ptrdiff_t estep, ptrdiff_t xstep, int32_t vmax);
+/* tf_synth_rows of one line (lanes and steps 1). */
+void tf_synth_rows1(const tf_line *t, uint32_t i0, uint32_t i1, const int32_t *c, const int32_t *e, int32_t *x,
+                    int32_t vmax);
 /* Analysis of one contiguous line of t->m values (encoder): the one-lane
  * case of tf_analyze_lanes. */
 void tf_analyze(const tf_line *t, const int32_t *x, int32_t *c, int32_t *e, double *scratch /* m */);

@@ -68,8 +68,12 @@ static void synth_row_avx2(const tf_line *t, const int32_t *c, const int32_t *e,
     }
     const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
     uint32_t j = t->int_lo;
-    tf_synth_rows(t, 0, 2 * j, c, e, x, 1, 1, 1, 1, vmax);
-    for (; j + 8 <= t->int_hi; j += 8) {
+    tf_synth_rows1(t, 0, 2 * j, c, e, x, vmax);
+    /* the last block ends at int_hi, overlapping the one before it (same
+     * values again) rather than leaving up to 7 j to the reference */
+    for (uint32_t jn = j; j < t->int_hi; j = jn) {
+        jn = j + 8;
+        if (jn > t->int_hi) { j = t->int_hi - 8; jn = t->int_hi; }
         __m256i c0 = _mm256_loadu_si256((const __m256i *)(c + j));
         __m256i c1 = _mm256_loadu_si256((const __m256i *)(c + j + 1));
         __m256i c2 = _mm256_loadu_si256((const __m256i *)(c + j + 2));
@@ -88,7 +92,7 @@ static void synth_row_avx2(const tf_line *t, const int32_t *c, const int32_t *e,
         _mm256_storeu_si256((__m256i *)(x + 2 * j), _mm256_permute2x128_si256(a, b, 0x20));
         _mm256_storeu_si256((__m256i *)(x + 2 * j + 8), _mm256_permute2x128_si256(a, b, 0x31));
     }
-    tf_synth_rows(t, 2 * j, t->m, c, e, x, 1, 1, 1, 1, vmax);
+    tf_synth_rows1(t, 2 * t->int_hi, t->m, c, e, x, vmax);
 }
 
 /* ---- coordinate change ---------------------------------------------------------- */

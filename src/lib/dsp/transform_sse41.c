@@ -73,8 +73,12 @@ static void synth_row_sse41(const tf_line *t, const int32_t *c, const int32_t *e
     }
     const __m128i four = _mm_set1_epi32(4), hi = _mm_set1_epi32(vmax), lo = _mm_set1_epi32(-vmax);
     uint32_t j = t->int_lo;
-    tf_synth_rows(t, 0, 2 * j, c, e, x, 1, 1, 1, 1, vmax);
-    for (; j + 4 <= t->int_hi; j += 4) {
+    tf_synth_rows1(t, 0, 2 * j, c, e, x, vmax);
+    /* the last block ends at int_hi, overlapping the one before it (same
+     * values again) rather than leaving up to 3 j to the reference */
+    for (uint32_t jn = j; j < t->int_hi; j = jn) {
+        jn = j + 4;
+        if (jn > t->int_hi) { j = t->int_hi - 4; jn = t->int_hi; }
         __m128i c0 = load4i(c + j), c1 = load4i(c + j + 1), c2 = load4i(c + j + 2);
         __m128i em2 = load4i(e + j - 2), em1 = load4i(e + j - 1), e0 = load4i(e + j);
         __m128i six_em1 = _mm_add_epi32(_mm_slli_epi32(em1, 2), _mm_slli_epi32(em1, 1));
@@ -88,7 +92,7 @@ static void synth_row_sse41(const tf_line *t, const int32_t *c, const int32_t *e
         store4i(x + 2 * j, _mm_unpacklo_epi32(ev, od));
         store4i(x + 2 * j + 4, _mm_unpackhi_epi32(ev, od));
     }
-    tf_synth_rows(t, 2 * j, t->m, c, e, x, 1, 1, 1, 1, vmax);
+    tf_synth_rows1(t, 2 * t->int_hi, t->m, c, e, x, vmax);
 }
 
 /* ---- coordinate change ---------------------------------------------------------- */
