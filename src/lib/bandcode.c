@@ -466,11 +466,10 @@ static inline uint32_t bc2_sum(const bc2_rows *r, uint32_t x, uint32_t mw, uint3
 
 static inline uint64_t ld64(const void *p) { uint64_t v; memcpy(&v, p, 8); return v; }
 
-/* Does the group at x take the group decision (x = 0 mod 8, in the band,
- * W, WW and the rows above zero)? */
-static inline int bc2_group_here(const bc2_rows *r, uint32_t x, uint32_t w, uint32_t mw, uint32_t mww) {
-    return (x & (BC_GROUP - 1)) == 0 && x + BC_GROUP <= w && (mw | mww) == 0 &&
-           (ld64(r->above + x) | ld64(r->above + x + 4)) == 0;
+/* Does the group at x (x = 0 mod 8, x + 8 <= w) take the group decision:
+ * are W, WW and the rows above zero? */
+static inline int bc2_group_quiet(const bc2_rows *r, uint32_t x, uint32_t mw, uint32_t mww) {
+    return (mw | mww) == 0 && (ld64(r->above + x) | ld64(r->above + x + 4)) == 0;
 }
 
 /* Context of a group decision: OR of the parent buckets of its positions. */
@@ -557,17 +556,18 @@ BC2_INLINE int bc2_decode_rows(rc_dec *dp, bc_ctx *c, int cls, int32_t *q, uint3
         int32_t *out = q + (size_t)y * w;
         /* zeros are not written one by one */
         memset(out, 0, (size_t)w * sizeof *out);
-        uint32_t mw = 0, mww = 0;
-        for (uint32_t x = 0; x < w;) {
-            if (bc2_group_here(&r, x, w, mw, mww)) {
+        uint32_t mw = 0, mww = 0, x = 0;
+        /* group by group (every x = 0 mod 8 is a group's start), then the
+         * last w mod 8 one by one */
+        for (; x + BC_GROUP <= w; x += BC_GROUP) {
+            if (bc2_group_quiet(&r, x, mw, mww)) {
                 if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(&sd, x, kind)]))
                     bc2_dec_group(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
-                x += BC_GROUP;
                 continue;
             }
-            bc2_dec_one(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
-            x++;
+            for (uint32_t k = x; k < x + BC_GROUP; k++) bc2_dec_one(d, c, cls, &r, &sd, k, out, &mw, &mww, kind);
         }
+        for (; x < w; x++) bc2_dec_one(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
         if (rc_dec_overrun(d)) { rc = SRSW_ECORRUPT; break; }
     }
     *dp = dl;
@@ -797,16 +797,16 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
         const bc2_rows r = bc2_row(&pl, y);
         const bc2_sides sd = bc2_row_sides(&pp, parent, y, w, kind);
         int32_t *in = q + (size_t)y * w;
-        uint32_t mw = 0, mww = 0;
-        for (uint32_t x = 0; x < w;) {
-            if (bc2_group_here(&r, x, w, mw, mww)) {
+        uint32_t mw = 0, mww = 0, x = 0;
+        /* as bc2_decode_rows: group by group, then the last w mod 8 */
+        for (; x + BC_GROUP <= w; x += BC_GROUP) {
+            if (bc2_group_quiet(&r, x, mw, mww)) {
                 bc2_enc_group(e, c, cls, in, &r, &sd, x, &mw, &mww, rdo, kind);
-                x += BC_GROUP;
                 continue;
             }
-            bc2_enc_one(e, c, cls, &in[x], &r, &sd, x, &mw, &mww, rdo, kind);
-            x++;
+            for (uint32_t k = x; k < x + BC_GROUP; k++) bc2_enc_one(e, c, cls, &in[k], &r, &sd, k, &mw, &mww, rdo, kind);
         }
+        for (; x < w; x++) bc2_enc_one(e, c, cls, &in[x], &r, &sd, x, &mw, &mww, rdo, kind);
     }
     return SRSW_OK;
 }
