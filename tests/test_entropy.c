@@ -310,9 +310,9 @@ static void test_estimator_states(void **state) {
         int k = 0;
         while ((2 << k) <= st + 2) k++;
         int fast = st == RC_STATE_V1 ? 3 : k < 4 ? k : 4, slow = st == RC_STATE_V1 ? 6 : k < 8 ? k : 8;
-        if (rc_mul_fast[st] != 1 << (16 - fast) || rc_mul_slow[st] != 1 << (16 - slow))
-            fail_msg("state %d: multipliers %u %u, want rates %d %d", st, rc_mul_fast[st], rc_mul_slow[st], fast,
-                     slow);
+        uint32_t mf = rc_mul[st] & 0xFFFF, ms = rc_mul[st] >> 16;
+        if (mf != 1u << (16 - fast) || ms != 1u << (16 - slow))
+            fail_msg("state %d: multipliers %u %u, want rates %d %d", st, mf, ms, fast, slow);
     }
     rc_prob p;
     rc_prob_init(&p, 1, 2);

@@ -60,10 +60,10 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
  * tens of millions of times per image. */
 #define RC_TOP (1u << 24)
 
-/* 2^(16 - rate) of each state's fast and slow estimate: for s <=
- * RC_STATE_V2_LAST the rates (shifts) are min(floor(log2(s + 2)), 4 and 8);
- * RC_STATE_V1: 3 and 6. */
-extern const uint16_t rc_mul_fast[256], rc_mul_slow[256];
+/* 2^(16 - rate) of each state's fast (low 16 bits) and slow (high 16
+ * bits) estimate: for s <= RC_STATE_V2_LAST the rates (shifts) are
+ * min(floor(log2(s + 2)), 4 and 8); RC_STATE_V1: 3 and 6. */
+extern const uint32_t rc_mul[256];
 
 static inline uint32_t prob0(const rc_prob *p) {
     uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
@@ -76,7 +76,7 @@ static inline void prob_update(rc_prob *p, int bit) {
     uint32_t f = p->fast, s = p->slow, st = p->state;
     /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by a
      * table entry is cheaper than a shift by a variable count */
-    uint32_t mf = rc_mul_fast[st], ms = rc_mul_slow[st];
+    uint32_t mf = rc_mul[st] & 0xFFFFu, ms = rc_mul[st] >> 16;
     uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
     uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
     p->fast = (uint16_t)(bit ? f1 : f0);
