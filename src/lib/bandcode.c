@@ -54,23 +54,23 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
 static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v);
 
 static void enc_value(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
-    rc_enc_bit(e, &c->zero[cls][n.zctx], v != 0);
+    rc_enc_bit(e, &c->k[cls].zero[n.zctx], v != 0);
     if (v) enc_nonzero(e, c, cls, n, v);
 }
 
 static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
-    rc_enc_bit(e, &c->sign[cls][n.sctx], v < 0);
+    rc_enc_bit(e, &c->k[cls].sign[n.sctx], v < 0);
     uint32_t a = (uint32_t)iabs32(v);
-    rc_enc_bit(e, &c->gt1[cls][n.zctx], a > 1);
+    rc_enc_bit(e, &c->k[cls].gt1[n.zctx], a > 1);
     if (a == 1) return;
-    rc_enc_bit(e, &c->gt2[cls][n.zctx], a > 2);
+    rc_enc_bit(e, &c->k[cls].gt2[n.zctx], a > 2);
     if (a == 2) return;
     uint32_t r = a - 3 + 1;            /* >= 1; Exp-Golomb of r */
     int k = 31 - __builtin_clz(r);
-    for (int i = 0; i < k; i++) rc_enc_bit(e, &c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
-    if (k < BC_MAXK) rc_enc_bit(e, &c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0);
+    for (int i = 0; i < k; i++) rc_enc_bit(e, &c->k[cls].eg[n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
+    if (k < BC_MAXK) rc_enc_bit(e, &c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0);
     if (k > 0) {
-        rc_enc_bit(e, &c->mant[cls][k], (r >> (k - 1)) & 1);
+        rc_enc_bit(e, &c->k[cls].mant[k], (r >> (k - 1)) & 1);
         if (k > 1) rc_enc_bypass(e, r & ((1u << (k - 1)) - 1), k - 1);
     }
 }
@@ -79,21 +79,21 @@ static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
 static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
 
 static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
-    *out = rc_dec_bit(d, &c->zero[cls][n.zctx]) ? dec_nonzero(d, c, cls, n) : 0;
+    *out = rc_dec_bit(d, &c->k[cls].zero[n.zctx]) ? dec_nonzero(d, c, cls, n) : 0;
     return 0;
 }
 
 static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n) {
-    int neg = rc_dec_bit(d, &c->sign[cls][n.sctx]);
+    int neg = rc_dec_bit(d, &c->k[cls].sign[n.sctx]);
     uint32_t a = 1;
-    if (rc_dec_bit(d, &c->gt1[cls][n.zctx])) {
+    if (rc_dec_bit(d, &c->k[cls].gt1[n.zctx])) {
         a = 2;
-        if (rc_dec_bit(d, &c->gt2[cls][n.zctx])) {
+        if (rc_dec_bit(d, &c->k[cls].gt2[n.zctx])) {
             int k = 0;
-            while (k < BC_MAXK && rc_dec_bit(d, &c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1])) k++;
+            while (k < BC_MAXK && rc_dec_bit(d, &c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1])) k++;
             uint32_t r = 1;
             if (k > 0) {
-                r = (r << 1) | (uint32_t)rc_dec_bit(d, &c->mant[cls][k]);
+                r = (r << 1) | (uint32_t)rc_dec_bit(d, &c->k[cls].mant[k]);
                 if (k > 1) r = (r << (k - 1)) | rc_dec_bypass(d, k - 1);
             }
             a = r - 1 + 3;
@@ -123,24 +123,23 @@ void bc_cost_table(float tab[BC_COST_TAB]) {
 /* Cost in bits of coding `bit` with probability state p (no update), from
  * the table of bc_cost_table (probabilities in steps of 16/65536). */
 static inline double bit_cost(const rc_prob *p, int bit, const float *tab) {
-    uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
-    q = q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
+    uint32_t q = prob0(p);
     return tab[(bit ? 65536 - q : q) >> 4];
 }
 
 static double value_cost(const bc_ctx *c, int cls, nbhd n, int32_t v, const float *tab) {
-    double b = bit_cost(&c->zero[cls][n.zctx], v != 0, tab);
+    double b = bit_cost(&c->k[cls].zero[n.zctx], v != 0, tab);
     if (!v) return b;
-    b += bit_cost(&c->sign[cls][n.sctx], v < 0, tab);
+    b += bit_cost(&c->k[cls].sign[n.sctx], v < 0, tab);
     uint32_t a = (uint32_t)iabs32(v);
-    b += bit_cost(&c->gt1[cls][n.zctx], a > 1, tab);
+    b += bit_cost(&c->k[cls].gt1[n.zctx], a > 1, tab);
     if (a == 1) return b;
-    b += bit_cost(&c->gt2[cls][n.zctx], a > 2, tab);
+    b += bit_cost(&c->k[cls].gt2[n.zctx], a > 2, tab);
     if (a == 2) return b;
     uint32_t r = a - 2;
     int k = 31 - __builtin_clz(r);
-    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
-    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
+    for (int i = 0; i < k; i++) b += bit_cost(&c->k[cls].eg[n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
+    if (k < BC_MAXK) b += bit_cost(&c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
     return b + (k > 0 ? k : 0);
 }
 
@@ -421,19 +420,19 @@ static inline int8_t bc2_clip(int32_t v, int wide) {
 /* What the other bands say about a position ("side"), packed in an int:
  * bits 0-1 the parent bucket pb (0..2); bits 2-3 the luma bucket lb, the
  * co-located luma value's magnitude clipped to 2 (chroma bands of YCoCg
- * files; else 0); bits 4-5 the luma sign + 2 (1..3; 0: no luma band); bit
- * 6 (BC2_WIDE, the band's `wide`) the contexts of large values. */
+ * files; else 0); bits 4-5 the luma sign + 2 (1..3; 0: no luma band). */
 typedef struct bc2_sides {
     const uint8_t *prow;   /* parent buckets of the row (bc2_parent_row), or NULL */
     const int32_t *lrow;   /* the luma band's row, or NULL */
-    int wide;              /* BC2_WIDE or 0 */
 } bc2_sides;
 
-/* The kind of a band: which sides it has (constants in the loops). */
+/* The kind of a band: which sides it has, and whether it takes the
+ * contexts of large values (BK_WIDE).  A constant in the loops, so that
+ * what a kind has not is not computed. */
 enum { BK_PARENT = 1, BK_LUMA = 2, BK_WIDE = 4, BK_KINDS = 8 };
 
 static inline int bc2_side(const bc2_sides *sd, uint32_t x, int kind) {
-    int side = (kind & BK_PARENT ? sd->prow[x >> 1] : 0) | (kind & BK_WIDE ? BC2_WIDE : 0);
+    int side = kind & BK_PARENT ? sd->prow[x >> 1] : 0;
     if (kind & BK_LUMA) {
         int32_t v = sd->lrow[x];
         uint32_t a = (uint32_t)iabs32(v);
@@ -443,19 +442,19 @@ static inline int bc2_side(const bc2_sides *sd, uint32_t x, int kind) {
 }
 
 /* The zero, gt1 and gt2 context from the zero bucket and the side. */
-static inline int bc2_zctx(int zb, int side) {
-    return (side & BC2_WIDE ? zb : zb * 3 + (side & 3)) + 30 * ((side >> 2) & 3);
+static inline int bc2_zctx(int zb, int side, int kind) {
+    return (kind & BK_WIDE ? zb : zb * 3 + (side & 3)) + (kind & BK_LUMA ? 30 * ((side >> 2) & 3) : 0);
 }
 
 /* The full context (v1's values, with the luma of the side) of the value
  * at x of the row, from its zero bucket. */
-static inline nbhd bc2_nbhd(const bc2_rows *r, uint32_t x, int zb, int side) {
+static inline nbhd bc2_nbhd(const bc2_rows *r, uint32_t x, int zb, int side, int kind) {
     nbhd n;
-    n.zctx = bc2_zctx(zb, side);
-    n.egctx = side & BC2_WIDE ? zb / 5 : (zb + (side & 3)) / 3;
+    n.zctx = bc2_zctx(zb, side, kind);
+    n.egctx = kind & BK_WIDE ? zb / 5 : (zb + (side & 3)) / 3;
     if (n.egctx >= BC_EGCTX) n.egctx = BC_EGCTX - 1;
     n.sctx = 3 * (sgn8(r->cur[(ptrdiff_t)x - 1]) + 1) + (sgn8(r->up[x]) + 1);
-    if ((side >> 4) & 3) n.sctx += 9 * (((side >> 4) & 3) - 1);
+    if (kind & BK_LUMA) n.sctx += 9 * (((side >> 4) & 3) - 1);
     return n;
 }
 
@@ -483,7 +482,7 @@ static inline int bc2_group_ctx(const bc2_sides *sd, uint32_t x, int kind) {
 static inline bc2_sides bc2_row_sides(const bc2_parent *pp, const bc_parent *parent, uint32_t y, uint32_t w,
                                       int kind) {
     bc2_sides sd = {kind & BK_PARENT ? bc2_parent_row(pp, y) : NULL,
-                    kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL, kind & BK_WIDE ? BC2_WIDE : 0};
+                    kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL};
     return sd;
 }
 
@@ -522,8 +521,8 @@ BC2_INLINE void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, co
     int zb = bc2_zbucket(bc2_sum(r, x, *mw, *mww), kind & BK_WIDE);
     *mww = *mw;
     *mw = 0;
-    if (rc_dec_bit(d, &c->zero[cls][bc2_zctx(zb, side)])) {
-        out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side));
+    if (rc_dec_bit(d, &c->k[cls].zero[bc2_zctx(zb, side, kind)])) {
+        out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side, kind));
         *mw = bc2_put(r, x, out[x], kind);
     }
 }
@@ -532,11 +531,11 @@ BC2_INLINE void bc2_dec_one(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, co
 BC2_INLINE void bc2_dec_group(rc_dec *d, bc_ctx *c, int cls, const bc2_rows *r, const bc2_sides *sd, uint32_t x,
                               int32_t *out, uint32_t *mw, uint32_t *mww, int kind) {
     uint32_t end = x + BC_GROUP;
-    x += bc2_dec_first(d, c->first[cls]);
+    x += bc2_dec_first(d, c->k[cls].first);
     /* W and WW are zero: the group was quiet and its values before x are 0 */
     int side = bc2_side(sd, x, kind);
     int zb = bc2_zbucket(r->above[x], kind & BK_WIDE);
-    out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side));
+    out[x] = dec_nonzero(d, c, cls, bc2_nbhd(r, x, zb, side, kind));
     *mww = 0;
     *mw = bc2_put(r, x, out[x], kind);
     for (x++; x < end; x++) bc2_dec_one(d, c, cls, r, sd, x, out, mw, mww, kind);
@@ -561,7 +560,7 @@ BC2_INLINE int bc2_decode_rows(rc_dec *dp, bc_ctx *c, int cls, int32_t *q, uint3
          * last w mod 8 one by one */
         for (; x + BC_GROUP <= w; x += BC_GROUP) {
             if (bc2_group_quiet(&r, x, mw, mww)) {
-                if (rc_dec_bit(d, &c->group[cls][bc2_group_ctx(&sd, x, kind)]))
+                if (rc_dec_bit(d, &c->k[cls].group[bc2_group_ctx(&sd, x, kind)]))
                     bc2_dec_group(d, c, cls, &r, &sd, x, out, &mw, &mww, kind);
                 continue;
             }
@@ -620,8 +619,8 @@ static bc_rdo rdo_derive(const bc_rdo *rdo) {
 static inline double eg_cost(const bc_ctx *c, int cls, nbhd n, uint32_t a, double b, const float *tab) {
     uint32_t r = a - 2;
     int k = 31 - __builtin_clz(r);
-    for (int i = 0; i < k; i++) b += bit_cost(&c->eg[cls][n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
-    if (k < BC_MAXK) b += bit_cost(&c->eg[cls][n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
+    for (int i = 0; i < k; i++) b += bit_cost(&c->k[cls].eg[n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1, tab);
+    if (k < BC_MAXK) b += bit_cost(&c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0, tab);
     return b + (k > 0 ? k : 0);
 }
 
@@ -630,8 +629,8 @@ static inline double eg_cost(const bc_ctx *c, int cls, nbhd n, uint32_t a, doubl
  * doubles. */
 static void pair_cost(const bc_ctx *c, int cls, nbhd n, uint32_t k, int neg, const float *tab, double *ck,
                       double *ck1) {
-    const rc_prob *z = &c->zero[cls][n.zctx], *g1 = &c->gt1[cls][n.zctx], *g2 = &c->gt2[cls][n.zctx];
-    double base = bit_cost(z, 1, tab) + bit_cost(&c->sign[cls][n.sctx], neg, tab);
+    const rc_prob *z = &c->k[cls].zero[n.zctx], *g1 = &c->k[cls].gt1[n.zctx], *g2 = &c->k[cls].gt2[n.zctx];
+    double base = bit_cost(z, 1, tab) + bit_cost(&c->k[cls].sign[n.sctx], neg, tab);
     if (k == 1) {
         *ck = base + bit_cost(g1, 0, tab);
         *ck1 = bit_cost(z, 0, tab);
@@ -697,7 +696,7 @@ static double first_cost(const rc_prob *tree, uint32_t k, const float *tab) {
 static inline nbhd bc2_context(const bc2_rows *r, const bc2_sides *sd, uint32_t x, uint32_t mw, uint32_t mww,
                                int kind) {
     int side = bc2_side(sd, x, kind);
-    return bc2_nbhd(r, x, bc2_zbucket(bc2_sum(r, x, mw, mww), kind & BK_WIDE), side);
+    return bc2_nbhd(r, x, bc2_zbucket(bc2_sum(r, x, mw, mww), kind & BK_WIDE), side, kind);
 }
 
 /* The values a quiet group at x (input in[0..7]) would be coded with: each
@@ -724,7 +723,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc
              * and it needs no zero decision */
             if (first <= k) {
                 double bits = value_cost(c, cls, n, v[k], rdo->cost);
-                if (first == k) bits -= bit_cost(&c->zero[cls][n.zctx], 1, rdo->cost);
+                if (first == k) bits -= bit_cost(&c->k[cls].zero[n.zctx], 1, rdo->cost);
                 jc += (a - rv) * (a - rv) + rdo->lambda * bits;
             } else {
                 jc += a * a;   /* a zero before the first nonzero value: no bits, its error */
@@ -737,9 +736,9 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc
     }
     memcpy(r->cur + x, saved, BC_GROUP);
     if (rdo) {
-        jz += rdo->lambda * bit_cost(&c->group[cls][gctx], 0, rdo->cost);
-        jc += rdo->lambda * bit_cost(&c->group[cls][gctx], 1, rdo->cost);
-        if (first < BC_GROUP) jc += rdo->lambda * first_cost(c->first[cls], first, rdo->cost);
+        jz += rdo->lambda * bit_cost(&c->k[cls].group[gctx], 0, rdo->cost);
+        jc += rdo->lambda * bit_cost(&c->k[cls].group[gctx], 1, rdo->cost);
+        if (first < BC_GROUP) jc += rdo->lambda * first_cost(c->k[cls].first, first, rdo->cost);
         *j_code = jc;
         *j_zero = jz;
     }
@@ -766,13 +765,13 @@ static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, const bc2_
     for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo ? rdo_deadzone(in[k], rdo) != 0 : in[k] != 0;
     if (any) first = group_plan(c, cls, in + x, r, sd, x, gctx, rdo, v, &j_code, &j_zero, kind);
     if (first < BC_GROUP && rdo && j_code >= j_zero) first = BC_GROUP;
-    rc_enc_bit(e, &c->group[cls][gctx], first < BC_GROUP);
+    rc_enc_bit(e, &c->k[cls].group[gctx], first < BC_GROUP);
     /* the row's plane values start as zeros */
     if (first == BC_GROUP) {
         memset(in + x, 0, BC_GROUP * sizeof *in);
         return;
     }
-    bc2_enc_first(e, c->first[cls], first);
+    bc2_enc_first(e, c->k[cls].first, first);
     uint32_t end = x + BC_GROUP;
     memset(in + x, 0, first * sizeof *in);
     x += first;

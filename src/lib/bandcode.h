@@ -14,17 +14,20 @@ enum { BC_CLASSES = 10, BC_ZCTX = 90, BC_EGCTX = 5, BC_EGLEN = 16, BC_MAXK = 26,
 /* Context classes: detail orientation 0..2 (+3 for the Co and Cg planes;
  * alpha shares the classes of Y), LL of Y/alpha 6, of Co/Cg 7, residual of
  * channel 0 8, of the other channels 9. */
-typedef struct bc_ctx {
-    rc_prob zero[BC_CLASSES][BC_ZCTX];   /* version 1 and luma planes use 0..29 */
-    rc_prob gt1[BC_CLASSES][BC_ZCTX];
-    rc_prob gt2[BC_CLASSES][BC_ZCTX];
-    rc_prob sign[BC_CLASSES][27];        /* 0..8 without a luma band */
-    rc_prob eg[BC_CLASSES][BC_EGCTX][BC_EGLEN];
-    rc_prob mant[BC_CLASSES][BC_MAXK + 1];
-    rc_prob group[BC_CLASSES][4];   /* version 2: "this group of 8 is not all zero" */
-    rc_prob first[BC_CLASSES][8];   /* version 2: where its first nonzero value is
-                                       (a binary tree of 3 decisions, nodes 1..7) */
-} bc_ctx;
+typedef struct bc_class {
+    rc_prob zero[BC_ZCTX];   /* version 1 and luma planes use 0..29 */
+    rc_prob gt1[BC_ZCTX];
+    rc_prob gt2[BC_ZCTX];
+    rc_prob sign[27];        /* 0..8 without a luma band */
+    rc_prob eg[BC_EGCTX][BC_EGLEN];
+    rc_prob mant[BC_MAXK + 1];
+    rc_prob group[4];   /* version 2: "this group of 8 is not all zero" */
+    rc_prob first[8];   /* version 2: where its first nonzero value is
+                           (a binary tree of 3 decisions, nodes 1..7) */
+} bc_class;
+/* A class's contexts side by side, so that the coder of a band reaches all
+ * of them from one base. */
+typedef struct bc_ctx { bc_class k[BC_CLASSES]; } bc_ctx;
 
 /* Fresh contexts for a segment of a file of format `version`. */
 void bc_ctx_init(bc_ctx *c, int version);
@@ -46,7 +49,6 @@ typedef struct bc_parent {
     int wide;
 } bc_parent;
 
-enum { BC2_WIDE = 64 };   /* the wide flag in the band coder's packed side */
 
 void bc_encode_band(rc_enc *e, bc_ctx *c, int cls, const int32_t *q,
                     uint32_t w, uint32_t h, const bc_parent *parent);

@@ -16,13 +16,21 @@
  * learns as a running average (rate 1/2, 1/4, ... of the decisions seen)
  * until the rates reach 1/16 and 1/256.  Rarely used contexts thus reach
  * good estimates in a few decisions, and busy ones settle slowly. */
-typedef struct rc_prob { uint16_t fast, slow; uint8_t state; } rc_prob;
+typedef struct rc_prob {
+    uint16_t fast, slow;
+    /* the clamped mean of the two (prob0), kept up to date by every change
+     * of them: a decision reads it with one load, and the work of forming
+     * it is done at the update, off the path from one decision's context
+     * to the next decision */
+    uint16_t p0;
+    uint8_t state;
+} rc_prob;
 
 enum { RC_STATE_V2_LAST = 254, RC_STATE_V1 = 255 };
 
 static inline void rc_prob_init(rc_prob *p, size_t n, int version) {
     for (size_t i = 0; i < n; i++) {
-        p[i].fast = 32768; p[i].slow = 32768;
+        p[i].fast = 32768; p[i].slow = 32768; p[i].p0 = 32768;
         p[i].state = version >= 2 ? 0 : RC_STATE_V1;
     }
 }
@@ -57,7 +65,10 @@ typedef struct rc_dec {
 void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
 
 /* The per-decision functions are here, inline: the band coder calls them
- * tens of millions of times per image. */
+ * tens of millions of times per image.  (Forcing them inline everywhere
+ * keeps the band decoder's coder state in registers but makes its loops
+ * half as large again, for no gain in time measured.) */
+#define RC_INLINE static inline
 #define RC_TOP (1u << 24)
 
 /* 2^(16 - rate) of each state's fast (low 16 bits) and slow (high 16
@@ -65,26 +76,31 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
  * min(floor(log2(s + 2)), 4 and 8); RC_STATE_V1: 3 and 6. */
 extern const uint32_t rc_mul[256];
 
-static inline uint32_t prob0(const rc_prob *p) {
-    uint32_t q = ((uint32_t)p->fast + p->slow) >> 1;
+/* P(0) of the estimates fast and slow. */
+RC_INLINE uint32_t prob_mean(uint32_t fast, uint32_t slow) {
+    uint32_t q = (fast + slow) >> 1;
     return q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
 }
+RC_INLINE uint32_t prob0(const rc_prob *p) { return p->p0; }
 
 /* Both estimates move towards the bit seen, written without branches on
  * the bit (which is as good as random). */
-static inline void prob_update(rc_prob *p, int bit) {
+RC_INLINE void prob_update(rc_prob *p, int bit) {
     uint32_t f = p->fast, s = p->slow, st = p->state;
     /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by a
      * table entry is cheaper than a shift by a variable count */
     uint32_t mf = rc_mul[st] & 0xFFFFu, ms = rc_mul[st] >> 16;
     uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
     uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
-    p->fast = (uint16_t)(bit ? f1 : f0);
-    p->slow = (uint16_t)(bit ? s1 : s0);
+    f = bit ? f1 : f0;
+    s = bit ? s1 : s0;
+    p->fast = (uint16_t)f;
+    p->slow = (uint16_t)s;
+    p->p0 = (uint16_t)prob_mean(f, s);
     p->state = (uint8_t)(st + (st < RC_STATE_V2_LAST));
 }
 
-static inline uint8_t rc_next_byte(rc_dec *d) {
+RC_INLINE uint8_t rc_next_byte(rc_dec *d) {
     if (d->pos < d->len) return d->buf[d->pos++];
     d->overrun++;
     return 0;
@@ -109,7 +125,7 @@ static inline void rc_enc_bit(rc_enc *e, rc_prob *p, int bit) {
     while (e->range < RC_TOP) { e->range <<= 8; rc_shift_low(e); }
 }
 
-static inline int rc_dec_bit(rc_dec *d, rc_prob *p) {
+RC_INLINE int rc_dec_bit(rc_dec *d, rc_prob *p) {
     uint32_t bound = (d->range >> 16) * prob0(p);
     int bit = d->code >= bound;
     d->code -= bit ? bound : 0;
@@ -121,7 +137,7 @@ static inline int rc_dec_bit(rc_dec *d, rc_prob *p) {
 }
 /* Inline like rc_dec_bit, so that a caller's coder state can stay in
  * registers. */
-static inline uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
+RC_INLINE uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
     uint32_t v = 0;
     while (nbits-- > 0) {
         d->range >>= 1;
