@@ -83,7 +83,7 @@ int bc_decode_ll(rc_dec *d, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t
 /* ---- format version 2 ---------------------------------------------------- */
 
 /* Buffers of the version-2 coder, reused from band to band. */
-/* ctx: the context set of the segment being coded (25 KiB: reused rather
+/* ctx: the context set of the segment being coded (33 KiB: reused rather
  * than allocated for every tile segment). */
 typedef struct bc_work { srsw_mem *mem; mem_reuse plane, pmap, ctx; } bc_work;
 static inline void bc_work_init(bc_work *wk, srsw_mem *mem) { memset(wk, 0, sizeof *wk); wk->mem = mem; }
