@@ -75,12 +75,27 @@ static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     }
 }
 
-/* A value known to be nonzero: sign, magnitude (inline: see bc2_decode_rows). */
+/* A value known to be nonzero: sign, magnitude.  Inline, with the
+ * coder's state in the caller's registers; the Exp-Golomb remainder of
+ * values of 3 and more (a fifth of them) is out of line, on a copy of the
+ * state, so that the caller's state never has its address taken. */
 static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
 
 static int dec_value(rc_dec *d, bc_ctx *c, int cls, nbhd n, int32_t *out) {
     *out = rc_dec_bit(d, &c->k[cls].zero[n.zctx]) ? dec_nonzero(d, c, cls, n) : 0;
     return 0;
+}
+
+/* The magnitude a >= 3 of a value after its gt2 decision. */
+static __attribute__((noinline)) uint32_t dec_magnitude_eg(rc_dec *d, bc_class *k, int egctx) {
+    int e = 0;
+    while (e < BC_MAXK && rc_dec_bit(d, &k->eg[egctx][e < BC_EGLEN ? e : BC_EGLEN - 1])) e++;
+    uint32_t r = 1;
+    if (e > 0) {
+        r = (r << 1) | (uint32_t)rc_dec_bit(d, &k->mant[e]);
+        if (e > 1) r = (r << (e - 1)) | rc_dec_bypass(d, e - 1);
+    }
+    return r - 1 + 3;
 }
 
 static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n) {
@@ -89,14 +104,9 @@ static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_c
     if (rc_dec_bit(d, &c->k[cls].gt1[n.zctx])) {
         a = 2;
         if (rc_dec_bit(d, &c->k[cls].gt2[n.zctx])) {
-            int k = 0;
-            while (k < BC_MAXK && rc_dec_bit(d, &c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1])) k++;
-            uint32_t r = 1;
-            if (k > 0) {
-                r = (r << 1) | (uint32_t)rc_dec_bit(d, &c->k[cls].mant[k]);
-                if (k > 1) r = (r << (k - 1)) | rc_dec_bypass(d, k - 1);
-            }
-            a = r - 1 + 3;
+            rc_dec t = *d;
+            a = dec_magnitude_eg(&t, &c->k[cls], n.egctx);
+            *d = t;
         }
     }
     return neg ? -(int32_t)a : (int32_t)a;

@@ -10,7 +10,7 @@
 #include "common.h"
 
 /* P(bit = 0) in 1/65536, as the mean of a fast and a slow estimate.
- * state picks their adaptation rates (rc_mul_*): version 1 keeps 1/8 and
+ * state picks their adaptation rates (rc_mul): version 1 keeps 1/8 and
  * 1/64 (state RC_STATE_V1, which never changes); from version 2 a context
  * starts at state 0 and counts its decisions, so that a fresh context
  * learns as a running average (rate 1/2, 1/4, ... of the decisions seen)
@@ -87,17 +87,26 @@ RC_INLINE uint32_t prob0(const rc_prob *p) { return p->p0; }
  * the bit (which is as good as random). */
 RC_INLINE void prob_update(rc_prob *p, int bit) {
     uint32_t f = p->fast, s = p->slow, st = p->state;
-    /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by a
-     * table entry is cheaper than a shift by a variable count */
-    uint32_t mf = rc_mul[st] & 0xFFFFu, ms = rc_mul[st] >> 16;
-    uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
-    uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
-    f = bit ? f1 : f0;
-    s = bit ? s1 : s0;
+    if (__builtin_expect(st == RC_STATE_V2_LAST, 1)) {
+        /* a settled context (most decisions of a large segment): the
+         * rates of its state, 1/16 and 1/256, as shifts, and no count */
+        uint32_t f1 = f - (f >> 4), s1 = s - (s >> 8);
+        uint32_t f0 = f + ((65535u - f) >> 4), s0 = s + ((65535u - s) >> 8);
+        f = bit ? f1 : f0;
+        s = bit ? s1 : s0;
+    } else {
+        /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by
+         * a table entry is cheaper than a shift by a variable count */
+        uint32_t mf = rc_mul[st] & 0xFFFFu, ms = rc_mul[st] >> 16;
+        uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
+        uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
+        f = bit ? f1 : f0;
+        s = bit ? s1 : s0;
+        p->state = (uint8_t)(st + (st < RC_STATE_V2_LAST));
+    }
     p->fast = (uint16_t)f;
     p->slow = (uint16_t)s;
     p->p0 = (uint16_t)prob_mean(f, s);
-    p->state = (uint8_t)(st + (st < RC_STATE_V2_LAST));
 }
 
 RC_INLINE uint8_t rc_next_byte(rc_dec *d) {
