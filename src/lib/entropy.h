@@ -64,11 +64,11 @@ typedef struct rc_dec {
 
 void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
 
-/* The per-decision functions are here, inline: the band coder calls them
- * tens of millions of times per image.  (Forcing them inline everywhere
- * keeps the band decoder's coder state in registers but makes its loops
- * half as large again, for no gain in time measured.) */
-#define RC_INLINE static inline
+/* The per-decision functions are here, always inline: the band coder
+ * calls them tens of millions of times per image, and a call that the
+ * compiler left out of line would take the address of the caller's coder
+ * state and keep that state in memory for all of the caller's decisions. */
+#define RC_INLINE static inline __attribute__((always_inline))
 #define RC_TOP (1u << 24)
 
 /* 2^(16 - rate) of each state's fast (low 16 bits) and slow (high 16
