@@ -642,6 +642,8 @@ typedef struct render_job {
     uint32_t out_y0;        /* output row that out's first row holds */
     srsw_image *out;
     int slot;               /* the workers' fail record it writes (render_worker.fail) */
+    const uint32_t *order;  /* one-row passes: the order of the row's tile
+                               columns (tile_order), or NULL for 0, 1, ... */
 } render_job;
 
 static int job_init(srsw_decoder *d, render_job *j, uint32_t level, uint32_t x, uint32_t y, uint32_t w,
@@ -776,7 +778,7 @@ static int render_tile(void *arg, uint32_t k, int worker) {
     const rsw_header *h = &d->h;
     render_worker *w = d->workers[worker];
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1;
-    uint32_t tx = j->sx.t0 + k % ncols, ty = j->sy.t0 + j->row0 + k / ncols;
+    uint32_t tx = j->sx.t0 + (j->order ? j->order[k % ncols] : k % ncols), ty = j->sy.t0 + j->row0 + k / ncols;
     uint32_t t = ty * h->tiles_x + tx;
     uint32_t x0, x1, y0, y1;
     axis_tile_part((int)h->filter, h->width, h->tile_size, j->level, j->ax, j->bx, tx, &x0, &x1);
@@ -983,8 +985,42 @@ typedef struct row_pass {
     int async;   /* started on the pool (else rendered when waited for) */
 } row_pass;
 
-static void row_start(const render_job *j, row_pass *rp, uint32_t r, srsw_image *st, int nw) {
+/* The tile columns of tile row r, dearest first (by the coded bytes of
+ * the segments rendered: decoding them is most of a tile's time), into
+ * order[]: the threads take a row's tiles in that order, so that the last
+ * tiles of the image, which no other work overlaps, are its cheapest ones
+ * (taken left to right, a dear tile last left one thread idle for up to a
+ * fifth of a tile row).  Any order gives the same image. */
+typedef struct tile_cost { uint64_t cost; uint32_t col; } tile_cost;
+
+static int cost_dearer(const void *a, const void *b) {
+    const tile_cost *x = a, *y = b;
+    if (x->cost != y->cost) return x->cost < y->cost ? 1 : -1;
+    return x->col < y->col ? -1 : x->col > y->col;
+}
+
+static void tile_order(const render_job *j, uint32_t r, tile_cost *tmp, uint32_t *order) {
+    const srsw_decoder *d = j->d;
+    uint32_t ncols = j->sx.t1 - j->sx.t0 + 1, ty = j->sy.t0 + r;
+    uint32_t want = segments_for_level(&d->h, j->level);
+    for (uint32_t c = 0; c < ncols; c++) {
+        uint32_t t = ty * d->h.tiles_x + j->sx.t0 + c, have = tile_segments(d, t);
+        uint64_t bytes = 0;
+        for (uint32_t s = 0; s < want && s < have; s++)
+            bytes += d->levl[s].end[t] - (t ? d->levl[s].end[t - 1] : 0);
+        tmp[c] = (tile_cost){bytes, c};
+    }
+    qsort(tmp, ncols, sizeof *tmp, cost_dearer);
+    for (uint32_t c = 0; c < ncols; c++) order[c] = tmp[c].col;
+}
+
+static void row_start(const render_job *j, row_pass *rp, uint32_t r, srsw_image *st, int nw,
+                      tile_cost *tmp, uint32_t *order) {
     rp->job = *j;
+    if (order) {
+        tile_order(j, r, tmp, order);
+        rp->job.order = order;
+    }
     rp->job.out = st;
     rp->job.out_y0 = j->yoff[r];
     rp->job.row0 = r;
@@ -1041,20 +1077,32 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
     int damaged = SRSW_OK, two = strip[1].pixels != NULL;
     row_pass rows[2];
     memset(rows, 0, sizeof rows);
-    if (!rc) row_start(&j, &rows[0], 0, &strip[0], nw);
+    /* with threads, each row's tiles dearest first: one order per row out */
+    tile_cost *cost = NULL;
+    uint32_t *order = NULL;
+    if (!rc && nw > 1) {
+        cost = mem_alloc_array(&d->mem, ncols, sizeof *cost);
+        order = mem_alloc_array(&d->mem, 2 * (size_t)ncols, sizeof *order);
+        if (!cost || !order) rc = SRSW_ENOMEM;
+    }
+#define ROW_ORDER(r) (order ? order + ((r) & 1) * (size_t)ncols : NULL)
+    if (!rc) row_start(&j, &rows[0], 0, &strip[0], nw, cost, ROW_ORDER(0));
     for (uint32_t r = 0; r < nrows && !rc; r++) {
         row_pass *now = &rows[r & 1], *next = r + 1 < nrows ? &rows[(r + 1) & 1] : NULL;
-        if (next && two) row_start(&j, next, r + 1, &strip[(r + 1) & 1], nw);
+        if (next && two) row_start(&j, next, r + 1, &strip[(r + 1) & 1], nw, cost, ROW_ORDER(r + 1));
         rc = row_wait(now, two ? next : NULL, &nw);
         if (!rc && !damaged) damaged = workers_verdict(d, nw, now->job.slot);
         if (!rc) rc = strip_out(now->job.out, j.yoff[r], max_rows, fn, user);
-        if (!rc && next && !two) row_start(&j, next, r + 1, &strip[0], nw);
+        if (!rc && next && !two) row_start(&j, next, r + 1, &strip[0], nw, cost, ROW_ORDER(r + 1));
     }
+#undef ROW_ORDER
     /* a row still on the threads when this one failed */
     for (int i = 0; i < 2; i++)
         if (rows[i].async) srsw_pool_finish(d->pool);
     mem_free(&d->mem, strip[0].pixels);
     mem_free(&d->mem, strip[1].pixels);
+    mem_free(&d->mem, cost);
+    mem_free(&d->mem, order);
     job_free(&j);
     return rc ? rc : damaged;
 }
