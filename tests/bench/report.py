@@ -532,13 +532,17 @@ def ll_section(path, skipped_path=None):
     return lines
 
 
-def targets_13(sp):
-    """Issue 13's speed targets from the speed.tsv rows (median wall times)."""
+def targets_13(sp, ceil=None):
+    """Issue 13's speed targets from the speed.tsv rows (median wall times);
+    ceil: the ceiling.tsv row (one decode alone, two at once, rounds)."""
     def t(c, mode, thr, col):
         for r in sp:
             if len(r) >= 12 and r[0] == c and r[1] == mode and r[3] == thr:
                 return fnum(r[col])
         return None
+    solo = fnum(ceil[0]) if ceil and len(ceil) >= 3 else None
+    both = fnum(ceil[1]) if ceil and len(ceil) >= 3 else None
+    cx = 2 * solo / both if solo and both else None
     out = ["### Speed targets (issue 13)\n",
            "From the table above (OpenJPEG `-threads 1`; rsw lossy at its ~1 bpp quality, OpenJPEG at 1 bpp).\n",
            "| target | measured | |", "|---|---|---|"]
@@ -554,10 +558,16 @@ def targets_13(sp):
             a, b = t("rsw", mode, "1", col), t("rsw", mode, "2", col)
             name = "rsw %s %s, 2 threads >= 1.8x 1 thread" % (mode, what)
             if a and b:
-                out.append("| %s | %.2fx | %s |" % (name, a / b, "PASS" if a / b >= 1.8 else "MISS"))
+                of = " (%.0f %% of the ceiling)" % (100 * (a / b) / cx) if cx else ""
+                out.append("| %s | %.2fx%s | %s |" % (name, a / b, of, "PASS" if a / b >= 1.8 else "MISS"))
             else:
                 out.append("| %s | not measured | – |" % name)
     out.append("")
+    if cx:
+        out.append("The ceiling: a one-thread rsw lossy decode alone on CPU 0 took %.3f s, two of them at once on "
+                   "CPUs 0 and 1 %.3f s (medians of %s rounds, one pair per round of the speed table), so this "
+                   "machine did at most %.2fx the work of one CPU on two; where a VM's two CPUs share a physical "
+                   "core or its caches no program gets more from two threads.\n" % (solo, both, ceil[2], cx))
     return out
 
 
@@ -663,7 +673,8 @@ def main():
             out.append("| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 NAMES.get(c, c), mode, p, thr, bpp, psy, mx, mps(te), mib(re_), mps(td), mib(rd_)))
         out.append("")
-        out += targets_13(sp)
+        ceil = read_tsv(os.path.join(res, "ceiling.tsv"))
+        out += targets_13(sp, ceil[0] if ceil else None)
     out += include_md(os.path.join(res, "kernels.md"))
     out += include_md(os.path.join(res, "memory.md"))
 

@@ -626,8 +626,33 @@ speed_row() {
     fi
     SP_OK[k]=1
 }
+# The machine's own ceiling for two threads: each round, after the cases,
+# a one-thread decode of the rsw lossy row's file alone on CPU 0, then two of
+# them at once on CPUs 0 and 1.  Where the two CPUs of a VM share one
+# physical core (its execution units or caches: it varies with where the host
+# puts them), two at once take longer than one alone, and no program runs 2x
+# faster on two threads than on one; 2 x alone / at once is the most that the
+# 2-thread rows can reach on the machine of that run (ceiling.tsv).
+PAIR_SOLO= PAIR_BOTH=
+pair_round() { # K: the case whose file is decoded
+    [ ${#PIN1[@]} -gt 0 ] && [ "$(nproc)" -ge 2 ] || return 0
+    local f=${SP_F[$1]} t0 t1 t2
+    t0=$EPOCHREALTIME
+    taskset -c 0 "$RSWDEC" "$f" -o "$SCRATCH/pair0.ppm" --threads 1 > /dev/null 2>&1 || return 0
+    t1=$EPOCHREALTIME
+    taskset -c 0 "$RSWDEC" "$f" -o "$SCRATCH/pair0.ppm" --threads 1 > /dev/null 2>&1 &
+    taskset -c 1 "$RSWDEC" "$f" -o "$SCRATCH/pair1.ppm" --threads 1 > /dev/null 2>&1
+    wait
+    t2=$EPOCHREALTIME
+    PAIR_SOLO+=" $(( $(usec "$t1") - $(usec "$t0") ))"
+    PAIR_BOTH+=" $(( $(usec "$t2") - $(usec "$t1") ))"
+    rm -f "$SCRATCH/pair0.ppm" "$SCRATCH/pair1.ppm"
+}
 speed_rounds() {
-    local r k w t0 line n
+    local r k w t0 line n kp=-1
+    for ((k = 0; k < ${#SP_C[@]}; k++)); do
+        [ "${SP_C[k]}" = rsw ] && [ "${SP_M[k]}" = lossy ] && [ "${SP_T[k]}" = 1 ] && [ "${SP_OK[k]}" = 1 ] && kp=$k
+    done
     for ((r = 1; r <= SPEED_RUNS; r++)); do
         t0=$EPOCHREALTIME
         for ((k = 0; k < ${#SP_C[@]}; k++)); do
@@ -652,6 +677,7 @@ speed_rounds() {
             rm -f "$SCRATCH"/dec.*
             [ -n "$line" ] && log "speed: round $r/$SPEED_RUNS ${SP_C[k]} ${SP_M[k]} ${SP_P[k]} threads=${SP_T[k]}:$line"
         done
+        [ $kp -ge 0 ] && pair_round $kp
         log "speed: round $r/$SPEED_RUNS took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$t0") ))) s"
     done
 }
@@ -675,9 +701,13 @@ speed_write() {
             "$te" "${SP_R[$k.enc]:-0}" "$td" "${SP_R[$k.dec]:-0}" >> "$SPEED_TSV"
         cp "${SP_F[k]}" "$BENCH_OUT/speed/large_${c}_${SP_M[k]}_t${SP_T[k]}.${SP_F[k]##*.}" 2> /dev/null
     done
+    # shellcheck disable=SC2086 # the samples: space-separated lists
+    [ -n "$PAIR_SOLO" ] && printf '%s\t%s\t%s\n' "$(median_s $PAIR_SOLO)" "$(median_s $PAIR_BOTH)" \
+        "$(wc -w <<< "$PAIR_SOLO")" > "$BENCH_OUT/results/ceiling.tsv"
 }
 
 : > "$SPEED_TSV"
+rm -f "$BENCH_OUT/results/ceiling.tsv"
 : > "$BENCH_OUT/results/prog.tsv"
 : > "$BENCH_OUT/results/seam.tsv"
 declare -A LPARAM
