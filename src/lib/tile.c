@@ -206,17 +206,12 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
 /* ---- decoder (normative) ------------------------------------------------ */
 
 /* fx_round_shift(v, TF_FRAC) of n values, in int32 (|v| <= vmax <= 2^30
- * leaves room for the rounding term); blocks of 8 on distinct arrays, which
- * the compiler turns into vector code even at -O2. */
+ * leaves room for the rounding term), on distinct arrays: a plain loop,
+ * which the compiler turns into vector code (blocks of 8 through a local
+ * array went through the stack: 4 % of a decode). */
 void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out) {
     enum { HALF = 1 << (TF_FRAC - 1) };
-    size_t i = 0;
-    for (; i + 8 <= n; i += 8) {
-        int32_t b[8];
-        for (int k = 0; k < 8; k++) b[k] = (v[i + k] + HALF) >> TF_FRAC;
-        memcpy(out + i, b, sizeof b);
-    }
-    for (; i < n; i++) out[i] = (v[i] + HALF) >> TF_FRAC;
+    for (size_t i = 0; i < n; i++) out[i] = (v[i] + HALF) >> TF_FRAC;
 }
 
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
