@@ -465,7 +465,6 @@ static void dequant_avx2(const int32_t *q, size_t n, uint64_t step, int rho, int
     size_t i = 0;
     for (; i + 8 <= n; i += 8) {
         __m256i v = _mm256_loadu_si256((const __m256i *)(q + i));
-        if (_mm256_testz_si256(v, v)) { _mm256_storeu_si256((__m256i *)(out + i), v); continue; }
         __m256i a = _mm256_abs_epi32(v);
         __m256i big = _mm256_or_si256(_mm256_cmpgt_epi32(a, lim), _mm256_cmpgt_epi32(zero, a));
         if (!_mm256_testz_si256(big, big)) {
