@@ -532,9 +532,10 @@ def ll_section(path, skipped_path=None):
     return lines
 
 
-def targets_13(sp, ceil=None):
+def targets_13(sp, ceil=None, pairs=None):
     """Issue 13's speed targets from the speed.tsv rows (median wall times);
-    ceil: the ceiling.tsv row (one decode alone, two at once, rounds)."""
+    ceil: the ceiling.tsv row (one decode alone, two at once, rounds);
+    pairs: the pairs.tsv rows (dec|enc, median OpenJPEG/rsw ratio, the ratios)."""
     def t(c, mode, thr, col):
         for r in sp:
             if len(r) >= 12 and r[0] == c and r[1] == mode and r[3] == thr:
@@ -546,11 +547,18 @@ def targets_13(sp, ceil=None):
     out = ["### Speed targets (issue 13)\n",
            "From the table above (OpenJPEG `-threads 1`; rsw lossy at its ~1 bpp quality, OpenJPEG at 1 bpp).\n",
            "| target | measured | |", "|---|---|---|"]
+    paired = {r[0]: r for r in (pairs or []) if len(r) >= 3}
     for mode in ("lossy", "lossless"):
         for col, what in ((10, "decode"), (8, "encode")):
             a, b = t("opj", mode, "1", col), t("rsw", mode, "1", col)
             name = "rsw %s %s >= 4x faster than OpenJPEG" % (mode, what)
-            if a and b:
+            pr = paired.get("dec" if col == 10 else "enc") if mode == "lossy" else None
+            if pr and fnum(pr[1]):
+                x = fnum(pr[1])
+                table = " (table: %.2fx)" % (a / b) if a and b else ""
+                out.append("| %s | %.2fx, median of %d pairs%s | %s |" % (name, x, len(pr[2].split()), table,
+                                                                          "PASS" if x >= 4 else "MISS"))
+            elif a and b:
                 out.append("| %s | %.2fx | %s |" % (name, a / b, "PASS" if a / b >= 4 else "MISS"))
             else:
                 out.append("| %s | not measured | – |" % name)
@@ -563,6 +571,14 @@ def targets_13(sp, ceil=None):
             else:
                 out.append("| %s | not measured | – |" % name)
     out.append("")
+    for w in ("dec", "enc"):
+        pr = paired.get(w)
+        if pr:
+            out.append("Pairs (%s): OpenJPEG's one-thread %s and then rsw's straight after, both pinned, each pair's "
+                       "time ratio: %s. The lossy %s target is judged on their median: the table's rounds run "
+                       "rsw some ten seconds before OpenJPEG, and this VM's speed drifts by up to 40 %% within "
+                       "minutes.\n" % (w, "decode" if w == "dec" else "encode", ", ".join(pr[2].split()),
+                                         "decode" if w == "dec" else "encode"))
     if cx:
         out.append("The ceiling: a one-thread rsw lossy decode alone on CPU 0 took %.3f s, two of them at once on "
                    "CPUs 0 and 1 %.3f s (medians of %s rounds, one pair per round of the speed table), so this "
@@ -674,7 +690,7 @@ def main():
                 NAMES.get(c, c), mode, p, thr, bpp, psy, mx, mps(te), mib(re_), mps(td), mib(rd_)))
         out.append("")
         ceil = read_tsv(os.path.join(res, "ceiling.tsv"))
-        out += targets_13(sp, ceil[0] if ceil else None)
+        out += targets_13(sp, ceil[0] if ceil else None, read_tsv(os.path.join(res, "pairs.tsv")))
     out += include_md(os.path.join(res, "kernels.md"))
     out += include_md(os.path.join(res, "memory.md"))
 

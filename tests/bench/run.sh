@@ -22,6 +22,8 @@
 #                        the rounds.  A measurement whose first-pass run takes
 #                        over 20 s has that run as its one sample (and one
 #                        whose round run does is not run in later rounds)
+#   BENCH_SPEED_PAIRS=N  pairs of one-thread decodes (OpenJPEG, then rsw) for the
+#                        issue-13 ratios (default 9; encodes (N + 1) / 2, at least 3)
 #   BENCH_SKIP_MEMORY=1  no memory.sh section (big-image peak RSS)
 #   BENCH_HUGE=1         memory.sh also on 16384^2 and 32768^2 (3 GiB) images
 #   BENCH_SKIP_SIGNAL=1  no signals-and-curves section (signal.sh, issue 16;
@@ -62,6 +64,8 @@ QUICK=${BENCH_QUICK:-0}
 NJOBS=${BENCH_JOBS:-$(nproc 2>/dev/null || echo 2)}
 SPEED_RUNS=${BENCH_SPEED_RUNS:-3}
 [[ $SPEED_RUNS =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: BENCH_SPEED_RUNS=$SPEED_RUNS: not a positive integer" >&2; exit 2; }
+SPEED_PAIRS=${BENCH_SPEED_PAIRS:-9}
+[[ $SPEED_PAIRS =~ ^[1-9][0-9]*$ ]] || { echo "run.sh: BENCH_SPEED_PAIRS=$SPEED_PAIRS: not a positive integer" >&2; exit 2; }
 BENCH_ONLY=$(echo ${BENCH_ONLY:-}) # trimmed, single spaces
 for p in $BENCH_ONLY; do
     case $p in rd|ll|speed|memory|prog|seam|signal) ;;
@@ -681,6 +685,40 @@ speed_rounds() {
         log "speed: round $r/$SPEED_RUNS took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$t0") ))) s"
     done
 }
+# The issue-13 ratios against OpenJPEG, paired: this VM's speed drifts by up
+# to 40 % within minutes, and a table round runs rsw's decode some ten
+# seconds before OpenJPEG's, so the ratio of the table's medians moves with
+# the drift (three rounds of one run: 3.34x, 2.86x, 3.68x).  Here each pair
+# runs OpenJPEG's decode (encode) and then rsw's straight after, both pinned
+# like the table's one-thread rows, SPEED_PAIRS times (default 9; encodes
+# half as many, at least 3); pairs.tsv has every pair's ratio and their
+# median, which is what the targets are judged on (the table's ratio is
+# shown beside it).
+speed_pairs() {
+    local kr=-1 ko=-1 k w n r t_o t_r ratios
+    for ((k = 0; k < ${#SP_C[@]}; k++)); do
+        [ "${SP_OK[k]}" = 1 ] && [ "${SP_M[k]}" = lossy ] && [ "${SP_T[k]}" = 1 ] || continue
+        [ "${SP_C[k]}" = rsw ] && kr=$k
+        [ "${SP_C[k]}" = opj ] && ko=$k
+    done
+    [ $kr -ge 0 ] && [ $ko -ge 0 ] || return 0
+    : > "$BENCH_OUT/results/pairs.tsv"
+    for w in dec enc; do
+        n=$SPEED_PAIRS; [ $w = enc ] && n=$(( (SPEED_PAIRS + 1) / 2 < 3 ? 3 : (SPEED_PAIRS + 1) / 2 ))
+        ratios=
+        for ((r = 1; r <= n; r++)); do
+            sp_run $ko $w || return 0; t_o=$T_US
+            sp_run $kr $w || return 0; t_r=$T_US
+            rm -f "$SCRATCH"/dec.*
+            ratios+=" $(awk -v a=$t_o -v b=$t_r 'BEGIN{printf "%.4f", a / b}')"
+        done
+        printf '%s\t%s\t%s\n' "$w" "$(tr ' ' '\n' <<< "$ratios" | sed '/^$/d' | sort -g |
+            awk '{v[NR] = $1} END{printf "%.4f", NR % 2 ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2}')" \
+            "${ratios# }" >> "$BENCH_OUT/results/pairs.tsv"
+        log "speed: $w pairs OpenJPEG/rsw:$ratios"
+    done
+}
+
 # speed_write: the rows of the cases that passed, in table order (same columns
 # as ever), and their coded files copied to BENCH_OUT/speed/large_*.EXT
 speed_write() {
@@ -707,7 +745,7 @@ speed_write() {
 }
 
 : > "$SPEED_TSV"
-rm -f "$BENCH_OUT/results/ceiling.tsv"
+rm -f "$BENCH_OUT/results/ceiling.tsv" "$BENCH_OUT/results/pairs.tsv"
 : > "$BENCH_OUT/results/prog.tsv"
 : > "$BENCH_OUT/results/seam.tsv"
 declare -A LPARAM
@@ -764,6 +802,9 @@ else
             speed_rounds
             log "speed: the rounds took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$T_RO") ))) s"
             speed_write
+            T_RO=$EPOCHREALTIME
+            speed_pairs
+            log "speed: the pairs took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$T_RO") ))) s"
             # per-kernel figures (checkasm --bench) and the -v time breakdown
             if is_avail rsw; then
                 log "speed: checkasm --bench and the rswenc/rswdec -v breakdown (speed.sh hooks)"
