@@ -77,7 +77,7 @@ static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
 
 /* A value known to be nonzero: sign, magnitude.  Inline, with the
  * coder's state in the caller's registers; the Exp-Golomb remainder of
- * values of 3 and more (a fifth of them) is out of line, on a copy of the
+ * values of 3 and more is out of line, on a copy of the
  * state, so that the caller's state never has its address taken. */
 static inline __attribute__((always_inline)) int32_t dec_nonzero(rc_dec *d, bc_ctx *c, int cls, nbhd n);
 
@@ -352,7 +352,8 @@ static void parent_mags(const bc_parent *par, int64_t py, uint8_t *m) {
 
 /* The buckets of a parent row from the magnitudes of its neighbours:
  * sums of at most 6 * 15 in bytes, so that the loop runs 16 or 32
- * positions a step (the pointers do not overlap). */
+ * positions a step (out overlaps none of the rows it reads; those are
+ * only read, so cl, c and cr may share one). */
 SRSW_NO_COVERAGE
 static void parent_buckets(uint8_t *restrict out, const uint8_t *restrict u, const uint8_t *restrict cl,
                            const uint8_t *restrict c, const uint8_t *restrict cr, const uint8_t *restrict d,
