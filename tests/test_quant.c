@@ -164,15 +164,15 @@ static void test_dead_zone(void **state) {
 }
 
 /* The residual quantizer's division by 2D + 1 as a multiplication
- * (resid_line_divider) equals the division for every dividend below 2^20
+ * (resid_line_prepare) equals the division for every dividend below 2^20
  * and every D the format allows (0 .. 65535: here a spread of them, with
  * the extremes), and the slow path above 2^20 too. */
 static void test_resid_divider(void **state) {
     (void)state;
     static const int32_t Ds[] = {0, 1, 2, 3, 4, 5, 7, 8, 15, 16, 17, 100, 255, 1000, 4095, 32767, 65534, 65535};
     for (size_t k = 0; k < sizeof Ds / sizeof Ds[0]; k++) {
-        resid_line ln = {1, 1, 0, Ds[k], 65535, 0, 0, 0};
-        resid_line_divider(&ln);
+        resid_line ln;
+        resid_line_prepare(&ln, 1, 1, 0, Ds[k], 65535, 0);
         int64_t step = 2 * (int64_t)Ds[k] + 1;
         for (int64_t v = -(1 << 20); v <= (1 << 20) + 5; v++) {
             int64_t a = (v < 0 ? -v : v) + Ds[k], want = a / step;
@@ -183,11 +183,43 @@ static void test_resid_divider(void **state) {
     }
 }
 
+/* The gradient regions of a residual line (JPEG-LS's: 0 for |d| <= D,
+ * then 1..4 by the thresholds t, signed as d), from resid_line_prepare's
+ * table, for depths 1..16 and max errors up to where the table stops. */
+static void test_resid_regions(void **state) {
+    (void)state;
+    static const int32_t Ds[] = {0, 1, 2, 3, 8, 17, 100, 106, 107, 143, 144, 1000};
+    int tables = 0;
+    for (int bits = 1; bits <= 16; bits++)
+        for (size_t k = 0; k < sizeof Ds / sizeof Ds[0]; k++) {
+            int32_t D = Ds[k], maxv = (int32_t)((1u << bits) - 1);
+            resid_line ln;
+            resid_line_prepare(&ln, 8, 1, 0, D, maxv, 1);
+            int32_t fa = ((maxv < 4095 ? maxv : 4095) + 128) >> 8;
+            int32_t t0 = fa + 2 + 3 * D, t1 = 4 * fa + 3 + 5 * D, t2 = 17 * fa + 4 + 7 * D;
+            assert_int_equal(ln.t[0], t0);
+            assert_int_equal(ln.t[1], t1);
+            assert_int_equal(ln.t[2], t2);
+            assert_int_equal(ln.region_max, t2 <= RESID_REGION_MAX ? t2 : 0);
+            if (!ln.region_max) continue;
+            tables++;
+            for (int32_t d = -ln.region_max; d <= ln.region_max; d++) {
+                int32_t a = d < 0 ? -d : d;
+                int want = a <= D ? 0 : a < t0 ? 1 : a < t1 ? 2 : a < t2 ? 3 : 4;
+                if (d < 0) want = -want;
+                if (ln.region[d + ln.region_max] != want)
+                    fail_msg("bits %d D %d d %d: region %d, want %d", bits, D, d, ln.region[d + ln.region_max], want);
+            }
+        }
+    assert_true(tables > 100);   /* most lines have a table */
+}
+
 int main(void) {
     tu_filter_from_env();
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_code_step_monotone),
         cmocka_unit_test(test_resid_divider),
+        cmocka_unit_test(test_resid_regions),
         cmocka_unit_test(test_step_code),
         cmocka_unit_test(test_roundtrip_error),
         cmocka_unit_test(test_dead_zone),

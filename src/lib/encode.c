@@ -322,8 +322,7 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
     int running[MAX_PLANES];   /* past the trial rows: the variant still computed, -1 none, nv both */
     resid_line ln[MAX_PLANES];
     for (uint32_t c = 0; c < C; c++) {
-        ln[c] = (resid_line){w, C, c, D, maxv, 0, 0, 0};
-        resid_line_divider(&ln[c]);
+        resid_line_prepare(&ln[c], w, C, c, D, maxv, 0);
         running[c] = nv;
     }
     for (uint32_t y = 0; y < ts->h; y++) {
@@ -409,6 +408,14 @@ static int verify_tile(enc_job *j, uint32_t t, enc_worker *w, int32_t *rec, int3
     return rc;
 }
 
+/* Does segment s (0: LL, else the bands of level L + 1 - s) hold only
+ * zeros, in every plane? */
+static int segment_zero(const rsw_header *h, const tile_state *ts, uint32_t s) {
+    for (uint32_t p = 0; p < h->nplanes; p++)
+        if (!(s == 0 ? tile_ll_zero(&ts->plane[p]) : tile_level_zero(&ts->plane[p], h->levels + 1 - s))) return 0;
+    return 1;
+}
+
 /* Bounded files: residual segment, and (final pass) the bound after each
  * segment boundary, measured with the decoder's arithmetic, then the
  * tile's verification.  The base (L + 1 segments) is reconstructed once,
@@ -429,13 +436,18 @@ static int tile_bounded(enc_job *j, tile_state *ts, uint32_t t, enc_worker *w) {
     ts->segs_done = h->levels + 2;
     rc = code_segment(j, ts, t, h->levels + 1, mem);
     if (rc || !j->final) return rc;
+    /* b[k - 1]: the bound after k segments; a segment of zeros leaves the
+     * reconstruction, and so the bound, as it was */
     int32_t *b = j->e->tile_bounds[t];
-    b[h->levels] = tile_max_error(j, ts, rec, row);
+    int last_zero = h->levels > 0 && segment_zero(h, ts, h->levels);
+    if (!last_zero) b[h->levels] = tile_max_error(j, ts, rec, row);
     b[h->levels + 1] = final_error;
     for (uint32_t k = 1; k <= h->levels && !rc; k++) {
+        if (k > 1 && segment_zero(h, ts, k - 1)) { b[k - 1] = b[k - 2]; continue; }
         rc = tile_reconstruct(h, ts, &w->tc, 0, k, rec, &w->scr);
         if (!rc) b[k - 1] = tile_max_error(j, ts, rec, row);
     }
+    if (last_zero) b[h->levels] = b[h->levels - 1];
     return rc ? rc : verify_tile(j, t, w, rec, row);
 }
 

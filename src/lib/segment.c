@@ -110,6 +110,30 @@ static inline int grad_region(int32_t d, int32_t D, const int32_t *t) {
     return d < 0 ? -r : r;
 }
 
+void resid_line_prepare(resid_line *ln, uint32_t w, uint32_t C, uint32_t c, int32_t D, int32_t maxv, int bias) {
+    ln->w = w; ln->C = C; ln->c = c; ln->D = D; ln->maxv = maxv; ln->bias = bias;
+    /* JPEG-LS's default thresholds for the depth (factor 1 at 8 bits, 16
+     * from 12 bits up) */
+    const int32_t fa = ((maxv < 4095 ? maxv : 4095) + 128) >> 8;
+    ln->t[0] = fa + 2 + 3 * D; ln->t[1] = 4 * fa + 3 + 5 * D; ln->t[2] = 17 * fa + 4 + 7 * D;
+    /* gradients of t[2] and more are region +-4: a table up to there */
+    ln->region_max = ln->t[2] <= RESID_REGION_MAX ? ln->t[2] : 0;
+    for (int32_t d = -ln->region_max; d <= ln->region_max && ln->region_max; d++)
+        ln->region[d + ln->region_max] = (int8_t)grad_region(d, D, ln->t);
+    uint64_t div = 2 * (uint64_t)D + 1;
+    int l = 0;
+    while ((1ull << l) < div) l++;
+    ln->div_shift = 20 + l;
+    ln->div_mul = ((1ull << ln->div_shift) + div - 1) / div;
+}
+
+/* The region of gradient d, from the table when the line has one. */
+static inline int line_region(const resid_line *ln, int32_t d) {
+    if (!ln->region_max) return grad_region(d, ln->D, ln->t);
+    int32_t m = ln->region_max;
+    return ln->region[(d < -m ? -m : d > m ? m : d) + m];
+}
+
 /* The MED prediction's bias correction in context k (JPEG-LS's C[Q]):
  * bias[k] the correction, bias[K + k] the sum of errors B, bias[2K + k]
  * the count N (halved with B at 64). */
@@ -126,44 +150,81 @@ static inline void bias_update(int32_t *bias, int k, int32_t err) {
     }
 }
 
+/* One sample of resid_row at x, o = x C + c, with its neighbours
+ * (has_up: row y - 1 exists; edge: x = 0 or x + 1 = w, where W, NW, NE
+ * take their stand-ins).  The checks of has_up and edge are constants in
+ * the loops that call it.  kup: 81 region(NE - N) + 9 region(N - NW), or
+ * KUP_NONE to compute it here. */
+enum { KUP_NONE = 1 << 20 };
+static inline __attribute__((always_inline)) void resid_px(const resid_line *ln, uint32_t x, int has_up, int edge,
+                                                           int bias_on, int kup, const int32_t *base, const int32_t *up,
+                                                           int32_t *fin, int32_t *q, const int32_t *src, int32_t *eb,
+                                                           const int32_t *eb_up, int32_t *em, const int32_t *em_up,
+                                                           int32_t *bias) {
+    const uint32_t w = ln->w, C = ln->C;
+    const size_t o = (size_t)x * C + ln->c;
+    int32_t R = base[o], M = R, P = R;
+    int k = -1, sg = 1;
+    if (x || has_up) {
+        int32_t W = !edge || x ? fin[o - C] : up[o];
+        int32_t N = has_up ? up[o] : W;
+        int32_t NW = !edge || (x && has_up) ? up[o - C] : N;
+        if (bias_on) {
+            int32_t NE = has_up && (!edge || x + 1 < w) ? up[o + C] : N;
+            if (kup == KUP_NONE) kup = 81 * line_region(ln, NE - N) + 9 * line_region(ln, N - NW);
+            k = kup + line_region(ln, NW - W);
+            if (k < 0) { k = -k; sg = -1; }
+            if (k == 0) k = -1;   /* flat: MED is exact, no bias to learn */
+        }
+        int32_t m = med3(W, N, NW) + (k > 0 ? sg * bias[k] : 0);   /* |bias| < 2^15 */
+        P = M = m < 0 ? 0 : m > ln->maxv ? ln->maxv : m;
+        /* |f - R| <= maxv < 2^17: the sums fit */
+        if ((!edge || (x && has_up)) && eb[x - 1] + eb_up[x] <= em[x - 1] + em_up[x]) P = R;
+    }
+    if (src) q[x] = resid_units(ln, (int64_t)src[o] - P);
+    int64_t v = P + (2 * (int64_t)ln->D + 1) * q[x];   /* |q| < 2^27 (bandcode.h), step <= 2^17 */
+    int32_t f = (int32_t)(v < 0 ? 0 : v > ln->maxv ? ln->maxv : v);
+    fin[o] = f;   /* after base[o] was read: the decoder's fin is its base */
+    eb[x] = abs_diff(f, R);
+    em[x] = abs_diff(f, M);
+    if (k >= 0) bias_update(bias, k, sg * (f - M));
+}
+
+/* The interior of a row below the first (x = 1 .. w - 2), compiled for
+ * each setting of the bias and of the encoder (src). */
+static inline __attribute__((always_inline)) void resid_inner(const resid_line *ln, int bias_on, const int32_t *base,
+                                                              const int32_t *up, int32_t *fin, int32_t *q,
+                                                              const int32_t *src, int32_t *eb, const int32_t *eb_up,
+                                                              int32_t *em, const int32_t *em_up, int32_t *bias) {
+    /* N - NW at x is NE - N at x - 1: one region of the row above a step */
+    const size_t C = ln->C;
+    const int32_t *u = up + ln->c;
+    int r_nw = bias_on && ln->w > 2 ? line_region(ln, u[C] - u[0]) : 0;
+    for (uint32_t x = 1; x + 1 < ln->w; x++) {
+        int r_ne = bias_on ? line_region(ln, u[(x + 1) * C] - u[x * C]) : 0;
+        resid_px(ln, x, 1, 0, bias_on, 81 * r_ne + 9 * r_nw, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+        r_nw = r_ne;
+    }
+}
+
 SRSW_NO_COVERAGE
 void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int32_t *up, int32_t *fin, int32_t *q,
                const int32_t *src, int32_t *rows, int32_t *bias) {
-    const uint32_t w = ln->w, C = ln->C, c = ln->c;
-    const int64_t step = 2 * (int64_t)ln->D + 1;
-    /* JPEG-LS's default thresholds for the depth (factor 1 at 8 bits, 16
-     * from 12 bits up) */
-    const int32_t fa = ((ln->maxv < 4095 ? ln->maxv : 4095) + 128) >> 8, D = ln->D;
-    const int32_t t[3] = {fa + 2 + 3 * D, 4 * fa + 3 + 5 * D, 17 * fa + 4 + 7 * D};
+    const uint32_t w = ln->w;
     /* |f - base| and |f - MED| of rows y - 1 and y */
     int32_t *eb_up = rows + (size_t)((y + 1) & 1) * w, *eb = rows + (size_t)(y & 1) * w;
     int32_t *em_up = eb_up + 2 * (size_t)w, *em = eb + 2 * (size_t)w;
-    for (uint32_t x = 0; x < w; x++) {
-        size_t o = (size_t)x * C + c;
-        int32_t R = base[o], M = R, P = R;
-        int k = -1, sg = 1;
-        if (x || up) {
-            int32_t W = x ? fin[o - C] : up[o];
-            int32_t N = up ? up[o] : W;
-            int32_t NW = x && up ? up[o - C] : N;
-            if (ln->bias) {
-                int32_t NE = up && x + 1 < w ? up[o + C] : N;
-                k = 81 * grad_region(NE - N, D, t) + 9 * grad_region(N - NW, D, t) + grad_region(NW - W, D, t);
-                if (k < 0) { k = -k; sg = -1; }
-                if (k == 0) k = -1;   /* flat: MED is exact, no bias to learn */
-            }
-            int64_t m = (int64_t)med3(W, N, NW) + (k > 0 ? sg * bias[k] : 0);
-            P = M = (int32_t)(m < 0 ? 0 : m > ln->maxv ? ln->maxv : m);
-            if (x && up && (int64_t)eb[x - 1] + eb_up[x] <= (int64_t)em[x - 1] + em_up[x]) P = R;
-        }
-        if (src) q[x] = resid_units(ln, (int64_t)src[o] - P);
-        int64_t v = P + step * q[x];   /* |q| < 2^27 (bandcode.h), step <= 2^17 */
-        int32_t f = (int32_t)(v < 0 ? 0 : v > ln->maxv ? ln->maxv : v);
-        fin[o] = f;   /* after base[o] was read: the decoder's fin is its base */
-        eb[x] = abs_diff(f, R);
-        em[x] = abs_diff(f, M);
-        if (k >= 0) bias_update(bias, k, sg * (f - M));
+    if (!up) {
+        for (uint32_t x = 0; x < w; x++)
+            resid_px(ln, x, 0, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+        return;
     }
+    resid_px(ln, 0, 1, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    if (ln->bias && src) resid_inner(ln, 1, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    else if (ln->bias) resid_inner(ln, 1, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
+    else if (src) resid_inner(ln, 0, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    else resid_inner(ln, 0, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
+    if (w > 1) resid_px(ln, w - 1, 1, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
 }
 
 /* Version 2: the residual of channel c >= 1 reads channel 0's at the same
@@ -305,7 +366,8 @@ static void add_residual(const rsw_header *h, const tile_state *ts, int32_t *out
     for (uint32_t c = 0; c < C; c++) {
         const int32_t *resid = ts->resid + c * area;
         if (ts->resid_pred >> c & 1) {
-            resid_line ln = {ts->w, C, c, h->max_error, maxv, (int)(ts->resid_bias >> c & 1), 0, 0};
+            resid_line ln;
+            resid_line_prepare(&ln, ts->w, C, c, h->max_error, maxv, (int)(ts->resid_bias >> c & 1));
             int32_t bias[RESID_BIAS_STATE] = {0};
             for (uint32_t y = 0; y < ts->h; y++) {
                 int32_t *r = out + (size_t)y * ts->w * C;

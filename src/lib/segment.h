@@ -45,22 +45,23 @@ void tile_state_bind(tile_state *ts, const rsw_header *h, uint32_t t, uint32_t l
  * q = units(src - P) and final = clamp(P + (2D + 1) q).  So the base is a
  * predictor among two: a coarse or empty base leaves JPEG-LS-like
  * predictive coding, a fine one is used where it predicts well. */
+enum { RESID_REGION_MAX = 1023 };
 typedef struct resid_line {
     uint32_t w, C, c; int32_t D, maxv;
     int bias;                          /* MED's bias is corrected (JPEG-LS C[Q]) */
-    uint64_t div_mul; int div_shift;   /* encoder: resid_line_divider */
+    /* set by resid_line_prepare: */
+    int32_t t[3];                      /* JPEG-LS's gradient thresholds */
+    int32_t region_max;                /* region[d + region_max] for |d| <= region_max (0: no table) */
+    int8_t region[2 * RESID_REGION_MAX + 1];
+    uint64_t div_mul; int div_shift;   /* the encoder's division by 2D + 1 */
 } resid_line;
-/* The encoder's division by 2D + 1 as a multiplication and a shift, exact
- * for dividends below 2^20 (every |src - P| + D of samples below 2^17 with
- * D < 2^17): floor(a / d) = (a M) >> (20 + l), l = ceil(log2 d), M =
- * ceil(2^(20 + l) / d) (Granlund-Montgomery), a product below 2^41. */
-static inline void resid_line_divider(resid_line *ln) {
-    uint64_t d = 2 * (uint64_t)ln->D + 1;
-    int l = 0;
-    while ((1ull << l) < d) l++;
-    ln->div_shift = 20 + l;
-    ln->div_mul = ((1ull << ln->div_shift) + d - 1) / d;
-}
+/* A line of w samples of channel c of C, max error D, samples 0..maxv,
+ * ready for resid_row.  The encoder's division by 2D + 1 is a
+ * multiplication and a shift, exact for dividends below 2^20 (every |src -
+ * P| + D of samples below 2^17 with D < 2^17): floor(a / d) = (a M) >> (20
+ * + l), l = ceil(log2 d), M = ceil(2^(20 + l) / d) (Granlund-Montgomery),
+ * a product below 2^41. */
+void resid_line_prepare(resid_line *ln, uint32_t w, uint32_t C, uint32_t c, int32_t D, int32_t maxv, int bias);
 /* v in residual units: sign(v) floor((|v| + D) / (2D + 1)), by ln's
  * divider (resid_line_divider) when the dividend allows it. */
 static inline int32_t resid_units(const resid_line *ln, int64_t v) {

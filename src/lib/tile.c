@@ -214,9 +214,45 @@ void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restr
     for (size_t i = 0; i < n; i++) out[i] = (v[i] + HALF) >> TF_FRAC;
 }
 
+static int all_zero(const int32_t *v, size_t n) {
+    int32_t any = 0;
+    for (size_t i = 0; i < n; i++) any |= v[i];
+    return any == 0;
+}
+
+int tile_ll_zero(const tile_plane *tp) {
+    uint32_t L = tp->levels;
+    return all_zero(tp->ll, (size_t)tile_axis_len(tp->rule, tp->w, L) * tile_axis_len(tp->rule, tp->h, L));
+}
+
+int tile_level_zero(const tile_plane *tp, uint32_t l) {
+    for (int o = 0; o < 3; o++) {
+        uint32_t bw, bh;
+        tile_band_size(tp->rule, tp->w, tp->h, l, o, &bw, &bh);
+        if (!all_zero(tp->band[l][o], (size_t)bw * bh)) return 0;
+    }
+    return 1;
+}
+
+/* Are the coefficients that a reconstruction at `level` reads all zero?
+ * (A bounded file whose residual carries the image has such a base.) */
+static int plane_reads_zero(const tile_plane *tp, uint32_t level, const uint8_t *have_level) {
+    if (!tile_ll_zero(tp)) return 0;
+    for (uint32_t l = tp->levels; l > level; l--)
+        if (have_level[l] && !tile_level_zero(tp, l)) return 0;
+    return 1;
+}
+
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr) {
+    /* the synthesis is linear and rounds half up, so zero coefficients
+     * give zero samples on every rule and path: no need to run it */
+    if (plane_reads_zero(tp, level, have_level)) {
+        memset(out, 0, (size_t)tile_axis_len(tp->rule, tp->w, level) * tile_axis_len(tp->rule, tp->h, level) *
+                           sizeof *out);
+        return SRSW_OK;
+    }
     if (tp->rule != SD_CUBIC) return tile_inverse_rule(tc, tp, st, tq, level, have_level, out, scr);
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
     /* every entry of the scratch is written before it is read, so it is

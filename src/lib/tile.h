@@ -116,6 +116,9 @@ int tile_synthesis_norm_rule(tf_cache *tc, int rule, uint32_t l, int kind, int c
 void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant *tq);
 size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile_quant *tq, uint32_t l, int o,
                          int have, const srsw_dsp *dsp, int32_t *dst, uint32_t *bw, uint32_t *bh);
+/* Are LL / the three bands of level l (1..L) all zero? */
+int tile_ll_zero(const tile_plane *tp);
+int tile_level_zero(const tile_plane *tp, uint32_t l);
 /* fx_round_shift(v, TF_FRAC) of n values (to integer samples). */
 void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restrict out);
 /* Scratch of a tile_inverse at `level`: bytes of each of its large arrays
