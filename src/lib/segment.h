@@ -63,7 +63,7 @@ typedef struct resid_line {
  * a product below 2^41. */
 void resid_line_prepare(resid_line *ln, uint32_t w, uint32_t C, uint32_t c, int32_t D, int32_t maxv, int bias);
 /* v in residual units: sign(v) floor((|v| + D) / (2D + 1)), by ln's
- * divider (resid_line_divider) when the dividend allows it. */
+ * divider (resid_line_prepare) when the dividend allows it. */
 static inline int32_t resid_units(const resid_line *ln, int64_t v) {
     uint64_t a = (uint64_t)(v < 0 ? -v : v) + (uint64_t)ln->D;
     uint64_t q = a < (1u << 20) ? (a * ln->div_mul) >> ln->div_shift : a / (2 * (uint64_t)ln->D + 1);
