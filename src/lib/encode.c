@@ -269,13 +269,15 @@ static uint64_t sum_bits(const int32_t *v, size_t n) {
  * reconstruction rec (step 2D + 1) three ways: as it is, predicted by MED
  * or the base (resid_row), and so with MED's bias corrected; each channel
  * keeps the one of fewest bits (ts->resid_pred, resid_bias say which).
- * The predicted ways are sequential and cost most: both run over the
- * first quarter of the tile's rows, then only the one of fewer bits there,
- * and neither when the plain residual had fewer (on the corpus the files
- * are within +-0.5 % of computing all three to the end, and 2.6 % larger
- * on the depth map at D = 2, where the bias and no-bias ways tie in bits
- * over the whole tile; the bounded encode of the 4 MP mosaic takes 35 %
- * less time).  The pick then compares whole tiles of what was computed.
+ * The predicted ways are sequential and cost most: all three run over
+ * the first quarter of the tile's rows, then only the one of fewest bits
+ * there, which is the pick (on the corpus the files are within +-0.5 % of
+ * computing all three to the end, and 2.6 % larger on the depth map at
+ * D = 2, where the bias and no-bias ways tie in bits over the whole tile;
+ * the bounded encode of the 4 MP mosaic takes 35 % less time; the plain
+ * residual stopping there too, rather than running on to compare whole
+ * tiles, changed the corpus' bounded files by at most +0.03 % and took 5 %
+ * of a lossless encode's instructions).
  * Returns the largest error of the full decode, measured on the final
  * samples as the decoder computes them.  pred: 2 C areas of scratch, then
  * per variant 2 rows of C-interleaved final samples, 4 C rows and C bias
@@ -331,7 +333,7 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
         const int32_t *base = rec + y * wc;
         for (uint32_t c = 0; c < C; c++) {
             int32_t *e = ts->resid + c * area + (size_t)y * w, m = err[0][c];
-            for (uint32_t x = 0; x < w; x++) {
+            for (uint32_t x = 0; x < w && (running[c] < 0 || running[c] == nv); x++) {
                 size_t o = (size_t)x * C + c;
                 int32_t r = resid_units(&ln[c], (int64_t)row[o] - base[o]);
                 e[x] = r;
@@ -355,12 +357,16 @@ static int32_t tile_residual(const enc_job *j, tile_state *ts, const int32_t *re
     ts->resid_pred = ts->resid_bias = 0;
     for (uint32_t c = 0; c < C; c++) {
         int32_t *e = ts->resid + c * area;
-        uint64_t best = sum_bits(e, area);
-        int pick = -1;
-        for (int v = 0; v < nv; v++) {
-            if (running[c] != nv && running[c] != v) continue;   /* not computed to the end */
-            uint64_t b = sum_bits(q[v] + c * area, area);
-            if (b < best) { best = b; pick = v; }
+        /* past the trial rows only the way of fewest bits there was
+         * computed: it is the pick */
+        int pick = running[c];
+        if (pick == nv) {
+            uint64_t best = sum_bits(e, area);
+            pick = -1;
+            for (int v = 0; v < nv; v++) {
+                uint64_t b = sum_bits(q[v] + c * area, area);
+                if (b < best) { best = b; pick = v; }
+            }
         }
         if (pick >= 0) {
             memcpy(e, q[pick] + c * area, area * sizeof *e);
