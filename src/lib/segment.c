@@ -127,9 +127,10 @@ void resid_line_prepare(resid_line *ln, uint32_t w, uint32_t C, uint32_t c, int3
     ln->div_mul = ((1ull << ln->div_shift) + div - 1) / div;
 }
 
-/* The region of gradient d, from the table when the line has one. */
-static inline int line_region(const resid_line *ln, int32_t d) {
-    if (!ln->region_max) return grad_region(d, ln->D, ln->t);
+/* The region of gradient d, from the table when the line has one (table:
+ * a constant of the caller's loop, 1 when ln->region_max is not 0). */
+static inline __attribute__((always_inline)) int line_region(const resid_line *ln, int32_t d, int table) {
+    if (!table) return grad_region(d, ln->D, ln->t);
     int32_t m = ln->region_max;
     return ln->region[(d < -m ? -m : d > m ? m : d) + m];
 }
@@ -157,7 +158,7 @@ static inline void bias_update(int32_t *bias, int k, int32_t err) {
  * KUP_NONE to compute it here. */
 enum { KUP_NONE = 1 << 20 };
 static inline __attribute__((always_inline)) void resid_px(const resid_line *ln, uint32_t x, int has_up, int edge,
-                                                           int bias_on, int kup, const int32_t *base, const int32_t *up,
+                                                           int bias_on, int table, int kup, const int32_t *base, const int32_t *up,
                                                            int32_t *fin, int32_t *q, const int32_t *src, int32_t *eb,
                                                            const int32_t *eb_up, int32_t *em, const int32_t *em_up,
                                                            int32_t *bias) {
@@ -171,8 +172,8 @@ static inline __attribute__((always_inline)) void resid_px(const resid_line *ln,
         int32_t NW = !edge || (x && has_up) ? up[o - C] : N;
         if (bias_on) {
             int32_t NE = has_up && (!edge || x + 1 < w) ? up[o + C] : N;
-            if (kup == KUP_NONE) kup = 81 * line_region(ln, NE - N) + 9 * line_region(ln, N - NW);
-            k = kup + line_region(ln, NW - W);
+            if (kup == KUP_NONE) kup = 81 * line_region(ln, NE - N, table) + 9 * line_region(ln, N - NW, table);
+            k = kup + line_region(ln, NW - W, table);
             if (k < 0) { k = -k; sg = -1; }
             if (k == 0) k = -1;   /* flat: MED is exact, no bias to learn */
         }
@@ -191,18 +192,20 @@ static inline __attribute__((always_inline)) void resid_px(const resid_line *ln,
 }
 
 /* The interior of a row below the first (x = 1 .. w - 2), compiled for
- * each setting of the bias and of the encoder (src). */
-static inline __attribute__((always_inline)) void resid_inner(const resid_line *ln, int bias_on, const int32_t *base,
-                                                              const int32_t *up, int32_t *fin, int32_t *q,
-                                                              const int32_t *src, int32_t *eb, const int32_t *eb_up,
-                                                              int32_t *em, const int32_t *em_up, int32_t *bias) {
+ * each setting of the bias, the region table and the encoder (src). */
+static inline __attribute__((always_inline)) void resid_inner(const resid_line *ln, int bias_on, int table,
+                                                              const int32_t *base, const int32_t *up, int32_t *fin,
+                                                              int32_t *q, const int32_t *src, int32_t *eb,
+                                                              const int32_t *eb_up, int32_t *em, const int32_t *em_up,
+                                                              int32_t *bias) {
     /* N - NW at x is NE - N at x - 1: one region of the row above a step */
     const size_t C = ln->C;
     const int32_t *u = up + ln->c;
-    int r_nw = bias_on && ln->w > 2 ? line_region(ln, u[C] - u[0]) : 0;
+    int r_nw = bias_on && ln->w > 2 ? line_region(ln, u[C] - u[0], table) : 0;
     for (uint32_t x = 1; x + 1 < ln->w; x++) {
-        int r_ne = bias_on ? line_region(ln, u[(x + 1) * C] - u[x * C]) : 0;
-        resid_px(ln, x, 1, 0, bias_on, 81 * r_ne + 9 * r_nw, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+        int r_ne = bias_on ? line_region(ln, u[(x + 1) * C] - u[x * C], table) : 0;
+        resid_px(ln, x, 1, 0, bias_on, table, 81 * r_ne + 9 * r_nw, base, up, fin, q, src, eb, eb_up, em, em_up,
+                 bias);
         r_nw = r_ne;
     }
 }
@@ -216,15 +219,17 @@ void resid_row(const resid_line *ln, uint32_t y, const int32_t *base, const int3
     int32_t *em_up = eb_up + 2 * (size_t)w, *em = eb + 2 * (size_t)w;
     if (!up) {
         for (uint32_t x = 0; x < w; x++)
-            resid_px(ln, x, 0, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+            resid_px(ln, x, 0, 1, ln->bias, 0, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
         return;
     }
-    resid_px(ln, 0, 1, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
-    if (ln->bias && src) resid_inner(ln, 1, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
-    else if (ln->bias) resid_inner(ln, 1, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
-    else if (src) resid_inner(ln, 0, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
-    else resid_inner(ln, 0, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
-    if (w > 1) resid_px(ln, w - 1, 1, 1, ln->bias, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    resid_px(ln, 0, 1, 1, ln->bias, 0, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    if (!ln->bias && src) resid_inner(ln, 0, 0, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    else if (!ln->bias) resid_inner(ln, 0, 0, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
+    else if (ln->region_max && src) resid_inner(ln, 1, 1, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    else if (ln->region_max) resid_inner(ln, 1, 1, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
+    else if (src) resid_inner(ln, 1, 0, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
+    else resid_inner(ln, 1, 0, base, up, fin, q, NULL, eb, eb_up, em, em_up, bias);
+    if (w > 1) resid_px(ln, w - 1, 1, 1, ln->bias, 0, KUP_NONE, base, up, fin, q, src, eb, eb_up, em, em_up, bias);
 }
 
 /* Version 2: the residual of channel c >= 1 reads channel 0's at the same
