@@ -50,29 +50,38 @@ static inline nbhd context(const int32_t *q, uint32_t w, uint32_t x, uint32_t y,
     return r;
 }
 
-/* A value known to be nonzero: sign, magnitude. */
-static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v);
+/* A value known to be nonzero: sign, magnitude (inline, as the decoder's
+ * dec_nonzero; the Exp-Golomb remainder of values of 3 and more out of
+ * line). */
+RC_INLINE void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v);
 
-static void enc_value(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
+RC_INLINE void enc_value(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     rc_enc_bit(e, &c->k[cls].zero[n.zctx], v != 0);
     if (v) enc_nonzero(e, c, cls, n, v);
 }
 
-static void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
+/* The magnitude a >= 3 of a value after its gt2 decision. */
+static __attribute__((noinline)) void enc_magnitude_eg(rc_enc *e, bc_class *k, int egctx, uint32_t a) {
+    uint32_t r = a - 3 + 1;            /* >= 1; Exp-Golomb of r */
+    int len = 31 - __builtin_clz(r);
+    for (int i = 0; i < len; i++) rc_enc_bit(e, &k->eg[egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
+    if (len < BC_MAXK) rc_enc_bit(e, &k->eg[egctx][len < BC_EGLEN ? len : BC_EGLEN - 1], 0);
+    if (len > 0) {
+        rc_enc_bit(e, &k->mant[len], (r >> (len - 1)) & 1);
+        if (len > 1) rc_enc_bypass(e, r & ((1u << (len - 1)) - 1), len - 1);
+    }
+}
+
+RC_INLINE void enc_nonzero(rc_enc *e, bc_ctx *c, int cls, nbhd n, int32_t v) {
     rc_enc_bit(e, &c->k[cls].sign[n.sctx], v < 0);
     uint32_t a = (uint32_t)iabs32(v);
     rc_enc_bit(e, &c->k[cls].gt1[n.zctx], a > 1);
     if (a == 1) return;
     rc_enc_bit(e, &c->k[cls].gt2[n.zctx], a > 2);
     if (a == 2) return;
-    uint32_t r = a - 3 + 1;            /* >= 1; Exp-Golomb of r */
-    int k = 31 - __builtin_clz(r);
-    for (int i = 0; i < k; i++) rc_enc_bit(e, &c->k[cls].eg[n.egctx][i < BC_EGLEN ? i : BC_EGLEN - 1], 1);
-    if (k < BC_MAXK) rc_enc_bit(e, &c->k[cls].eg[n.egctx][k < BC_EGLEN ? k : BC_EGLEN - 1], 0);
-    if (k > 0) {
-        rc_enc_bit(e, &c->k[cls].mant[k], (r >> (k - 1)) & 1);
-        if (k > 1) rc_enc_bypass(e, r & ((1u << (k - 1)) - 1), k - 1);
-    }
+    rc_enc t = *e;   /* out of line on a copy: e's address is not taken */
+    enc_magnitude_eg(&t, &c->k[cls], n.egctx, a);
+    rc_enc_take(e, &t);
 }
 
 /* A value known to be nonzero: sign, magnitude.  Inline, with the
@@ -756,7 +765,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc
     return first;
 }
 
-static inline void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, const bc2_rows *r, const bc2_sides *sd,
+BC2_INLINE void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, const bc2_rows *r, const bc2_sides *sd,
                                uint32_t x, uint32_t *mw, uint32_t *mww, const bc_rdo *rdo, int kind) {
     nbhd n = bc2_context(r, sd, x, *mw, *mww, kind);
     if (rdo) *v = rdo_pick(c, cls, n, *v, rdo);
@@ -766,7 +775,7 @@ static inline void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, const 
 }
 
 /* A quiet group at x: its decision, and (bc2_dec_group) its values. */
-static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, const bc2_rows *r, const bc2_sides *sd,
+BC2_INLINE void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, const bc2_rows *r, const bc2_sides *sd,
                           uint32_t x, uint32_t *mw, uint32_t *mww, const bc_rdo *rdo, int kind) {
     int gctx = bc2_group_ctx(sd, x, kind);
     int32_t v[BC_GROUP];
@@ -793,19 +802,12 @@ static void bc2_enc_group(rc_enc *e, bc_ctx *c, int cls, int32_t *in, const bc2_
     for (x++; x < end; x++) bc2_enc_one(e, c, cls, &in[x], r, sd, x, mw, mww, rdo, kind);
 }
 
-int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
-                    const bc_parent *parent, const bc_rdo *rdo_in, bc_work *wk) {
-    bc_rdo derived;
-    const bc_rdo *rdo = NULL;
-    if (rdo_in) { derived = rdo_derive(rdo_in); rdo = &derived; }
-    bc2_plane pl;
-    bc2_parent pp;
-    int rc = bc2_band_begin(wk, parent, w, &pl, &pp);
-    if (rc) return rc;
-    const int kind = bc2_kind(parent, &pp);
+BC2_INLINE void bc2_encode_rows(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                                const bc_parent *parent, const bc_rdo *rdo, bc2_plane *pl, const bc2_parent *pp,
+                                int kind) {
     for (uint32_t y = 0; y < h; y++) {
-        const bc2_rows r = bc2_row(&pl, y);
-        const bc2_sides sd = bc2_row_sides(&pp, parent, y, w, kind);
+        const bc2_rows r = bc2_row(pl, y);
+        const bc2_sides sd = bc2_row_sides(pp, parent, y, w, kind);
         int32_t *in = q + (size_t)y * w;
         uint32_t mw = 0, mww = 0, x = 0;
         /* as bc2_decode_rows: group by group, then the last w mod 8 */
@@ -818,6 +820,35 @@ int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint3
         }
         for (; x < w; x++) bc2_enc_one(e, c, cls, &in[x], &r, &sd, x, &mw, &mww, rdo, kind);
     }
+}
+
+/* One copy of the loops for each kind of band, as for the decoder. */
+#define BC2_ENC_KIND(k)                                                                                       \
+    static void bc2_encode_k##k(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,           \
+                                const bc_parent *parent, const bc_rdo *rdo, bc2_plane *pl,                   \
+                                const bc2_parent *pp) {                                                       \
+        bc2_encode_rows(e, c, cls, q, w, h, parent, rdo, pl, pp, k);                                        \
+    }
+BC2_ENC_KIND(0) BC2_ENC_KIND(1) BC2_ENC_KIND(2) BC2_ENC_KIND(3)
+BC2_ENC_KIND(4) BC2_ENC_KIND(5) BC2_ENC_KIND(6) BC2_ENC_KIND(7)
+
+int bc2_encode_band(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint32_t w, uint32_t h,
+                    const bc_parent *parent, const bc_rdo *rdo_in, bc_work *wk) {
+    typedef void (*rows_fn)(rc_enc *, bc_ctx *, int, int32_t *, uint32_t, uint32_t, const bc_parent *,
+                            const bc_rdo *, bc2_plane *, const bc2_parent *);
+    static const rows_fn by_kind[BK_KINDS] = {bc2_encode_k0, bc2_encode_k1, bc2_encode_k2, bc2_encode_k3,
+                                              bc2_encode_k4, bc2_encode_k5, bc2_encode_k6, bc2_encode_k7};
+    bc_rdo derived;
+    const bc_rdo *rdo = NULL;
+    if (rdo_in) { derived = rdo_derive(rdo_in); rdo = &derived; }
+    bc2_plane pl;
+    bc2_parent pp;
+    int rc = bc2_band_begin(wk, parent, w, &pl, &pp);
+    if (rc) return rc;
+    /* the coder's state in a local, as in bc2_decode_rows */
+    rc_enc local = *e;
+    by_kind[bc2_kind(parent, &pp)](&local, c, cls, q, w, h, parent, rdo, &pl, &pp);
+    rc_enc_take(e, &local);
     return SRSW_OK;
 }
 

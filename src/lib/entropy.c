@@ -48,6 +48,7 @@ void rc_enc_init(rc_enc *e, srsw_mem *mem) {
     e->cache_size = 1;
     e->skip_first = 1;
     e->mem = mem;
+    e->self = e;
 }
 
 void rc_put_byte(rc_enc *e, uint8_t b) {

@@ -35,11 +35,17 @@ static inline void rc_prob_init(rc_prob *p, size_t n, int version) {
     }
 }
 
+/* The coder's state (low .. cache_size) and its output.  A hot loop may
+ * work on a copy of the state in a local (rc_enc_take copies it back), so
+ * that the compiler can keep it in registers: the output goes through
+ * `self`, the coder the copy was made from, so the local's address is
+ * never taken. */
 typedef struct rc_enc {
     uint64_t low;
     uint32_t range;
     uint8_t cache;
     uint64_t cache_size;
+    struct rc_enc *self;  /* where the bytes go (this coder, for a copy its original) */
     uint8_t *buf;
     size_t len, cap;
     srsw_mem *mem;
@@ -48,8 +54,12 @@ typedef struct rc_enc {
 } rc_enc;
 
 void rc_enc_init(rc_enc *e, srsw_mem *mem);
+/* The state of the copy `from` back into the coder it was made from. */
+static inline void rc_enc_take(rc_enc *e, const rc_enc *from) {
+    e->low = from->low; e->range = from->range; e->cache = from->cache; e->cache_size = from->cache_size;
+}
 void rc_put_byte(rc_enc *e, uint8_t b);
-static inline void rc_enc_bit(rc_enc *e, rc_prob *p, int bit);
+/* rc_enc_bit(e, p, bit): below, with the other per-decision functions */
 void rc_enc_bypass(rc_enc *e, uint32_t value, int nbits);
 /* Flush; the coded bytes are e->buf[0..e->len). */
 void rc_enc_finish(rc_enc *e);
@@ -119,14 +129,14 @@ static inline void rc_shift_low(rc_enc *e) {
     if ((uint32_t)e->low < 0xFF000000u || (e->low >> 32) != 0) {
         uint8_t carry = (uint8_t)(e->low >> 32);
         uint8_t temp = e->cache;
-        do { rc_put_byte(e, (uint8_t)(temp + carry)); temp = 0xFF; } while (--e->cache_size != 0);
+        do { rc_put_byte(e->self, (uint8_t)(temp + carry)); temp = 0xFF; } while (--e->cache_size != 0);
         e->cache = (uint8_t)(e->low >> 24);
     }
     e->cache_size++;
     e->low = (e->low & 0x00FFFFFFu) << 8;
 }
 
-static inline void rc_enc_bit(rc_enc *e, rc_prob *p, int bit) {
+RC_INLINE void rc_enc_bit(rc_enc *e, rc_prob *p, int bit) {
     uint32_t bound = (e->range >> 16) * prob0(p);
     if (!bit) e->range = bound;
     else { e->low += bound; e->range -= bound; }
