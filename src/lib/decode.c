@@ -1045,6 +1045,13 @@ static int row_wait(row_pass *rp, row_pass *next, int *nw) {
     return pass_retry(j, 1, nw, rc);
 }
 
+/* Tile row r's order of its ncols tiles: one of the two halves of order
+ * (rows alternate, so the next row's is made while this one renders), or
+ * NULL without threads. */
+static uint32_t *row_order(uint32_t *order, uint32_t ncols, uint32_t r) {
+    return order ? order + (r & 1) * (size_t)ncols : NULL;
+}
+
 int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32_t y, uint32_t w, uint32_t h,
                              uint32_t max_rows, srsw_rows_fn fn, void *user) {
     uint32_t ow, oh;
@@ -1085,17 +1092,15 @@ int srsw_decoder_render_rows(srsw_decoder *d, uint32_t level, uint32_t x, uint32
         order = mem_alloc_array(&d->mem, 2 * (size_t)ncols, sizeof *order);
         if (!cost || !order) rc = SRSW_ENOMEM;
     }
-#define ROW_ORDER(r) (order ? order + ((r) & 1) * (size_t)ncols : NULL)
-    if (!rc) row_start(&j, &rows[0], 0, &strip[0], nw, cost, ROW_ORDER(0));
+    if (!rc) row_start(&j, &rows[0], 0, &strip[0], nw, cost, row_order(order, ncols, 0));
     for (uint32_t r = 0; r < nrows && !rc; r++) {
         row_pass *now = &rows[r & 1], *next = r + 1 < nrows ? &rows[(r + 1) & 1] : NULL;
-        if (next && two) row_start(&j, next, r + 1, &strip[(r + 1) & 1], nw, cost, ROW_ORDER(r + 1));
+        if (next && two) row_start(&j, next, r + 1, &strip[(r + 1) & 1], nw, cost, row_order(order, ncols, r + 1));
         rc = row_wait(now, two ? next : NULL, &nw);
         if (!rc && !damaged) damaged = workers_verdict(d, nw, now->job.slot);
         if (!rc) rc = strip_out(now->job.out, j.yoff[r], max_rows, fn, user);
-        if (!rc && next && !two) row_start(&j, next, r + 1, &strip[0], nw, cost, ROW_ORDER(r + 1));
+        if (!rc && next && !two) row_start(&j, next, r + 1, &strip[0], nw, cost, row_order(order, ncols, r + 1));
     }
-#undef ROW_ORDER
     /* a row still on the threads when this one failed */
     for (int i = 0; i < 2; i++)
         if (rows[i].async) srsw_pool_finish(d->pool);
