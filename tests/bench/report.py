@@ -587,6 +587,30 @@ def targets_13(sp, ceil=None, pairs=None):
     return out
 
 
+def targets_18_speed(sp):
+    """Issue 18's encoding speed: a bounded encode (lossless, --max-error 2)
+    at most 2x the time of a -q 75 encode of the same image, one thread."""
+    def t(mode):
+        for r in sp:
+            if len(r) >= 12 and r[0] == "rsw" and r[1] == mode and r[3] == "1":
+                return fnum(r[8])
+        return None
+    ref = t("reference")
+    out = ["### Bounded encoding speed (issue 18)\n",
+           "One-thread encode times of the table's rows: a bounded encode against the `-q 75` encode "
+           "(row 'reference') of the same image.\n",
+           "| target | measured | |", "|---|---|---|"]
+    for mode, what in (("lossless", "`--lossless`"), ("bounded", "`--max-error 2`")):
+        name = "rsw %s encode <= 2x a `-q 75` encode" % what
+        b = t(mode)
+        if b and ref:
+            out.append("| %s | %.2fx (%.3f s / %.3f s) | %s |" % (name, b / ref, b, ref, "PASS" if b / ref <= 2 else "MISS"))
+        else:
+            out.append("| %s | not measured | – |" % name)
+    out.append("")
+    return out
+
+
 def include_md(path):
     """A Markdown fragment written by speed.sh / memory.sh, if present."""
     if not os.path.exists(path):
@@ -691,6 +715,7 @@ def main():
         out.append("")
         ceil = read_tsv(os.path.join(res, "ceiling.tsv"))
         out += targets_13(sp, ceil[0] if ceil else None, read_tsv(os.path.join(res, "pairs.tsv")))
+        out += targets_18_speed(sp)
     out += include_md(os.path.join(res, "kernels.md"))
     out += include_md(os.path.join(res, "memory.md"))
 

@@ -797,6 +797,11 @@ else
                 speed_row $c lossless "$p" 1
                 [ $c = rsw ] && speed_row rsw lossless "$p" 2
             done
+            # issue 18: a bounded encode against a -q 75 encode of the same image
+            if is_avail rsw; then
+                speed_row rsw bounded e2 1
+                speed_row rsw reference q75 1
+            fi
             log "speed: first pass took $(sp_secs $(( $(usec "$EPOCHREALTIME") - $(usec "$T_FP") ))) s; $SPEED_RUNS timed round(s)"
             T_RO=$EPOCHREALTIME
             speed_rounds
