@@ -1,5 +1,7 @@
 /* common.c - version, error strings, allocation accounting. */
+#ifndef _DEFAULT_SOURCE
 #define _DEFAULT_SOURCE   /* madvise */
+#endif
 #include <sys/mman.h>
 #include <stdlib.h>
 #include <time.h>
