@@ -85,7 +85,7 @@ build/flags build/lib-sources:
 DEPS ?= install
 DEPS_SETS := $(strip $(if $(filter demo bench,$(MAKECMDGOALS)),build) \
                      $(if $(filter check,$(MAKECMDGOALS)),check) \
-                     $(if $(filter fuzz fuzz-run,$(MAKECMDGOALS)),fuzz))
+                     $(if $(filter fuzz fuzz-run fuzz-run-%,$(MAKECMDGOALS)),fuzz))
 DEPS_STEP := $(if $(and $(DEPS_SETS),$(filter-out no,$(DEPS))),deps)
 
 MAN1 := man/rswenc.1 man/rswdec.1
@@ -172,26 +172,50 @@ FUZZ_CC ?= clang
 FUZZ_FLAGS := -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
 FUZZ_HARNESS := $(basename $(notdir $(wildcard fuzz/fuzz_*.c)))
 SECONDS ?= 60
+FUZZ_BIN := $(addprefix build/fuzz/,$(FUZZ_HARNESS))
+# The library is compiled once per flavour and linked into every harness.
 # fuzz_roundtrip's input is parameters and pixels, not a format to parse:
-# comparison tracing finds nothing there and made it 4x slower.
+# comparison tracing finds nothing there and made it 4x slower, so it links
+# objects built without it.
+FUZZ_OBJ_CMP := $(LIB_SRC:%.c=build/fuzz/cmp/%.o)
+FUZZ_OBJ_NOCMP := $(LIB_SRC:%.c=build/fuzz/nocmp/%.o)
+FUZZ_LIB_FLAGS := $(CPPFLAGS_LIB) -D_DEFAULT_SOURCE -g -O1 \
+    -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+# One target per harness: `make -j2 fuzz-run` builds and runs them two at a
+# time (each fuzzer is one process on one core), each into its own log.
 # Binaries are built aside and renamed, so a running fuzzer is not disturbed.
-fuzz: | $(DEPS_STEP)
-	@mkdir -p build/fuzz
-	@for h in $(FUZZ_HARNESS); do \
-	  echo "== $$h"; \
-	  extra=""; [ $$h = fuzz_roundtrip ] && extra="-fno-sanitize-coverage=trace-cmp"; \
-	  $(FUZZ_CC) $(CPPFLAGS_LIB) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) $$extra -o build/fuzz/$$h.tmp fuzz/$$h.c $(LIB_SRC) -lz -lm -pthread || exit 1; \
-	  mv -f build/fuzz/$$h.tmp build/fuzz/$$h; \
-	done
+fuzz: $(FUZZ_BIN)
 
-fuzz-run: fuzz
-	@for h in $(FUZZ_HARNESS); do \
-	  mkdir -p build/fuzz/corpus_$$h; \
-	  dict=""; [ -f fuzz/$$h.dict ] && dict="-dict=fuzz/$$h.dict"; [ -f fuzz/rsw.dict ] && [ -z "$$dict" ] && dict="-dict=fuzz/rsw.dict"; \
-	  echo "== $$h for $(SECONDS) s"; \
-	  ./build/fuzz/$$h $$dict -max_total_time=$(SECONDS) -print_final_stats=1 -rss_limit_mb=2048 \
-	      build/fuzz/corpus_$$h fuzz/corpus/$$h || exit 1; \
-	done
+build/fuzz/cmp/%.o: %.c | $(DEPS_STEP)
+	@mkdir -p $(@D)
+	@$(FUZZ_CC) $(FUZZ_LIB_FLAGS) $(DEPFLAGS) -c $< -o $@
+build/fuzz/nocmp/%.o: %.c | $(DEPS_STEP)
+	@mkdir -p $(@D)
+	@$(FUZZ_CC) $(FUZZ_LIB_FLAGS) -fno-sanitize-coverage=trace-cmp $(DEPFLAGS) -c $< -o $@
+-include $(FUZZ_OBJ_CMP:.o=.d) $(FUZZ_OBJ_NOCMP:.o=.d)
+
+$(filter-out build/fuzz/fuzz_roundtrip,$(FUZZ_BIN)): $(FUZZ_OBJ_CMP)
+build/fuzz/fuzz_roundtrip: $(FUZZ_OBJ_NOCMP)
+build/fuzz/fuzz_%: fuzz/fuzz_%.c fuzz/fuzz_common.h | $(DEPS_STEP)
+	@echo "== build $(@F)"
+	@$(FUZZ_CC) $(CPPFLAGS_LIB) -D_DEFAULT_SOURCE $(FUZZ_FLAGS) \
+	    $(if $(filter fuzz_roundtrip,$(@F)),-fno-sanitize-coverage=trace-cmp) \
+	    -o $@.tmp $< $(filter %.o,$^) -lz -lm -pthread
+	@mv -f $@.tmp $@
+
+fuzz-run: $(addprefix fuzz-run-,$(FUZZ_HARNESS))
+
+# Not .PHONY (a phony target skips the pattern rule); no such file exists,
+# so each run happens every time.  The log is printed whole on a failure.
+fuzz-run-%: build/fuzz/%
+	@mkdir -p build/fuzz/corpus_$*
+	@dict=""; [ -f fuzz/$*.dict ] && dict="-dict=fuzz/$*.dict"; \
+	  [ -f fuzz/rsw.dict ] && [ -z "$$dict" ] && dict="-dict=fuzz/rsw.dict"; \
+	  echo "== $* for $(SECONDS) s (log build/fuzz/$*.log)"; \
+	  if ./build/fuzz/$* $$dict -max_total_time=$(SECONDS) -print_final_stats=1 -rss_limit_mb=2048 \
+	      build/fuzz/corpus_$* fuzz/corpus/$* > build/fuzz/$*.log 2>&1; then \
+	    grep -E "^(Done|stat::number_of_executed_units|stat::peak_rss_mb)" build/fuzz/$*.log | sed "s/^/$*: /"; \
+	  else cat build/fuzz/$*.log; echo "fuzz-run: $* FAILED (log build/fuzz/$*.log)"; exit 1; fi
 
 # ---- install ------------------------------------------------------------
 install: all build/srsw.pc
