@@ -113,13 +113,75 @@ void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant
     for (size_t i = 0; i < n; i++) band[i] = q_quant(band[i], s, tq->theta64);
 }
 
+/* Blocks of 32 values ORed together (vector code) and tested, so that a
+ * row with a nonzero value ends the scan early. */
+static int all_zero(const int32_t *v, size_t n) {
+    size_t i = 0;
+    for (; i + 32 <= n; i += 32) {
+        int32_t any = 0;
+        for (int k = 0; k < 32; k++) any |= v[i + k];
+        if (any) return 0;
+    }
+    int32_t any = 0;
+    for (; i < n; i++) any |= v[i];
+    return any == 0;
+}
+
+/* The end of the run of blocks of `block` rows, from row y of the h rows
+ * of w values at v, that are all zero (*zero = 1) or all hold a nonzero
+ * value (*zero = 0), as the block at y does.  Lets the decoder's passes
+ * skip the rows of zeros of a sparse band: the dequantization and the
+ * coordinate change along x give zeros for them. */
+static uint32_t row_run(const int32_t *v, uint32_t w, uint32_t h, uint32_t y, uint32_t block, int *zero) {
+    *zero = -1;
+    for (; y < h; y += block) {
+        uint32_t rows = h - y < block ? h - y : block;
+        int z = all_zero(v + (size_t)y * w, (size_t)rows * w);
+        if (*zero >= 0 && z != *zero) return y;
+        *zero = z;
+    }
+    return h;
+}
+
 size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile_quant *tq, uint32_t l, int o,
                          int have, const srsw_dsp *dsp, int32_t *dst, uint32_t *bw, uint32_t *bh) {
     tile_band_size(tp->rule, tp->w, tp->h, l, o, bw, bh);
     size_t n = (size_t)*bw * *bh;
     if (n && !have) memset(dst, 0, n * sizeof *dst);
-    else if (n) dsp->dequant(tp->band[l][o], n, q_code_step(st->detail[l][o]), tq->rho, tq->vmax, dst);
+    if (!n || !have) return n;
+    const uint64_t step = q_code_step(st->detail[l][o]);
+    const int32_t *q = tp->band[l][o];
+    for (uint32_t y = 0, y1; y < *bh; y = y1) {
+        int zero;
+        y1 = row_run(q, *bw, *bh, y, 1, &zero);
+        size_t at = (size_t)y * *bw, len = (size_t)(y1 - y) * *bw;
+        if (zero) memset(dst + at, 0, len * sizeof *dst);
+        else dsp->dequant(q + at, len, step, tq->rho, tq->vmax, dst + at);
+    }
     return n;
+}
+
+/* Band b (bw x bh) back from the orthonormal coordinates: along y, then x
+ * (spec 9.3).  Rows past the band's last nonzero row are zero and stay so
+ * (the pass along y works upwards from the end, and rounds 0 to 0): that
+ * pass starts at that row.  The pass along x skips blocks of 8 rows of
+ * zeros (each row is on its own; 8 rows is the kernels' step). */
+static void band_from_ortho(const srsw_dsp *dsp, const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
+                            uint32_t bh, int32_t vmax, int32_t *t8) {
+    uint32_t rows = bh;
+    while (rows > 0 && all_zero(b + (size_t)(rows - 1) * bw, bw)) rows--;
+    if (rows == 0) return;
+    if (fy) {
+        tf_ldl upper = *fy;
+        upper.n = rows;
+        dsp->from_ortho_lanes(&upper, b, bw, vmax);
+    }
+    if (!fx) return;
+    for (uint32_t y = 0, y1; y < rows; y = y1) {
+        int zero;
+        y1 = row_run(b, bw, rows, y, 8, &zero);
+        if (!zero) dsp->from_ortho_rows(fx, b + (size_t)y * bw, bw, y1 - y, vmax, t8);
+    }
 }
 
 /* ---- encoder ------------------------------------------------------------ */
@@ -214,12 +276,6 @@ void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restr
     for (size_t i = 0; i < n; i++) out[i] = (v[i] + HALF) >> TF_FRAC;
 }
 
-static int all_zero(const int32_t *v, size_t n) {
-    int32_t any = 0;
-    for (size_t i = 0; i < n; i++) any |= v[i];
-    return any == 0;
-}
-
 int tile_ll_zero(const tile_plane *tp) {
     uint32_t L = tp->levels;
     return all_zero(tp->ll, (size_t)tile_axis_len(tp->rule, tp->w, L) * tile_axis_len(tp->rule, tp->h, L));
@@ -287,9 +343,7 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             if (!n || !have_level[l]) continue;
             const tf_ldl *fx, *fy;
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
-            /* back from the orthonormal coordinates: y, then x */
-            if (fy) dsp->from_ortho_lanes(fy, band[o], bw, vmax);
-            if (fx) dsp->from_ortho_rows(fx, band[o], bw, bh, vmax, t8);
+            band_from_ortho(dsp, fx, fy, band[o], bw, bh, vmax, t8);
         }
         /* vertical synthesis: [LL; LH] -> lo (mh x nw), [HL; HH] -> hi */
         if (ly) {
