@@ -217,6 +217,51 @@ static void test_parents(void **state) {
     }
 }
 
+/* Version 2's row decisions (a quiet row whose parent buckets are all zero
+ * says first whether it holds a nonzero value): bands of zero rows and
+ * sparse rows, at widths around the group size, with no parent, with a
+ * parent whose rows are zero or not, with a luma band whose rows are zero
+ * or not, and wide; in one stream, so that the row contexts carry over
+ * from band to band.  (Version 1 runs the same round trips.) */
+static void test_zero_rows(void **state) {
+    (void)state;
+    tu_rng r;
+    tu_seed(&r, 25);
+    static const uint32_t widths[] = {7, 8, 9, 15, 16, 17, 40, 100};
+    enum { H = 24, SIDES = 4 };
+    for (size_t wi = 0; wi < sizeof widths / sizeof widths[0]; wi++) {
+        uint32_t w = widths[wi], pw = (w + 1) / 2, ph = H / 2;
+        band b[SIDES];
+        int32_t *pd = malloc((size_t)pw * ph * sizeof *pd), *luma = malloc((size_t)w * H * sizeof *luma);
+        assert_non_null(pd);
+        assert_non_null(luma);
+        /* parent and luma: every other row (pair of rows) all zero */
+        for (uint32_t y = 0; y < ph; y++)
+            for (uint32_t x = 0; x < pw; x++) pd[(size_t)y * pw + x] = (y & 1) && tu_below(&r, 3) == 0 ? 1 : 0;
+        for (uint32_t y = 0; y < H; y++)
+            for (uint32_t x = 0; x < w; x++) luma[(size_t)y * w + x] = (y % 3 == 0) && tu_below(&r, 4) == 0 ? -2 : 0;
+        for (int sd = 0; sd < SIDES; sd++) {
+            b[sd] = make_band(w, H, sd == 3 ? 8 : 1 + sd);
+            for (uint32_t y = 0; y < H; y++) {
+                int busy = tu_below(&r, 4) == 0;
+                for (uint32_t x = 0; x < w; x++)
+                    b[sd].q[(size_t)y * w + x] = busy && tu_below(&r, 5) == 0 ? (int32_t)tu_range(&r, -9, 9) : 0;
+                if (busy) b[sd].q[(size_t)y * w + tu_below(&r, w)] = 3;
+            }
+            b[sd].has_par = sd > 0;
+            if (sd == 1) { b[sd].par.data = pd; b[sd].par.w = pw; b[sd].par.h = ph; b[sd].par.shift = 1; }
+            if (sd == 2 && g_v2) b[sd].par.luma = luma;
+            if (sd == 3 && g_v2) { b[sd].par.wide = 1; b[sd].par.luma = luma; }
+        }
+        char what[64];
+        snprintf(what, sizeof what, "zero rows, width %u", w);
+        roundtrip(b, SIDES, what);
+        for (int sd = 0; sd < SIDES; sd++) free(b[sd].q);
+        free(pd);
+        free(luma);
+    }
+}
+
 static void test_ll(void **state) {
     (void)state;
     tu_rng r;
@@ -370,6 +415,7 @@ int main(void) {
         cmocka_unit_test(test_band_kinds),
         cmocka_unit_test(test_magnitude_boundaries),
         cmocka_unit_test(test_parents),
+        cmocka_unit_test(test_zero_rows),
         cmocka_unit_test(test_ll),
         cmocka_unit_test(test_multi_band_stream),
         cmocka_unit_test(test_truncated_and_corrupt),

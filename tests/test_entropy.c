@@ -207,8 +207,8 @@ static void test_truncated(void **state) {
 
 /* Ideal code length, in bits, of the bits under the coder's own adaptive
  * model: before each bit, P(0) = mean of the fast and slow estimates (in
- * 1/65536, clamped to [64, 65536 - 64] as the coder does), as entropy.h
- * documents; the library updates the state. */
+ * 1/65536; in version 1 clamped to [64, 65536 - 64] as the coder does), as
+ * entropy.h documents; the library updates the state. */
 static double model_bits(const sym *s, size_t n) {
     rc_enc e;
     rc_enc_init(&e, &g_mem);
@@ -217,8 +217,8 @@ static double model_bits(const sym *s, size_t n) {
     double bits = 0;
     for (size_t i = 0; i < n; i++) {
         uint32_t q = ((uint32_t)p.fast + p.slow) >> 1;
-        if (q < 64) q = 64;
-        if (q > 65536 - 64) q = 65536 - 64;
+        if (g_version == 1 && q < 64) q = 64;
+        if (g_version == 1 && q > 65536 - 64) q = 65536 - 64;
         double p0 = q / 65536.0;
         bits -= log2(s[i].value ? 1.0 - p0 : p0);
         rc_enc_bit(&e, &p, (int)s[i].value);
@@ -318,11 +318,35 @@ static void test_estimator_states(void **state) {
     rc_prob_init(&p, 1, 2);
     assert_int_equal(p.state, 0);
     prob_update(&p, 0);
-    assert_int_equal(p.fast, 32768 + 32767 / 2);
-    assert_int_equal(p.slow, 32768 + 32767 / 2);
+    /* half way to RC_P_MAX */
+    assert_int_equal(p.fast, 32768 + (RC_P_MAX - 32768) / 2);
+    assert_int_equal(p.slow, 32768 + (RC_P_MAX - 32768) / 2);
+    assert_int_equal(p.p0, (p.fast + p.slow) >> 1);
     assert_int_equal(p.state, 1);
+    rc_prob_init(&p, 1, 2);
+    prob_update(&p, 1);
+    assert_int_equal(p.fast, 32768 - (32768 - RC_P_MIN) / 2);
     for (int i = 0; i < 1000; i++) prob_update(&p, i % 3 == 0);
     assert_int_equal(p.state, RC_STATE_V2_LAST);
+    /* long runs never pass the targets, and P(0) is the plain mean (no
+     * clamp) on the way; the floor shifts reach RC_P_MIN exactly, and end
+     * within 2^rate - 1 of RC_P_MAX (rates 4 and 8 at the end) */
+    for (int bit = 0; bit < 2; bit++) {
+        rc_prob_init(&p, 1, 2);
+        for (int i = 0; i < 5000; i++) {
+            prob_update(&p, bit);
+            if (p.fast < RC_P_MIN || p.fast > RC_P_MAX || p.slow < RC_P_MIN || p.slow > RC_P_MAX)
+                fail_msg("run of %d: estimates %u %u left [%d, %d]", bit, p.fast, p.slow, RC_P_MIN, RC_P_MAX);
+            assert_int_equal(p.p0, (p.fast + p.slow) >> 1);
+        }
+        if (bit) {
+            assert_int_equal(p.fast, RC_P_MIN);
+            assert_int_equal(p.slow, RC_P_MIN);
+        } else {
+            assert_in_range(p.fast, RC_P_MAX - 15, RC_P_MAX);
+            assert_in_range(p.slow, RC_P_MAX - 255, RC_P_MAX);
+        }
+    }
     rc_prob_init(&p, 1, 1);
     prob_update(&p, 1);
     assert_int_equal(p.state, RC_STATE_V1);

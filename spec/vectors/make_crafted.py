@@ -138,16 +138,24 @@ def adapt(st, b):
     version 1 (rates 3 and 6)."""
     if st[2] is None:
         rf, rs = 3, 6
-    else:
-        k = (st[2] + 2).bit_length() - 1        # floor(log2(n + 2))
-        rf, rs = min(k, 4), min(k, 8)
-        st[2] = min(st[2] + 1, 254)
-    if b:
-        st[0] -= st[0] >> rf
-        st[1] -= st[1] >> rs
-    else:
-        st[0] += (65535 - st[0]) >> rf
-        st[1] += (65535 - st[1]) >> rs
+        if b:
+            st[0] -= st[0] >> rf
+            st[1] -= st[1] >> rs
+        else:
+            st[0] += (65535 - st[0]) >> rf
+            st[1] += (65535 - st[1]) >> rs
+        return
+    k = (st[2] + 2).bit_length() - 1            # floor(log2(n + 2))
+    rf, rs = min(k, 4), min(k, 8)
+    st[2] = min(st[2] + 1, 254)
+    t = 8 if b else 65536 - 8                   # version 2: towards P_MIN / P_MAX (>> is floor)
+    st[0] += (t - st[0]) >> rf
+    st[1] += (t - st[1]) >> rs
+
+
+def p0(st):  # §8.2
+    q = (st[0] + st[1]) >> 1
+    return min(max(q, 64), 65536 - 64) if st[2] is None else q
 
 
 class RCEnc:
@@ -180,8 +188,7 @@ class RCEnc:
             self.shift_low()
 
     def bit(self, st, b):
-        p0 = min(max((st[0] + st[1]) >> 1, 64), 65536 - 64)
-        bound = (self.range >> 16) * p0
+        bound = (self.range >> 16) * p0(st)
         if b:
             self.low += bound
             self.range -= bound
@@ -212,7 +219,8 @@ def new_ctx(version):  # §7.1
     s = lambda n: [[32768, 32768, n0] for _ in range(n)]
     return dict(zero=[s(30) for _ in range(10)], gt1=[s(30) for _ in range(10)], gt2=[s(30) for _ in range(10)],
                 sign=[s(9) for _ in range(10)], eg=[[s(16) for _ in range(5)] for _ in range(10)],
-                mant=[s(27) for _ in range(10)], group=[s(4) for _ in range(10)], first=[s(8) for _ in range(10)])
+                mant=[s(27) for _ in range(10)], group=[s(4) for _ in range(10)], first=[s(8) for _ in range(10)],
+                row=[s(2) for _ in range(10)])
 
 
 def encode_band(rc, cx, cls, q, bw, bh, parent, v2):  # §7.6; v2: with zero groups
@@ -234,6 +242,12 @@ def encode_band(rc, cx, cls, q, bw, bh, parent, v2):  # §7.6; v2: with zero gro
                     any(g(i, y - 2) for i in range(x, x + 8)))
 
     for y in range(bh):
+        # §7.6 row decision (the crafted files have no luma band: context 0)
+        if v2 and bw >= 8 and not any(g(x, y - 1) or g(x, y - 2) or pbucket(x, y) for x in range(bw)):
+            nz = any(q[y * bw + x] for x in range(bw))
+            rc.bit(cx['row'][cls][0], nz)
+            if not nz:
+                continue
         x = 0
         while x < bw:
             if v2 and x % 8 == 0 and x + 8 <= bw and quiet(x, y):

@@ -96,14 +96,24 @@ def rates(n):  # §8.2: the adaptation rates (shifts) of a state that has seen n
 
 def update(st, b):  # §8.2, with the state as it was when the decision was coded
     rf, rs = rates(st[2])
-    if b:
-        st[0] -= st[0] >> rf
-        st[1] -= st[1] >> rs
-    else:
-        st[0] += (65535 - st[0]) >> rf
-        st[1] += (65535 - st[1]) >> rs
-    if st[2] is not V1 and st[2] < 254:
+    if st[2] is V1:
+        if b:
+            st[0] -= st[0] >> rf
+            st[1] -= st[1] >> rs
+        else:
+            st[0] += (65535 - st[0]) >> rf
+            st[1] += (65535 - st[1]) >> rs
+        return
+    t = 8 if b else 65536 - 8                   # version 2: towards P_MIN / P_MAX; Python's >> is floor
+    st[0] += (t - st[0]) >> rf
+    st[1] += (t - st[1]) >> rs
+    if st[2] < 254:
         st[2] += 1
+
+
+def p0(st):  # §8.2
+    q = (st[0] + st[1]) >> 1
+    return min(max(q, 64), 65536 - 64) if st[2] is V1 else q
 
 
 class RC:
@@ -126,8 +136,7 @@ class RC:
             self.code = ((self.code << 8) | self.next()) & M32
 
     def bit(self, st):  # §8.2; st = [fast, slow, n], see Ctx
-        p0 = min(max((st[0] + st[1]) >> 1, 64), 65536 - 64)
-        bound = ((self.range >> 16) * p0) & M32
+        bound = ((self.range >> 16) * p0(st)) & M32
         if self.code < bound:
             self.range, b = bound, 0
         else:
@@ -168,6 +177,7 @@ class Ctx:
         self.mant = [[s() for _ in range(27)] for _ in range(10)]
         self.group = [[s() for _ in range(4)] for _ in range(10)]   # version 2 (§7.6)
         self.first = [[s() for _ in range(8)] for _ in range(10)]   # version 2 (§7.6), nodes 1..7
+        self.row = [[s() for _ in range(2)] for _ in range(10)]     # version 2 (§7.6), row decisions
 
 
 def mag(v): return min(abs(v), 15)
@@ -245,7 +255,18 @@ def decode_band(rc, cx, cls, bw, bh, parent, v2, luma=None, wide=False):  # §7.
         return (g(x - 2, y) == 0 and g(x - 1, y) == 0 and all(g(i, y - 1) == 0 for i in range(x - 1, x + 9)) and
                 all(g(i, y - 2) == 0 for i in range(x, x + 8)))
 
+    def row_decision(y):  # §7.6: the context of row y's row decision, or None when it has none
+        if bw < 8 or any(g(x, y - 1) or g(x, y - 2) for x in range(bw)) or any(pbucket(x, y) for x in range(bw)):
+            return None
+        return 1 if luma is not None and any(luma[y * bw + x] for x in range(bw)) else 0
+
     for y in range(bh):
+        if v2:
+            rctx = row_decision(y)
+            if rctx is not None and not rc.bit(cx.row[cls][rctx]):
+                if rc.overrun:                      # a row of zeros, nothing more coded
+                    raise Corrupt("segment data ran out")
+                continue
         x = 0
         while x < bw:
             if v2 and x % 8 == 0 and x + 8 <= bw and quiet(x, y):
@@ -402,7 +423,9 @@ class CubicLines:  # §10: the lines, factors and coordinate change of filter 1
     def factor(t, which):
         return t.fp if which == 'P' else t.fq
 
-    change = staticmethod(from_ortho)
+    @staticmethod
+    def change(f, v, vmax):  # by name at each call, so that make_crafted.py can leave a clamp out
+        from_ortho(f, v, vmax)
 
 
 class RuleLines:  # §10.9: those of filter 2 and 3, on the open lines of §17.3 (SigLine, below)
@@ -416,7 +439,9 @@ class RuleLines:  # §10.9: those of filter 2 and 3, on the open lines of §17.3
     def factor(t, which):
         return t.factor(which)
 
-    change = staticmethod(rule_from_ortho)
+    @staticmethod
+    def change(f, v, vmax):  # by name at each call, as CubicLines.change
+        rule_from_ortho(f, v, vmax)
 
 
 def inverse_plane(tp, w, h, L, steps, rho, coords, K, have, vmax, rule=1):  # §10.7, and §10.9 for filter 2, 3

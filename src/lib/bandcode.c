@@ -498,6 +498,36 @@ static inline int bc2_group_ctx(const bc2_sides *sd, uint32_t x, int kind) {
     return p[0] | p[1] | p[2] | p[3];
 }
 
+/* Is row y quiet: are rows y - 1 and y - 2 all zero?  Each nonzero value
+ * of those rows adds to the above sum of its own column, so they are all
+ * zero exactly when every above sum of the row is. */
+static inline int bc2_row_quiet(const bc2_rows *r, uint32_t w) {
+    uint32_t x = 0;
+    for (; x + 16 <= w; x += 16)
+        if (ld64(r->above + x) | ld64(r->above + x + 4) | ld64(r->above + x + 8) | ld64(r->above + x + 12))
+            return 0;
+    uint32_t any = 0;
+    for (; x < w; x++) any |= r->above[x];
+    return any == 0;
+}
+
+/* The row decision of row y (version 2): a row at least a group wide,
+ * quiet, and whose parent buckets are all zero, says first whether it holds
+ * a nonzero value (a row that the parent gives reason to hold some codes
+ * its groups straight away: a row decision there cost more than it saved).
+ * Returns its context (1 when the luma band's row holds a nonzero value,
+ * else 0), or -1 for a row without one. */
+static inline int bc2_row_flag(const bc2_rows *r, const bc2_sides *sd, uint32_t w, int kind) {
+    if (w < BC_GROUP || !bc2_row_quiet(r, w)) return -1;
+    if (kind & BK_PARENT)
+        for (uint32_t i = 0; i <= (w - 1) >> 1; i++)
+            if (sd->prow[i]) return -1;
+    int32_t luma = 0;
+    if (kind & BK_LUMA)
+        for (uint32_t x = 0; x < w; x++) luma |= sd->lrow[x];
+    return luma != 0;
+}
+
 /* The sides of row y of a band of that kind. */
 static inline bc2_sides bc2_row_sides(const bc2_parent *pp, const bc_parent *parent, uint32_t y, uint32_t w,
                                       int kind) {
@@ -575,6 +605,12 @@ BC2_INLINE int bc2_decode_rows(rc_dec *dp, bc_ctx *c, int cls, int32_t *q, uint3
         int32_t *out = q + (size_t)y * w;
         /* zeros are not written one by one */
         memset(out, 0, (size_t)w * sizeof *out);
+        /* a row with a row decision: all zero, or coded as any other */
+        int rctx = bc2_row_flag(&r, &sd, w, kind);
+        if (rctx >= 0 && !rc_dec_bit(d, &c->k[cls].row[rctx])) {
+            if (rc_dec_overrun(d)) { rc = SRSW_ECORRUPT; break; }
+            continue;
+        }
         uint32_t mw = 0, mww = 0, x = 0;
         /* group by group (every x = 0 mod 8 is a group's start), then the
          * last w mod 8 one by one */
@@ -765,6 +801,33 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc
     return first;
 }
 
+/* Would the quiet row `in` (w >= 8) be coded with a nonzero value?  Its
+ * groups are quiet as long as the ones before them are zero: the first
+ * group that bc2_enc_group would not zero says yes, and so does a
+ * nonzero value among the last w mod 8 (their contexts those of a row of
+ * zeros), with the probabilities as they are now. */
+static int quiet_row_nonzero(const bc_ctx *c, int cls, const int32_t *in, const bc2_rows *r, const bc2_sides *sd,
+                             uint32_t w, const bc_rdo *rdo, int kind) {
+    if (!rdo) {
+        for (uint32_t x = 0; x < w; x++) if (in[x]) return 1;
+        return 0;
+    }
+    uint32_t x = 0;
+    for (; x + BC_GROUP <= w; x += BC_GROUP) {
+        int any = 0;
+        for (uint32_t k = x; k < x + BC_GROUP; k++) any |= rdo_deadzone(in[k], rdo) != 0;
+        if (!any) continue;
+        int32_t v[BC_GROUP];
+        double j_code = 0, j_zero = 0;
+        uint32_t first = group_plan(c, cls, in + x, r, sd, x, bc2_group_ctx(sd, x, kind), rdo, v, &j_code,
+                                    &j_zero, kind);
+        if (first < BC_GROUP && j_code < j_zero) return 1;
+    }
+    for (; x < w; x++)
+        if (rdo_pick(c, cls, bc2_context(r, sd, x, 0, 0, kind), in[x], rdo)) return 1;
+    return 0;
+}
+
 BC2_INLINE void bc2_enc_one(rc_enc *e, bc_ctx *c, int cls, int32_t *v, const bc2_rows *r, const bc2_sides *sd,
                                uint32_t x, uint32_t *mw, uint32_t *mww, const bc_rdo *rdo, int kind) {
     nbhd n = bc2_context(r, sd, x, *mw, *mww, kind);
@@ -809,6 +872,15 @@ BC2_INLINE void bc2_encode_rows(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint3
         const bc2_rows r = bc2_row(pl, y);
         const bc2_sides sd = bc2_row_sides(pp, parent, y, w, kind);
         int32_t *in = q + (size_t)y * w;
+        int rctx = bc2_row_flag(&r, &sd, w, kind);
+        if (rctx >= 0) {
+            int any = quiet_row_nonzero(c, cls, in, &r, &sd, w, rdo, kind);
+            rc_enc_bit(e, &c->k[cls].row[rctx], any);
+            if (!any) {
+                memset(in, 0, (size_t)w * sizeof *in);
+                continue;
+            }
+        }
         uint32_t mw = 0, mww = 0, x = 0;
         /* as bc2_decode_rows: group by group, then the last w mod 8 */
         for (; x + BC_GROUP <= w; x += BC_GROUP) {

@@ -24,6 +24,8 @@ typedef struct bc_class {
     rc_prob group[4];   /* version 2: "this group of 8 is not all zero" */
     rc_prob first[8];   /* version 2: where its first nonzero value is
                            (a binary tree of 3 decisions, nodes 1..7) */
+    rc_prob row[2];     /* version 2: "this quiet row is not all zero", by
+                           whether the luma row holds a nonzero value */
 } bc_class;
 /* A class's contexts side by side, so that the coder of a band reaches all
  * of them from one base. */

@@ -2,10 +2,16 @@
 #include "entropy.h"
 
 
+/* prob_update shifts negative differences of version 2's estimates and
+ * relies on >> being arithmetic (floor) for int32_t, as the format's
+ * definition is. */
+_Static_assert((-3 >> 1) == -2, "right shifts of negative int32_t must be arithmetic");
+
 /* 2^(16 - rate) of each state's fast (bits 0-15) and slow (bits 16-31)
  * estimate (entropy.h): states 0 .. 254 have k = floor(log2(state + 2)),
  * rate min(k, 4) (fast) and min(k, 8) (slow); state 255 (RC_STATE_V1) has
- * version 1's 3 and 6.  One table, so that an update loads one entry. */
+ * version 1's 3 and 6 (prob_update_v1 shifts by them directly).  One
+ * table, so that an update loads one entry. */
 const uint32_t rc_mul[256] = {
     0x80008000, 0x80008000, 0x40004000, 0x40004000, 0x40004000, 0x40004000, 0x20002000, 0x20002000,
     0x20002000, 0x20002000, 0x20002000, 0x20002000, 0x20002000, 0x20002000, 0x10001000, 0x10001000,

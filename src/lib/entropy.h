@@ -15,10 +15,15 @@
  * starts at state 0 and counts its decisions, so that a fresh context
  * learns as a running average (rate 1/2, 1/4, ... of the decisions seen)
  * until the rates reach 1/16 and 1/256.  Rarely used contexts thus reach
- * good estimates in a few decisions, and busy ones settle slowly. */
+ * good estimates in a few decisions, and busy ones settle slowly.
+ * Version 2's estimates move towards RC_P_MIN or RC_P_MAX (not 0 or
+ * 65535) by a floor shift of the signed difference, which never passes
+ * its target: they stay in [RC_P_MIN, RC_P_MAX], and so does their mean,
+ * which needs no clamp. */
+enum { RC_P_MIN = 8, RC_P_MAX = 65536 - 8 };
 typedef struct rc_prob {
     uint16_t fast, slow;
-    /* the clamped mean of the two (prob0), kept up to date by every change
+    /* the mean of the two (prob0; clamped in version 1), kept up to date by every change
      * of them: a decision reads it with one load, and the work of forming
      * it is done at the update, off the path from one decision's context
      * to the next decision */
@@ -86,37 +91,52 @@ void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len);
  * min(floor(log2(s + 2)), 4 and 8); RC_STATE_V1: 3 and 6. */
 extern const uint32_t rc_mul[256];
 
-/* P(0) of the estimates fast and slow. */
-RC_INLINE uint32_t prob_mean(uint32_t fast, uint32_t slow) {
+/* P(0) of version 1's estimates: their mean, clamped (version 1's
+ * estimates reach 0 .. 65535). */
+RC_INLINE uint32_t prob_mean_v1(uint32_t fast, uint32_t slow) {
     uint32_t q = (fast + slow) >> 1;
     return q < 64 ? 64 : q > 65536 - 64 ? 65536 - 64 : q;
 }
 RC_INLINE uint32_t prob0(const rc_prob *p) { return p->p0; }
 
-/* Both estimates move towards the bit seen, written without branches on
- * the bit (which is as good as random). */
+/* Version 1: both estimates move towards 0 or 65535 at rates 1/8, 1/64. */
+static inline void prob_update_v1(rc_prob *p, int bit) {
+    uint32_t f = p->fast, s = p->slow;
+    if (bit) { f -= f >> 3; s -= s >> 6; }
+    else { f += (65535u - f) >> 3; s += (65535u - s) >> 6; }
+    p->fast = (uint16_t)f;
+    p->slow = (uint16_t)s;
+    p->p0 = (uint16_t)prob_mean_v1(f, s);
+}
+
+/* Both estimates move towards the target of the bit seen, written without
+ * branches on the bit (which is as good as random).  The shifts of
+ * negative differences are arithmetic (floor), as the format defines
+ * them; every compiler the build supports does that for >> on int32_t. */
 RC_INLINE void prob_update(rc_prob *p, int bit) {
-    uint32_t f = p->fast, s = p->slow, st = p->state;
+    int32_t f = p->fast, s = p->slow;
+    const uint32_t st = p->state;
+    const int32_t target = bit ? RC_P_MIN : RC_P_MAX;
     if (__builtin_expect(st == RC_STATE_V2_LAST, 1)) {
         /* a settled context (most decisions of a large segment): the
          * rates of its state, 1/16 and 1/256, as shifts, and no count */
-        uint32_t f1 = f - (f >> 4), s1 = s - (s >> 8);
-        uint32_t f0 = f + ((65535u - f) >> 4), s0 = s + ((65535u - s) >> 8);
-        f = bit ? f1 : f0;
-        s = bit ? s1 : s0;
+        f += (target - f) >> 4;
+        s += (target - s) >> 8;
+    } else if (__builtin_expect(st < RC_STATE_V2_LAST, 1)) {
+        /* d >> r as (d * 2^(16 - r)) >> 16 for |d| < 2^16: a
+         * multiplication by a table entry is cheaper than a shift by a
+         * variable count */
+        const int32_t mf = (int32_t)(rc_mul[st] & 0xFFFFu), ms = (int32_t)(rc_mul[st] >> 16);
+        f += ((target - f) * mf) >> 16;
+        s += ((target - s) * ms) >> 16;
+        p->state = (uint8_t)(st + 1);
     } else {
-        /* v >> r as (v << (16 - r)) >> 16 for v < 2^16: a multiplication by
-         * a table entry is cheaper than a shift by a variable count */
-        uint32_t mf = rc_mul[st] & 0xFFFFu, ms = rc_mul[st] >> 16;
-        uint32_t f1 = f - ((f * mf) >> 16), s1 = s - ((s * ms) >> 16);
-        uint32_t f0 = f + (((65535u - f) * mf) >> 16), s0 = s + (((65535u - s) * ms) >> 16);
-        f = bit ? f1 : f0;
-        s = bit ? s1 : s0;
-        p->state = (uint8_t)(st + (st < RC_STATE_V2_LAST));
+        prob_update_v1(p, bit);
+        return;
     }
     p->fast = (uint16_t)f;
     p->slow = (uint16_t)s;
-    p->p0 = (uint16_t)prob_mean(f, s);
+    p->p0 = (uint16_t)((f + s) >> 1);
 }
 
 RC_INLINE uint8_t rc_next_byte(rc_dec *d) {
