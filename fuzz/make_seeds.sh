@@ -89,6 +89,8 @@ write_pnm('rgba40x9.pam', 40, 9, 4, 255, 'smooth')
 write_pnm('rgba33x29.pam', 33, 29, 4, 255, 'edges')
 write_pnm('rgba12x12_16.pam', 12, 12, 4, 65535, 'noise')
 write_pnm('rgba130x20.pam', 130, 20, 4, 255, 'flat')
+write_pnm('g40x24.pgm', 40, 24, 1, 255, 'edges')
+write_pnm('rgb24x17.ppm', 24, 17, 3, 255, 'smooth')
 write_png('meta_rgb20x14.png', 20, 14, 3, 8, 'smooth')
 write_png('meta_g16x16_16.png', 16, 16, 1, 16, 'smooth')
 write_png('meta_ga10x10.png', 10, 10, 2, 8, 'edges')
@@ -127,6 +129,9 @@ specs=(
   "meta_rgb20x14_q75:meta_rgb20x14.png:-q 75"
   "meta_g16x16_16_me2:meta_g16x16_16.png:--max-error 2"
   "meta_ga10x10_lossless:meta_ga10x10.png:--lossless"
+  "g40x24_faber_q50:g40x24.pgm:--filter faber -q 50"
+  "g40x24_faber_paper_maxerr3:g40x24.pgm:--filter faber --coords paper --max-error 3"
+  "rgb24x17_chaikin_lossless_t16:rgb24x17.ppm:--filter chaikin --lossless --tile 16"
 )
 mkdir -p "$T/rsw"
 for s in "${specs[@]}"; do
