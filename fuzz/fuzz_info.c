@@ -49,7 +49,9 @@ static void check_info(const srsw_info *in) {
     FUZZ_CHECK(in->channels >= 1 && in->channels <= 4);
     FUZZ_CHECK(in->bit_depth >= 1 && in->bit_depth <= 16);
     FUZZ_CHECK(in->format_version >= 1 && in->format_version <= SRSW_FORMAT_VERSION);
-    FUZZ_CHECK(in->filter_id == 1);
+    /* images have the open rules: cubic (every version), Chaikin and Faber (version 2) */
+    FUZZ_CHECK(in->filter_id == SRSW_RULE_CUBIC ||
+               (in->format_version >= 2 && (in->filter_id == SRSW_RULE_CHAIKIN || in->filter_id == SRSW_RULE_FABER)));
     FUZZ_CHECK(in->tile_size >= 16 && in->tile_size <= 65535);
     FUZZ_CHECK(in->levels <= 16);
     FUZZ_CHECK(in->segments == in->levels + 1 || in->segments == in->levels + 2);
