@@ -345,7 +345,12 @@ static inline void bc2_spread(const bc2_rows *r, uint32_t x, uint32_t m) {
 
 /* Parent buckets at the child's resolution, rows of (w >> 1) + 2, so that
  * the bucket of child (x, y) is pmap[min(y >> 1, ph - 1)][x >> 1]. */
-typedef struct bc2_parent { const uint8_t *p; size_t S; uint32_t ph; } bc2_parent;
+typedef struct bc2_parent {
+    const uint8_t *p;
+    size_t S;
+    uint32_t ph;
+    const uint8_t *row_any;  /* [py]: does a child row of parent row py read a nonzero bucket? */
+} bc2_parent;
 
 /* Clipped magnitudes of a parent row into m[1 .. pw], zeros at m[0] and
  * m[pw + 1] (or all zeros for a row outside the band). */
@@ -383,10 +388,14 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
     pp->S = ((size_t)w >> 1) + 2 + BC_GROUP;
     if (pp->S < pw) pp->S = pw;
     pp->ph = par->h;
-    uint8_t *m = mem_reuse_get(wk->mem, &wk->pmap, pp->S * par->h + 3 * mw);
+    uint8_t *m = mem_reuse_get(wk->mem, &wk->pmap, pp->S * par->h + 3 * mw + par->h);
     if (!m) return SRSW_ENOMEM;
     /* three rolling rows of magnitudes: above, this one, below */
     uint8_t *rows[3] = {m + pp->S * par->h, m + pp->S * par->h + mw, m + pp->S * par->h + 2 * mw};
+    uint8_t *row_any = m + pp->S * par->h + 3 * mw;
+    /* the parent columns a child row reads: x >> 1 for x < w, clipped */
+    size_t used = ((size_t)(w ? w - 1 : 0) >> 1) + 1;
+    if (used > pw) used = pw;
     parent_mags(par, -1, rows[0]);
     parent_mags(par, 0, rows[1]);
     for (uint32_t py = 0; py < par->h; py++) {
@@ -395,11 +404,15 @@ static int bc2_parent_make(bc_work *wk, const bc_parent *par, uint32_t w, bc2_pa
         const uint8_t *u = rows[0] + 1, *cl = rows[1], *c = rows[1] + 1, *cr = rows[1] + 2, *d = rows[2] + 1;
         uint8_t *out = m + (size_t)py * pp->S;
         parent_buckets(out, u, cl, c, cr, d, pw);
+        uint8_t any = 0;
+        for (size_t x = 0; x < used; x++) any |= out[x];
+        row_any[py] = any != 0;
         /* past the parent's last column: the bucket of its last column */
         memset(out + pw, out[pw - 1], pp->S > pw ? pp->S - pw : 0);
         uint8_t *t = rows[0]; rows[0] = rows[1]; rows[1] = rows[2]; rows[2] = t;
     }
     pp->p = m;
+    pp->row_any = row_any;
     return SRSW_OK;
 }
 
@@ -444,6 +457,7 @@ static inline int8_t bc2_clip(int32_t v, int wide) {
 typedef struct bc2_sides {
     const uint8_t *prow;   /* parent buckets of the row (bc2_parent_row), or NULL */
     const int32_t *lrow;   /* the luma band's row, or NULL */
+    int parent_any;        /* does the row have a nonzero parent bucket? */
 } bc2_sides;
 
 /* The kind of a band: which sides it has, and whether it takes the
@@ -518,21 +532,17 @@ static inline int bc2_row_quiet(const bc2_rows *r, uint32_t w) {
  * Returns its context (1 when the luma band's row holds a nonzero value,
  * else 0), or -1 for a row without one. */
 static inline int bc2_row_flag(const bc2_rows *r, const bc2_sides *sd, uint32_t w, int kind) {
-    if (w < BC_GROUP || !bc2_row_quiet(r, w)) return -1;
-    if (kind & BK_PARENT)
-        for (uint32_t i = 0; i <= (w - 1) >> 1; i++)
-            if (sd->prow[i]) return -1;
-    int32_t luma = 0;
-    if (kind & BK_LUMA)
-        for (uint32_t x = 0; x < w; x++) luma |= sd->lrow[x];
-    return luma != 0;
+    if (w < BC_GROUP || ((kind & BK_PARENT) && sd->parent_any) || !bc2_row_quiet(r, w)) return -1;
+    return (kind & BK_LUMA) && !i32_all_zero(sd->lrow, w);
 }
 
 /* The sides of row y of a band of that kind. */
 static inline bc2_sides bc2_row_sides(const bc2_parent *pp, const bc_parent *parent, uint32_t y, uint32_t w,
                                       int kind) {
+    uint32_t py = y >> 1;
     bc2_sides sd = {kind & BK_PARENT ? bc2_parent_row(pp, y) : NULL,
-                    kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL};
+                    kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL,
+                    kind & BK_PARENT ? pp->row_any[py < pp->ph ? py : pp->ph - 1] : 0};
     return sd;
 }
 

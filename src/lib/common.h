@@ -40,6 +40,21 @@ static inline int32_t clamp_i32(int64_t v, int32_t lo, int32_t hi) {
 }
 static inline int32_t iabs32(int32_t v) { return v < 0 ? -v : v; }
 
+/* Are the n values at v all zero?  Blocks of 32 ORed together (vector
+ * code) and tested, so that a row with a nonzero value ends the scan
+ * early. */
+static inline int i32_all_zero(const int32_t *v, size_t n) {
+    size_t i = 0;
+    for (; i + 32 <= n; i += 32) {
+        int32_t any = 0;
+        for (int k = 0; k < 32; k++) any |= v[i + k];
+        if (any) return 0;
+    }
+    int32_t any = 0;
+    for (; i < n; i++) any |= v[i];
+    return any == 0;
+}
+
 /* a * b into *out, 0 on overflow */
 static inline int size_mul(size_t a, size_t b, size_t *out) {
     if (a != 0 && b > SIZE_MAX / a) return 0;

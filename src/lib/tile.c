@@ -113,19 +113,6 @@ void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant
     for (size_t i = 0; i < n; i++) band[i] = q_quant(band[i], s, tq->theta64);
 }
 
-/* Blocks of 32 values ORed together (vector code) and tested, so that a
- * row with a nonzero value ends the scan early. */
-static int all_zero(const int32_t *v, size_t n) {
-    size_t i = 0;
-    for (; i + 32 <= n; i += 32) {
-        int32_t any = 0;
-        for (int k = 0; k < 32; k++) any |= v[i + k];
-        if (any) return 0;
-    }
-    int32_t any = 0;
-    for (; i < n; i++) any |= v[i];
-    return any == 0;
-}
 
 /* The end of the run of blocks of `block` rows, from row y of the h rows
  * of w values at v, that are all zero (*zero = 1) or all hold a nonzero
@@ -136,7 +123,7 @@ static uint32_t row_run(const int32_t *v, uint32_t w, uint32_t h, uint32_t y, ui
     *zero = -1;
     for (; y < h; y += block) {
         uint32_t rows = h - y < block ? h - y : block;
-        int z = all_zero(v + (size_t)y * w, (size_t)rows * w);
+        int z = i32_all_zero(v + (size_t)y * w, (size_t)rows * w);
         if (*zero >= 0 && z != *zero) return y;
         *zero = z;
     }
@@ -169,7 +156,7 @@ size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile
 static void band_from_ortho(const srsw_dsp *dsp, const tf_ldl *fx, const tf_ldl *fy, int32_t *b, uint32_t bw,
                             uint32_t bh, int32_t vmax, int32_t *t8) {
     uint32_t rows = bh;
-    while (rows > 0 && all_zero(b + (size_t)(rows - 1) * bw, bw)) rows--;
+    while (rows > 0 && i32_all_zero(b + (size_t)(rows - 1) * bw, bw)) rows--;
     if (rows == 0) return;
     if (fy) {
         tf_ldl upper = *fy;
@@ -278,14 +265,14 @@ void tile_samples_from_fixed(const int32_t *restrict v, size_t n, int32_t *restr
 
 int tile_ll_zero(const tile_plane *tp) {
     uint32_t L = tp->levels;
-    return all_zero(tp->ll, (size_t)tile_axis_len(tp->rule, tp->w, L) * tile_axis_len(tp->rule, tp->h, L));
+    return i32_all_zero(tp->ll, (size_t)tile_axis_len(tp->rule, tp->w, L) * tile_axis_len(tp->rule, tp->h, L));
 }
 
 int tile_level_zero(const tile_plane *tp, uint32_t l) {
     for (int o = 0; o < 3; o++) {
         uint32_t bw, bh;
         tile_band_size(tp->rule, tp->w, tp->h, l, o, &bw, &bh);
-        if (!all_zero(tp->band[l][o], (size_t)bw * bh)) return 0;
+        if (!i32_all_zero(tp->band[l][o], (size_t)bw * bh)) return 0;
     }
     return 1;
 }
