@@ -882,6 +882,8 @@ BC2_INLINE void bc2_encode_rows(rc_enc *e, bc_ctx *c, int cls, int32_t *q, uint3
         const bc2_rows r = bc2_row(pl, y);
         const bc2_sides sd = bc2_row_sides(pp, parent, y, w, kind);
         int32_t *in = q + (size_t)y * w;
+        /* a row with a row decision: 0 when none of its groups would be
+         * coded nonzero (the decoder then skips it) */
         int rctx = bc2_row_flag(&r, &sd, w, kind);
         if (rctx >= 0) {
             int any = quiet_row_nonzero(c, cls, in, &r, &sd, w, rdo, kind);
