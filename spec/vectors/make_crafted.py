@@ -66,7 +66,7 @@ import zlib
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 sys.dont_write_bytecode = True   # no __pycache__ in spec/vectors
-import refdec  # noqa: E402  (only for the self-checks)
+import refdec  # noqa: E402  (its context update and the self-checks)
 
 M32 = 0xFFFFFFFF
 SIG = bytes([0x8B, 0x52, 0x53, 0x57, 0x0D, 0x0A, 0x1A, 0x0A])
@@ -133,29 +133,12 @@ def stream_id(segs_in_file_order):
 
 # ---- §8 range encoder (LZMA style; the decoder of §8 inverts it) ----------------
 def adapt(st, b):
-    """§8.2: the update of a context state [fast, slow, n] after decision b;
-    n counts the decisions seen (up to 254) in version 2 and is None in
-    version 1 (rates 3 and 6)."""
-    if st[2] is None:
-        rf, rs = 3, 6
-        if b:
-            st[0] -= st[0] >> rf
-            st[1] -= st[1] >> rs
-        else:
-            st[0] += (65535 - st[0]) >> rf
-            st[1] += (65535 - st[1]) >> rs
-        return
-    k = (st[2] + 2).bit_length() - 1            # floor(log2(n + 2))
-    rf, rs = min(k, 4), min(k, 8)
-    st[2] = min(st[2] + 1, 254)
-    t = 8 if b else 65536 - 8                   # version 2: towards P_MIN / P_MAX (>> is floor)
-    st[0] += (t - st[0]) >> rf
-    st[1] += (t - st[1]) >> rs
+    """§8.2: the update of a context state [fast, slow, n] after decision b
+    (n is None in version 1): the decoder's own (refdec.update)."""
+    refdec.update(st, b)
 
 
-def p0(st):  # §8.2
-    q = (st[0] + st[1]) >> 1
-    return min(max(q, 64), 65536 - 64) if st[2] is None else q
+p0 = refdec.p0  # §8.2
 
 
 class RCEnc:
