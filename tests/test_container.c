@@ -186,17 +186,18 @@ static void test_header_errors(void **state) {
     assert_int_equal(parse_u32(&hb, H_MAXERR, 65535), SRSW_OK);
     /* byte 26: the kind in version 2 (1 signal, 2 curve: not an image,
      * header_parse refuses them; 3.. corrupt); byte 27 the band coder's
-     * revision: 2; 0 and 1 (libsrsw 2.0.0's provisional coder, 2.1.0's
-     * unpredicted residuals) are versions this library does not read,
-     * anything else corrupt */
+     * revision: 3; 0, 1 and 2 (libsrsw 2.0.0's provisional coder, 2.1.0's
+     * unpredicted residuals, 2.2-2.4's estimator without row decisions)
+     * are versions this library does not read, anything else corrupt */
     assert_int_equal(parse_u8(&h, H_RES0, 1), SRSW_EUNSUPPORTED);
     assert_int_equal(parse_u8(&h, H_RES0, 2), SRSW_EUNSUPPORTED);
     assert_int_equal(parse_u8(&h, H_RES0, 3), SRSW_ECORRUPT);
     assert_int_equal(parse_u8(&h, H_REVISION, 0x80), SRSW_ECORRUPT);
-    assert_int_equal(parse_u8(&h, H_REVISION, 3), SRSW_ECORRUPT);
+    assert_int_equal(parse_u8(&h, H_REVISION, 4), SRSW_ECORRUPT);
     assert_int_equal(parse_u8(&h, H_REVISION, 0), SRSW_EVERSION);
     assert_int_equal(parse_u8(&h, H_REVISION, 1), SRSW_EVERSION);
-    assert_int_equal(parse_u8(&h, H_REVISION, 2), SRSW_OK);
+    assert_int_equal(parse_u8(&h, H_REVISION, 2), SRSW_EVERSION);
+    assert_int_equal(parse_u8(&h, H_REVISION, 3), SRSW_OK);
     /* step codes with an exponent above Q_MAX_EXP, in the first detail
      * step, and in the LL step of the last channel */
     uint8_t bad[2];

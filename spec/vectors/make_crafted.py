@@ -104,7 +104,7 @@ def head(width, height, C, depth, colour, coords, T, L, quality, rho, steps, fla
          version=1, stream_id=0, filt=1):
     """steps[p] = (detail[l][o] for l = 1..L as a dict {(l, o): code}, ll code); filt: the rule (§3.1)."""
     d = struct.pack('>BIIBBBBBIBBbBi', version, width, height, C, depth, colour, filt, coords, T, L, quality, rho,
-                    flags, D) + bytes([0, 2 if version >= 2 else 0])   # kind 0 (image), revision (§3.1)
+                    flags, D) + bytes([0, 3 if version >= 2 else 0])   # kind 0 (image), revision (§3.1)
     if version >= 2:
         d += struct.pack('>I', stream_id)            # §3.1: stream_id at 28..31
     for p in range(C):

@@ -878,9 +878,9 @@ def parse_head(d):  # §3.1-§3.3, checks in the order of the table of §3.3
              depth=d[10], colour=d[11], filter=d[12], coords=d[13], T=struct.unpack('>I', d[14:18])[0], L=d[18],
              quality=d[19], rho=struct.unpack('b', d[20:21])[0], flags=d[21],
              D=struct.unpack('>i', d[22:26])[0])
-    revision = 2 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
+    revision = 3 if d[0] >= 2 else 0                 # §3.1: the v2 band coder's revision
     if d[27] != revision:
-        raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] < 2 else 'ECORRUPT')
+        raise Corrupt("revision %d" % d[27], 'EVERSION' if d[0] >= 2 and d[27] < 3 else 'ECORRUPT')
     if d[0] >= 2 and d[26] in (1, 2):
         return parse_signal_head(d)              # §17.2: a signal or a curve
     if d[26]: raise Corrupt("kind %d" % d[26])      # version 1: reserved; version 2: 0, 1 or 2

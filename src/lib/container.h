@@ -79,10 +79,11 @@ void header_write(const rsw_header *h, uint8_t *out);
  * revision of its band coder, RSW_V2_REVISION.  Revision 0 was the
  * provisional coder of libsrsw 2.0.0 (no counted adaptation, no first
  * positions), revision 1 that of libsrsw 2.1.0 (residuals not
- * predicted), which this library does not decode: such files are
- * SRSW_EVERSION rather than wrong pixels. */
+ * predicted), revision 2 that of libsrsw 2.2 to 2.4 (estimates towards 0
+ * and 65535 with a clamped mean, no row decisions), which this library
+ * does not decode: such files are SRSW_EVERSION rather than wrong pixels. */
 #define HEAD_REVISION_OFFSET 27
-#define RSW_V2_REVISION 2
+#define RSW_V2_REVISION 3
 static inline uint8_t head_revision(uint32_t version) { return version >= 2 ? RSW_V2_REVISION : 0; }
 /* The SRSW_KIND_* of a HEAD payload, or SRSW_ECORRUPT / SRSW_EVERSION. */
 int header_kind(const uint8_t *p, size_t n);
