@@ -422,10 +422,14 @@ static int bc2_band_begin(bc_work *wk, const bc_parent *parent, uint32_t w, bc2_
     return rc ? rc : bc2_parent_make(wk, parent, w, pp);
 }
 
-static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
-    if (!pp->p) return NULL;
+/* The parent row of child row y, clipped to the parent. */
+static inline uint32_t bc2_parent_y(const bc2_parent *pp, uint32_t y) {
     uint32_t py = y >> 1;
-    return pp->p + (size_t)(py < pp->ph ? py : pp->ph - 1) * pp->S;
+    return py < pp->ph ? py : pp->ph - 1;
+}
+
+static inline const uint8_t *bc2_parent_row(const bc2_parent *pp, uint32_t y) {
+    return pp->p ? pp->p + (size_t)bc2_parent_y(pp, y) * pp->S : NULL;
 }
 
 /* Neighbourhood sum s (0..120) -> bucket. */
@@ -539,10 +543,9 @@ static inline int bc2_row_flag(const bc2_rows *r, const bc2_sides *sd, uint32_t 
 /* The sides of row y of a band of that kind. */
 static inline bc2_sides bc2_row_sides(const bc2_parent *pp, const bc_parent *parent, uint32_t y, uint32_t w,
                                       int kind) {
-    uint32_t py = y >> 1;
     bc2_sides sd = {kind & BK_PARENT ? bc2_parent_row(pp, y) : NULL,
                     kind & BK_LUMA ? parent->luma + (size_t)y * w : NULL,
-                    kind & BK_PARENT ? pp->row_any[py < pp->ph ? py : pp->ph - 1] : 0};
+                    kind & BK_PARENT ? pp->row_any[bc2_parent_y(pp, y)] : 0};
     return sd;
 }
 
@@ -818,10 +821,7 @@ static uint32_t group_plan(const bc_ctx *c, int cls, const int32_t *in, const bc
  * zeros), with the probabilities as they are now. */
 static int quiet_row_nonzero(const bc_ctx *c, int cls, const int32_t *in, const bc2_rows *r, const bc2_sides *sd,
                              uint32_t w, const bc_rdo *rdo, int kind) {
-    if (!rdo) {
-        for (uint32_t x = 0; x < w; x++) if (in[x]) return 1;
-        return 0;
-    }
+    if (!rdo) return !i32_all_zero(in, w);
     uint32_t x = 0;
     for (; x + BC_GROUP <= w; x += BC_GROUP) {
         int any = 0;

@@ -113,7 +113,6 @@ void tile_band_quantize(int32_t *band, size_t n, uint16_t code, const tile_quant
     for (size_t i = 0; i < n; i++) band[i] = q_quant(band[i], s, tq->theta64);
 }
 
-
 /* The end of the run of blocks of `block` rows, from row y of the h rows
  * of w values at v, that are all zero (*zero = 1) or all hold a nonzero
  * value (*zero = 0), as the block at y does.  Lets the decoder's passes
@@ -149,7 +148,7 @@ size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile
 }
 
 /* Band b (bw x bh) back from the orthonormal coordinates: along y, then x
- * (spec 9.3).  Rows past the band's last nonzero row are zero and stay so
+ * (spec 10.4).  Rows past the band's last nonzero row are zero and stay so
  * (the pass along y works upwards from the end, and rounds 0 to 0): that
  * pass starts at that row.  The pass along x skips blocks of 8 rows of
  * zeros (each row is on its own; 8 rows is the kernels' step). */
