@@ -86,11 +86,22 @@ static void test_synth(void **state) {
                 assert_true(c && e && xr && xv);
                 fill(&r, c + off, t->n * lanes, vmaxes[vi]);
                 fill(&r, e + off, t->e * lanes, vmaxes[vi]);
-                srsw_dsp_c.synth_lanes(t, c + off, e + off, xr, lanes, vmaxes[vi]);
+                srsw_dsp_c.synth_lanes(t, c + off, e + off, xr, lanes, 0, t->m, vmaxes[vi]);
                 for (int v = 1; v < g_nv; v++) {
                     memset(xv, 0x55, (t->m * lanes + 8) * 4);
-                    g_v[v]->synth_lanes(t, c + off, e + off, xv + off, lanes, vmaxes[vi]);
+                    g_v[v]->synth_lanes(t, c + off, e + off, xv + off, lanes, 0, t->m, vmaxes[vi]);
                     expect_same(xr, xv + off, t->m * lanes, "synth_lanes", g_v[v]->name, t->m, lanes);
+                }
+                /* a strip of rows (the C reference too): rows i0 .. i1 - 1 of
+                 * the whole, from the start of the output */
+                for (int v = 0; v < g_nv; v++) {
+                    uint32_t i0 = (uint32_t)tu_below(&r, t->m), i1 = i0 + 1 + (uint32_t)tu_below(&r, t->m - i0);
+                    memset(xv, 0x55, (t->m * lanes + 8) * 4);
+                    g_v[v]->synth_lanes(t, c + off, e + off, xv + off, lanes, i0, i1, vmaxes[vi]);
+                    expect_same(xr + (size_t)i0 * lanes, xv + off, (size_t)(i1 - i0) * lanes, "synth_lanes strip",
+                                g_v[v]->name, t->m, lanes);
+                    /* nothing written past the strip */
+                    assert_int_equal(xv[off + (size_t)(i1 - i0) * lanes], 0x55555555);
                 }
                 if (lanes == 1) {
                     srsw_dsp_c.synth_row(t, c + off, e + off, xr, vmaxes[vi]);
@@ -388,7 +399,7 @@ static int bench(void) {
     printf("| kernel             | cpu    | ns/value |\n|---|---|---|\n");
     for (int v = 0; v < g_nv; v++) {
         const srsw_dsp *d = g_v[v];
-        BENCH("synth_lanes", (double)m * lanes, d->synth_lanes(t, c, e, x, lanes, TF_VMAX32));
+        BENCH("synth_lanes", (double)m * lanes, d->synth_lanes(t, c, e, x, lanes, 0, t->m, TF_VMAX32));
         BENCH("synth_row", (double)m * lanes,
               for (uint32_t y = 0; y < lanes; y++) d->synth_row(t, c + (size_t)y * t->n, e + (size_t)y * t->e, x + (size_t)y * m, TF_VMAX32));
         BENCH("from_ortho_lanes", (double)t->n * lanes, d->from_ortho_lanes(&t->fp, c, lanes, TF_VMAX32));

@@ -67,13 +67,54 @@ void tile_inverse_sizes(int rule, uint32_t w, uint32_t h, uint32_t level, size_t
     *line = (size_t)maxw * sizeof(int32_t);
 }
 
-int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes) {
+static size_t size_max(size_t a, size_t b) { return a > b ? a : b; }
+
+/* Rows of a strip of the last level's synthesis (tile_inverse). */
+enum { SYNTH_STRIP = 16 };
+
+void tile_cubic_room(uint32_t w, uint32_t h, uint32_t levels, uint32_t level, tile_room *r) {
+    size_t a = (size_t)tile_axis_len(SD_CUBIC, w, levels) * tile_axis_len(SD_CUBIC, h, levels);
+    size_t lo = 0, hi = 0, bands = 0;
+    for (uint32_t l = levels; l > level; l--) {
+        uint32_t mw = tile_axis_len(SD_CUBIC, w, l - 1), mh = tile_axis_len(SD_CUBIC, h, l - 1);
+        /* synth_lanes writes t->m rows: an even length's extension row
+         * too; the last level, when it splits along x, a strip at a time */
+        size_t rows = tf_splits(mh) ? tf_ext_len(mh) : mh;
+        if (l == level + 1 && tf_splits(mw)) rows = SYNTH_STRIP;
+        lo = size_max(lo, (size_t)tf_coarse_len(mw) * rows);
+        hi = size_max(hi, (size_t)tf_detail_len(mw) * rows);
+        size_t n = 0;
+        for (int o = 0; o < 3; o++) {
+            uint32_t bw, bh;
+            tile_band_size(SD_CUBIC, w, h, l, o, &bw, &bh);
+            n += (size_t)bw * bh;
+        }
+        bands = size_max(bands, n);
+        /* the last level, when it splits along x, goes row by row to the
+         * output; the others end in a (+1: the extension value of the
+         * last row) */
+        if (l > level + 1 || !tf_splits(mw)) a = size_max(a, (size_t)mw * mh + 1);
+    }
+    /* a few values of slack past every array, for vector kernels */
+    r->a = (a + 16) * sizeof(int32_t);
+    r->lo = (lo + 16) * sizeof(int32_t);
+    r->hi = (hi + 16) * sizeof(int32_t);
+    r->bands = (bands + 16) * sizeof(int32_t);
+}
+
+int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t level,
+                         uint32_t nplanes) {
     size_t big, line;
     tile_inverse_sizes(rule, w, h, level, &big, &line);
     size_t area = (size_t)tile_axis_len(rule, w, level) * tile_axis_len(rule, h, level) * sizeof(int32_t);
     if (rule != SD_CUBIC && !mem_reuse_get(s->mem, &s->buf[TS_WORK], tile_rule_line_bytes(rule, w, h, level)))
         return SRSW_ENOMEM;
-    for (int i = TS_A; i <= TS_BANDS; i++) if (!mem_reuse_get(s->mem, &s->buf[i], big)) return SRSW_ENOMEM;
+    /* the rules' synthesis takes the largest size for each array */
+    tile_room room = {big, big, big, big};
+    if (rule == SD_CUBIC) tile_cubic_room(w, h, levels, level, &room);
+    if (!mem_reuse_get(s->mem, &s->buf[TS_A], room.a) || !mem_reuse_get(s->mem, &s->buf[TS_LO], room.lo) ||
+        !mem_reuse_get(s->mem, &s->buf[TS_HI], room.hi) || !mem_reuse_get(s->mem, &s->buf[TS_BANDS], room.bands))
+        return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_X], 16 * line)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
     return SRSW_OK;
@@ -285,6 +326,31 @@ static int plane_reads_zero(const tile_plane *tp, uint32_t level, const uint8_t 
     return 1;
 }
 
+/* The last level's synthesis (one that splits along x) into samples, a
+ * strip of rows at a time: the vertical synthesis of the strip's rows
+ * into lo and hi (or, without a split along y, their rows of a and of the
+ * HL band), then each row along x into `row` and to samples while it is
+ * in cache.  No array of the level's size is written but the output. */
+static void synth_last_level(const srsw_dsp *dsp, const tf_line *lx, const tf_line *ly, const int32_t *a,
+                             int32_t *const band[3], uint32_t mw, uint32_t mh, int32_t *lo, int32_t *hi,
+                             int32_t *row, int32_t vmax, int32_t *out) {
+    const uint32_t nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
+    for (uint32_t y0 = 0; y0 < mh; y0 += SYNTH_STRIP) {
+        uint32_t y1 = mh - y0 < SYNTH_STRIP ? mh : y0 + SYNTH_STRIP;
+        const int32_t *lo_rows = a + (size_t)y0 * nw, *hi_rows = band[BAND_HL] + (size_t)y0 * ew;
+        if (ly) {
+            dsp->synth_lanes(ly, a, band[BAND_LH], lo, nw, y0, y1, vmax);
+            dsp->synth_lanes(ly, band[BAND_HL], band[BAND_HH], hi, ew, y0, y1, vmax);
+            lo_rows = lo;
+            hi_rows = hi;
+        }
+        for (uint32_t y = y0; y < y1; y++) {
+            dsp->synth_row(lx, lo_rows + (size_t)(y - y0) * nw, hi_rows + (size_t)(y - y0) * ew, row, vmax);
+            tile_samples_from_fixed(row, mw, out + (size_t)y * mw);
+        }
+    }
+}
+
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr) {
@@ -301,10 +367,12 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
      * not cleared */
     size_t big, line;
     tile_inverse_sizes(SD_CUBIC, w, h, level, &big, &line);
-    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], big);
-    int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], big);
-    int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], big);
-    int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], big);
+    tile_room room;
+    tile_cubic_room(w, h, L, level, &room);
+    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], room.a);
+    int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], room.lo);
+    int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], room.hi);
+    int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], room.bands);
     int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 16 * line);
     if (!a || !lo || !hi || !bands || !t8) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(SD_CUBIC, w, L), ch = tile_axis_len(SD_CUBIC, h, L);
@@ -331,10 +399,14 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_from_ortho(dsp, fx, fy, band[o], bw, bh, vmax, t8);
         }
+        if (l == level + 1 && lx) {
+            synth_last_level(dsp, lx, ly, a, band, mw, mh, lo, hi, t8, vmax, out);
+            return SRSW_OK;
+        }
         /* vertical synthesis: [LL; LH] -> lo (mh x nw), [HL; HH] -> hi */
         if (ly) {
-            dsp->synth_lanes(ly, a, band[BAND_LH], lo, nw, vmax);
-            if (ew) dsp->synth_lanes(ly, band[BAND_HL], band[BAND_HH], hi, ew, vmax);
+            dsp->synth_lanes(ly, a, band[BAND_LH], lo, nw, 0, ly->m, vmax);
+            if (ew) dsp->synth_lanes(ly, band[BAND_HL], band[BAND_HH], hi, ew, 0, ly->m, vmax);
         } else {
             memcpy(lo, a, (size_t)nw * mh * sizeof *a);
             if (ew) memcpy(hi, band[BAND_HL], (size_t)ew * mh * sizeof *a);
@@ -344,13 +416,8 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             /* rows of t->m values at a stride of mw: the extension sample of
              * an even length lands where the next row starts, and is
              * overwritten by it (the last one in the scratch's slack) */
-            for (uint32_t y = 0; y < mh; y++) {
-                int32_t *row = a + (size_t)y * mw;
-                dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, row, vmax);
-                /* the last level: to samples while the row is in cache */
-                if (l == level + 1) tile_samples_from_fixed(row, mw, out + (size_t)y * mw);
-            }
-            if (l == level + 1) return SRSW_OK;
+            for (uint32_t y = 0; y < mh; y++)
+                dsp->synth_row(lx, lo + (size_t)y * nw, hi + (size_t)y * ew, a + (size_t)y * mw, vmax);
         } else {
             memcpy(a, lo, (size_t)mw * mh * sizeof *a);
         }

@@ -72,7 +72,13 @@ void tile_scratch_free(tile_scratch *s);
 /* Grow s to what tile_inverse (and tile_reconstruct, for nplanes planes)
  * of a w x h tile at `level` needs, so that a worker can be given all its
  * memory before it starts. */
-int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t level, uint32_t nplanes);
+int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t level,
+                         uint32_t nplanes);
+/* Bytes of tile_inverse's arrays TS_A, TS_LO, TS_HI and TS_BANDS for a
+ * cubic w x h tile of `levels` levels synthesized down to `level`: each
+ * the largest over the levels it is used at. */
+typedef struct tile_room { size_t a, lo, hi, bands; } tile_room;
+void tile_cubic_room(uint32_t w, uint32_t h, uint32_t levels, uint32_t level, tile_room *r);
 
 /* Step codes of one plane: detail[l][o] for l = 1..L, and the LL step. */
 typedef struct plane_steps { uint16_t detail[MAX_LEVELS + 1][3]; uint16_t ll; } plane_steps;

@@ -3,9 +3,13 @@
 #include "quant.h"
 #include "colour.h"
 
-static void synth_lanes_c(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
-                          int32_t vmax) {
-    tf_synth(t, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+/* Row i of the output at x + (i - i0) * lanes: each row written with a
+ * row step of 0 from its own start. */
+void dsp_synth_lanes_ref(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                         uint32_t i0, uint32_t i1, int32_t vmax) {
+    for (uint32_t i = i0; i < i1; i++)
+        tf_synth_rows(t, i, i + 1, c, e, x + (size_t)(i - i0) * lanes, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, 0,
+                      vmax);
 }
 
 static void synth_row_c(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax) {
@@ -60,7 +64,7 @@ static void store_row_c(const int32_t *const p[4], size_t n, uint32_t C, int col
     }
 }
 
-const srsw_dsp srsw_dsp_c = {"c", synth_lanes_c, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c,
+const srsw_dsp srsw_dsp_c = {"c", dsp_synth_lanes_ref, synth_row_c, from_ortho_lanes_c, from_ortho_rows_c, dequant_c,
                              tf_analyze_lanes, analyze_rows_c, to_ortho_lanes_c, to_ortho_rows_c, store_row_c};
 
 #if !(defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)))

@@ -16,10 +16,12 @@
 
 typedef struct srsw_dsp {
     const char *name;   /* "c", "sse41", "avx2" */
-    /* synthesis of `lanes` parallel lines stored as rows of `lanes` values
-     * (c: t->n rows, e: t->e rows, x: t->m rows) */
+    /* rows i0 .. i1 - 1 (of t->m) of the synthesis of `lanes` parallel
+     * lines stored as rows of `lanes` values (c: t->n rows, e: t->e rows),
+     * row i of the output at x + (i - i0) * lanes: a caller can take the
+     * output a strip of rows at a time */
     void (*synth_lanes)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
-                        int32_t vmax);
+                        uint32_t i0, uint32_t i1, int32_t vmax);
     /* synthesis of one line: t->m values of x from t->n of c and t->e of e */
     void (*synth_row)(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, int32_t vmax);
     /* back from orthonormal coordinates along the lanes (rows of `lanes`
@@ -49,6 +51,10 @@ typedef struct srsw_dsp {
                       uint8_t *out);
 } srsw_dsp;
 
+/* The C reference of synth_lanes (also the variants' path for clamps
+ * past int32 lanes). */
+void dsp_synth_lanes_ref(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                         uint32_t i0, uint32_t i1, int32_t vmax);
 /* SRSW_CPU_* of srsw.h: AUTO picks the best the processor runs. */
 const srsw_dsp *srsw_dsp_get(int cpu);
 /* Every table this build has that this processor runs, C first (c, sse41,

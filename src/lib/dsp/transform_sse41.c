@@ -34,21 +34,22 @@ static inline void store4i(int32_t *p, __m128i v) { _mm_storeu_si128((__m128i *)
 
 SRSW_NO_COVERAGE SSE41
 static void synth_lanes_sse41(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
+                              uint32_t i0, uint32_t i1,
                               int32_t vmax) {
     if (vmax > TF_VMAX32) {
-        tf_synth(t, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+        dsp_synth_lanes_ref(t, c, e, x, lanes, i0, i1, vmax);
         return;
     }
     const __m128i four = _mm_set1_epi32(4), hi = _mm_set1_epi32(vmax), lo = _mm_set1_epi32(-vmax);
-    for (uint32_t i = 0; i < t->m; i++) {
+    for (uint32_t i = i0; i < i1; i++) {
+        int32_t *xo = x + (size_t)(i - i0) * lanes;
         dsp_taps6 tp;
         if (!dsp_taps6_get(t, i, c, e, lanes, &tp)) {
-            tf_synth_rows(t, i, i + 1, c, e, x, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, vmax);
+            tf_synth_rows(t, i, i + 1, c, e, xo, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, 0, vmax);
             continue;
         }
         __m128i W[6];
         for (int k = 0; k < 6; k++) W[k] = _mm_set1_epi32(tp.w[k]);
-        int32_t *xo = x + (size_t)i * lanes;
         size_t j = 0;
         for (; j + 4 <= lanes; j += 4) {
             __m128i acc = four;
