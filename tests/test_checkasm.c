@@ -193,6 +193,12 @@ static void test_dequant(void **state) {
             g_v[v]->dequant(q + off, n, q_code_step(code), rho, vmax, b + off);
             expect_same(a, b + off, n, "dequant", g_v[v]->name, code, n);
         }
+        /* in place (the decoder's last level): every variant, the reference too */
+        for (int v = 0; v < g_nv; v++) {
+            memcpy(b + off, q + off, n * sizeof *b);
+            g_v[v]->dequant(b + off, n, q_code_step(code), rho, vmax, b + off);
+            expect_same(a, b + off, n, "dequant in place", g_v[v]->name, code, n);
+        }
         free(q); free(a); free(b);
     }
 }

@@ -838,8 +838,8 @@ static int worker_ready(srsw_decoder *d, int i, uint32_t level) {
              * planes are reconstructed over their own coefficients
              * (tile_reconstruct_into), and need a buffer of their own only
              * to add a residual */
-            int rc = tile_scratch_reserve(&w->scr, (int)h->filter, ws[a], hs[b], h->levels, level,
-                                          r ? h->nplanes : 0);
+            int rc = tile_scratch_reserve(&w->scr, (int)h->filter, ws[a], hs[b], h->levels, level, h->nplanes,
+                                          r != 0);
             if (rc) return rc;
         }
     if (coef > SIZE_MAX || resid > SIZE_MAX || samples > SIZE_MAX) return SRSW_ELIMIT;

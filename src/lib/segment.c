@@ -391,6 +391,13 @@ void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
     planes_to_samples(h, zero, 1, 1, px);
 }
 
+/* The tile's levels made ready of nsegs segments: which a
+ * reconstruction at `level` reads. */
+static void tile_have(const rsw_header *h, uint32_t nsegs, uint8_t have[MAX_LEVELS + 1]) {
+    memset(have, 0, MAX_LEVELS + 1);
+    for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
+}
+
 /* The planes of the tile at `level` from nsegs >= 1 segments (no residual)
  * into out[p]: in the scratch, or (consume) each over its own
  * coefficients, which tile_inverse allows, so that nothing but the
@@ -403,8 +410,8 @@ static int tile_planes(const rsw_header *h, const tile_state *ts, tf_cache *tc, 
     int32_t *planes = in_place ? NULL
                                : mem_reuse_get(scr->mem, &scr->buf[TS_PLANES], area * h->nplanes * sizeof *planes);
     if (!in_place && !planes) return SRSW_ENOMEM;
-    uint8_t have[MAX_LEVELS + 1] = {0};
-    for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
+    uint8_t have[MAX_LEVELS + 1];
+    tile_have(h, nsegs, have);
     tile_quant tq = {(int)h->coords, h->rho, 0, 0, header_vmax(h)};
     for (uint32_t p = 0; p < h->nplanes; p++) {
         out[p] = in_place ? ts->plane[p].ll : planes + p * area;
@@ -414,10 +421,59 @@ static int tile_planes(const rsw_header *h, const tile_state *ts, tf_cache *tc, 
     return SRSW_OK;
 }
 
+/* tile_reconstruct_into when every plane's last level splits along x
+ * (tile_last_ok): the planes up to their last levels, then that level of
+ * all planes a strip of rows at a time, and the strip's rows of the region
+ * straight to pixels: the planes are never written whole. */
+static int tile_strips_into(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level,
+                            uint32_t nsegs, tile_scratch *scr, uint8_t *pixels, size_t stride, uint32_t x0,
+                            uint32_t x1, uint32_t y0, uint32_t y1) {
+    double t0 = clock_seconds(), t_out = 0;
+    uint8_t have[MAX_LEVELS + 1];
+    tile_have(h, nsegs, have);
+    tile_quant tq = {(int)h->coords, h->rho, 0, 0, header_vmax(h)};
+    tile_room room;
+    tile_cubic_room(ts->w, ts->h, h->levels, level, &room);
+    const uint32_t ow = tile_axis_len((int)h->filter, ts->w, level);
+    const size_t strip = (size_t)TILE_STRIP * ow;
+    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_LAST], room.a * h->nplanes);
+    int32_t *rows = mem_reuse_get(scr->mem, &scr->buf[TS_ROWS], strip * sizeof *rows * h->nplanes);
+    if (!a || !rows) return SRSW_ENOMEM;
+    tile_last last[MAX_PLANES];
+    for (uint32_t p = 0; p < h->nplanes; p++) {
+        int rc = tile_inverse_begin(tc, &ts->plane[p], &h->steps[p], &tq, level, have,
+                                    a + p * (room.a / sizeof *a), scr, &last[p]);
+        if (rc) return rc;
+    }
+    const int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
+    /* the strips that hold rows of the region */
+    for (uint32_t s0 = y0 - y0 % TILE_STRIP; s0 < y1; s0 += TILE_STRIP) {
+        uint32_t s1 = last[0].mh - s0 < TILE_STRIP ? last[0].mh : s0 + TILE_STRIP;
+        for (uint32_t p = 0; p < h->nplanes; p++)
+            tile_inverse_rows(scr->dsp, &last[p], s0, s1, scr->buf[TS_LO].p, scr->buf[TS_HI].p, scr->buf[TS_X].p,
+                              rows + p * strip);
+        double t1 = clock_seconds();
+        for (uint32_t y = s0 > y0 ? s0 : y0; y < s1 && y < y1; y++) {
+            const int32_t *r[4] = {NULL, NULL, NULL, NULL};
+            for (uint32_t p = 0; p < h->nplanes; p++) r[p] = rows + p * strip + (size_t)(y - s0) * ow + x0;
+            scr->dsp->store_row(r, x1 - x0, h->channels, h->colour == 1, maxv, pixels + (size_t)(y - y0) * stride);
+        }
+        t_out += clock_seconds() - t1;
+    }
+    scr->t_transform += clock_seconds() - t0 - t_out;
+    scr->t_output += t_out;
+    return SRSW_OK;
+}
+
 int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *tc, uint32_t level, uint32_t nsegs,
                           tile_scratch *scr, srsw_image *o, uint32_t x0, uint32_t x1, uint32_t y0, uint32_t y1,
                           uint32_t ox, uint32_t oy) {
     if (nsegs == 0 || (level == 0 && ts->resid && nsegs > h->levels + 1)) return SRSW_EINVAL;
+    size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
+    size_t pix = (size_t)o->channels * (o->bit_depth > 8 ? 2 : 1);
+    if (h->nplanes <= MAX_PLANES && tile_last_ok(&ts->plane[0], level))
+        return tile_strips_into(h, ts, tc, level, nsegs, scr, (uint8_t *)o->pixels + (size_t)oy * stride + (size_t)ox * pix,
+                                stride, x0, x1, y0, y1);
     int32_t *planes[MAX_PLANES];
     double t0 = clock_seconds();
     int rc = tile_planes(h, ts, tc, level, nsegs, scr, 1, planes);
@@ -425,8 +481,6 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
     scr->t_transform += t1 - t0;
     if (rc) return rc;
     uint32_t ow = tile_axis_len((int)h->filter, ts->w, level);
-    size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
-    size_t pix = (size_t)o->channels * (o->bit_depth > 8 ? 2 : 1);
     int32_t maxv = (int32_t)((1u << h->bit_depth) - 1);
     for (uint32_t y = y0; y < y1; y++) {
         const int32_t *rows[4] = {NULL, NULL, NULL, NULL};

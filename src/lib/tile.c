@@ -69,8 +69,6 @@ void tile_inverse_sizes(int rule, uint32_t w, uint32_t h, uint32_t level, size_t
 
 static size_t size_max(size_t a, size_t b) { return a > b ? a : b; }
 
-/* Rows of a strip of the last level's synthesis (tile_inverse). */
-enum { SYNTH_STRIP = 16 };
 
 void tile_cubic_room(uint32_t w, uint32_t h, uint32_t levels, uint32_t level, tile_room *r) {
     size_t a = (size_t)tile_axis_len(SD_CUBIC, w, levels) * tile_axis_len(SD_CUBIC, h, levels);
@@ -80,7 +78,7 @@ void tile_cubic_room(uint32_t w, uint32_t h, uint32_t levels, uint32_t level, ti
         /* synth_lanes writes t->m rows: an even length's extension row
          * too; the last level, when it splits along x, a strip at a time */
         size_t rows = tf_splits(mh) ? tf_ext_len(mh) : mh;
-        if (l == level + 1 && tf_splits(mw)) rows = SYNTH_STRIP;
+        if (l == level + 1 && tf_splits(mw)) rows = TILE_STRIP;
         lo = size_max(lo, (size_t)tf_coarse_len(mw) * rows);
         hi = size_max(hi, (size_t)tf_detail_len(mw) * rows);
         size_t n = 0;
@@ -103,7 +101,7 @@ void tile_cubic_room(uint32_t w, uint32_t h, uint32_t levels, uint32_t level, ti
 }
 
 int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t level,
-                         uint32_t nplanes) {
+                         uint32_t nplanes, int resid) {
     size_t big, line;
     tile_inverse_sizes(rule, w, h, level, &big, &line);
     size_t area = (size_t)tile_axis_len(rule, w, level) * tile_axis_len(rule, h, level) * sizeof(int32_t);
@@ -116,7 +114,13 @@ int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint
         !mem_reuse_get(s->mem, &s->buf[TS_HI], room.hi) || !mem_reuse_get(s->mem, &s->buf[TS_BANDS], room.bands))
         return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_X], 16 * line)) return SRSW_ENOMEM;
-    if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], area * nplanes)) return SRSW_ENOMEM;
+    if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], resid ? area * nplanes : 0)) return SRSW_ENOMEM;
+    if (rule == SD_CUBIC && level < levels && tf_splits(tile_axis_len(SD_CUBIC, w, level))) {
+        size_t rows = (size_t)TILE_STRIP * tile_axis_len(SD_CUBIC, w, level) * sizeof(int32_t);
+        if (!mem_reuse_get(s->mem, &s->buf[TS_LAST], room.a * nplanes) ||
+            !mem_reuse_get(s->mem, &s->buf[TS_ROWS], rows * nplanes))
+            return SRSW_ENOMEM;
+    }
     return SRSW_OK;
 }
 
@@ -326,42 +330,38 @@ static int plane_reads_zero(const tile_plane *tp, uint32_t level, const uint8_t 
     return 1;
 }
 
-/* The last level's synthesis (one that splits along x) into samples, a
- * strip of rows at a time: the vertical synthesis of the strip's rows
- * into lo and hi (or, without a split along y, their rows of a and of the
- * HL band), then each row along x into `row` and to samples while it is
- * in cache.  No array of the level's size is written but the output. */
-static void synth_last_level(const srsw_dsp *dsp, const tf_line *lx, const tf_line *ly, const int32_t *a,
-                             int32_t *const band[3], uint32_t mw, uint32_t mh, int32_t *lo, int32_t *hi,
-                             int32_t *row, int32_t vmax, int32_t *out) {
-    const uint32_t nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
-    for (uint32_t y0 = 0; y0 < mh; y0 += SYNTH_STRIP) {
-        uint32_t y1 = mh - y0 < SYNTH_STRIP ? mh : y0 + SYNTH_STRIP;
-        const int32_t *lo_rows = a + (size_t)y0 * nw, *hi_rows = band[BAND_HL] + (size_t)y0 * ew;
-        if (ly) {
-            dsp->synth_lanes(ly, a, band[BAND_LH], lo, nw, y0, y1, vmax);
-            dsp->synth_lanes(ly, band[BAND_HL], band[BAND_HH], hi, ew, y0, y1, vmax);
-            lo_rows = lo;
-            hi_rows = hi;
-        }
-        for (uint32_t y = y0; y < y1; y++) {
-            dsp->synth_row(lx, lo_rows + (size_t)(y - y0) * nw, hi_rows + (size_t)(y - y0) * ew, row, vmax);
-            tile_samples_from_fixed(row, mw, out + (size_t)y * mw);
-        }
+void tile_inverse_rows(const srsw_dsp *dsp, const tile_last *t, uint32_t y0, uint32_t y1, int32_t *lo,
+                       int32_t *hi, int32_t *row, int32_t *out) {
+    const uint32_t mw = t->mw, nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
+    if (t->zero) {
+        memset(out, 0, (size_t)(y1 - y0) * mw * sizeof *out);
+        return;
+    }
+    const int32_t *lo_rows = t->a + (size_t)y0 * nw, *hi_rows = t->band[BAND_HL] + (size_t)y0 * ew;
+    if (t->ly) {
+        dsp->synth_lanes(t->ly, t->a, t->band[BAND_LH], lo, nw, y0, y1, t->vmax);
+        dsp->synth_lanes(t->ly, t->band[BAND_HL], t->band[BAND_HH], hi, ew, y0, y1, t->vmax);
+        lo_rows = lo;
+        hi_rows = hi;
+    }
+    for (uint32_t y = y0; y < y1; y++) {
+        dsp->synth_row(t->lx, lo_rows + (size_t)(y - y0) * nw, hi_rows + (size_t)(y - y0) * ew, row, t->vmax);
+        tile_samples_from_fixed(row, mw, out + (size_t)(y - y0) * mw);
     }
 }
 
-int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
-                 const tile_quant *tq, uint32_t level, const uint8_t *have_level,
-                 int32_t *out, tile_scratch *scr) {
-    /* the synthesis is linear and rounds half up, so zero coefficients
-     * give zero samples on every rule and path: no need to run it */
-    if (plane_reads_zero(tp, level, have_level)) {
-        memset(out, 0, (size_t)tile_axis_len(tp->rule, tp->w, level) * tile_axis_len(tp->rule, tp->h, level) *
-                           sizeof *out);
-        return SRSW_OK;
-    }
-    if (tp->rule != SD_CUBIC) return tile_inverse_rule(tc, tp, st, tq, level, have_level, out, scr);
+int tile_last_ok(const tile_plane *tp, uint32_t level) {
+    return tp->rule == SD_CUBIC && level < tp->levels && tf_splits(tile_axis_len(SD_CUBIC, tp->w, level));
+}
+
+/* The synthesis of levels L .. level + 1 into a; or, when the last level
+ * splits along x, of levels L .. level + 2, with the last level's bands
+ * made ready (in the scratch, or with in_place over the plane's own) and
+ * described in *last (return 1).  Returns 0 when a holds the whole output
+ * (cw x ch), or a negative error. */
+static int inverse_levels(tf_cache *tc, const tile_plane *tp, const plane_steps *st, const tile_quant *tq,
+                          uint32_t level, const uint8_t *have_level, int32_t *a, int in_place, tile_scratch *scr,
+                          tile_last *last) {
     uint32_t w = tp->w, h = tp->h, L = tp->levels;
     /* every entry of the scratch is written before it is read, so it is
      * not cleared */
@@ -369,29 +369,29 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
     tile_inverse_sizes(SD_CUBIC, w, h, level, &big, &line);
     tile_room room;
     tile_cubic_room(w, h, L, level, &room);
-    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], room.a);
     int32_t *lo = mem_reuse_get(scr->mem, &scr->buf[TS_LO], room.lo);
     int32_t *hi = mem_reuse_get(scr->mem, &scr->buf[TS_HI], room.hi);
     int32_t *bands = mem_reuse_get(scr->mem, &scr->buf[TS_BANDS], room.bands);
     int32_t *t8 = mem_reuse_get(scr->mem, &scr->buf[TS_X], 16 * line);
-    if (!a || !lo || !hi || !bands || !t8) return SRSW_ENOMEM;
+    if (!lo || !hi || !bands || !t8) return SRSW_ENOMEM;
     uint32_t cw = tile_axis_len(SD_CUBIC, w, L), ch = tile_axis_len(SD_CUBIC, h, L);
-    uint64_t s = q_code_step(st->ll);
     const srsw_dsp *dsp = scr->dsp;
     const int32_t vmax = tq->vmax;
-    dsp->dequant(tp->ll, (size_t)cw * ch, s, 0, vmax, a);
+    dsp->dequant(tp->ll, (size_t)cw * ch, q_code_step(st->ll), 0, vmax, a);
     for (uint32_t l = L; l > level; l--) {
         uint32_t mw = tile_axis_len(SD_CUBIC, w, l - 1), mh = tile_axis_len(SD_CUBIC, h, l - 1);
         const tf_line *lx = tf_splits(mw) ? tf_cache_get(tc, tf_ext_len(mw)) : NULL;
         const tf_line *ly = tf_splits(mh) ? tf_cache_get(tc, tf_ext_len(mh)) : NULL;
         if ((tf_splits(mw) && !lx) || (tf_splits(mh) && !ly)) return SRSW_ENOMEM;
         uint32_t nw = tf_coarse_len(mw), ew = tf_detail_len(mw);
+        const int stop = l == level + 1 && lx;
         /* dequantized detail bands, back in B-spline coordinates */
         int32_t *band[3];
         size_t off = 0;
         for (int o = 0; o < 3; o++) {
             uint32_t bw, bh;
-            band[o] = bands + off;
+            /* in place: the band's values become its coefficients */
+            band[o] = stop && in_place ? tp->band[l][o] : bands + off;
             size_t n = tile_band_dequant(tp, st, tq, l, o, have_level[l], dsp, band[o], &bw, &bh);
             off += n;
             if (!n || !have_level[l]) continue;
@@ -399,9 +399,9 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
             band_factors(lx, ly, o, tq->coords, &fx, &fy);
             band_from_ortho(dsp, fx, fy, band[o], bw, bh, vmax, t8);
         }
-        if (l == level + 1 && lx) {
-            synth_last_level(dsp, lx, ly, a, band, mw, mh, lo, hi, t8, vmax, out);
-            return SRSW_OK;
+        if (stop) {
+            *last = (tile_last){lx, ly, a, {band[0], band[1], band[2]}, mw, mh, vmax, 0};
+            return 1;
         }
         /* vertical synthesis: [LL; LH] -> lo (mh x nw), [HL; HH] -> hi */
         if (ly) {
@@ -421,9 +421,52 @@ int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
         } else {
             memcpy(a, lo, (size_t)mw * mh * sizeof *a);
         }
-        cw = mw; ch = mh;
     }
-    tile_samples_from_fixed(a, (size_t)cw * ch, out);
+    return 0;
+}
+
+int tile_inverse_begin(tf_cache *tc, const tile_plane *tp, const plane_steps *st, const tile_quant *tq,
+                       uint32_t level, const uint8_t *have_level, int32_t *a, tile_scratch *scr, tile_last *last) {
+    if (!tile_last_ok(tp, level)) return SRSW_EINVAL;
+    if (plane_reads_zero(tp, level, have_level)) {
+        *last = (tile_last){NULL, NULL, NULL, {NULL, NULL, NULL}, tile_axis_len(SD_CUBIC, tp->w, level),
+                            tile_axis_len(SD_CUBIC, tp->h, level), tq->vmax, 1};
+        return SRSW_OK;
+    }
+    int rc = inverse_levels(tc, tp, st, tq, level, have_level, a, 1, scr, last);
+    return rc < 0 ? rc : rc == 1 ? SRSW_OK : SRSW_EINVAL;
+}
+
+int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
+                 const tile_quant *tq, uint32_t level, const uint8_t *have_level,
+                 int32_t *out, tile_scratch *scr) {
+    /* the synthesis is linear and rounds half up, so zero coefficients
+     * give zero samples on every rule and path: no need to run it */
+    if (plane_reads_zero(tp, level, have_level)) {
+        memset(out, 0, (size_t)tile_axis_len(tp->rule, tp->w, level) * tile_axis_len(tp->rule, tp->h, level) *
+                           sizeof *out);
+        return SRSW_OK;
+    }
+    if (tp->rule != SD_CUBIC) return tile_inverse_rule(tc, tp, st, tq, level, have_level, out, scr);
+    tile_room room;
+    tile_cubic_room(tp->w, tp->h, tp->levels, level, &room);
+    int32_t *a = mem_reuse_get(scr->mem, &scr->buf[TS_A], room.a);
+    if (!a) return SRSW_ENOMEM;
+    tile_last last;
+    int rc = inverse_levels(tc, tp, st, tq, level, have_level, a, 0, scr, &last);
+    if (rc < 0) return rc;
+    if (rc == 0) {
+        tile_samples_from_fixed(a, (size_t)tile_axis_len(SD_CUBIC, tp->w, level) *
+                                       tile_axis_len(SD_CUBIC, tp->h, level), out);
+        return SRSW_OK;
+    }
+    /* the last level a strip of rows at a time, each row to samples while
+     * it is in cache: no array of the level's size is written but out */
+    for (uint32_t y0 = 0; y0 < last.mh; y0 += TILE_STRIP) {
+        uint32_t y1 = last.mh - y0 < TILE_STRIP ? last.mh : y0 + TILE_STRIP;
+        tile_inverse_rows(scr->dsp, &last, y0, y1, scr->buf[TS_LO].p, scr->buf[TS_HI].p, scr->buf[TS_X].p,
+                          out + (size_t)y0 * last.mw);
+    }
     return SRSW_OK;
 }
 

@@ -54,7 +54,9 @@ void tile_plane_layout(tile_plane *tp, int rule, uint32_t w, uint32_t h, uint32_
                        int32_t *storage);
 
 /* Work buffers of one worker, reused from tile to tile. */
-enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_WORK, TS_COUNT };
+/* TS_LAST, TS_ROWS: the LL of each plane's last level and a strip of
+ * each plane's rows (tile_reconstruct_into) */
+enum { TS_A, TS_LO, TS_HI, TS_BANDS, TS_X, TS_PLANES, TS_SAMPLES, TS_WORK, TS_LAST, TS_ROWS, TS_COUNT };
 typedef struct tile_scratch {
     srsw_mem *mem;
     const srsw_dsp *dsp;
@@ -73,7 +75,20 @@ void tile_scratch_free(tile_scratch *s);
  * of a w x h tile at `level` needs, so that a worker can be given all its
  * memory before it starts. */
 int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t level,
-                         uint32_t nplanes);
+                         uint32_t nplanes, int resid);
+/* Rows of a strip of the last level's synthesis (tile_inverse_rows). */
+enum { TILE_STRIP = 16 };
+/* What the synthesis of a plane's last level reads (tile_inverse_begin),
+ * so that it can be made a strip of rows at a time, and the strips of
+ * several planes in step. */
+typedef struct tile_last {
+    const tf_line *lx, *ly;   /* lx always; ly NULL: no split along y */
+    const int32_t *a;         /* the level's LL (nw x mh rows of tf_coarse_len(mw)) */
+    int32_t *band[3];         /* its bands, in B-spline coordinates */
+    uint32_t mw, mh;          /* the output's size */
+    int32_t vmax;
+    int zero;                 /* the plane is zero: rows of zeros */
+} tile_last;
 /* Bytes of tile_inverse's arrays TS_A, TS_LO, TS_HI and TS_BANDS for a
  * cubic w x h tile of `levels` levels synthesized down to `level`: each
  * the largest over the levels it is used at. */
@@ -102,6 +117,18 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
 int tile_inverse(tf_cache *tc, const tile_plane *tp, const plane_steps *st,
                  const tile_quant *tq, uint32_t level, const uint8_t *have_level,
                  int32_t *out, tile_scratch *scr);
+/* Can the plane's synthesis at `level` end in strips: a cubic plane whose
+ * last level splits along x. */
+int tile_last_ok(const tile_plane *tp, uint32_t level);
+/* tile_inverse up to the last level (tile_last_ok): the levels before it
+ * into a (room.a of tile_cubic_room), the last level's bands over the
+ * plane's own coefficients, which this consumes. */
+int tile_inverse_begin(tf_cache *tc, const tile_plane *tp, const plane_steps *st, const tile_quant *tq,
+                       uint32_t level, const uint8_t *have_level, int32_t *a, tile_scratch *scr, tile_last *last);
+/* Rows y0 .. y1 - 1 (at most TILE_STRIP) of the last level as samples,
+ * into out (rows of mw); lo, hi, row: the scratch's TS_LO, TS_HI, TS_X. */
+void tile_inverse_rows(const srsw_dsp *dsp, const tile_last *t, uint32_t y0, uint32_t y1, int32_t *lo,
+                       int32_t *hi, int32_t *row, int32_t *out);
 
 /* 1-D L2 norm of the pixel-domain synthesis of a unit coefficient of
  * kind 0 (coarse, B-spline coordinates), 1 (coarse, orthonormal when

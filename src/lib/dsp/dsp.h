@@ -29,7 +29,8 @@ typedef struct srsw_dsp {
      * `stride` apart (tmp: 16 * f->n values of scratch) */
     void (*from_ortho_lanes)(const tf_ldl *f, int32_t *v, size_t lanes, int32_t vmax);
     void (*from_ortho_rows)(const tf_ldl *f, int32_t *v, size_t stride, uint32_t rows, int32_t vmax, int32_t *tmp);
-    /* dequantization of n values (spec 9.2), clamped to +-vmax */
+    /* dequantization of n values (spec 9.2), clamped to +-vmax; out may
+     * be q (in place) */
     void (*dequant)(const int32_t *q, size_t n, uint64_t step, int rho, int32_t vmax, int32_t *out);
     /* encoder analysis (tf_analyze_lanes) of `lanes` lines stored as rows
      * of lanes (strides xs, cs, es; work: (m + n + e) * max(lanes, 16) doubles)
