@@ -186,8 +186,9 @@ size_t tile_band_dequant(const tile_plane *tp, const plane_steps *st, const tile
         int zero;
         y1 = row_run(q, *bw, *bh, y, 1, &zero);
         size_t at = (size_t)y * *bw, len = (size_t)(y1 - y) * *bw;
-        if (zero) memset(dst + at, 0, len * sizeof *dst);
-        else dsp->dequant(q + at, len, step, tq->rho, tq->vmax, dst + at);
+        /* in place (dst == q), rows of zeros are already what they become */
+        if (!zero) dsp->dequant(q + at, len, step, tq->rho, tq->vmax, dst + at);
+        else if (dst != q) memset(dst + at, 0, len * sizeof *dst);
     }
     return n;
 }

@@ -27,6 +27,49 @@ AVX2 static inline __m256i clamp8(__m256i v, __m256i lo, __m256i hi) {
 
 /* ---- synthesis along lanes ----------------------------------------------- */
 
+/* Row i = 2j + odd of the interior rule (find_interior) along lanes, with
+ * shifts and adds instead of multiplications, as synth_row_avx2 does:
+ *   x[2j]   = (4 + 4 c[j] + 4 c[j+1] + e[j-2] + 6 e[j-1] + e[j]) >> 3
+ *   x[2j+1] = (4 + c[j] + 6 c[j+1] + c[j+2] - 4 e[j-1] - 4 e[j]) >> 3
+ * (c[j]: row j of the lanes). */
+SRSW_NO_COVERAGE AVX2
+static void synth_lanes_interior(const int32_t *c, const int32_t *e, int32_t *xo, size_t lanes, uint32_t j,
+                                 int odd, int32_t vmax) {
+    const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
+    const int32_t *c0 = c + (size_t)j * lanes, *c1 = c0 + lanes, *c2 = c1 + lanes;
+    const int32_t *em2 = e + (size_t)(j - 2) * lanes, *em1 = em2 + lanes, *e0 = em1 + lanes;
+    size_t k = 0;
+    if (!odd) {
+        for (; k + 8 <= lanes; k += 8) {
+            __m256i a = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(c0 + k)),
+                                         _mm256_loadu_si256((const __m256i *)(c1 + k)));
+            __m256i m = _mm256_loadu_si256((const __m256i *)(em1 + k));
+            __m256i b = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(em2 + k)),
+                                         _mm256_loadu_si256((const __m256i *)(e0 + k)));
+            __m256i v = _mm256_add_epi32(_mm256_add_epi32(four, _mm256_slli_epi32(a, 2)),
+                                         _mm256_add_epi32(b, _mm256_add_epi32(_mm256_slli_epi32(m, 2),
+                                                                               _mm256_slli_epi32(m, 1))));
+            _mm256_storeu_si256((__m256i *)(xo + k), clamp8(_mm256_srai_epi32(v, 3), lo, hi));
+        }
+        for (; k < lanes; k++)
+            xo[k] = clamp_i32((4 + 4 * (c0[k] + c1[k]) + em2[k] + 6 * em1[k] + e0[k]) >> 3, -vmax, vmax);
+        return;
+    }
+    for (; k + 8 <= lanes; k += 8) {
+        __m256i m = _mm256_loadu_si256((const __m256i *)(c1 + k));
+        __m256i a = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(c0 + k)),
+                                     _mm256_loadu_si256((const __m256i *)(c2 + k)));
+        __m256i b = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(em1 + k)),
+                                     _mm256_loadu_si256((const __m256i *)(e0 + k)));
+        __m256i v = _mm256_sub_epi32(_mm256_add_epi32(_mm256_add_epi32(four, a),
+                                                      _mm256_add_epi32(_mm256_slli_epi32(m, 2), _mm256_slli_epi32(m, 1))),
+                                     _mm256_slli_epi32(b, 2));
+        _mm256_storeu_si256((__m256i *)(xo + k), clamp8(_mm256_srai_epi32(v, 3), lo, hi));
+    }
+    for (; k < lanes; k++)
+        xo[k] = clamp_i32((4 + c0[k] + 6 * c1[k] + c2[k] - 4 * (em1[k] + e0[k])) >> 3, -vmax, vmax);
+}
+
 SRSW_NO_COVERAGE AVX2
 static void synth_lanes_avx2(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
                              uint32_t i0, uint32_t i1,
@@ -38,6 +81,10 @@ static void synth_lanes_avx2(const tf_line *t, const int32_t *c, const int32_t *
     const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
     for (uint32_t i = i0; i < i1; i++) {
         int32_t *xo = x + (size_t)(i - i0) * lanes;
+        if (i >= 2 * t->int_lo && i < 2 * t->int_hi) {
+            synth_lanes_interior(c, e, xo, lanes, i >> 1, i & 1, vmax);
+            continue;
+        }
         dsp_taps6 tp;
         if (!dsp_taps6_get(t, i, c, e, lanes, &tp)) {
             tf_synth_rows(t, i, i + 1, c, e, xo, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, 0, vmax);
