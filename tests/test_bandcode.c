@@ -116,7 +116,7 @@ static int decode_bands(const band *b, size_t nb, const uint8_t *buf, size_t len
         if (rc) *match = 0;
         free(q);
     }
-    assert_true(d.pos <= len);
+    assert_true(rc_dec_pos(&d) <= len);
     free(ctx);
     return rc;
 }

@@ -59,7 +59,7 @@ static void roundtrip(const sym *s, size_t n, int nctx, const char *what) {
     size_t ok = decode_syms(s, n, nctx, buf, len, &d);
     if (ok != n) fail_msg("%s: symbol %zu of %zu decoded wrong", what, ok, n);
     assert_false(rc_dec_overrun(&d)); /* the coded bytes were enough */
-    assert_true(d.pos <= len);
+    assert_true(rc_dec_pos(&d) <= len);
     free(buf);
 }
 
@@ -183,7 +183,7 @@ static void test_truncated(void **state) {
         memcpy(part, full, cut);
         rc_dec d;
         size_t ok = decode_syms(s, N, 3, cut ? part : NULL, cut, &d);
-        assert_true(d.pos <= cut);
+        assert_true(rc_dec_pos(&d) <= cut);
         assert_true(rc_dec_overrun(&d));
         if (cut <= 5) assert_true(ok < N);
         /* what the first half of the bytes holds still decodes */
@@ -197,7 +197,7 @@ static void test_truncated(void **state) {
         for (size_t i = 0; i < n; i++) g[i] = (uint8_t)tu_u32(&r);
         rc_dec d;
         (void)decode_syms(s, 2000, 3, g, n, &d);
-        assert_true(d.pos <= n);
+        assert_true(rc_dec_pos(&d) <= n);
         assert_true(rc_dec_overrun(&d));
         free(g);
     }

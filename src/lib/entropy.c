@@ -89,7 +89,8 @@ void rc_enc_free(rc_enc *e) { mem_free(e->mem, e->buf); e->buf = NULL; e->len = 
 
 void rc_dec_init(rc_dec *d, const uint8_t *buf, size_t len) {
     memset(d, 0, sizeof *d);
-    d->buf = buf; d->len = len;
+    d->buf = d->p = d->end = buf;
+    if (buf) d->end = buf + len;
     d->range = 0xFFFFFFFFu;
     for (int i = 0; i < 4; i++) d->code = (d->code << 8) | rc_next_byte(d);
 }

@@ -70,10 +70,12 @@ void rc_enc_bypass(rc_enc *e, uint32_t value, int nbits);
 void rc_enc_finish(rc_enc *e);
 void rc_enc_free(rc_enc *e);
 
+/* The input as a cursor and an end (two registers in a decoding loop,
+ * not three); buf is kept for rc_dec_pos. */
 typedef struct rc_dec {
-    const uint8_t *buf;
-    size_t len, pos;
+    const uint8_t *p, *end;
     uint32_t range, code;
+    const uint8_t *buf;
     size_t overrun;        /* bytes read past the end */
 } rc_dec;
 
@@ -140,7 +142,7 @@ RC_INLINE void prob_update(rc_prob *p, int bit) {
 }
 
 RC_INLINE uint8_t rc_next_byte(rc_dec *d) {
-    if (d->pos < d->len) return d->buf[d->pos++];
+    if (d->p < d->end) return *d->p++;
     d->overrun++;
     return 0;
 }
@@ -188,5 +190,7 @@ RC_INLINE uint32_t rc_dec_bypass(rc_dec *d, int nbits) {
     return v;
 }
 static inline int rc_dec_overrun(const rc_dec *d) { return d->overrun > 0; }
+/* Bytes of the input read so far (never past its end). */
+static inline size_t rc_dec_pos(const rc_dec *d) { return (size_t)(d->p - d->buf); }
 
 #endif
