@@ -46,6 +46,28 @@ static inline void dsp_taps6_tail(const dsp_taps6 *tp, size_t j, size_t lanes, i
     }
 }
 
+/* The rows of the interior rule along lanes (find_interior) that a
+ * vector loop reads for row 2j + odd: c[j], c[j+1], c[j+2], e[j-2],
+ * e[j-1], e[j] (row r of the lanes at r * lanes); and lanes k .. lanes - 1
+ * of it one at a time:
+ *   x[2j]   = (4 + 4 c[j] + 4 c[j+1] + e[j-2] + 6 e[j-1] + e[j]) >> 3
+ *   x[2j+1] = (4 + c[j] + 6 c[j+1] + c[j+2] - 4 e[j-1] - 4 e[j]) >> 3 */
+typedef struct dsp_interior { const int32_t *c0, *c1, *c2, *em2, *em1, *e0; } dsp_interior;
+static inline dsp_interior dsp_interior_rows(const int32_t *c, const int32_t *e, size_t lanes, uint32_t j) {
+    dsp_interior r;
+    r.c0 = c + (size_t)j * lanes; r.c1 = r.c0 + lanes; r.c2 = r.c1 + lanes;
+    r.em2 = e + (size_t)(j - 2) * lanes; r.em1 = r.em2 + lanes; r.e0 = r.em1 + lanes;
+    return r;
+}
+static inline void dsp_interior_tail(const dsp_interior *r, size_t k, size_t lanes, int odd, int32_t *xo,
+                                     int32_t vmax) {
+    for (; k < lanes; k++) {
+        int32_t v = odd ? 4 + r->c0[k] + 6 * r->c1[k] + r->c2[k] - 4 * (r->em1[k] + r->e0[k])
+                        : 4 + 4 * (r->c0[k] + r->c1[k]) + r->em2[k] + 6 * r->em1[k] + r->e0[k];
+        xo[k] = clamp_i32(v >> 3, -vmax, vmax);
+    }
+}
+
 /* Row jj of a coordinate change along lanes (tf_to_ortho, tf_from_ortho):
  * r changes by round((l1 r1 + l2 r2) / 2^24).  0 when both factors are 0
  * (the row stays). */

@@ -27,47 +27,32 @@ AVX2 static inline __m256i clamp8(__m256i v, __m256i lo, __m256i hi) {
 
 /* ---- synthesis along lanes ----------------------------------------------- */
 
-/* Row i = 2j + odd of the interior rule (find_interior) along lanes, with
- * shifts and adds instead of multiplications, as synth_row_avx2 does:
- *   x[2j]   = (4 + 4 c[j] + 4 c[j+1] + e[j-2] + 6 e[j-1] + e[j]) >> 3
- *   x[2j+1] = (4 + c[j] + 6 c[j+1] + c[j+2] - 4 e[j-1] - 4 e[j]) >> 3
- * (c[j]: row j of the lanes). */
+/* Row i = 2j + odd of the interior rule along lanes (dsp_interior_rows),
+ * with shifts and adds instead of multiplications, as synth_row_avx2. */
 SRSW_NO_COVERAGE AVX2
 static void synth_lanes_interior(const int32_t *c, const int32_t *e, int32_t *xo, size_t lanes, uint32_t j,
                                  int odd, int32_t vmax) {
     const __m256i four = _mm256_set1_epi32(4), hi = _mm256_set1_epi32(vmax), lo = _mm256_set1_epi32(-vmax);
-    const int32_t *c0 = c + (size_t)j * lanes, *c1 = c0 + lanes, *c2 = c1 + lanes;
-    const int32_t *em2 = e + (size_t)(j - 2) * lanes, *em1 = em2 + lanes, *e0 = em1 + lanes;
+    const dsp_interior r = dsp_interior_rows(c, e, lanes, j);
+#define LD(p) _mm256_loadu_si256((const __m256i *)((p) + k))
     size_t k = 0;
-    if (!odd) {
-        for (; k + 8 <= lanes; k += 8) {
-            __m256i a = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(c0 + k)),
-                                         _mm256_loadu_si256((const __m256i *)(c1 + k)));
-            __m256i m = _mm256_loadu_si256((const __m256i *)(em1 + k));
-            __m256i b = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(em2 + k)),
-                                         _mm256_loadu_si256((const __m256i *)(e0 + k)));
-            __m256i v = _mm256_add_epi32(_mm256_add_epi32(four, _mm256_slli_epi32(a, 2)),
-                                         _mm256_add_epi32(b, _mm256_add_epi32(_mm256_slli_epi32(m, 2),
-                                                                               _mm256_slli_epi32(m, 1))));
-            _mm256_storeu_si256((__m256i *)(xo + k), clamp8(_mm256_srai_epi32(v, 3), lo, hi));
-        }
-        for (; k < lanes; k++)
-            xo[k] = clamp_i32((4 + 4 * (c0[k] + c1[k]) + em2[k] + 6 * em1[k] + e0[k]) >> 3, -vmax, vmax);
-        return;
-    }
     for (; k + 8 <= lanes; k += 8) {
-        __m256i m = _mm256_loadu_si256((const __m256i *)(c1 + k));
-        __m256i a = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(c0 + k)),
-                                     _mm256_loadu_si256((const __m256i *)(c2 + k)));
-        __m256i b = _mm256_add_epi32(_mm256_loadu_si256((const __m256i *)(em1 + k)),
-                                     _mm256_loadu_si256((const __m256i *)(e0 + k)));
-        __m256i v = _mm256_sub_epi32(_mm256_add_epi32(_mm256_add_epi32(four, a),
-                                                      _mm256_add_epi32(_mm256_slli_epi32(m, 2), _mm256_slli_epi32(m, 1))),
-                                     _mm256_slli_epi32(b, 2));
+        __m256i v;
+        if (!odd) {
+            __m256i m = LD(r.em1);
+            v = _mm256_add_epi32(_mm256_add_epi32(four, _mm256_slli_epi32(_mm256_add_epi32(LD(r.c0), LD(r.c1)), 2)),
+                                 _mm256_add_epi32(_mm256_add_epi32(LD(r.em2), LD(r.e0)),
+                                                  _mm256_add_epi32(_mm256_slli_epi32(m, 2), _mm256_slli_epi32(m, 1))));
+        } else {
+            __m256i m = LD(r.c1);
+            v = _mm256_sub_epi32(_mm256_add_epi32(_mm256_add_epi32(four, _mm256_add_epi32(LD(r.c0), LD(r.c2))),
+                                                  _mm256_add_epi32(_mm256_slli_epi32(m, 2), _mm256_slli_epi32(m, 1))),
+                                 _mm256_slli_epi32(_mm256_add_epi32(LD(r.em1), LD(r.e0)), 2));
+        }
         _mm256_storeu_si256((__m256i *)(xo + k), clamp8(_mm256_srai_epi32(v, 3), lo, hi));
     }
-    for (; k < lanes; k++)
-        xo[k] = clamp_i32((4 + c0[k] + 6 * c1[k] + c2[k] - 4 * (em1[k] + e0[k])) >> 3, -vmax, vmax);
+#undef LD
+    dsp_interior_tail(&r, k, lanes, odd, xo, vmax);
 }
 
 SRSW_NO_COVERAGE AVX2

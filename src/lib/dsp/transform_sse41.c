@@ -32,6 +32,32 @@ static inline void store4i(int32_t *p, __m128i v) { _mm_storeu_si128((__m128i *)
 
 /* ---- synthesis along lanes ----------------------------------------------- */
 
+/* Row i = 2j + odd of the interior rule along lanes (dsp_interior_rows),
+ * with shifts and adds instead of multiplications. */
+SRSW_NO_COVERAGE SSE41
+static void synth_lanes_interior(const int32_t *c, const int32_t *e, int32_t *xo, size_t lanes, uint32_t j,
+                                 int odd, int32_t vmax) {
+    const __m128i four = _mm_set1_epi32(4), hi = _mm_set1_epi32(vmax), lo = _mm_set1_epi32(-vmax);
+    const dsp_interior r = dsp_interior_rows(c, e, lanes, j);
+    size_t k = 0;
+    for (; k + 4 <= lanes; k += 4) {
+        __m128i v;
+        if (!odd) {
+            __m128i m = load4i(r.em1 + k);
+            v = _mm_add_epi32(_mm_add_epi32(four, _mm_slli_epi32(_mm_add_epi32(load4i(r.c0 + k), load4i(r.c1 + k)), 2)),
+                              _mm_add_epi32(_mm_add_epi32(load4i(r.em2 + k), load4i(r.e0 + k)),
+                                            _mm_add_epi32(_mm_slli_epi32(m, 2), _mm_slli_epi32(m, 1))));
+        } else {
+            __m128i m = load4i(r.c1 + k);
+            v = _mm_sub_epi32(_mm_add_epi32(_mm_add_epi32(four, _mm_add_epi32(load4i(r.c0 + k), load4i(r.c2 + k))),
+                                            _mm_add_epi32(_mm_slli_epi32(m, 2), _mm_slli_epi32(m, 1))),
+                              _mm_slli_epi32(_mm_add_epi32(load4i(r.em1 + k), load4i(r.e0 + k)), 2));
+        }
+        store4i(xo + k, clamp4(_mm_srai_epi32(v, 3), lo, hi));
+    }
+    dsp_interior_tail(&r, k, lanes, odd, xo, vmax);
+}
+
 SRSW_NO_COVERAGE SSE41
 static void synth_lanes_sse41(const tf_line *t, const int32_t *c, const int32_t *e, int32_t *x, size_t lanes,
                               uint32_t i0, uint32_t i1,
@@ -43,6 +69,10 @@ static void synth_lanes_sse41(const tf_line *t, const int32_t *c, const int32_t 
     const __m128i four = _mm_set1_epi32(4), hi = _mm_set1_epi32(vmax), lo = _mm_set1_epi32(-vmax);
     for (uint32_t i = i0; i < i1; i++) {
         int32_t *xo = x + (size_t)(i - i0) * lanes;
+        if (i >= 2 * t->int_lo && i < 2 * t->int_hi) {
+            synth_lanes_interior(c, e, xo, lanes, i >> 1, i & 1, vmax);
+            continue;
+        }
         dsp_taps6 tp;
         if (!dsp_taps6_get(t, i, c, e, lanes, &tp)) {
             tf_synth_rows(t, i, i + 1, c, e, xo, lanes, (ptrdiff_t)lanes, (ptrdiff_t)lanes, 0, vmax);
