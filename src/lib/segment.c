@@ -391,8 +391,7 @@ void tile_empty_pixel(const rsw_header *h, int32_t px[MAX_PLANES]) {
     planes_to_samples(h, zero, 1, 1, px);
 }
 
-/* The tile's levels made ready of nsegs segments: which a
- * reconstruction at `level` reads. */
+/* The detail levels that nsegs segments of a tile bring (have[l] = 1). */
 static void tile_have(const rsw_header *h, uint32_t nsegs, uint8_t have[MAX_LEVELS + 1]) {
     memset(have, 0, MAX_LEVELS + 1);
     for (uint32_t s = 1; s < nsegs && s <= h->levels; s++) have[seg_level(h, s)] = 1;
@@ -471,9 +470,10 @@ int tile_reconstruct_into(const rsw_header *h, const tile_state *ts, tf_cache *t
     if (nsegs == 0 || (level == 0 && ts->resid && nsegs > h->levels + 1)) return SRSW_EINVAL;
     size_t stride = o->stride ? o->stride : srsw_image_row_bytes(o->width, o->channels, o->bit_depth);
     size_t pix = (size_t)o->channels * (o->bit_depth > 8 ? 2 : 1);
-    if (h->nplanes <= MAX_PLANES && tile_last_ok(&ts->plane[0], level))
-        return tile_strips_into(h, ts, tc, level, nsegs, scr, (uint8_t *)o->pixels + (size_t)oy * stride + (size_t)ox * pix,
-                                stride, x0, x1, y0, y1);
+    if (h->nplanes <= MAX_PLANES && tile_last_ok(&ts->plane[0], level)) {
+        uint8_t *at = (uint8_t *)o->pixels + (size_t)oy * stride + (size_t)ox * pix;
+        return tile_strips_into(h, ts, tc, level, nsegs, scr, at, stride, x0, x1, y0, y1);
+    }
     int32_t *planes[MAX_PLANES];
     double t0 = clock_seconds();
     int rc = tile_planes(h, ts, tc, level, nsegs, scr, 1, planes);
