@@ -232,19 +232,28 @@ static void analyze_cols(const srsw_dsp *dsp, const tf_line *t, int32_t *a, uint
     }
 }
 
+/* Rows of the extended copy of an even-width level (analyze_rows). */
+enum { XB_ROWS = 16 };
+
 /* Analysis along x of the h rows of a (w wide) into c (h x n) and e (h x
- * e); an even w is extended through xb (rows of t->m). */
+ * e); an even w is extended through xb, XB_ROWS rows of t->m at a time
+ * (the rows are independent lines). */
 static void analyze_rows(const srsw_dsp *dsp, const tf_line *t, const int32_t *a, uint32_t w, uint32_t h,
                          int32_t *c, int32_t *e, int32_t *xb, double *work, int32_t *tmp) {
-    const int32_t *src = a;
-    if (t->m > w) {
-        for (uint32_t y = 0; y < h; y++) {
-            memcpy(xb + (size_t)y * t->m, a + (size_t)y * w, w * sizeof *a);
-            xb[(size_t)y * t->m + w] = a[(size_t)y * w + w - 1];
-        }
-        src = xb;
+    if (t->m == w) {
+        dsp->analyze_rows(t, a, (ptrdiff_t)w, h, c, (ptrdiff_t)t->n, e, (ptrdiff_t)t->e, work, tmp);
+        return;
     }
-    dsp->analyze_rows(t, src, (ptrdiff_t)t->m, h, c, (ptrdiff_t)t->n, e, (ptrdiff_t)t->e, work, tmp);
+    for (uint32_t y0 = 0; y0 < h; y0 += XB_ROWS) {
+        uint32_t rows = h - y0 < XB_ROWS ? h - y0 : XB_ROWS;
+        for (uint32_t y = 0; y < rows; y++) {
+            const int32_t *src = a + (size_t)(y0 + y) * w;
+            memcpy(xb + (size_t)y * t->m, src, w * sizeof *a);
+            xb[(size_t)y * t->m + w] = src[w - 1];
+        }
+        dsp->analyze_rows(t, xb, (ptrdiff_t)t->m, rows, c + (size_t)y0 * t->n, (ptrdiff_t)t->n,
+                          e + (size_t)y0 * t->e, (ptrdiff_t)t->e, work, tmp);
+    }
 }
 
 int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, const tile_quant *tq,
@@ -254,12 +263,16 @@ int tile_forward(tf_cache *tc, const int32_t *samples, const plane_steps *st, co
     size_t area = (size_t)w * h;
     const srsw_dsp *dsp = scr->dsp;
     srsw_mem *mem = scr->mem;
-    /* every intermediate array of a level fits in (h + 3) x (w + 3) */
+    /* the levels' samples fit in (h + 3) x (w + 3); their coarse and detail
+     * halves along x (analyze_cols adds an extension row) in the first
+     * level's widths and h + 3 rows */
     size_t room = ((size_t)h + 3) * ((size_t)w + 3) * sizeof(int32_t);
+    size_t lo_room = ((size_t)h + 3) * (tf_coarse_len(w) + 3) * sizeof(int32_t);
+    size_t hi_room = ((size_t)h + 3) * (tf_detail_len(w) + 3) * sizeof(int32_t);
     int32_t *a = mem_reuse_get(mem, &scr->buf[TS_A], room);
-    int32_t *lo = mem_reuse_get(mem, &scr->buf[TS_LO], room);
-    int32_t *hi = mem_reuse_get(mem, &scr->buf[TS_HI], room);
-    int32_t *xb = mem_reuse_get(mem, &scr->buf[TS_BANDS], room);
+    int32_t *lo = mem_reuse_get(mem, &scr->buf[TS_LO], lo_room);
+    int32_t *hi = mem_reuse_get(mem, &scr->buf[TS_HI], hi_room);
+    int32_t *xb = mem_reuse_get(mem, &scr->buf[TS_BANDS], (size_t)XB_ROWS * ((size_t)w + 3) * sizeof(int32_t));
     int32_t *tmp = mem_reuse_get(mem, &scr->buf[TS_X], 16 * 3 * (size_t)maxlen * sizeof *tmp);
     double *work = mem_reuse_get(mem, &scr->buf[TS_WORK], 2 * (size_t)maxlen * AN_STRIP * sizeof *work);
     if (!a || !lo || !hi || !xb || !tmp || !work) return SRSW_ENOMEM;
