@@ -33,8 +33,8 @@ extern "C" {
 
 #define SRSW_VERSION_MAJOR 2
 #define SRSW_VERSION_MINOR 5
-#define SRSW_VERSION_PATCH 0
-#define SRSW_VERSION_STRING "2.5.0"
+#define SRSW_VERSION_PATCH 1
+#define SRSW_VERSION_STRING "2.5.1"
 /* The container format version this library writes, and the highest it
  * reads (it reads every version from 1 on). */
 #define SRSW_FORMAT_VERSION 2
