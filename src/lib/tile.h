@@ -71,9 +71,10 @@ static inline void tile_scratch_init(tile_scratch *s, srsw_mem *mem) {
     s->dsp = srsw_dsp_get(SRSW_CPU_AUTO);
 }
 void tile_scratch_free(tile_scratch *s);
-/* Grow s to what tile_inverse (and tile_reconstruct, for nplanes planes)
- * of a w x h tile at `level` needs, so that a worker can be given all its
- * memory before it starts. */
+/* Grow s to what rendering a w x h tile of `levels` levels at `level`
+ * needs (tile_inverse; tile_reconstruct_into's strips of nplanes planes;
+ * with resid, tile_reconstruct's planes for a residual), so that a worker
+ * can be given all its memory before it starts. */
 int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint32_t levels, uint32_t level,
                          uint32_t nplanes, int resid);
 /* Rows of a strip of the last level's synthesis (tile_inverse_rows). */
