@@ -67,6 +67,11 @@ void tile_inverse_sizes(int rule, uint32_t w, uint32_t h, uint32_t level, size_t
     *line = (size_t)maxw * sizeof(int32_t);
 }
 
+/* The test of tile_last_ok from a tile's shape (the scratch is reserved before any plane exists). */
+static int last_splits(int rule, uint32_t w, uint32_t levels, uint32_t level) {
+    return rule == SD_CUBIC && level < levels && tf_splits(tile_axis_len(SD_CUBIC, w, level));
+}
+
 static size_t size_max(size_t a, size_t b) { return a > b ? a : b; }
 
 
@@ -115,7 +120,7 @@ int tile_scratch_reserve(tile_scratch *s, int rule, uint32_t w, uint32_t h, uint
         return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_X], 16 * line)) return SRSW_ENOMEM;
     if (!mem_reuse_get(s->mem, &s->buf[TS_PLANES], resid ? area * nplanes : 0)) return SRSW_ENOMEM;
-    if (rule == SD_CUBIC && level < levels && tf_splits(tile_axis_len(SD_CUBIC, w, level))) {
+    if (last_splits(rule, w, levels, level)) {
         size_t rows = (size_t)TILE_STRIP * tile_axis_len(SD_CUBIC, w, level) * sizeof(int32_t);
         if (!mem_reuse_get(s->mem, &s->buf[TS_LAST], room.a * nplanes) ||
             !mem_reuse_get(s->mem, &s->buf[TS_ROWS], rows * nplanes))
@@ -364,9 +369,7 @@ void tile_inverse_rows(const srsw_dsp *dsp, const tile_last *t, uint32_t y0, uin
     }
 }
 
-int tile_last_ok(const tile_plane *tp, uint32_t level) {
-    return tp->rule == SD_CUBIC && level < tp->levels && tf_splits(tile_axis_len(SD_CUBIC, tp->w, level));
-}
+int tile_last_ok(const tile_plane *tp, uint32_t level) { return last_splits(tp->rule, tp->w, tp->levels, level); }
 
 /* The synthesis of levels L .. level + 1 into a; or, when the last level
  * splits along x, of levels L .. level + 2, with the last level's bands
