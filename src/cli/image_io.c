@@ -322,6 +322,23 @@ static int writer_begin(io_writer *w, char *err, size_t errlen)
                         w->put, w->user, &w->enc, err, errlen);
 }
 
+/* Rows that are the file's bytes as they are: straight from pixels to
+ * put, in one call when they are contiguous. */
+static int put_raw_rows(io_writer *w, const uint8_t *pixels, size_t stride,
+                        uint32_t rows, char *err, size_t errlen)
+{
+    size_t row = w->file.stride;
+    uint32_t k;
+    if (stride == row) {
+        w->y += rows;
+        return w->put(w->user, pixels, row * rows, err, errlen);
+    }
+    for (k = 0; k < rows; k++, w->y++)
+        if (w->put(w->user, pixels + (size_t)k * stride, row, err, errlen))
+            return -1;
+    return 0;
+}
+
 int io_writer_rows(io_writer *w, const void *pixels, size_t stride,
                    uint32_t rows, char *err, size_t errlen)
 {
@@ -334,6 +351,9 @@ int io_writer_rows(io_writer *w, const void *pixels, size_t stride,
     }
     if (!w->enc.state && writer_begin(w, err, errlen))
         return -1;
+    if (w->enc.raw && io_layout_is_identity(&w->layout, w->shape.bit_depth))
+        return put_raw_rows(w, (const uint8_t *)pixels, stride, rows, err,
+                            errlen);
     for (k = 0; k < rows; k++) {
         io_layout_restore_row(&w->layout,
                               (const uint8_t *)pixels + (size_t)k * stride,

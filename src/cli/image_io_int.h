@@ -82,9 +82,12 @@ int io_pnm_open_rows(io_source *src, io_image *im, io_row_decoder *dec,
  * begin writes the header; row(state, row) encodes one packed row of the
  * file's samples (file->bit_depth bits); end writes the end of the file;
  * release frees the state (after end, or instead of it on failure).  All
- * bytes go to put. */
+ * bytes go to put.  With `raw` set, row() only puts the row's bytes as
+ * they are, so the writer may put many rows in one call instead (fewer
+ * copies and system calls: 50 MB of PPM was 4096 writes of a row). */
 typedef struct io_row_encoder {
     int (*row)(void *state, const uint8_t *row, char *err, size_t errlen);
+    int raw;
     int (*end)(void *state, char *err, size_t errlen);
     void (*release)(void *state);
     void *state;

@@ -782,6 +782,7 @@ int io_png_begin(const srsw_image *file, uint32_t sbit,
         return -1;
     }
     enc->row = png_enc_row;
+    enc->raw = 0;
     enc->end = png_enc_end;
     enc->release = png_enc_release;
     enc->state = e;

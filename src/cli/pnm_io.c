@@ -535,6 +535,7 @@ int io_pnm_begin(const srsw_image *file, int format, uint32_t maxval,
         return -1;
     }
     enc->row = pnm_enc_row;
+    enc->raw = file->bit_depth <= 8 && !e->wide;
     enc->end = pnm_enc_end;
     enc->release = pnm_enc_release;
     enc->state = e;

@@ -185,13 +185,18 @@ static int new_image(const srsw_image *like, uint32_t depth, srsw_image *out)
     return out->pixels ? 0 : -1;
 }
 
+int io_layout_is_identity(const io_layout *l, uint32_t coded_depth)
+{
+    /* the decoder never gives a sample above 2^depth - 1 */
+    return !io_layout_needs_item(l) && l->file_bits == coded_depth &&
+           l->maxval == full(coded_depth);
+}
+
 void io_layout_restore_row(const io_layout *l, const void *coded,
                            uint32_t coded_depth, size_t nsamp, void *file)
 {
     size_t x;
-    /* the plain layout in the same container: the decoder's samples are
-     * the file's already (it never gives one above 2^depth - 1) */
-    if (!io_layout_needs_item(l) && l->file_bits == coded_depth && l->maxval == full(coded_depth)) {
+    if (io_layout_is_identity(l, coded_depth)) {
         memcpy(file, coded, nsamp * (coded_depth > 8 ? 2 : 1));
         return;
     }

@@ -62,6 +62,10 @@ int io_layout_from_meta(const srsw_metadata *meta, size_t n,
 /* File sample of a coded sample (clamped to the coded and file ranges). */
 uint32_t io_layout_restore_sample(const io_layout *l, uint32_t v);
 
+/* Are the coded samples (coded_depth bits) the file's samples as they are
+ * (the plain layout in the same container)? */
+int io_layout_is_identity(const io_layout *l, uint32_t coded_depth);
+
 /* One row: nsamp coded samples (coded_depth bits) to file samples
  * (l->file_bits bits), both packed as in srsw_image. */
 void io_layout_restore_row(const io_layout *l, const void *coded,
