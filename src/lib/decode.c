@@ -870,7 +870,7 @@ static uint64_t worker_coef_bytes(const srsw_decoder *d, uint32_t level) {
  * second would double the memory for a render that is quick anyway. */
 static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, uint64_t region_bytes, int *count) {
     if (!d->pool_made) {
-        int rc = srsw_pool_create(&d->pool, srsw_worker_count(d->opt.threads, SRSW_MAX_THREADS), &d->mem);
+        int rc = srsw_pool_create(&d->pool, srsw_worker_count(d->opt.threads, SRSW_MAX_THREADS), 0, &d->mem);
         if (rc) return rc;
         d->pool_made = 1;
     }

@@ -780,7 +780,7 @@ static int encoder_open(uint32_t width, uint32_t height, uint32_t channels, uint
         /* the second strip is optional: without it, rows wait for the coding */
         if (!rc && e->nw > 1 && h.tiles_y > 1) e->strip_spare = mem_alloc_scratch(&e->mem, bytes);
     }
-    if (!rc) rc = srsw_pool_create(&e->pool, e->nw, &e->mem);
+    if (!rc) rc = srsw_pool_create(&e->pool, e->nw, 1, &e->mem);
     if (!rc) rc = workers_ready(e);
     /* lossy files know their steps now; bounded ones after their trials */
     if (!rc && opt.max_error < 0) rc = choose_steps(e, NULL, 0, NULL, 0);

@@ -72,7 +72,7 @@ int srsw_parallel_for(int workers, uint32_t n, int (*fn)(void *, uint32_t, int),
  * first one's last items leave idle. */
 typedef struct pool_job {
     uint32_t next, n, done;   /* items handed out, in all, finished */
-    int rc, active;           /* first failure; threads 1 .. active take part */
+    int rc, active;           /* first failure; workers 0 .. active - 1 take part */
     int (*fn)(void *, uint32_t, int);
     void *arg;
 } pool_job;
@@ -82,7 +82,8 @@ struct srsw_pool {
     pthread_mutex_t lock;
     pthread_cond_t wake, done;
     pthread_t th[SRSW_MAX_THREADS];
-    int nthreads;         /* threads started (workers 1 .. nthreads) */
+    int nthreads;         /* threads started */
+    int helps;            /* the caller is worker 0, the threads 1 .. nthreads; else they are 0 .. nthreads - 1 */
     uint64_t first, end;  /* jobs first .. end - 1 are started and not finished */
     int quit;
     pool_job jobs[SRSW_POOL_JOBS];   /* job k at jobs[k % SRSW_POOL_JOBS] */
@@ -95,7 +96,7 @@ typedef struct pool_thread { srsw_pool *p; int id; } pool_thread;
 static pool_job *job_with_item(srsw_pool *p, int id, uint64_t *k) {
     for (uint64_t j = p->first; j < p->end; j++) {
         pool_job *b = &p->jobs[j % SRSW_POOL_JOBS];
-        if (id <= b->active && b->next < b->n && !b->rc) { *k = j; return b; }
+        if (id < b->active && b->next < b->n && !b->rc) { *k = j; return b; }
     }
     return NULL;
 }
@@ -128,9 +129,10 @@ static void *pool_main(void *arg) {
     return NULL;
 }
 
-int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem) {
+int srsw_pool_create(srsw_pool **out, int workers, int caller_helps, srsw_mem *mem) {
     *out = NULL;
     if (workers <= 1) return SRSW_OK;
+    int first = caller_helps ? 1 : 0;
     srsw_pool *p = mem_alloc(mem, sizeof *p + (size_t)workers * sizeof(pool_thread));
     if (!p) return SRSW_ENOMEM;
     memset(p, 0, sizeof *p);
@@ -142,18 +144,22 @@ int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem) {
     pthread_attr_t attr;
     pthread_attr_init(&attr);
     pthread_attr_setstacksize(&attr, SRSW_POOL_STACK);
-    for (int i = 1; i < workers && i < SRSW_MAX_THREADS; i++) {
+    p->helps = caller_helps;
+    for (int i = 0; first + i < workers && i < SRSW_MAX_THREADS; i++) {
         if (!mem_charge(mem, SRSW_POOL_STACK)) break;   /* the limit counts stacks too */
-        pts[i].p = p; pts[i].id = i;
+        pts[i].p = p; pts[i].id = first + i;
         if (pthread_create(&p->th[i], &attr, pool_main, &pts[i]) != 0) { mem_uncharge(mem, SRSW_POOL_STACK); break; }
-        p->nthreads = i;
+        p->nthreads = i + 1;
     }
     pthread_attr_destroy(&attr);
     *out = p;
     return SRSW_OK;
 }
 
-int srsw_pool_size(const srsw_pool *p) { return p ? p->nthreads + 1 : 1; }
+int srsw_pool_size(const srsw_pool *p) {
+    if (!p || p->nthreads == 0) return 1;
+    return p->nthreads + p->helps;
+}
 
 int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uint32_t, int), void *arg) {
     if (!p || workers <= 1 || n == 0 || p->nthreads == 0) return 0;
@@ -161,7 +167,8 @@ int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uin
     int room = p->end - p->first < SRSW_POOL_JOBS;
     if (room) {
         pool_job *b = &p->jobs[p->end % SRSW_POOL_JOBS];
-        *b = (pool_job){0, n, 0, 0, workers - 1 < p->nthreads ? workers - 1 : p->nthreads, fn, arg};
+        int size = p->nthreads + p->helps;
+        *b = (pool_job){0, n, 0, 0, workers < size ? workers : size, fn, arg};
         p->end++;
         pthread_cond_broadcast(&p->wake);
     }
@@ -173,10 +180,10 @@ int srsw_pool_finish(srsw_pool *p) {
     pthread_mutex_lock(&p->lock);
     pool_job *oldest = &p->jobs[p->first % SRSW_POOL_JOBS];
     while (oldest->done < oldest->n) {
-        /* the caller is worker 0: it takes items too, the oldest job's
-         * first, then the next one's, rather than wait */
+        /* a caller that helps is worker 0: it takes items too, the oldest
+         * job's first, then the next one's, rather than wait */
         uint64_t k;
-        pool_job *b = job_with_item(p, 0, &k);
+        pool_job *b = p->helps ? job_with_item(p, 0, &k) : NULL;
         if (b) run_item(p, b, 0);
         else pthread_cond_wait(&p->done, &p->lock);
     }
@@ -198,7 +205,7 @@ void srsw_pool_destroy(srsw_pool *p) {
     p->quit = 1;
     pthread_cond_broadcast(&p->wake);
     pthread_mutex_unlock(&p->lock);
-    for (int i = 1; i <= p->nthreads; i++) { pthread_join(p->th[i], NULL); mem_uncharge(p->mem, SRSW_POOL_STACK); }
+    for (int i = 0; i < p->nthreads; i++) { pthread_join(p->th[i], NULL); mem_uncharge(p->mem, SRSW_POOL_STACK); }
     pthread_cond_destroy(&p->wake);
     pthread_cond_destroy(&p->done);
     pthread_mutex_destroy(&p->lock);

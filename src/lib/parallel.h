@@ -19,17 +19,23 @@ int srsw_parallel_for(int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, 
  * memory limit counts it. */
 #define SRSW_POOL_STACK ((size_t)1 << 20)
 typedef struct srsw_pool srsw_pool;
-/* A pool of `workers` (the calling thread is worker 0, so workers - 1
- * threads); fewer when threads cannot be had.  NULL *out for one worker. */
-int srsw_pool_create(srsw_pool **out, int workers, srsw_mem *mem);
+/* A pool of `workers`; fewer when threads cannot be had.  NULL *out for
+ * one worker.  With caller_helps, the calling thread is worker 0 (it runs
+ * items while it waits in srsw_pool_finish) and the pool has workers - 1
+ * threads; without, `workers` threads are workers 0 .. workers - 1 and the
+ * caller only waits: a caller with work of its own between the waits (a
+ * decoder writing the rows of one tile row while the next one renders)
+ * then delays no item. */
+int srsw_pool_create(srsw_pool **out, int workers, int caller_helps, srsw_mem *mem);
 int srsw_pool_size(const srsw_pool *p);   /* workers, 1 for NULL */
 /* srsw_parallel_for on the pool's threads, at most `workers` of them. */
 int srsw_pool_run(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *arg, uint32_t i, int worker), void *arg);
 /* The same in two steps, so that the caller can do other work while the
- * pool's threads (workers 1 ..) start on the items: srsw_pool_start
+ * pool's threads start on the items: srsw_pool_start
  * returns at once (1 when the job was started, 0 when the pool cannot
  * take it: then run it with srsw_pool_run or srsw_parallel_for),
- * srsw_pool_finish works on the items left as worker 0 and returns the
+ * srsw_pool_finish works on the items left as worker 0 (when the caller
+ * helps) and returns the
  * oldest started job's result once every item of it is done.  Up to
  * SRSW_POOL_JOBS jobs may be started at a time: threads take the items of
  * the oldest job that has some left, so a second job keeps the threads
