@@ -145,3 +145,14 @@ double clock_seconds(void) {
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
+
+static int cost_dearer(const void *a, const void *b) {
+    const tile_cost *x = a, *y = b;
+    if (x->cost != y->cost) return x->cost < y->cost ? 1 : -1;
+    return x->tile < y->tile ? -1 : x->tile > y->tile;
+}
+
+void tiles_dearest_first(tile_cost *costs, uint32_t n, uint32_t *order) {
+    qsort(costs, n, sizeof *costs, cost_dearer);
+    for (uint32_t i = 0; i < n; i++) order[i] = costs[i].tile;
+}

@@ -19,6 +19,15 @@ static inline int64_t fx_floor_shift(int64_t a, int s) { return a >> s; }
 /* Seconds of a monotonic clock (differences only). */
 double clock_seconds(void);
 
+/* Tiles dearest first: threads that take a row's tiles in this order end
+ * the image on its cheapest ones, the last work that nothing overlaps (in
+ * the image's order a dear tile last left a thread idle for up to a tile's
+ * time).  The cost is an estimate; any order gives the same output. */
+typedef struct tile_cost { uint64_t cost; uint32_t tile; } tile_cost;
+/* Sorts costs[0 .. n) dearest first (ties: lower tile first) and writes
+ * their tiles to order[0 .. n). */
+void tiles_dearest_first(tile_cost *costs, uint32_t n, uint32_t *order);
+
 static inline int64_t fx_round_shift(int64_t a, int s) { return (a + ((int64_t)1 << (s - 1))) >> s; }
 /* floor(a / b) for b > 0 */
 static inline int64_t fx_floor_div(int64_t a, int64_t b) {

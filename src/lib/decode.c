@@ -986,20 +986,9 @@ typedef struct row_pass {
     int async;   /* started on the pool (else rendered when waited for) */
 } row_pass;
 
-/* The tile columns of tile row r, dearest first (by the coded bytes of
- * the segments rendered: decoding them is most of a tile's time), into
- * order[]: the threads take a row's tiles in that order, so that the last
- * tiles of the image, which no other work overlaps, are its cheapest ones
- * (taken left to right, a dear tile last left one thread idle for up to a
- * fifth of a tile row).  Any order gives the same image. */
-typedef struct tile_cost { uint64_t cost; uint32_t col; } tile_cost;
-
-static int cost_dearer(const void *a, const void *b) {
-    const tile_cost *x = a, *y = b;
-    if (x->cost != y->cost) return x->cost < y->cost ? 1 : -1;
-    return x->col < y->col ? -1 : x->col > y->col;
-}
-
+/* The tile columns of tile row r, dearest first (tiles_dearest_first) by
+ * the coded bytes of the segments rendered (decoding them is most of a
+ * tile's time), into order[]. */
 static void tile_order(const render_job *j, uint32_t r, tile_cost *tmp, uint32_t *order) {
     const srsw_decoder *d = j->d;
     uint32_t ncols = j->sx.t1 - j->sx.t0 + 1, ty = j->sy.t0 + r;
@@ -1011,8 +1000,7 @@ static void tile_order(const render_job *j, uint32_t r, tile_cost *tmp, uint32_t
             bytes += d->levl[s].end[t] - (t ? d->levl[s].end[t - 1] : 0);
         tmp[c] = (tile_cost){bytes, c};
     }
-    qsort(tmp, ncols, sizeof *tmp, cost_dearer);
-    for (uint32_t c = 0; c < ncols; c++) order[c] = tmp[c].col;
+    tiles_dearest_first(tmp, ncols, order);
 }
 
 static void row_start(const render_job *j, row_pass *rp, uint32_t r, srsw_image *st, int nw,

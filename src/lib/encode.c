@@ -170,6 +170,8 @@ struct srsw_encoder {
      * oldest busy_first % SRSW_POOL_JOBS; two for a moment, so that the
      * next tile row starts before the last tiles of this one end */
     srsw_pool *pool;
+    tile_cost *costs;           /* with threads: the tiles of a job, by tile_detail */
+    uint32_t *order;            /* with threads: SRSW_POOL_JOBS orders of a job's tiles, dearest first */
     uint8_t *strip_spare;       /* the second strip's rows, or NULL */
     srsw_image busy[SRSW_POOL_JOBS];
     enc_job pending[SRSW_POOL_JOBS];
@@ -511,6 +513,45 @@ static int workers_ready(srsw_encoder *e) {
     return SRSW_OK;
 }
 
+/* Tile t's detail in img (rows from img_y0 on): the sum of |a - b| over
+ * horizontal neighbours of every 16th row.  A tile's coding time goes
+ * with its bits, its bits with its detail (on the 16 tiles of the bench's
+ * 16.8 MP image the correlation of this sum with the measured times of a
+ * one-thread encode was 0.79); 1/16 of a pass over the samples. */
+SRSW_NO_COVERAGE
+static uint64_t tile_detail(const rsw_header *h, const srsw_image *img, uint32_t img_y0, uint32_t t) {
+    uint32_t tx = t % h->tiles_x, ty = t / h->tiles_x, C = h->channels;
+    uint32_t x0 = tx * h->tile_size, x1 = x0 + h->tile_size < h->width ? x0 + h->tile_size : h->width;
+    uint32_t y0 = ty * h->tile_size, y1 = y0 + h->tile_size < h->height ? y0 + h->tile_size : h->height;
+    size_t stride = img->stride ? img->stride : srsw_image_row_bytes(img->width, img->channels, img->bit_depth);
+    size_t i0 = (size_t)x0 * C, i1 = (size_t)x1 * C;
+    uint64_t sum = 0;
+    for (uint32_t y = y0; y < y1; y += 16) {
+        const uint8_t *row = (const uint8_t *)img->pixels + (size_t)(y - img_y0) * stride;
+        if (img->bit_depth > 8) {
+            for (size_t i = i0 + C; i < i1; i++) {
+                uint16_t a, b;
+                memcpy(&a, row + 2 * i, 2); memcpy(&b, row + 2 * (i - C), 2);
+                sum += a > b ? a - b : b - a;
+            }
+        } else {
+            for (size_t i = i0 + C; i < i1; i++) sum += row[i] > row[i - C] ? row[i] - row[i - C] : row[i - C] - row[i];
+        }
+    }
+    return sum;
+}
+
+/* Tiles first .. first + count - 1 of img, dearest first, into order
+ * (tiles_dearest_first); NULL without threads (one worker takes them in
+ * any order as fast). */
+static const uint32_t *tiles_ordered(srsw_encoder *e, const srsw_image *img, uint32_t img_y0, uint32_t first,
+                                     uint32_t count, uint32_t *order) {
+    if (!e->costs || !order) return NULL;
+    for (uint32_t k = 0; k < count; k++) e->costs[k] = (tile_cost){tile_detail(&e->h, img, img_y0, first + k), first + k};
+    tiles_dearest_first(e->costs, count, order);
+    return order;
+}
+
 /* Code `count` tiles (tiles[k], or first + k) of rows held by img from
  * image row img_y0 on, with the steps of h, into segs. */
 static int run_tiles(srsw_encoder *e, const rsw_header *h, obuf *segs, const uint32_t *tiles, uint32_t first,
@@ -542,7 +583,9 @@ static int strip_code(srsw_encoder *e, uint32_t ty) {
         return run_tiles(e, h, e->segs, NULL, ty * h->tiles_x, h->tiles_x, &e->strip, e->strip_y0, 1);
     uint32_t k = (e->busy_first + e->busy_n) % SRSW_POOL_JOBS;
     e->busy[k] = e->strip;
-    e->pending[k] = (enc_job){e, h, &e->busy[k], e->strip_y0, e->segs, NULL, ty * h->tiles_x, 1, THETA64, LAMBDA};
+    const uint32_t *order = tiles_ordered(e, &e->strip, e->strip_y0, ty * h->tiles_x, h->tiles_x,
+                                          e->order ? e->order + (size_t)k * h->tiles_x : NULL);
+    e->pending[k] = (enc_job){e, h, &e->busy[k], e->strip_y0, e->segs, order, ty * h->tiles_x, 1, THETA64, LAMBDA};
     int nw = (uint32_t)e->nw < h->tiles_x ? e->nw : (int)h->tiles_x;
     if (!srsw_pool_start(e->pool, nw > 1 ? nw : 2, h->tiles_x, encode_tile, &e->pending[k])) {
         e->busy[k].pixels = NULL;
@@ -711,6 +754,8 @@ static void encoder_free(srsw_encoder *e) {
     srsw_mem *m = &e->mem;
     while (e->busy_n) pending_finish(e);   /* its threads use what is freed below */
     srsw_pool_destroy(e->pool);
+    mem_free(m, e->costs);
+    mem_free(m, e->order);
     segs_release(e->segs, seg_slots(&e->h));
     mem_free(m, e->segs);
     mem_free(m, e->tile_bounds);
@@ -781,6 +826,12 @@ static int encoder_open(uint32_t width, uint32_t height, uint32_t channels, uint
         if (!rc && e->nw > 1 && h.tiles_y > 1) e->strip_spare = mem_alloc_scratch(&e->mem, bytes);
     }
     if (!rc) rc = srsw_pool_create(&e->pool, e->nw, 1, &e->mem);
+    if (!rc && srsw_pool_size(e->pool) > 1) {
+        uint32_t n = whole ? nt : h.tiles_x;   /* tiles of the largest job */
+        e->costs = mem_alloc_array(&e->mem, n, sizeof *e->costs);
+        e->order = mem_alloc_array(&e->mem, (size_t)n * SRSW_POOL_JOBS, sizeof *e->order);
+        if (!e->costs || !e->order) rc = SRSW_ENOMEM;
+    }
     if (!rc) rc = workers_ready(e);
     /* lossy files know their steps now; bounded ones after their trials */
     if (!rc && opt.max_error < 0) rc = choose_steps(e, NULL, 0, NULL, 0);
@@ -1060,7 +1111,8 @@ static int encode_image(const srsw_image *img, const srsw_encode_options *opt, c
         uint32_t sample[TRIAL_TILES];
         rc = choose_steps(e, sample, trial_sample(e->h.tiles_x * e->h.tiles_y, sample), img, 0);
     }
-    if (!rc) rc = run_tiles(e, &e->h, e->segs, NULL, 0, e->h.tiles_x * e->h.tiles_y, img, 0, 1);
+    uint32_t nt = e ? e->h.tiles_x * e->h.tiles_y : 0;
+    if (!rc) rc = run_tiles(e, &e->h, e->segs, tiles_ordered(e, img, 0, 0, nt, e->order), 0, nt, img, 0, 1);
     if (!rc) { e->rows_in = img->height; rc = srsw_encoder_finish(e, write, user, stats); }
     srsw_encoder_destroy(e);
     return rc;
