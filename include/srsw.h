@@ -33,8 +33,8 @@ extern "C" {
 
 #define SRSW_VERSION_MAJOR 2
 #define SRSW_VERSION_MINOR 5
-#define SRSW_VERSION_PATCH 1
-#define SRSW_VERSION_STRING "2.5.1"
+#define SRSW_VERSION_PATCH 2
+#define SRSW_VERSION_STRING "2.5.2"
 /* The container format version this library writes, and the highest it
  * reads (it reads every version from 1 on). */
 #define SRSW_FORMAT_VERSION 2
@@ -257,7 +257,11 @@ typedef struct srsw_decode_options {
                              an allocation past it fails with SRSW_ENOMEM */
     uint32_t max_tiles;   /* default 1 << 20 */
     uint32_t max_levels;  /* default 16 */
-    int threads;          /* 0 = all cores (default) */
+    int threads;          /* render threads, 0 = one per core (default);
+                             with two or more the calling thread only waits
+                             for them (and, in srsw_decoder_render_rows,
+                             takes the rows of one tile row while they
+                             render the next) */
     int cpu;              /* SRSW_CPU_AUTO (default) or SRSW_CPU_C */
     int reserved[8];      /* must be zero (as srsw_decode_options_default
                              sets them): fields to come */
