@@ -869,14 +869,16 @@ static uint64_t worker_coef_bytes(const srsw_decoder *d, uint32_t level) {
  * tiles: 3 MiB of output, 42 MiB of working set a worker) takes one: a
  * second would double the memory for a render that is quick anyway. */
 static int workers_ready(srsw_decoder *d, uint32_t jobs, uint32_t level, uint64_t region_bytes, int *count) {
-    if (!d->pool_made) {
+    int nw = srsw_worker_count(d->opt.threads, jobs);
+    if (region_bytes && region_bytes < worker_coef_bytes(d, level)) nw = 1;
+    /* the threads start with the first render that has work for two: an
+     * image of one tile never starts any */
+    if (nw > 1 && !d->pool_made) {
         int rc = srsw_pool_create(&d->pool, srsw_worker_count(d->opt.threads, SRSW_MAX_THREADS), 0, &d->mem);
         if (rc) return rc;
         d->pool_made = 1;
     }
-    int nw = srsw_worker_count(d->opt.threads, jobs);
     if (nw > srsw_pool_size(d->pool)) nw = srsw_pool_size(d->pool);
-    if (region_bytes && region_bytes < worker_coef_bytes(d, level)) nw = 1;
     for (int i = 0; i < nw; i++) {
         int rc = worker_ready(d, i, level);
         if (rc == SRSW_ENOMEM && i > 0) {
