@@ -475,6 +475,7 @@ typedef struct pnm_enc {
     size_t nsamp;
     uint32_t depth;
     int wide;            /* maxval > 255: two bytes a sample, big-endian */
+    int raw;             /* one byte a sample: rows go out as they are */
     uint8_t *bytes;      /* one row as in the file */
 } pnm_enc;
 
@@ -484,7 +485,7 @@ static int pnm_enc_row(void *state, const uint8_t *row, char *err,
     pnm_enc *e = state;
     uint8_t *o = e->bytes;
     size_t x;
-    if (e->depth <= 8 && !e->wide)   /* one byte per sample: as it is */
+    if (e->raw)
         return e->put(e->user, row, e->nsamp, err, errlen);
     for (x = 0; x < e->nsamp; x++) {
         uint32_t v = e->depth > 8 ? ((const uint16_t *)row)[x] : row[x];
@@ -530,12 +531,13 @@ int io_pnm_begin(const srsw_image *file, int format, uint32_t maxval,
     e->user = user;
     e->depth = file->bit_depth;
     e->wide = maxval > 255;
+    e->raw = e->depth <= 8 && !e->wide;
     if (put(user, hdr, (size_t)hl, err, errlen)) {
         pnm_enc_release(e);
         return -1;
     }
     enc->row = pnm_enc_row;
-    enc->raw = file->bit_depth <= 8 && !e->wide;
+    enc->raw = e->raw;
     enc->end = pnm_enc_end;
     enc->release = pnm_enc_release;
     enc->state = e;

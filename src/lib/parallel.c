@@ -167,7 +167,7 @@ int srsw_pool_start(srsw_pool *p, int workers, uint32_t n, int (*fn)(void *, uin
     int room = p->end - p->first < SRSW_POOL_JOBS;
     if (room) {
         pool_job *b = &p->jobs[p->end % SRSW_POOL_JOBS];
-        int size = p->nthreads + p->helps;
+        int size = srsw_pool_size(p);
         *b = (pool_job){0, n, 0, 0, workers < size ? workers : size, fn, arg};
         p->end++;
         pthread_cond_broadcast(&p->wake);
